@@ -23,14 +23,14 @@ import numpy as np
 
 from ._version import __version__
 from .errors import IkgenError
-from .model import Robot, xyz_rpy
-from .robotfile import builtin_robots, dump, load
-from .build import compile as compile_solver
-from .classify import classify
-from .generate import generate
+from .robot.model import Robot, xyz_rpy
+from .robot.robotfile import builtin_robots, dump, load
+from .runtime.compile import compile as compile_solver
+from .method.classify import classify
+from .codegen.generate import generate
 from .errors import NoClosedForm
-from .structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL, Tolerance, axis_relations
-from .urdf import DEFAULT_PARALLEL_TOL
+from .method.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL, Tolerance, axis_relations
+from .robot.urdf import DEFAULT_PARALLEL_TOL
 
 ROBOT_HELP = ("a robot file (TOML or JSON), the name of a built-in robot (see 'ikgen robots'), or a URDF file "
               "(with --base and --tip)")
@@ -292,7 +292,7 @@ def _add_dh(sub) -> None:
 
 
 def _cmd_dh(args: argparse.Namespace) -> int:
-    from . import urdf
+    from .robot import urdf
 
     if not (math.isfinite(args.parallel_tol) and args.parallel_tol >= 0):
         raise IkgenError(f"--parallel-tol must be a finite number >= 0, got {args.parallel_tol}")
@@ -379,10 +379,10 @@ class _Progress:
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
-    from .follow import DEFAULT_MAX_JUMP
-    from .paths import load_path
-    from .scurve import law as speed_law
-    from .track import track
+    from .motion.follow import DEFAULT_MAX_JUMP
+    from .motion.paths import load_path
+    from .motion.scurve import law as speed_law
+    from .motion.track import track
 
     robot = load(args.robot)
     q = np.array(args.start_q, dtype=float)
@@ -401,7 +401,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
         if not (math.isfinite(v) and v > 0):
             raise IkgenError(f"--{name} must be a finite number > 0, got {v:g}")
     if args.plot:
-        from .plot import require_matplotlib
+        from .motion.plot import require_matplotlib
         require_matplotlib()  # before the work, not after it
     path = load_path(args.path).build(robot.fk(q0))
     law = speed_law(args.law, path.length, args.vmax, args.amax, args.jmax, args.n)
@@ -420,7 +420,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
           f"max position error {result.err_pos.max():.2g} m, max rotation error {result.err_rot.max():.2g} rad")
     print(f"wrote {args.out}")
     if args.plot:
-        from .plot import plot_track
+        from .motion.plot import plot_track
         plot_track(result, args.plot)
         print(f"wrote {args.plot}")
     if not result.ok:

@@ -1,17 +1,21 @@
 """generated/ holds the solvers of every built-in robot with a closed form; regenerating them
-must give the same bytes (run `python -m ikgen.golden` after changing the generator)."""
+must give the same bytes (run `python tools/golden.py` after changing the generator)."""
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
-from ikgen import golden, generate, load
+from ikgen import generate, load
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+import golden  # noqa: E402  (the repository's tool, not part of the package)
 
 
 def test_generated_dir_is_fresh():
     diffs = golden.stale()
-    assert not diffs, "generated/ is stale; run `python -m ikgen.golden`:\n" + "\n".join(diffs)[:20000]
+    assert not diffs, "generated/ is stale; run `python tools/golden.py`:\n" + "\n".join(diffs)[:20000]
 
 
 @pytest.mark.parametrize("name", ["bot2", "stanford"])  # stanford: a prismatic joint (P.2)

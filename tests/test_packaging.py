@@ -76,4 +76,4 @@ def test_templates_and_generated_folders_exist():
     assert (ROOT / "templates" / "README.md").is_file()
     assert (ROOT / "generated" / "README.md").is_file()
     globs = PYPROJECT["tool"]["setuptools"]["package-data"]
-    assert "robots/*.toml" in globs["ikgen"] and "**/*.j2" in globs["ikgen.templates"]
+    assert "robots/*.toml" in globs["ikgen.robot"] and "**/*.j2" in globs["ikgen.templates"]

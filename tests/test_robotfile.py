@@ -167,7 +167,7 @@ def test_toml_and_json_give_the_same_robot(tmp_path):
 def test_builtin_as_json_is_the_same_robot(tmp_path, name):
     from importlib import resources
 
-    data = tomllib.loads((resources.files("ikgen") / "robots" / f"{name}.toml").read_text(encoding="utf-8"))
+    data = tomllib.loads((resources.files("ikgen.robot") / "robots" / f"{name}.toml").read_text(encoding="utf-8"))
     assert load(write(tmp_path, json.dumps(data), f"{name}.json")) == load(name)
 
 

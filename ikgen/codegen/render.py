@@ -1,7 +1,7 @@
 """Emitters: render a lowered Program as source files, one template folder per language.
 
 The templates (``templates/<lang>/``) lay out each file; the sympy printers in
-``ikgen.emit.printers`` print the maths. A language is a template folder plus an entry in
+``ikgen.codegen.printers`` print the maths. A language is a template folder plus an entry in
 ``LANGUAGES`` naming its printer and the files it writes.
 """
 
@@ -19,7 +19,7 @@ import jinja2
 import sympy as sp
 
 from .._version import __version__
-from ..ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap, _node_exprs
+from .ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap, _node_exprs
 from .printers import CPrinter, PyPrinter
 
 
@@ -93,8 +93,8 @@ def _lines(program: Program, printer) -> list[dict]:
 def _fk_lines(program: Program, printer) -> tuple[list[tuple[str, str]], list[str]]:
     """Straight-line FK from q for the generated fk(): frame after frame (one 4x4 product per
     joint, the same exact-alpha DH matrices the solver was derived from), not one expansion."""
-    from ..lower import _dh, exact_matrix
-    from ..model import _exact_trig
+    from .lower import _dh, exact_matrix
+    from ..robot.model import _exact_trig
 
     r = program.robot
     pre: list[tuple[str, str]] = []

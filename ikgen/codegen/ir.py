@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .classify import Plan
-from .model import Robot
+from ..method.classify import Plan
+from ..robot.model import Robot
 
 
 class Wrap(sp.Function):

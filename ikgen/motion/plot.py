@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .errors import IkgenError
+from ..errors import IkgenError
 
 INSTALL_HINT = "pip install 'ikgen[plot]'"
 

@@ -1,8 +1,8 @@
 """The solvers checked in under ``generated/``: every built-in robot that has a closed form,
 in Python and C. One command regenerates them all; a test regenerates and compares.
 
-    python -m ikgen.golden            # rewrite generated/
-    python -m ikgen.golden --check    # exit 1 and print a diff if generated/ is stale
+    python tools/golden.py            # rewrite generated/
+    python tools/golden.py --check    # exit 1 and print a diff if generated/ is stale
 """
 
 from __future__ import annotations
@@ -12,9 +12,8 @@ import difflib
 import sys
 from pathlib import Path
 
-from .errors import NoClosedForm
-from .generate import generate
-from .robotfile import builtin_robots
+from ikgen import NoClosedForm, generate
+from ikgen.robot.robotfile import builtin_robots
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = REPO / "generated"
@@ -65,7 +64,7 @@ def write(out: Path = DEFAULT_OUT) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m ikgen.golden", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python tools/golden.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--check", action="store_true", help="only compare; exit 1 with a diff when stale")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="directory (default: the repository's generated/)")
     args = ap.parse_args(argv)

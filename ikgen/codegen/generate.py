@@ -8,9 +8,9 @@ from pathlib import Path
 
 from typing import TYPE_CHECKING
 
-from .classify import Plan, classify
-from .model import Robot
-from .structure import Tolerance
+from ..method.classify import Plan, classify
+from ..robot.model import Robot
+from ..method.structure import Tolerance
 
 if TYPE_CHECKING:
     from .ir import Program
@@ -40,7 +40,7 @@ def build_program(robot: Robot, tol: Tolerance | None = None, verify: bool | Non
 
 
 def _langs(lang: str) -> list[str]:
-    from .emit import LANGUAGES
+    from .render import LANGUAGES
 
     if lang == "all":
         return list(LANGUAGES)
@@ -53,7 +53,7 @@ def generate(robot: Robot, lang: str = "all", out: str | Path | None = None,
              tol: Tolerance | None = None, verify: bool | None = None) -> Generated:
     """Generate the solver of ``robot`` in ``lang`` (python, c or all); write it into ``out``
     when given. Raises ``NoClosedForm`` when the robot is outside the method."""
-    from .emit import render
+    from .render import render
 
     t0 = time.perf_counter()
     langs = _langs(lang)

@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import MotionError
+from ..errors import MotionError
 
 C15 = 2.0 - 4.0 / math.pi  # the pulse lasts a/j + C15·τ: it is C15·τ longer than a square one
 LAWS = ("s15", "s7")

@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import NoClosedForm
-from .model import Robot
+from ..errors import NoClosedForm
+from ..robot.model import Robot
 from .structure import OTHER, PERP, RowShape, Tolerance, axis_relations, shapes
 
 PLAN_FORMAT = 1

@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ._version import __version__
-from .errors import IkgenError
-from .model import Robot
-from .structure import Tolerance
+from .._version import __version__
+from ..errors import IkgenError
+from ..robot.model import Robot
+from ..method.structure import Tolerance
 
 C_FLAGS = ["-std=c99", "-O2", "-fPIC", "-shared"]
 
@@ -222,8 +222,8 @@ def compile_c(src_dir: Path, name: str) -> Path:
 
 def compile(robot: Robot, backend: str = "numba", tol: Tolerance | None = None):  # noqa: A001
     """Generate, build and load the solver of ``robot``: an object with ik, ik_batch and fk."""
-    from .emit import render, robot_hash
-    from .generate import build_program
+    from ..codegen.render import render, robot_hash
+    from ..codegen.generate import build_program
 
     if backend not in ("numba", "c"):
         raise ValueError(f"unknown backend {backend!r}: choose numba or c")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .model import Robot
+from ..robot.model import Robot
 
 DEFAULT_ANGLE_TOL = 1e-9  # rad
 DEFAULT_LENGTH_TOL = 1e-9  # m

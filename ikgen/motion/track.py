@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import MotionError
+from ..errors import MotionError
 from .follow import DEFAULT_MAX_JUMP, follow
 from .paths import CartesianPath, quat_from_rot, rotation_angle
 from .scurve import SCurve
@@ -161,7 +161,7 @@ def track(robot, path: CartesianPath, law: SCurve, q_start, dt: float = DEFAULT_
                           "configuration's tool pose")
     clock = time.perf_counter()
     if solver is None:
-        from .build import compile as compile_solver
+        from ..runtime.compile import compile as compile_solver
         solver = compile_solver(robot, backend)
     solver.ik_nearest(start, q0, weights)  # a numba solver compiles on its first call: not IK time
     seconds = {"compile": time.perf_counter() - clock}

@@ -20,11 +20,11 @@ import math
 import numpy as np
 import sympy as sp
 
-from .classify import Plan, Step
-from .errors import IkgenError, NoClosedForm
+from ..method.classify import Plan, Step
+from ..errors import IkgenError, NoClosedForm
 from .ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap
-from .model import Robot, _exact_trig, _num
-from .structure import ANTIPARALLEL, shapes
+from ..robot.model import Robot, _exact_trig, _num
+from ..method.structure import ANTIPARALLEL, shapes
 
 # An equation A cos + B sin = C is out of reach when |C| exceeds sqrt(A²+B²) by more than
 # REACH_EPS times the robot's size: round-off at the workspace boundary is clamped, a pose a

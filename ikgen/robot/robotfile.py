@@ -22,7 +22,7 @@ A robot file looks like this (TOML; JSON uses the same keys, with ``joints`` a l
     rpy = [0, 0, 0]              # optional; R = Rz(yaw)·Ry(pitch)·Rx(roll), as in URDF
 
 Every problem with a file raises one ``RobotError`` whose message names the file, the joint
-(1-based) and the field. Built-in robots are TOML files in ``ikgen/robots/``, loaded by name.
+(1-based) and the field. Built-in robots are TOML files in ``ikgen/robot/robots/``, loaded by name.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from . import urdf
-from .errors import RobotError
+from ..errors import RobotError
 from .model import JOINT_TYPES, Joint, Robot, normalize_name, transform, xyz_rpy
 
 CONVENTIONS = ("standard",)
@@ -266,7 +266,7 @@ def _format_of(path: str, data: bytes) -> str:
 
 
 def _builtin_dir():
-    return resources.files("ikgen") / "robots"
+    return resources.files("ikgen.robot") / "robots"
 
 
 @functools.cache
@@ -329,7 +329,7 @@ def load(x: "str | os.PathLike[str] | Robot", base_link: str | None = None, tip_
         except RobotError:
             key = ""
         if key in builtin_names():
-            source = f"built-in robot {key} (ikgen/robots/{key}.toml)"
+            source = f"built-in robot {key} (ikgen/robot/robots/{key}.toml)"
             return from_dict(parse((_builtin_dir() / f"{key}.toml").read_bytes(), source, "toml"), source)
     if path.exists():
         raise RobotError(f"{text}: not a file (a directory?)")

@@ -40,9 +40,9 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import RobotError
+from ..errors import RobotError
 from .model import Joint, Robot, normalize_name, transform
-from .structure import Tolerance, axis_relations
+from ..method.structure import Tolerance, axis_relations
 
 DEFAULT_PARALLEL_TOL = 1e-9  # rad: axes closer than this to parallel are converted as parallel
 CHECK_CONFIGURATIONS = 1000  # random configurations of the FK checks in the report

@@ -18,7 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import RobotError
+from ..errors import RobotError
 
 JOINT_TYPES = ("revolute", "prismatic")
 

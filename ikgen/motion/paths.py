@@ -34,8 +34,8 @@ import numpy as np
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
-from .errors import MotionError
-from .model import transform
+from ..errors import MotionError
+from ..robot.model import transform
 
 ACCURACY = 1e-9        # metres: the largest arc-length error a curve may have
 CURVE_TOL = 1e-12      # metres: the adaptive quadrature's target for the whole curve

@@ -1,0 +1,1 @@
+"""Generated solvers in Python: compile and load them, and check the poses given to them."""
