@@ -23,7 +23,9 @@ import sympy as sp
 from ..method.classify import Plan, Step
 from ..errors import IkgenError, NoClosedForm
 from .ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap
-from ..robot.model import Robot, _exact_trig, _num
+from ..robot.model import Robot
+from ..robot.symbolic import dh as _dh, dh_inv as _dh_inv, exact_matrix, exact_trig as _exact_trig, num as _num
+from ..robot.symbolic import rigid_inverse, rotx as _rotx_exact, rotz as _rotz
 from ..method.structure import ANTIPARALLEL, shapes
 
 # An equation A cos + B sin = C is out of reach when |C| exceeds sqrt(A²+B²) by more than
@@ -48,49 +50,6 @@ VERIFY_EPS = 1e-8
 
 class LoweringError(IkgenError):
     """The forward kinematics does not have the form the plan's step relies on."""
-
-
-# -- sympy helpers -----------------------------------------------------------------------------
-def _rotz(c, s):
-    return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-
-
-def _rotx_exact(alpha: float):
-    ca, sa = _exact_trig(alpha)
-    return sp.Matrix([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
-
-
-def _dh(c, s, d, a: float, alpha: float):
-    ca, sa = _exact_trig(alpha)
-    a_ = _num(a)
-    d_ = d if isinstance(d, sp.Basic) else _num(d)  # a prismatic joint's d is an expression
-    return sp.Matrix([[c, -s * ca, s * sa, a_ * c], [s, c * ca, -c * sa, a_ * s], [0, sa, ca, d_], [0, 0, 0, 1]])
-
-
-def _dh_inv(c, s, d, a: float, alpha: float):
-    m = _dh(c, s, d, a, alpha)
-    r = m[:3, :3].T
-    p = -r * m[:3, 3]
-    out = sp.eye(4)
-    out[:3, :3] = r
-    out[:3, 3] = p
-    return out
-
-
-def exact_matrix(m) -> sp.Matrix:
-    """A numeric matrix for sympy, with entries 0 and ±1 exact (so they fold away)."""
-    rows = [[float(x) for x in row] for row in (m.tolist() if hasattr(m, "tolist") else m)]
-    return sp.Matrix([[sp.Integer(int(x)) if x in (0.0, 1.0, -1.0) else sp.Float(x) for x in row] for row in rows])
-
-
-def _rigid_inv(m: sp.Matrix) -> sp.Matrix:
-    """Inverse of a numeric rigid transform, as exact as its entries."""
-    m = exact_matrix(m)
-    out = sp.eye(4)
-    r = m[:3, :3].T
-    out[:3, :3] = r
-    out[:3, 3] = -r * m[:3, 3]
-    return out
 
 
 def _lin_cs(expr, c, s, what: str):
@@ -283,7 +242,7 @@ class _Lowerer:
             # the pose is of the tool in the world; the solver works on base⁻¹ · pose · tool⁻¹
             inputs = [sp.Symbol(f"P{i + 1}{j + 1}") for i in range(3) for j in range(4)]
             P = sp.Matrix([inputs[4 * i:4 * i + 4] for i in range(3)] + [[0, 0, 0, 1]])
-            Tdh = _rigid_inv(base) * P * _rigid_inv(tool)
+            Tdh = rigid_inverse(exact_matrix(base)) * P * rigid_inverse(exact_matrix(tool))
             self.nodes.append(Comment("the target in the DH base frame: base⁻¹ · pose · tool⁻¹"))
             for i in range(3):
                 for j in range(4):

@@ -93,8 +93,7 @@ def _lines(program: Program, printer) -> list[dict]:
 def _fk_lines(program: Program, printer) -> tuple[list[tuple[str, str]], list[str]]:
     """Straight-line FK from q for the generated fk(): frame after frame (one 4x4 product per
     joint, the same exact-alpha DH matrices the solver was derived from), not one expansion."""
-    from .lower import _dh, exact_matrix
-    from ..robot.model import _exact_trig
+    from ..robot.symbolic import dh as _dh, exact_matrix, exact_trig as _exact_trig
 
     r = program.robot
     pre: list[tuple[str, str]] = []

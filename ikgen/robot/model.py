@@ -239,11 +239,13 @@ class Robot:
         """
         import sympy as sp
 
+        from .symbolic import dh_matrix_sym, num
+
         qs = sp.symbols(f"q1:{self.dof + 1}") if q is None else tuple(q)
         mats = []
         for k, j in enumerate(self.joints):
             if j.prismatic:
-                mats.append(dh_matrix_sym(j.offset, qs[k] + _num(j.d), j.a, j.alpha))
+                mats.append(dh_matrix_sym(j.offset, qs[k] + num(j.d), j.a, j.alpha))
             else:
                 mats.append(dh_matrix_sym(qs[k] + sp.Float(j.offset) if j.offset else qs[k], j.d, j.a, j.alpha))
         return qs, mats
@@ -268,42 +270,3 @@ def dh_matrix(theta, d, a: float, alpha: float) -> np.ndarray:
     m[..., 2, 3] = d
     m[..., 3, 3] = 1.0
     return m
-
-
-def _exact_trig(alpha: float):
-    """cos and sin of alpha as exact sympy numbers when alpha is a multiple of pi/2."""
-    import sympy as sp
-
-    k = alpha / (math.pi / 2)
-    if abs(k - round(k)) < 1e-12:
-        c, s = [(1, 0), (0, 1), (-1, 0), (0, -1)][int(round(k)) % 4]
-        return sp.Integer(c), sp.Integer(s)
-    return sp.Float(math.cos(alpha)), sp.Float(math.sin(alpha))
-
-
-def _num(x: float):
-    import sympy as sp
-
-    return sp.Integer(0) if x == 0 else sp.Float(x)
-
-
-def dh_matrix_sym(theta, d, a: float, alpha: float):
-    """Equation 1 as a sympy matrix; alpha (and a numeric theta) at multiples of pi/2 gives
-    exact 0/±1 entries. theta and d may be numbers or sympy expressions."""
-    import sympy as sp
-
-    if isinstance(theta, (int, float)):
-        ct, st = _exact_trig(float(theta))
-    else:
-        ct, st = sp.cos(theta), sp.sin(theta)
-    ca, sa = _exact_trig(alpha)
-    a_ = _num(a)
-    d_ = d if isinstance(d, sp.Basic) else _num(d)
-    return sp.Matrix(
-        [
-            [ct, -st * ca, st * sa, a_ * ct],
-            [st, ct * ca, -ct * sa, a_ * st],
-            [0, sa, ca, d_],
-            [0, 0, 0, 1],
-        ]
-    )
