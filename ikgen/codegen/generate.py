@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..method.classify import Plan, classify
+from .backends import languages
 from ..robot.model import Robot
 from ..method.structure import Tolerance
 
@@ -40,18 +41,19 @@ def build_program(robot: Robot, tol: Tolerance | None = None, verify: bool | Non
 
 
 def _langs(lang: str) -> list[str]:
-    from .render import LANGUAGES
-
+    """The languages ``lang`` stands for: itself, or every backend's for "all"."""
+    names = languages()
     if lang == "all":
-        return list(LANGUAGES)
-    if lang not in LANGUAGES:
-        raise ValueError(f"unknown language {lang!r}: choose from {', '.join(LANGUAGES)} or all")
+        return names
+    if lang not in names:
+        raise ValueError(f"unknown language {lang!r}: choose from {', '.join(names)} or all")
     return [lang]
 
 
 def generate(robot: Robot, lang: str = "all", out: str | Path | None = None,
              tol: Tolerance | None = None, verify: bool | None = None) -> Generated:
-    """Generate the solver of ``robot`` in ``lang`` (python, c or all); write it into ``out``
+    """Generate the solver of ``robot`` in ``lang`` (a language of ``ikgen.codegen.backends``:
+    python, c, or all of them); write it into ``out``
     when given. Raises ``NoClosedForm`` when the robot is outside the method."""
     from .render import render
 

@@ -8,7 +8,8 @@ the end of the program; ``Reject`` abandons the current branch (returns, outside
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
+from typing import ClassVar
 
 import sympy as sp
 
@@ -22,26 +23,57 @@ class Wrap(sp.Function):
     nargs = 1
 
 
+# The arrays the generated functions take: the pose (the solver's target, fk's result; 4x4,
+# row-major), the hint (cos, sin of each joint's theta) and the joint values.
+POSE = sp.IndexedBase("pose", shape=(4, 4))
+HINT = sp.IndexedBase("hint")
+Q = sp.IndexedBase("q")
+
+
+def _defines(**kw):
+    """A field naming what the node writes (a variable, an output element), not a value it reads."""
+    return field(metadata={"defines": True}, **kw)
+
+
+class Node:
+    """What every node says of itself, so that the passes and the emitters need no list of node
+    types: ``kind`` names the macro that prints it (``templates/<lang>/_nodes.j2``); ``opens``:
+    it opens a scope lasting to the end of the program; ``pure``: its only effect is to define
+    its ``var``, so it is dropped when nothing reads that. The expressions a node reads are its
+    sympy-valued fields (or lists of them) not marked ``_defines``."""
+
+    kind: ClassVar[str]
+    opens: ClassVar[bool] = False
+    pure: ClassVar[bool] = False
+
+
 @dataclass
-class Assign:
-    var: sp.Symbol
+class Assign(Node):
+    """``var = expr``."""
+
+    kind: ClassVar[str] = "assign"
+    pure: ClassVar[bool] = True
+    var: sp.Symbol = _defines()
     expr: sp.Expr
     comment: str = ""
 
 
 @dataclass
-class Reject:
+class Reject(Node):
     """Abandon this branch when ``cond`` holds."""
 
+    kind: ClassVar[str] = "reject"
     cond: sp.Basic
     comment: str = ""
 
 
 @dataclass
-class Select:
+class Select(Node):
     """``var = then if cond else other``."""
 
-    var: sp.Symbol
+    kind: ClassVar[str] = "select"
+    pure: ClassVar[bool] = True
+    var: sp.Symbol = _defines()
     cond: sp.Basic
     then: sp.Expr
     other: sp.Expr
@@ -49,23 +81,38 @@ class Select:
 
 
 @dataclass
-class Branch:
+class Branch(Node):
     """Open a loop over ``sign`` in (+1, -1) that lasts to the end of the program."""
 
-    sign: sp.Symbol
+    kind: ClassVar[str] = "branch"
+    opens: ClassVar[bool] = True
+    sign: sp.Symbol = _defines()
     comment: str = ""
 
 
 @dataclass
-class Comment:
+class Comment(Node):
+    """A line of explanation in the generated code."""
+
+    kind: ClassVar[str] = "comment"
     text: str
 
 
 @dataclass
-class Store:
+class Store(Node):
     """Emit one solution: the joint values, in joint order."""
 
+    kind: ClassVar[str] = "store"
     values: list[sp.Expr]
+
+
+@dataclass
+class Put(Node):
+    """Write ``expr`` into an element of an output array: ``target`` is a sympy ``Indexed``."""
+
+    kind: ClassVar[str] = "put"
+    target: sp.Indexed = _defines()
+    expr: sp.Expr
 
 
 @dataclass
@@ -97,18 +144,20 @@ class Program:
         return total
 
 
+def _read_fields(nd) -> list[str]:
+    """The names of the fields of ``nd`` that hold what it reads: not its ``_defines`` fields,
+    not its text."""
+    return [f.name for f in fields(nd) if not f.metadata.get("defines")
+            and isinstance(getattr(nd, f.name), (sp.Basic, list))]
+
+
 def _node_exprs(nd) -> list:
-    if isinstance(nd, Assign):
-        return [nd.expr]
-    if isinstance(nd, Reject):
-        return [nd.cond]
-    if isinstance(nd, Select):
-        return [nd.cond, nd.then, nd.other]
-    if isinstance(nd, Store):
-        return list(nd.values)
-    return []
-
-
+    """The expressions node ``nd`` reads, in field order."""
+    out: list = []
+    for name in _read_fields(nd):
+        v = getattr(nd, name)
+        out.extend(v if isinstance(v, list) else [v])
+    return out
 
 
 def _uses(nd) -> set:
@@ -123,7 +172,7 @@ def prune(nodes: list) -> list:
     live: set = set()
     kept = []
     for nd in reversed(nodes):
-        if isinstance(nd, (Assign, Select)) and nd.var not in live:
+        if nd.pure and nd.var not in live:
             continue
         live |= _uses(nd)
         kept.append(nd)
@@ -165,15 +214,12 @@ def cse_blocks(nodes: list) -> list:
 
 
 def _subs_node(nd, repl: dict):
-    if isinstance(nd, Assign):
-        return Assign(nd.var, nd.expr.xreplace(repl), nd.comment)
-    if isinstance(nd, Reject):
-        return Reject(nd.cond.xreplace(repl), nd.comment)
-    if isinstance(nd, Select):
-        return Select(nd.var, nd.cond.xreplace(repl), nd.then.xreplace(repl), nd.other.xreplace(repl), nd.comment)
-    if isinstance(nd, Store):
-        return Store([v.xreplace(repl) for v in nd.values])
-    return nd
+    """``nd`` with ``repl`` substituted in everything it reads."""
+    changes = {}
+    for name in _read_fields(nd):
+        v = getattr(nd, name)
+        changes[name] = [e.xreplace(repl) for e in v] if isinstance(v, list) else v.xreplace(repl)
+    return replace(nd, **changes) if changes else nd
 
 
 def inline_trivial(nodes: list) -> list:

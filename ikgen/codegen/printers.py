@@ -1,4 +1,8 @@
-"""sympy printers for the generated code: full-precision literals, x*x instead of pow."""
+"""sympy printers for the generated code: full-precision literals, x*x instead of pow.
+
+Every printer is constructed as ``Printer(prefix)``, the prefix of the robot's file-level names
+(``ur5_``): the renderer builds any backend's printer the same way.
+"""
 
 from __future__ import annotations
 
@@ -38,14 +42,29 @@ class _Literals:
             return f"1.0/{self.parenthesize(b, 100)}"
         return super()._print_Pow(expr, *args)
 
+    def _print_Indexed(self, expr):
+        # integer subscripts (the Integer rule above prints numbers as doubles)
+        return self._element(self._print(expr.base.label), [int(i) for i in expr.indices], expr.base.shape)
+
+    def _element(self, array: str, index: list[int], shape) -> str:
+        return f"{array}[{', '.join(map(str, index))}]"
+
+    def constant(self, x: float) -> str:
+        """A named constant (a tolerance) as a literal, written the way one writes it by hand:
+        the shortest round-trip digits, the exponent unpadded (1e-6, not 1e-06)."""
+        mantissa, e, exponent = repr(float(x)).partition("e")
+        return f"{mantissa}e{int(exponent)}" if e else mantissa
+
 
 class PyPrinter(_Literals, PythonCodePrinter):
     """Python for numba: math.* functions, exact float literals, small powers multiplied out."""
 
     _SQRT = "math.sqrt"
 
-    def __init__(self) -> None:
+    def __init__(self, prefix: str = "") -> None:
+        # the module's own names (_wrap, _atan2) need no prefix: a module is its namespace
         super().__init__({"fully_qualified_modules": True, "standard": "python3"})
+        self.prefix = prefix
 
     def _print_Abs(self, expr):
         return f"abs({self._print(expr.args[0])})"
@@ -63,6 +82,13 @@ class CPrinter(_Literals, C99CodePrinter):
     def __init__(self, prefix: str = "") -> None:
         super().__init__()
         self.prefix = prefix
+
+    def _element(self, array: str, index: list[int], shape) -> str:
+        # C arrays here are flat: row-major offset of a multi-dimensional subscript
+        flat = 0
+        for i, n in zip(index, shape or (1,) * len(index)):
+            flat = flat * int(n) + i
+        return f"{array}[{flat}]"
 
     def _print_Wrap(self, expr):
         return f"{self.prefix}wrap_({self._print(expr.args[0])})"

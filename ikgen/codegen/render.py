@@ -1,8 +1,10 @@
-"""Emitters: render a lowered Program as source files, one template folder per language.
+"""Emitters: render a lowered Program as source files, one template folder per backend.
 
 The templates (``templates/<lang>/``) lay out each file; the sympy printers in
-``ikgen.codegen.printers`` print the maths. A language is a template folder plus an entry in
-``LANGUAGES`` naming its printer and the files it writes.
+``ikgen.codegen.printers`` print the maths. Which languages there are, and each one's printer,
+template folder and files, is the registry ``ikgen.codegen.backends``. IR nodes become line
+records here, once for every language; each language prints a node kind with the macro of that
+name in its ``_nodes.j2``.
 """
 
 from __future__ import annotations
@@ -10,29 +12,20 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import dataclass
+from collections import Counter
+from dataclasses import fields
 from importlib import resources
 from pathlib import Path
-from typing import Callable
+from types import SimpleNamespace
 
 import jinja2
 import sympy as sp
 
 from .._version import __version__
-from .ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap, _node_exprs
-from .printers import CPrinter, PyPrinter
-
-
-@dataclass(frozen=True)
-class Language:
-    printer: Callable[[], object]
-    files: tuple[tuple[str, str], ...]  # (template, output name pattern with {name})
-
-
-LANGUAGES: dict[str, Language] = {
-    "python": Language(PyPrinter, (("solver.py.j2", "{name}_ik.py"),)),
-    "c": Language(CPrinter, (("solver.h.j2", "{name}_ik.h"), ("solver.c.j2", "{name}_ik.c"))),
-}
+from ..runtime import tolerances
+from .backends import BACKENDS
+from .fk import fk_nodes
+from .ir import HINT, POSE, Assign, Program, Store, Wrap, _node_exprs
 
 
 def templates_dir() -> Path:
@@ -66,64 +59,37 @@ def robot_hash(program: Program) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _lines(program: Program, printer) -> list[dict]:
-    """The program's nodes as printed lines with nesting depth, for the templates."""
+def _lines(nodes: list, printer) -> list[SimpleNamespace]:
+    """The nodes as records for the templates' node macros: ``kind``, nesting ``depth``, ``n``
+    (the node's ordinal among those of its kind, from 1) and every field of the node, printed:
+    the names a node defines as names, expressions by ``printer``, text as it is. A last record
+    of kind ``end`` closes what is still open."""
     out = []
     depth = 0
-    p = printer.doprint
-    for nd in program.nodes:
-        if isinstance(nd, Assign):
-            out.append(dict(kind="assign", depth=depth, var=str(nd.var), expr=p(nd.expr), comment=nd.comment))
-        elif isinstance(nd, Select):
-            out.append(dict(kind="select", depth=depth, var=str(nd.var), cond=p(nd.cond), then=p(nd.then),
-                            other=p(nd.other), comment=nd.comment))
-        elif isinstance(nd, Reject):
-            out.append(dict(kind="reject", depth=depth, cond=p(nd.cond), comment=nd.comment))
-        elif isinstance(nd, Branch):
-            out.append(dict(kind="branch", depth=depth, sign=str(nd.sign), comment=nd.comment))
-            depth += 1
-        elif isinstance(nd, Comment):
-            out.append(dict(kind="comment", depth=depth, comment=nd.text))
-        elif isinstance(nd, Store):
-            out.append(dict(kind="store", depth=depth, values=[p(v) for v in nd.values]))
-    out.append(dict(kind="end", depth=depth))
+    seen: Counter = Counter()
+    for nd in nodes:
+        seen[nd.kind] += 1
+        rec = dict(kind=nd.kind, depth=depth, n=seen[nd.kind])
+        for f in fields(nd):
+            v = getattr(nd, f.name)
+            if isinstance(v, sp.Symbol) and f.metadata.get("defines"):
+                rec[f.name] = str(v)
+            elif isinstance(v, sp.Basic):
+                rec[f.name] = printer.doprint(v)
+            elif isinstance(v, list):
+                rec[f.name] = [printer.doprint(e) for e in v]
+            else:
+                rec[f.name] = v
+        out.append(SimpleNamespace(**rec))
+        depth += nd.opens
+    out.append(SimpleNamespace(kind="end", depth=depth, n=1))
     return out
 
 
-def _fk_lines(program: Program, printer) -> tuple[list[tuple[str, str]], list[str]]:
-    """Straight-line FK from q for the generated fk(): frame after frame (one 4x4 product per
-    joint, the same exact-alpha DH matrices the solver was derived from), not one expansion."""
-    from ..robot.symbolic import dh as _dh, exact_matrix, exact_trig as _exact_trig
-
-    r = program.robot
-    pre: list[tuple[str, str]] = []
-    M = exact_matrix(r.base)
-    for k, j in enumerate(r.joints):
-        q = sp.Symbol(f"q{k}")
-        d, a, al = program.rows[k]
-        if j.prismatic:  # theta fixed, d + q slides
-            c, s = _exact_trig(j.offset)
-            M = M * _dh(c, s, sp.Float(d) + q if d else q, a, al)
-        else:
-            th = q + sp.Float(j.offset) if j.offset else q
-            c, s = sp.Symbol(f"c{k + 1}"), sp.Symbol(f"s{k + 1}")
-            pre += [(str(c), printer.doprint(sp.cos(th))), (str(s), printer.doprint(sp.sin(th)))]
-            M = M * _dh(c, s, d, a, al)
-        if k == r.dof - 1:
-            break
-        nxt = sp.zeros(4, 4)
-        for i in range(4):
-            for jj in range(4):
-                e = sp.expand(M[i, jj])
-                if e.is_Number or e.is_Symbol:
-                    nxt[i, jj] = e
-                else:
-                    v = sp.Symbol(f"m{k + 1}_{i + 1}{jj + 1}")
-                    pre.append((str(v), printer.doprint(e)))
-                    nxt[i, jj] = v
-        M = nxt
-    M = M * exact_matrix(r.tool)
-    return pre, [printer.doprint(sp.expand(M[i, jj])) for i in range(3) for jj in range(4)]
+def _loads(program: Program) -> list[Assign]:
+    """The solver's first nodes: read the pose and hint entries the program uses."""
+    return ([Assign(sp.Symbol(v), POSE[idx // 4, idx % 4]) for v, idx in _used_inputs(program)]
+            + [Assign(sp.Symbol(v), HINT[idx]) for v, idx in _used_hints(program)])
 
 
 def _used_inputs(program: Program) -> list[tuple[str, int]]:
@@ -146,13 +112,14 @@ def _used_hints(program: Program) -> list[tuple[str, int]]:
 
 
 def render(program: Program, lang: str) -> dict[str, str]:
-    """Source files for ``program`` in ``lang``: {file name: text}."""
-    if lang not in LANGUAGES:
-        raise ValueError(f"unknown language {lang!r}: choose from {', '.join(LANGUAGES)}")
-    spec = LANGUAGES[lang]
-    printer = spec.printer(f"{program.robot.name}_") if spec.printer is CPrinter else spec.printer()
+    """Source files for ``program`` in the language ``lang`` (a key of ``BACKENDS``):
+    {file name: text}."""
+    if lang not in BACKENDS:
+        raise ValueError(f"unknown language {lang!r}: choose from {', '.join(BACKENDS)}")
+    spec = BACKENDS[lang]
     r = program.robot
-    fk_pre, fk_out = _fk_lines(program, printer)
+    printer = spec.printer_class()(f"{r.name}_")
+    identity = tuple(tuple(float(i == j) for j in range(4)) for i in range(4))
     ctx = dict(
         version=__version__,
         name=r.name,
@@ -166,11 +133,9 @@ def render(program: Program, lang: str) -> dict[str, str]:
         rows=[(k + 1, j.d, j.a, math.degrees(j.alpha), math.degrees(j.offset), j.type) for k, j in enumerate(r.joints)],
         base=r.base_,
         tool=r.tool_,
-        base_is_identity=r.base_ == tuple(tuple(float(i == j) for j in range(4)) for i in range(4)),
-        tool_is_identity=r.tool_ == tuple(tuple(float(i == j) for j in range(4)) for i in range(4)),
+        base_is_identity=r.base_ == identity,
+        tool_is_identity=r.tool_ == identity,
         inputs=[str(s) for s in program.inputs],
-        used_inputs=_used_inputs(program),
-        used_hints=_used_hints(program),
         uses_atan2=any(any(e.has(sp.atan2) for e in _node_exprs(nd)) for nd in program.nodes),
         uses_wrap=any(isinstance(nd, Store) and any(v.has(Wrap) for v in nd.values) for nd in program.nodes),
         hint0=[repr(v) for j in r.joints for v in (math.cos(j.offset), math.sin(j.offset))],
@@ -179,11 +144,12 @@ def render(program: Program, lang: str) -> dict[str, str]:
         sliding=[("1" if j.prismatic else "0") for j in r.joints],
         lower=[repr(j.limits[0]) if j.limits else "-1e300" for j in r.joints],
         upper=[repr(j.limits[1]) if j.limits else "1e300" for j in r.joints],
-        lines=_lines(program, printer),
-        fk_pre=fk_pre,
-        fk_out=fk_out,
+        lines=_lines(_loads(program) + program.nodes, printer),
+        fk_lines=_lines(fk_nodes(program), printer),
         verify=program.verify,
         tolerance=program.plan.tolerance,
+        tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values().items()}),
     )
     env = _env()
-    return {pat.format(name=r.name): env.get_template(f"{lang}/{tpl}").render(**ctx) for tpl, pat in spec.files}
+    return {pat.format(name=r.name): env.get_template(f"{spec.templates}/{tpl}").render(**ctx)
+            for tpl, pat in spec.files}

@@ -12,24 +12,31 @@ from __future__ import annotations
 
 import ctypes
 import importlib.util
-import math
 import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._version import __version__
+from ..codegen.backends import BACKENDS, DEFAULT_COMPILE_RUNTIME, runtimes
 from ..errors import IkgenError
 from ..robot.model import Robot
 from ..method.structure import Tolerance
+from .poses import as_pose, as_poses, as_q
+from .tolerances import ORTHO_TOL, ROW_TOL  # noqa: F401  (ikgen.build.ORTHO_TOL, as before)
+
+if TYPE_CHECKING:
+    from ..codegen.ir import Program
 
 C_FLAGS = ["-std=c99", "-O2", "-fPIC", "-shared"]
 
 
 def cache_dir() -> Path:
+    """Where compiled solvers are cached: ``$IKGEN_CACHE``, default ``~/.cache/ikgen``."""
     return Path(os.environ.get("IKGEN_CACHE", Path.home() / ".cache" / "ikgen"))
 
 
@@ -41,72 +48,6 @@ def _write(d: Path, files: dict[str, str]) -> None:
             tmp = p.with_suffix(p.suffix + f".tmp{os.getpid()}")
             tmp.write_text(text)
             tmp.replace(p)
-
-
-# A pose given to ik is a rigid transform: the generated Python's _as_poses checks the same.
-ORTHO_TOL = 1e-6  # max |R^T R - I|, and det R > 0
-ROW_TOL = 1e-9  # the bottom row against [0 0 0 1]
-
-
-def _check_pose(pose, name: str) -> np.ndarray:
-    """pose as a C-contiguous (4, 4) float64 array, or ValueError: wrong shape or dtype, NaN/inf,
-    a rotation part that is not orthonormal (max |R^T R - I| > ORTHO_TOL) or is a reflection,
-    a bottom row off [0 0 0 1] by more than ROW_TOL. (The C _ik itself refuses only NaN/inf.)"""
-    try:
-        a = np.asarray(pose)
-    except ValueError:  # ragged nested lists
-        raise ValueError(f"{name}: pose must be an array of shape (4, 4), got a ragged sequence") from None
-    if a.dtype.kind not in "iuf":
-        raise ValueError(f"{name}: pose must hold real numbers, got dtype {a.dtype}")
-    if a.shape != (4, 4):
-        raise ValueError(f"{name}: pose must have shape (4, 4), got {a.shape}")
-    p = np.ascontiguousarray(a, dtype=np.float64)
-    # plain floats: a few hundred ns, where numpy's small-array calls cost microseconds each
-    (r00, r01, r02, _), (r10, r11, r12, _), (r20, r21, r22, _), bottom = p.tolist()
-    if not all(map(math.isfinite, (r00, r01, r02, r10, r11, r12, r20, r21, r22, *p[:3, 3].tolist(), *bottom))):
-        raise ValueError(f"{name}: pose holds NaN or infinite entries")
-    if max(abs(bottom[0]), abs(bottom[1]), abs(bottom[2]), abs(bottom[3] - 1.0)) > ROW_TOL:
-        raise ValueError(f"{name}: the bottom row of the pose must be [0 0 0 1] (within {ROW_TOL:g}), got {bottom}")
-    err = max(abs(r00 * r00 + r10 * r10 + r20 * r20 - 1.0), abs(r01 * r01 + r11 * r11 + r21 * r21 - 1.0),
-              abs(r02 * r02 + r12 * r12 + r22 * r22 - 1.0), abs(r00 * r01 + r10 * r11 + r20 * r21),
-              abs(r00 * r02 + r10 * r12 + r20 * r22), abs(r01 * r02 + r11 * r12 + r21 * r22))
-    if err > ORTHO_TOL:
-        raise ValueError(f"{name}: the rotation part of the pose is not orthonormal: max |R^T R - I| = "
-                         f"{err:.3g} > {ORTHO_TOL:g}")
-    det = r00 * (r11 * r22 - r12 * r21) - r01 * (r10 * r22 - r12 * r20) + r02 * (r10 * r21 - r11 * r20)
-    if det <= 0:
-        raise ValueError(f"{name}: the rotation part of the pose is a reflection (det R = {det:.6g}), not a rotation")
-    return p
-
-
-def _check_poses(q: np.ndarray, name: str) -> None:
-    """_check_pose's checks on an (N, 4, 4) float64 array, vectorised; ValueError names the first bad pose."""
-    bad = ~np.isfinite(q).all(axis=(1, 2))
-    if bad.any():
-        raise ValueError(f"{name}: poses hold NaN or infinite entries (pose {int(np.argmax(bad))})")
-    row = np.abs(q[:, 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
-    if (row > ROW_TOL).any():
-        i = int(np.argmax(row > ROW_TOL))
-        raise ValueError(f"{name}: the bottom row of the pose must be [0 0 0 1] (within {ROW_TOL:g}), "
-                         f"got {q[i, 3].tolist()} (pose {i})")
-    r = q[:, :3, :3]
-    err = np.abs(np.swapaxes(r, 1, 2) @ r - np.eye(3)).max(axis=(1, 2)) if len(q) else np.zeros(0)
-    if (err > ORTHO_TOL).any():
-        i = int(np.argmax(err > ORTHO_TOL))
-        raise ValueError(f"{name}: the rotation part of the pose is not orthonormal: max |R^T R - I| = "
-                         f"{err[i]:.3g} > {ORTHO_TOL:g} (pose {i})")
-    det = np.linalg.det(r) if len(q) else np.zeros(0)
-    if (det <= 0).any():
-        i = int(np.argmax(det <= 0))
-        raise ValueError(f"{name}: the rotation part of the pose is a reflection (det R = {det[i]:.6g}), "
-                         f"not a rotation (pose {i})")
-
-
-def _check_q(q, dof: int, name: str, what: str) -> np.ndarray:
-    qa = np.ascontiguousarray(np.asarray(q, dtype=np.float64))
-    if qa.shape != (dof,) or not np.all(np.isfinite(qa)):
-        raise ValueError(f"{name}: {what} must be {dof} finite numbers, got shape {qa.shape}")
-    return qa
 
 
 def _ptr(a: np.ndarray) -> int:
@@ -144,39 +85,30 @@ class CSolver:
 
     def ik(self, pose) -> np.ndarray:
         """Every solution for a 4x4 tool pose: an (n, dof) array of radians in [-pi, pi]."""
-        p = _check_pose(pose, self.name)
+        p = as_pose(pose, self.name)
         out = np.empty((self.max_solutions, self.dof))
         n = self._ik(_ptr(p), _ptr(out))
         return out[:max(n, 0)]
 
     def ik_limited(self, pose) -> np.ndarray:
         """The solutions inside the joint limits: (n, dof), each joint at its in-range copy."""
-        p = _check_pose(pose, self.name)
+        p = as_pose(pose, self.name)
         out = np.empty((self.max_solutions, self.dof))
         n = self._limited(_ptr(p), _ptr(out))
         return out[:max(n, 0)]
 
     def ik_nearest(self, pose, q_current, weights=None):
         """The in-limit solution nearest q_current (radians; Equation 40), or None."""
-        p = _check_pose(pose, self.name)
-        q = _check_q(q_current, self.dof, self.name, "q_current")
-        w = None if weights is None else _check_q(weights, self.dof, self.name, "weights")
+        p = as_pose(pose, self.name)
+        q = as_q(q_current, self.dof, self.name, "q_current")
+        w = None if weights is None else as_q(weights, self.dof, self.name, "weights")
         out = np.empty(self.dof)
         ok = self._nearest(_ptr(p), _ptr(q), None if w is None else _ptr(w), _ptr(out))
         return out if ok == 1 else None
 
     def ik_batch(self, poses):
         """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,))."""
-        try:
-            a = np.asarray(poses)
-        except ValueError:  # ragged nested lists
-            raise ValueError(f"{self.name}: poses must be an array of shape (N, 4, 4), got a ragged sequence") from None
-        if a.dtype.kind not in "iuf":
-            raise ValueError(f"{self.name}: poses must hold real numbers, got dtype {a.dtype}")
-        p = np.ascontiguousarray(a, dtype=np.float64)
-        if p.ndim != 3 or p.shape[1:] != (4, 4):
-            raise ValueError(f"{self.name}: poses must have shape (N, 4, 4), got {p.shape}")
-        _check_poses(p, self.name)
+        p = as_poses(poses, self.name)
         sols = np.zeros((p.shape[0], self.max_solutions, self.dof))
         counts = np.zeros(p.shape[0], dtype=np.intc)
         self._batch(p.shape[0], _ptr(p), _ptr(sols), _ptr(counts))
@@ -184,9 +116,7 @@ class CSolver:
 
     def fk(self, q) -> np.ndarray:
         """The 4x4 tool pose for joint values q (dof,), radians."""
-        qa = np.ascontiguousarray(np.asarray(q, dtype=np.float64))
-        if qa.shape != (self.dof,) or not np.all(np.isfinite(qa)):
-            raise ValueError(f"{self.name}: q must be {self.dof} finite numbers, got shape {qa.shape}")
+        qa = as_q(q, self.dof, self.name, "q")
         pose = np.empty(16)
         self._fk(_ptr(qa), _ptr(pose))
         return pose.reshape(4, 4)
@@ -220,25 +150,40 @@ def compile_c(src_dir: Path, name: str) -> Path:
     return lib
 
 
-def compile(robot: Robot, backend: str = "numba", tol: Tolerance | None = None):  # noqa: A001
-    """Generate, build and load the solver of ``robot``: an object with ik, ik_batch and fk."""
-    from ..codegen.render import render, robot_hash
-    from ..codegen.generate import build_program
+def load_c(program: Program, directory: Path) -> CSolver:
+    """The C backend's loader: compile the C rendered into ``directory`` and load it."""
+    r = program.robot
+    return CSolver(compile_c(directory, r.name), r.name, r.dof, program.max_solutions, program.plan)
 
-    if backend not in ("numba", "c"):
-        raise ValueError(f"unknown backend {backend!r}: choose numba or c")
-    program = build_program(robot, tol)
-    key = f"{robot.name}-{robot_hash(program)}-{__version__}"
-    d = cache_dir() / key
-    if backend == "c":
-        _write(d, render(program, "c"))
-        return CSolver(compile_c(d, robot.name), robot.name, robot.dof, program.max_solutions, program.plan)
-    _write(d, render(program, "python"))
-    modname = f"_ikgen_{robot.name}_{robot_hash(program)}"
+
+def load_numba(program: Program, directory: Path) -> NumbaSolver:
+    """The numba backend's loader: import the Python module rendered into ``directory`` (once
+    per robot hash and process; numba caches the machine code beside it)."""
+    from ..codegen.render import robot_hash
+
+    r = program.robot
+    modname = f"_ikgen_{r.name}_{robot_hash(program)}"
     if modname in sys.modules:
         return NumbaSolver(sys.modules[modname], program.plan)
-    spec = importlib.util.spec_from_file_location(modname, d / f"{robot.name}_ik.py")
+    spec = importlib.util.spec_from_file_location(modname, directory / f"{r.name}_ik.py")
     mod = importlib.util.module_from_spec(spec)
     sys.modules[modname] = mod
     spec.loader.exec_module(mod)  # type: ignore[union-attr]
     return NumbaSolver(mod, program.plan)
+
+
+def compile(robot: Robot, backend: str = DEFAULT_COMPILE_RUNTIME, tol: Tolerance | None = None):  # noqa: A001
+    """Generate, build and load the solver of ``robot`` with the runtime ``backend`` (numba or c;
+    see ``ikgen.codegen.backends``): an object with ik, ik_batch, ik_limited, ik_nearest and fk."""
+    from ..codegen.generate import build_program
+    from ..codegen.render import render, robot_hash
+
+    names = runtimes()
+    if backend not in names:
+        choices = " or ".join([", ".join(names[:-1]), names[-1]] if len(names) > 1 else names)
+        raise ValueError(f"unknown backend {backend!r}: choose {choices}")
+    spec = next(b for b in BACKENDS.values() if b.runtime == backend)
+    program = build_program(robot, tol)
+    d = cache_dir() / f"{robot.name}-{robot_hash(program)}-{__version__}"
+    _write(d, render(program, spec.name))
+    return spec.loader_function()(program, d)

@@ -1,0 +1,103 @@
+"""The argument checks of the compiled solvers' Python wrappers: a pose is a rigid transform.
+
+A pose given to ik is a (4, 4) array of real numbers, finite, with a rotation part that is
+orthonormal (max |R^T R - I| within ORTHO_TOL) and not a reflection, and a bottom row
+[0 0 0 1] within ROW_TOL; anything else is a ValueError saying what is wrong. The generated
+Python module makes the same checks in its own code (it imports nothing of ikgen), with the
+same tolerances, rendered into it from ``ikgen.runtime.tolerances``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .tolerances import ORTHO_TOL, ROW_TOL
+
+
+def _array(x, name: str, noun: str, shape: str) -> np.ndarray:
+    """x as a numpy array of real numbers, or ValueError (ragged, or not numbers)."""
+    try:
+        a = np.asarray(x)
+    except ValueError:  # ragged nested lists
+        raise ValueError(f"{name}: {noun} must be an array of shape {shape}, got a ragged sequence") from None
+    if a.dtype.kind not in "iuf":
+        raise ValueError(f"{name}: {noun} must hold real numbers, got dtype {a.dtype}")
+    return a
+
+
+def _is_rigid(p: np.ndarray) -> bool:
+    """Whether the (4, 4) float64 array p is a rigid transform within the tolerances."""
+    # plain floats: a few hundred ns, where numpy's small-array calls cost microseconds each
+    (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), bottom = p.tolist()
+    if not all(map(math.isfinite, (r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz, *bottom))):
+        return False
+    if max(abs(bottom[0]), abs(bottom[1]), abs(bottom[2]), abs(bottom[3] - 1.0)) > ROW_TOL:
+        return False
+    err = max(abs(r00 * r00 + r10 * r10 + r20 * r20 - 1.0), abs(r01 * r01 + r11 * r11 + r21 * r21 - 1.0),
+              abs(r02 * r02 + r12 * r12 + r22 * r22 - 1.0), abs(r00 * r01 + r10 * r11 + r20 * r21),
+              abs(r00 * r02 + r10 * r12 + r20 * r22), abs(r01 * r02 + r11 * r12 + r21 * r22))
+    if err > ORTHO_TOL:
+        return False
+    return r00 * (r11 * r22 - r12 * r21) - r01 * (r10 * r22 - r12 * r20) + r02 * (r10 * r21 - r11 * r20) > 0
+
+
+def _refuse(q: np.ndarray, name: str, batch: bool) -> None:
+    """ValueError naming the first fault of the (N, 4, 4) float64 poses q (a batch names the
+    pose too); nothing when every pose is a rigid transform."""
+    which = (lambda i: f" (pose {i})") if batch else (lambda i: "")
+    bad = ~np.isfinite(q).all(axis=(1, 2))
+    if bad.any():
+        raise ValueError(f"{name}: {'poses hold' if batch else 'pose holds'} NaN or infinite entries"
+                         f"{which(int(np.argmax(bad)))}")
+    row = np.abs(q[:, 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
+    if (row > ROW_TOL).any():
+        i = int(np.argmax(row > ROW_TOL))
+        raise ValueError(f"{name}: the bottom row of the pose must be [0 0 0 1] (within {ROW_TOL:g}), "
+                         f"got {q[i, 3].tolist()}{which(i)}")
+    r = q[:, :3, :3]
+    err = np.abs(np.swapaxes(r, 1, 2) @ r - np.eye(3)).max(axis=(1, 2)) if len(q) else np.zeros(0)
+    if (err > ORTHO_TOL).any():
+        i = int(np.argmax(err > ORTHO_TOL))
+        raise ValueError(f"{name}: the rotation part of the pose is not orthonormal: max |R^T R - I| = "
+                         f"{err[i]:.3g} > {ORTHO_TOL:g}{which(i)}")
+    det = np.linalg.det(r) if len(q) else np.zeros(0)
+    if (det <= 0).any():
+        i = int(np.argmax(det <= 0))
+        raise ValueError(f"{name}: the rotation part of the pose is a reflection (det R = {det[i]:.6g}), "
+                         f"not a rotation{which(i)}")
+
+
+def as_pose(pose, name: str) -> np.ndarray:
+    """pose as a C-contiguous (4, 4) float64 array, or ValueError naming what makes it not a
+    pose: shape, dtype, NaN/inf, a rotation part off orthonormal or a reflection, a bottom row
+    off [0 0 0 1]. ``name`` (the robot's) starts the message."""
+    a = _array(pose, name, "pose", "(4, 4)")
+    if a.shape != (4, 4):
+        raise ValueError(f"{name}: pose must have shape (4, 4), got {a.shape}")
+    p = np.ascontiguousarray(a, dtype=np.float64)
+    if not _is_rigid(p):
+        _refuse(p[None], name, batch=False)
+        raise ValueError(f"{name}: pose is not a rigid transform")
+    return p
+
+
+def as_poses(poses, name: str) -> np.ndarray:
+    """poses as a C-contiguous (N, 4, 4) float64 array, or ValueError naming the first pose
+    that is not one (see ``as_pose``)."""
+    a = _array(poses, name, "poses", "(N, 4, 4)")
+    p = np.ascontiguousarray(a, dtype=np.float64)
+    if p.ndim != 3 or p.shape[1:] != (4, 4):
+        raise ValueError(f"{name}: poses must have shape (N, 4, 4), got {p.shape}")
+    _refuse(p, name, batch=True)
+    return p
+
+
+def as_q(q, dof: int, name: str, what: str) -> np.ndarray:
+    """q as a C-contiguous (dof,) float64 array of finite numbers, or ValueError: ``what`` names
+    the argument."""
+    qa = np.ascontiguousarray(np.asarray(q, dtype=np.float64))
+    if qa.shape != (dof,) or not np.all(np.isfinite(qa)):
+        raise ValueError(f"{name}: {what} must be {dof} finite numbers, got shape {qa.shape}")
+    return qa
