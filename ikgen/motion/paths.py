@@ -1,456 +1,31 @@
-"""Cartesian paths for the tool, parameterised by arc length: lines, circular arcs, parametric curves.
-
-A path is a position ``p(s)`` for arc length ``s`` in ``[0, length]`` (metres) and a rotation
-``R(s)``: held fixed, or turned by slerp from one orientation to another in proportion to ``s``.
-
-* ``Line(p0, p1)`` and ``Arc(start, center, axis, angle)`` (or ``Arc.through(start, via, end)``)
-  have exact arc lengths.
-* ``Curve("x(t)", "y(t)", "z(t)", (t0, t1))`` parses three expressions in ``t`` with sympy (after
-  a token check: only numbers, ``t``, ``pi``, ``e``, the functions in ``FUNCTIONS`` and
-  ``+ - * / ** ^ ( ) ,``; nothing is ever passed to Python's ``eval`` unchecked), differentiates
-  them, and re-parameterises by arc length numerically: the length ``L(t) = ∫ |p'(t)| dt`` by
-  adaptive 16-point Gauss–Legendre panels (each panel halved until its two halves agree with the
-  whole to ``tol`` = 1e-12 m, spread over the range), and for each ``s`` the ``t`` with ``L(t) = s``
-  by Newton's method inside the panel, safeguarded by bisection, iterated to round-off. The
-  estimated error of the total length is ``Curve.length_error`` (an error if above 1e-9 m), and
-  the position at arc length s is off from the exact one by no more than that.
+"""Path files: a Cartesian path for the tool in TOML, checked, then placed at a start pose.
 
 ``load_path(file)`` reads a path file (TOML, see the README's "Motion planning" section) into a
 ``PathSpec``; ``spec.build(start_pose)`` places it at the start pose and gives a ``CartesianPath``.
+The path geometry itself (``Line``, ``Arc``, ``Curve``, ``Fixed``, ``Slerp``, ``CartesianPath``,
+the rotation helpers) lives in ``ikgen.motion.geometry`` and is importable from here too.
 """
 
 from __future__ import annotations
 
-import difflib
-import io
 import math
-import tokenize
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path as _FsPath
 from typing import Any
 
 import numpy as np
-import sympy as sp
-from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
 from ..errors import MotionError
+from ..fields import Where, check_fields, choice, number, numbers, require
 from ..robot.model import transform
+from .geometry import (ACCURACY, CURVE_TOL, FUNCTIONS, START_TOL, Arc, CartesianPath, Curve, Fixed, Line, Slerp,
+                       _rotation, parse_expression, quat_from_rot, rot_from_quat, rotation_angle)
 
-ACCURACY = 1e-9        # metres: the largest arc-length error a curve may have
-CURVE_TOL = 1e-12      # metres: the adaptive quadrature's target for the whole curve
-START_TOL = 1e-6       # metres: how far a curve's first point may be from the start pose
+__all__ = ["ACCURACY", "CURVE_TOL", "FRAMES", "FUNCTIONS", "PATH_TYPES", "START_TOL", "Arc", "CartesianPath", "Curve",
+           "Fixed", "Line", "PathSpec", "Slerp", "load_path", "parse_expression", "parse_path", "quat_from_rot",
+           "rot_from_quat", "rotation_angle"]
 
-FUNCTIONS = {
-    "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "asin": sp.asin, "acos": sp.acos, "atan": sp.atan,
-    "atan2": sp.atan2, "sinh": sp.sinh, "cosh": sp.cosh, "tanh": sp.tanh, "exp": sp.exp, "log": sp.log,
-    "sqrt": sp.sqrt, "abs": sp.Abs,
-}
-_T = sp.Symbol("t", real=True)
-_NAMES = {"t": _T, "pi": sp.pi, "e": sp.E, **FUNCTIONS}
-_OPS = {"+", "-", "*", "/", "**", "^", "(", ")", ","}
-
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
-
-
-# -- rotations ---------------------------------------------------------------------------------
-def quat_from_rot(r) -> np.ndarray:
-    """Unit quaternions (w, x, y, z) of rotation matrices (..., 3, 3), with w >= 0."""
-    r = np.asarray(r, dtype=float)
-    m00, m11, m22 = r[..., 0, 0], r[..., 1, 1], r[..., 2, 2]
-    q = np.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22], -1)
-    k = np.argmax(q, axis=-1)  # Shepperd: build from the largest of 4w², 4x², 4y², 4z²
-    out = np.empty(r.shape[:-2] + (4,))
-    d21, d02, d10 = r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]
-    s01, s02, s12 = r[..., 0, 1] + r[..., 1, 0], r[..., 0, 2] + r[..., 2, 0], r[..., 1, 2] + r[..., 2, 1]
-    cands = [  # 4w·(w, x, y, z), 4x·(...), 4y·(...), 4z·(...)
-        np.stack([q[..., 0], d21, d02, d10], -1),
-        np.stack([d21, q[..., 1], s01, s02], -1),
-        np.stack([d02, s01, q[..., 2], s12], -1),
-        np.stack([d10, s02, s12, q[..., 3]], -1),
-    ]
-    for i in range(4):
-        sel = k == i
-        out[sel] = cands[i][sel]
-    out /= np.linalg.norm(out, axis=-1, keepdims=True)
-    return np.where(out[..., :1] < 0, -out, out)
-
-
-def rot_from_quat(q) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of quaternions (..., 4) ordered (w, x, y, z)."""
-    q = np.asarray(q, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
-def rotation_angle(r1, r2) -> np.ndarray:
-    """The angle (radians) of the rotation between rotation matrices r1 and r2 (batched)."""
-    d = np.asarray(r1).swapaxes(-1, -2) @ np.asarray(r2)
-    # atan2 of |axis part| and the trace part: accurate at small angles, unlike acos of the trace
-    v = np.stack([d[..., 2, 1] - d[..., 1, 2], d[..., 0, 2] - d[..., 2, 0], d[..., 1, 0] - d[..., 0, 1]], -1)
-    return np.arctan2(np.linalg.norm(v, axis=-1), np.trace(d, axis1=-2, axis2=-1) - 1.0)
-
-
-class Fixed:
-    """The orientation held at ``R`` (3x3) all along the path."""
-
-    def __init__(self, r) -> None:
-        self.r0 = self.r1 = _rotation(r, "the orientation")
-
-    def rotation(self, u) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.broadcast_to(self.r0, u.shape + (3, 3)).copy()
-
-    def describe(self) -> str:
-        return "orientation fixed"
-
-
-class Slerp:
-    """The orientation turned from ``r0`` to ``r1`` about one axis, in proportion to the fraction
-    ``u`` in [0, 1] of the path (spherical linear interpolation of unit quaternions, the shorter way)."""
-
-    def __init__(self, r0, r1) -> None:
-        self.r0, self.r1 = _rotation(r0, "the start orientation"), _rotation(r1, "the end orientation")
-        q0, q1 = quat_from_rot(self.r0), quat_from_rot(self.r1)
-        if np.dot(q0, q1) < 0:
-            q1 = -q1
-        self.q0, self.q1 = q0, q1
-        # the quaternions are half the rotation angle apart: |q1 - q0| = 2 sin(angle/4)
-        self.angle = float(4.0 * math.atan2(np.linalg.norm(q1 - q0), np.linalg.norm(q1 + q0)))
-
-    def rotation(self, u) -> np.ndarray:
-        u = np.asarray(u, dtype=float)[..., None]
-        th = self.angle / 2.0  # the angle between the quaternions
-        if th < 1e-12:
-            q = (1 - u) * self.q0 + u * self.q1
-        else:
-            q = (np.sin((1 - u) * th) * self.q0 + np.sin(u * th) * self.q1) / math.sin(th)
-        return rot_from_quat(q)
-
-    def describe(self) -> str:
-        return f"orientation slerped through {math.degrees(self.angle):.6g} deg"
-
-
-def _rotation(r, what: str) -> np.ndarray:
-    r = np.asarray(r, dtype=float)
-    if r.shape == (4, 4):
-        r = r[:3, :3]
-    if r.shape != (3, 3) or not np.all(np.isfinite(r)):
-        raise MotionError(f"{what} must be a 3x3 rotation matrix, got shape {r.shape}")
-    if not np.allclose(r.T @ r, np.eye(3), atol=1e-9) or np.linalg.det(r) < 0:
-        raise MotionError(f"{what} is not a rotation matrix (not orthonormal, or a reflection)")
-    return r.copy()
-
-
-# -- geometry ----------------------------------------------------------------------------------
-def _vec(v, what: str) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise MotionError(f"{what} must be 3 finite numbers, got {v!r}")
-    return a
-
-
-class Line:
-    """The straight line from ``p0`` to ``p1`` (metres)."""
-
-    kind = "line"
-
-    def __init__(self, p0, p1) -> None:
-        self.p0, self.p1 = _vec(p0, "the line's start"), _vec(p1, "the line's end")
-        self.length = float(np.linalg.norm(self.p1 - self.p0))
-        if self.length <= 1e-12:
-            raise MotionError("the line has zero length: its end is its start")
-        self._dir = (self.p1 - self.p0) / self.length
-
-    def point(self, s) -> np.ndarray:
-        s = np.asarray(s, dtype=float)[..., None]
-        return np.where(s >= self.length, self.p1, self.p0 + s * self._dir)
-
-    def describe(self) -> str:
-        return f"line of {self.length:.9g} m"
-
-
-class Arc:
-    """The start point turned by ``angle`` (radians, right-handed about ``axis``; negative the other
-    way, beyond 2π more than one turn) about the axis line through ``center`` with direction
-    ``axis``: a circle around the start's foot on that line."""
-
-    kind = "arc"
-
-    def __init__(self, start, center, axis, angle: float) -> None:
-        p0, c, ax = _vec(start, "the arc's start"), _vec(center, "the arc's centre"), _vec(axis, "the arc's axis")
-        if np.linalg.norm(ax) <= 1e-12:
-            raise MotionError("the arc's axis must not be the zero vector")
-        if not math.isfinite(angle) or angle == 0:
-            raise MotionError(f"the arc's angle must be a finite nonzero number, got {angle!r}")
-        self.axis = ax / np.linalg.norm(ax)
-        self.center = c + np.dot(p0 - c, self.axis) * self.axis  # the circle's centre
-        self.u = p0 - self.center
-        self.radius = float(np.linalg.norm(self.u))
-        if self.radius <= 1e-9:
-            raise MotionError("the arc's start lies on its axis: the radius is zero")
-        self.v = np.cross(self.axis, self.u)
-        self.angle = float(angle)
-        self.length = self.radius * abs(self.angle)
-        self.p0 = p0
-
-    @classmethod
-    def through(cls, start, via, end) -> "Arc":
-        """The arc from ``start`` through ``via`` to ``end`` (less than one turn)."""
-        p0, p1, p2 = _vec(start, "the arc's start"), _vec(via, "the arc's via point"), _vec(end, "the arc's end")
-        a, b = p1 - p0, p2 - p0
-        n = np.cross(a, b)
-        scale = max(np.linalg.norm(a), np.linalg.norm(b), 1e-300)
-        if np.linalg.norm(n) <= 1e-9 * scale * scale:
-            raise MotionError("the arc's start, via and end points are collinear (or coincide): no circle")
-        # circumcentre of the triangle p0, p1, p2
-        c = p0 + (np.dot(a, a) * np.cross(b, n) + np.dot(b, b) * np.cross(n, a)) / (2.0 * np.dot(n, n))
-        axis = n / np.linalg.norm(n)
-        u = p0 - c
-        w = np.cross(axis, u)
-
-        def ang(p):
-            d = p - c
-            return math.atan2(np.dot(d, w), np.dot(d, u)) % (2 * math.pi)
-
-        return cls(p0, c, axis, ang(p2))
-
-    def point(self, s) -> np.ndarray:
-        s = np.asarray(s, dtype=float)[..., None]
-        phi = math.copysign(1.0, self.angle) * s / self.radius
-        return self.center + np.cos(phi) * self.u + np.sin(phi) * self.v
-
-    def describe(self) -> str:
-        return (f"arc of radius {self.radius:.9g} m through {math.degrees(self.angle):.9g} deg, "
-                f"{self.length:.9g} m")
-
-
-def parse_expression(text, field: str = "expression") -> sp.Expr:
-    """A sympy expression in ``t`` from ``text`` (a string or a number), or a ``MotionError``
-    that says what is wrong with it."""
-    if isinstance(text, bool) or not isinstance(text, (str, int, float)):
-        raise MotionError(f"{field}: must be a string (an expression in t) or a number, got {text!r}")
-    if not isinstance(text, str):
-        if not math.isfinite(text):
-            raise MotionError(f"{field}: must be finite, got {text!r}")
-        return sp.Float(text) if isinstance(text, float) else sp.Integer(text)
-    src = text.strip()
-    if not src:
-        raise MotionError(f"{field}: the expression is empty")
-    try:
-        tokens = list(tokenize.generate_tokens(io.StringIO(src).readline))
-    except (tokenize.TokenError, SyntaxError, IndentationError) as e:
-        raise MotionError(f"{field}: cannot parse {src!r}: {e.args[0] if e.args else e}") from None
-    for tok in tokens:
-        if tok.type in (tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER, tokenize.INDENT, tokenize.DEDENT):
-            continue
-        if tok.type == tokenize.NAME:
-            if tok.string not in _NAMES:
-                close = difflib.get_close_matches(tok.string, list(_NAMES), n=1)
-                hint = f"; did you mean '{close[0]}'?" if close else ""
-                raise MotionError(f"{field}: unknown name '{tok.string}' in {src!r}{hint} (allowed: t, pi, e, "
-                                  f"{', '.join(FUNCTIONS)})")
-        elif tok.type == tokenize.NUMBER:
-            if tok.string[-1] in "jJ":
-                raise MotionError(f"{field}: imaginary number '{tok.string}' in {src!r}")
-        elif tok.type == tokenize.OP and tok.string in _OPS:
-            pass
-        else:
-            raise MotionError(f"{field}: '{tok.string}' is not allowed in {src!r} (only numbers, t, pi, e, "
-                              f"functions and + - * / ** ^ ( ))")
-    try:
-        expr = parse_expr(src, local_dict=dict(_NAMES), transformations=standard_transformations + (convert_xor,))
-    except Exception as e:  # sympy raises SyntaxError, TypeError, ... for malformed input
-        msg = e.msg if isinstance(e, SyntaxError) and e.msg else (str(e) or type(e).__name__)
-        raise MotionError(f"{field}: cannot parse {src!r}: {msg}") from None
-    if not isinstance(expr, sp.Expr) or isinstance(expr, sp.Tuple):
-        raise MotionError(f"{field}: {src!r} is not a single expression")
-    extra = expr.free_symbols - {_T}
-    if extra:
-        raise MotionError(f"{field}: {src!r} has unknown symbols {', '.join(sorted(map(str, extra)))}")
-    return expr
-
-
-def _numeric(expr: sp.Expr):
-    f = sp.lambdify(_T, expr, modules="numpy")
-
-    def g(t):
-        t = np.asarray(t, dtype=float)
-        with np.errstate(all="ignore"):
-            out = np.asarray(f(t))
-        if np.iscomplexobj(out):
-            out = np.where(np.abs(out.imag) <= 1e-14 * np.maximum(np.abs(out.real), 1.0), out.real, np.nan)
-        return np.broadcast_to(out.astype(float), t.shape)
-
-    return g
-
-
-class Curve:
-    """The curve ``(x(t), y(t), z(t)) + offset`` for t in ``t_range``, by arc length.
-
-    ``x``, ``y``, ``z``: strings (or numbers) parsed by ``parse_expression``, or sympy expressions
-    in the symbol ``t``; values in metres times ``scale`` (0.001 for a file in mm)."""
-
-    kind = "curve"
-
-    def __init__(self, x, y, z, t_range, offset=(0.0, 0.0, 0.0), scale: float = 1.0, tol: float = CURVE_TOL,
-                 names=("x", "y", "z")) -> None:
-        exprs = []
-        for e, nm in zip((x, y, z), names):
-            if isinstance(e, sp.Expr):
-                e = e.subs({s: _T for s in e.free_symbols if s.name == "t"})
-                if e.free_symbols - {_T}:
-                    raise MotionError(f"{nm}: unknown symbols {e.free_symbols - {_T}}")
-            else:
-                e = parse_expression(e, nm)
-            exprs.append(e)
-        self.exprs = tuple(exprs)
-        try:
-            t0, t1 = (float(v) for v in t_range)
-        except (TypeError, ValueError):
-            raise MotionError(f"t: must be two numbers [t0, t1], got {t_range!r}") from None
-        if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
-            raise MotionError(f"t: must be two finite numbers with t0 < t1, got {t_range!r}")
-        self.t0, self.t1 = t0, t1
-        self.offset = _vec(offset, "the curve's offset")
-        self.scale = float(scale)
-        self._f = [_numeric(e) for e in exprs]
-        self._df = [_numeric(sp.diff(e, _T)) for e in exprs]
-        grid = np.linspace(t0, t1, 1025)
-        for nm, e, f, df in zip(names, exprs, self._f, self._df):
-            for what, g in (("", f), ("the derivative of ", df)):
-                vals = g(grid)
-                bad = ~np.isfinite(vals)
-                if np.any(bad):
-                    raise MotionError(f"{nm}: {what}{e} is not a finite real number at t = "
-                                      f"{grid[np.argmax(bad)]:.6g} (t in [{t0:g}, {t1:g}])")
-        self._integrate(tol)
-
-    # position and speed in the parameter t
-    def at(self, t) -> np.ndarray:
-        """Positions (..., 3) at parameter values t."""
-        return self.offset + self.scale * np.stack([f(t) for f in self._f], -1)
-
-    def speed(self, t) -> np.ndarray:
-        """|dp/dt| at parameter values t (metres per unit of t)."""
-        d = np.stack([f(t) for f in self._df], -1)
-        return self.scale * np.linalg.norm(d, axis=-1)
-
-    def _quad(self, a, b) -> np.ndarray:
-        a, b = np.asarray(a, float), np.asarray(b, float)
-        half, mid = (b - a) / 2.0, (b + a) / 2.0
-        x = mid[..., None] + half[..., None] * _GL_X
-        return half * (self.speed(x) @ _GL_W)
-
-    def _integrate(self, tol: float) -> None:
-        t0, t1 = self.t0, self.t1
-        width = t1 - t0
-        todo = np.linspace(t0, t1, 65)
-        lo, hi = todo[:-1], todo[1:]
-        done_lo, done_val, err = [], [], 0.0
-        for _level in range(60):
-            mid = (lo + hi) / 2.0
-            whole = self._quad(lo, hi)
-            left, right = self._quad(lo, mid), self._quad(mid, hi)
-            diff = np.abs(left + right - whole)
-            bad_val = ~np.isfinite(whole) | ~np.isfinite(left) | ~np.isfinite(right)
-            if np.any(bad_val):
-                raise MotionError(f"the curve's speed is not finite near t = {lo[np.argmax(bad_val)]:.6g}")
-            ok = (diff <= tol * (hi - lo) / width) | ((hi - lo) <= 1e-13 * width)
-            err += float(np.sum(diff[ok]))
-            done_lo += [lo[ok], mid[ok]]
-            done_val += [left[ok], right[ok]]
-            if np.all(ok):
-                break
-            lo, hi = np.concatenate([lo[~ok], mid[~ok]]), np.concatenate([mid[~ok], hi[~ok]])
-        else:
-            raise MotionError("the curve's arc length does not converge (is its speed finite everywhere?)")
-        los, vals = np.concatenate(done_lo), np.concatenate(done_val)
-        order = np.argsort(los)
-        self._tb = np.append(los[order], t1)
-        self._cum = np.concatenate([[0.0], np.cumsum(vals[order])])
-        self.length = float(self._cum[-1])
-        self.length_error = err
-        if not (self.length > 1e-12):
-            raise MotionError("the curve has zero length (it does not move over its t range)")
-        if err > ACCURACY:
-            raise MotionError(f"the curve's arc length is only accurate to {err:.2g} m (need {ACCURACY:g} m): "
-                              "its speed |dp/dt| is too rough")
-
-    def param(self, s) -> np.ndarray:
-        """The parameter t at arc length s (array), L(t) = s to round-off."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        shape = s.shape
-        s = s.ravel()
-        k = np.clip(np.searchsorted(self._cum, s, side="right") - 1, 0, len(self._tb) - 2)
-        lo, hi = self._tb[k].copy(), self._tb[k + 1].copy()
-        base = self._cum[k]
-        span = self._cum[k + 1] - base
-        frac = np.where(span > 0, (s - base) / np.where(span > 0, span, 1.0), 0.0)
-        t = lo + frac * (hi - lo)
-        active = np.ones(s.size, dtype=bool)
-        for _ in range(100):
-            idx = np.nonzero(active)[0]
-            if idx.size == 0:
-                break
-            ti = t[idx]
-            f = base[idx] + self._quad(self._tb[k[idx]], ti) - s[idx]
-            sp_ = self.speed(ti)
-            lo_i, hi_i = lo[idx], hi[idx]
-            lo_i = np.where(f < 0, ti, lo_i)
-            hi_i = np.where(f > 0, ti, hi_i)
-            with np.errstate(all="ignore"):
-                tn = ti - f / sp_
-            bisect = ~np.isfinite(tn) | (tn <= lo_i) | (tn >= hi_i)
-            tn = np.where(bisect, (lo_i + hi_i) / 2.0, tn)
-            lo[idx], hi[idx] = lo_i, hi_i
-            done = (np.abs(f) <= 4e-16 * self.length) | (tn == ti) | ~(hi_i > lo_i)
-            t[idx] = np.where(done, ti, tn)
-            active[idx] = ~done
-        t = np.where(s >= self.length, self.t1, np.where(s <= 0, self.t0, t))
-        return t.reshape(shape)
-
-    def point(self, s) -> np.ndarray:
-        return self.at(self.param(s))
-
-    def describe(self) -> str:
-        return (f"curve ({', '.join(map(str, self.exprs))}), t in [{self.t0:g}, {self.t1:g}], "
-                f"{self.length:.9g} m (±{max(self.length_error, 1e-16):.1g} m)")
-
-
-# -- a path --------------------------------------------------------------------------------------
-class CartesianPath:
-    """A geometry (``Line``, ``Arc``, ``Curve``) and an orientation (``Fixed``, ``Slerp``), by arc length."""
-
-    def __init__(self, geometry, orientation) -> None:
-        self.geometry, self.orientation = geometry, orientation
-        self.length = geometry.length
-
-    def position(self, s) -> np.ndarray:
-        return self.geometry.point(s)
-
-    def rotation(self, s) -> np.ndarray:
-        return self.orientation.rotation(np.clip(np.asarray(s, dtype=float) / self.length, 0.0, 1.0))
-
-    def poses(self, s) -> np.ndarray:
-        """The tool poses (..., 4, 4) at arc lengths s (metres)."""
-        s = np.asarray(s, dtype=float)
-        out = np.zeros(s.shape + (4, 4))
-        out[..., :3, :3] = self.rotation(s)
-        out[..., :3, 3] = self.position(s)
-        out[..., 3, 3] = 1.0
-        return out
-
-    def describe(self) -> str:
-        return f"{self.geometry.describe()}, {self.orientation.describe()}"
-
-
-# -- path files ----------------------------------------------------------------------------------
 PATH_TYPES = ("line", "arc", "curve")
 FRAMES = ("start", "world")
 _COMMON = ("type", "frame", "length_unit", "angle_unit", "orientation", "description")
@@ -462,39 +37,12 @@ _FIELDS = {
 _ORIENT_FIELDS = ("mode", "rpy")
 
 
-class _Src:
-    def __init__(self, name: str) -> None:
-        self.name = name
-
-    def error(self, msg: str, field: str | None = None) -> MotionError:
-        return MotionError(f"{self.name}: " + (f"field '{field}': " if field else "") + msg)
+def _where(source: str) -> Where:
+    return Where(source, MotionError, terse=True)
 
 
-def _fields(table: dict, allowed, src: _Src, where: str = "") -> None:
-    for key in table:
-        if key not in allowed:
-            close = difflib.get_close_matches(key, list(allowed), n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else f" (allowed: {', '.join(allowed)})"
-            raise src.error(f"unknown field{where}{hint}", key)
-
-
-def _num(v: Any, field: str, src: _Src) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise src.error(f"must be a finite number, got {v!r}", field)
-    return float(v)
-
-
-def _xyz(v: Any, field: str, src: _Src) -> np.ndarray:
-    if not isinstance(v, list) or len(v) != 3:
-        raise src.error(f"must be an array of 3 numbers, got {v!r}", field)
-    return np.array([_num(x, field, src) for x in v])
-
-
-def _choice(table: dict, field: str, options, default, src: _Src) -> str:
-    v = table.get(field, default)
-    if v not in options:
-        raise src.error(f"must be one of {', '.join(map(repr, options))}, got {v!r}", field)
-    return v
+def _xyz(v: Any, field: str, where: Where) -> np.ndarray:
+    return np.array(numbers(v, 3, field, where))
 
 
 @dataclass(frozen=True)
@@ -514,7 +62,7 @@ class PathSpec:
         p_start = start_pose[:3, 3].copy()
         r_start = _rotation(start_pose[:3, :3], "the start pose's rotation")
         origin = p_start if self.frame == "start" else np.zeros(3)
-        d, src = self.data, _Src(self.source)
+        d, src = self.data, _where(self.source)
         if self.type == "line":
             geom = Line(p_start, origin + d["end"])
         elif self.type == "arc":
@@ -538,25 +86,24 @@ class PathSpec:
 
 def parse_path(doc: dict, source: str = "<path>") -> PathSpec:
     """Check a path file's table (as read from TOML) and return its ``PathSpec``."""
-    src = _Src(source)
+    src = _where(source)
     if not isinstance(doc, dict):
         raise src.error("a path file is a table of fields")
     if "type" not in doc:
         raise src.error(f"missing (required): one of {', '.join(map(repr, PATH_TYPES))}", "type")
-    kind = _choice(doc, "type", PATH_TYPES, None, src)
-    _fields(doc, _COMMON + _FIELDS[kind], src, f" for type = {kind!r}")
-    frame = _choice(doc, "frame", FRAMES, "start", src)
-    lu = _choice(doc, "length_unit", ("m", "mm"), "m", src)
-    au = _choice(doc, "angle_unit", ("deg", "rad"), "deg", src)
+    kind = choice(doc["type"], PATH_TYPES, "type", src)
+    context = f" for type = {kind!r}"
+    check_fields(doc, _COMMON + _FIELDS[kind], src, context=context)
+    frame = choice(doc.get("frame", "start"), FRAMES, "frame", src)
+    lu = choice(doc.get("length_unit", "m"), ("m", "mm"), "length_unit", src)
+    au = choice(doc.get("angle_unit", "deg"), ("deg", "rad"), "angle_unit", src)
     scale = 1.0 if lu == "m" else 0.001
     ang = (lambda x: math.radians(x)) if au == "deg" else (lambda x: x)
     if "description" in doc and not isinstance(doc["description"], str):
         raise src.error("must be a string", "description")
 
     def need(*names):
-        for nm in names:
-            if nm not in doc:
-                raise src.error(f"missing (required for type = {kind!r})", nm)
+        require(doc, names, src, context)
 
     data: dict[str, Any] = {}
     if kind == "line":
@@ -578,7 +125,7 @@ def parse_path(doc: dict, source: str = "<path>") -> PathSpec:
             data["axis"] = _xyz(doc["axis"], "axis", src)
             if np.linalg.norm(data["axis"]) == 0:
                 raise src.error("must not be the zero vector", "axis")
-            data["angle"] = ang(_num(doc["angle"], "angle", src))
+            data["angle"] = ang(number(doc["angle"], "angle", src))
             if data["angle"] == 0:
                 raise src.error("must not be 0", "angle")
     else:
@@ -591,7 +138,7 @@ def parse_path(doc: dict, source: str = "<path>") -> PathSpec:
         tr = doc["t"]
         if not isinstance(tr, list) or len(tr) != 2:
             raise src.error(f"must be [t0, t1], got {tr!r}", "t")
-        t0, t1 = (_num(v, "t", src) for v in tr)
+        t0, t1 = (number(v, "t", src) for v in tr)
         if not t0 < t1:
             raise src.error(f"needs t0 < t1, got {tr!r}", "t")
         data["t"] = (t0, t1)
@@ -599,8 +146,8 @@ def parse_path(doc: dict, source: str = "<path>") -> PathSpec:
     o = doc.get("orientation", {})
     if not isinstance(o, dict):
         raise src.error("must be a table ([orientation])", "orientation")
-    _fields(o, _ORIENT_FIELDS, src, " in [orientation]")
-    mode = _choice(o, "mode", ("fixed", "slerp"), "fixed", src)
+    check_fields(o, _ORIENT_FIELDS, src, context=" in [orientation]")
+    mode = choice(o.get("mode", "fixed"), ("fixed", "slerp"), "mode", src)
     end_rpy = None
     if mode == "slerp":
         if "rpy" not in o:

@@ -27,12 +27,11 @@ import numpy as np
 
 from ..errors import MotionError
 from .follow import DEFAULT_MAX_JUMP, follow
-from .paths import CartesianPath, quat_from_rot, rotation_angle
+from .geometry import START_TOL, CartesianPath, quat_from_rot, rotation_angle
 from .scurve import SCurve
 
 DEFAULT_DT = 0.002
 MAX_SAMPLES = 2_000_000  # ~0.5 GB of poses and joint arrays
-START_TOL = 1e-6  # metres / radians: the path must start at the start configuration's pose
 
 
 @dataclass

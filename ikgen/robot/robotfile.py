@@ -27,7 +27,6 @@ Every problem with a file raises one ``RobotError`` whose message names the file
 
 from __future__ import annotations
 
-import difflib
 import functools
 import json
 import math
@@ -42,6 +41,7 @@ import numpy as np
 
 from . import urdf
 from ..errors import RobotError
+from ..fields import Where, check_fields, choice, kind, number, numbers, string
 from .model import JOINT_TYPES, Joint, Robot, normalize_name, transform, xyz_rpy
 
 CONVENTIONS = ("standard",)
@@ -55,98 +55,6 @@ _JOINT_REQUIRED = ("d", "a", "alpha")
 _FRAME_FIELDS = ("xyz", "rpy")
 
 
-class _Where:
-    """Where in which file a value sits, for error messages."""
-
-    def __init__(self, source: str, joint: int | None = None, table: str | None = None) -> None:
-        self.source, self.joint, self.table = source, joint, table
-
-    def at(self, joint: int | None = None, table: str | None = None) -> "_Where":
-        return _Where(self.source, joint, table)
-
-    def error(self, message: str, field: str | None = None) -> RobotError:
-        parts = [self.source]
-        if self.joint is not None:
-            parts.append(f"joint {self.joint}")
-        if self.table is not None:
-            parts.append(f"[{self.table}]")
-        if field is not None:
-            parts.append(f"field '{field}'")
-        return RobotError(": ".join(parts) + ": " + message)
-
-
-def _kind(v: Any) -> str:
-    """The file-format word for a value's type, for 'wrong type' messages."""
-    if v is None:
-        return "null"
-    if isinstance(v, bool):
-        return "a boolean"
-    if isinstance(v, (int, float)):
-        return "a number"
-    if isinstance(v, str):
-        return "a string"
-    if isinstance(v, list):
-        return "an array"
-    if isinstance(v, dict):
-        return "a table"
-    return f"a {type(v).__name__}"  # TOML dates and times
-
-
-def _show(v: Any, limit: int = 40) -> str:
-    """A value as the file would spell it (true, null, "text", [1, 2]), shortened for messages."""
-    if isinstance(v, (bool, type(None), str)):
-        text = json.dumps(v, ensure_ascii=False)
-    elif isinstance(v, list):
-        text = "[" + ", ".join(_show(x, limit) for x in v) + "]"
-    else:
-        text = str(v)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _check_fields(table: dict, allowed: tuple[str, ...], required: tuple[str, ...], where: _Where) -> None:
-    for key in table:
-        if key not in allowed:
-            close = difflib.get_close_matches(key, allowed, n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else f" (allowed: {', '.join(allowed)})"
-            raise where.error(f"unknown field{hint}", key)
-    for key in required:
-        if key not in table:
-            raise where.error("missing (required)", key)
-
-
-def _number(v: Any, field: str, where: _Where) -> float:
-    # bool is an int subclass in Python, but true/false in a DH table is always a mistake.
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise where.error(f"must be a number, got {_kind(v)} ({_show(v)})", field)
-    try:
-        x = float(v)
-    except OverflowError:  # a JSON or TOML integer beyond the float range
-        x = math.inf
-    if not math.isfinite(x):
-        raise where.error(f"must be a finite number, got {_show(v)}", field)
-    return x
-
-
-def _numbers(v: Any, n: int, field: str, where: _Where) -> list[float]:
-    if not isinstance(v, list) or len(v) != n:
-        what = f"{len(v)} values" if isinstance(v, list) else _kind(v)
-        raise where.error(f"must be an array of {n} numbers, got {what} ({_show(v)})", field)
-    return [_number(x, field, where) for x in v]
-
-
-def _string(v: Any, field: str, where: _Where) -> str:
-    if not isinstance(v, str):
-        raise where.error(f"must be a string, got {_kind(v)} ({_show(v)})", field)
-    return v
-
-
-def _choice(v: Any, choices, what: str, field: str, where: _Where) -> str:
-    s = _string(v, field, where)
-    if s not in choices:
-        raise where.error(f"unknown {what} {s!r} (expected {' or '.join(repr(c) for c in choices)})", field)
-    return s
-
-
 def _to_metres(x: float, unit: str) -> float:
     if unit == "m":
         return x
@@ -158,25 +66,25 @@ def _to_radians(x: float, unit: str) -> float:
     return math.radians(x) if unit == "deg" else x
 
 
-def _frame(v: Any, name: str, lu: str, au: str, where: _Where) -> np.ndarray:
+def _frame(v: Any, name: str, lu: str, au: str, where: Where) -> np.ndarray:
     w = where.at(table=name)
     if not isinstance(v, dict):
-        raise where.error(f"must be a table with xyz and rpy, got {_kind(v)} ({_show(v)})", name)
-    _check_fields(v, _FRAME_FIELDS, (), w)
-    xyz = [_to_metres(x, lu) for x in _numbers(v.get("xyz", [0, 0, 0]), 3, "xyz", w)]
-    rpy = [_to_radians(x, au) for x in _numbers(v.get("rpy", [0, 0, 0]), 3, "rpy", w)]
+        raise where.error(f"must be a table with xyz and rpy, got {where.got(v)}", name)
+    check_fields(v, _FRAME_FIELDS, w)
+    xyz = [_to_metres(x, lu) for x in numbers(v.get("xyz", [0, 0, 0]), 3, "xyz", w)]
+    rpy = [_to_radians(x, au) for x in numbers(v.get("rpy", [0, 0, 0]), 3, "rpy", w)]
     return transform(xyz, rpy)
 
 
-def _joint(v: Any, k: int, lu: str, au: str, where: _Where) -> Joint:
+def _joint(v: Any, k: int, lu: str, au: str, where: Where) -> Joint:
     w = where.at(joint=k)
     if not isinstance(v, dict):
-        raise w.error(f"must be a table with d, a, alpha, got {_kind(v)} ({_show(v)})")
-    _check_fields(v, _JOINT_FIELDS, _JOINT_REQUIRED, w)
-    jtype = _choice(v.get("type", "revolute"), JOINT_TYPES, "joint type", "type", w)
-    d = _to_metres(_number(v["d"], "d", w), lu)
-    a = _to_metres(_number(v["a"], "a", w), lu)
-    alpha = _to_radians(_number(v["alpha"], "alpha", w), au)
+        raise w.error(f"must be a table with d, a, alpha, got {w.got(v)}")
+    check_fields(v, _JOINT_FIELDS, w, _JOINT_REQUIRED)
+    jtype = choice(v.get("type", "revolute"), JOINT_TYPES, "type", w, "joint type")
+    d = _to_metres(number(v["d"], "d", w), lu)
+    a = _to_metres(number(v["a"], "a", w), lu)
+    alpha = _to_radians(number(v["alpha"], "alpha", w), au)
     # a revolute joint turns (theta = q + offset); a prismatic one slides (d + q) at a fixed theta
     sliding = jtype == "prismatic"
     if sliding and "offset" in v:
@@ -185,10 +93,10 @@ def _joint(v: Any, k: int, lu: str, au: str, where: _Where) -> Joint:
     if not sliding and "theta" in v:
         raise w.error("'theta' is the fixed angle of a prismatic joint; a revolute joint's is 'offset'", "theta")
     key = "theta" if sliding else "offset"
-    offset = _to_radians(_number(v.get(key, 0), key, w), au)
+    offset = _to_radians(number(v.get(key, 0), key, w), au)
     limits = None
     if "limits" in v:
-        lo, hi = _numbers(v["limits"], 2, "limits", w)
+        lo, hi = numbers(v["limits"], 2, "limits", w)
         if lo > hi:
             raise w.error(f"lower {lo:g} > upper {hi:g} (write [lower, upper])", "limits")
         # a prismatic joint's limits are lengths
@@ -204,22 +112,22 @@ def from_dict(data: Any, source: str = "<robot>") -> Robot:
 
     ``source`` names the file in error messages.
     """
-    where = _Where(source)
+    where = Where(source)
     if not isinstance(data, dict):
-        raise where.error(f"must hold a table (JSON object) of robot fields, got {_kind(data)}")
-    _check_fields(data, _TOP_FIELDS, _TOP_REQUIRED, where)
-    name = _string(data["name"], "name", where)
+        raise where.error(f"must hold a table (JSON object) of robot fields, got {kind(data)}")
+    check_fields(data, _TOP_FIELDS, where, _TOP_REQUIRED)
+    name = string(data["name"], "name", where)
     try:
         normalize_name(name)
     except RobotError as e:
         raise where.error(str(e), "name") from None
-    description = _string(data.get("description", ""), "description", where)
-    _choice(data["convention"], CONVENTIONS, "convention", "convention", where)
-    lu = _choice(data["length_unit"], tuple(LENGTH_UNITS), "length unit", "length_unit", where)
-    au = _choice(data["angle_unit"], ANGLE_UNITS, "angle unit", "angle_unit", where)
+    description = string(data.get("description", ""), "description", where)
+    choice(data["convention"], CONVENTIONS, "convention", where, "convention")
+    lu = choice(data["length_unit"], tuple(LENGTH_UNITS), "length_unit", where, "length unit")
+    au = choice(data["angle_unit"], ANGLE_UNITS, "angle_unit", where, "angle unit")
     rows = data["joints"]
     if not isinstance(rows, list):
-        raise where.error(f"must be an array of joint tables ([[joints]]), got {_kind(rows)}", "joints")
+        raise where.error(f"must be an array of joint tables ([[joints]]), got {kind(rows)}", "joints")
     if not rows:
         raise where.error("no joints: a robot needs at least one [[joints]] table", "joints")
     joints = [_joint(v, k, lu, au, where) for k, v in enumerate(rows, start=1)]
@@ -233,7 +141,7 @@ def _reject_duplicates(source: str):
         out = {}
         for k, v in pairs:
             if k in out:  # JSON itself would keep the last silently; TOML refuses, so do we
-                raise _Where(source).error("appears twice", k)
+                raise Where(source).error("appears twice", k)
             out[k] = v
         return out
 
