@@ -109,16 +109,16 @@ class CPrinter(_Literals, C99CodePrinter):
     def _print_BooleanFalse(self, expr):
         return "0"
 
-    def _print_Max(self, expr):
+    def _fold(self, fn: str, expr) -> str:
+        # C99's fmax/fmin take two arguments: nest them left to right
         args = [self._print(a) for a in expr.args]
         out = args[0]
         for a in args[1:]:
-            out = f"fmax({out}, {a})"
+            out = f"{fn}({out}, {a})"
         return out
 
+    def _print_Max(self, expr):
+        return self._fold("fmax", expr)
+
     def _print_Min(self, expr):
-        args = [self._print(a) for a in expr.args]
-        out = args[0]
-        for a in args[1:]:
-            out = f"fmin({out}, {a})"
-        return out
+        return self._fold("fmin", expr)

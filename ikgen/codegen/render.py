@@ -25,7 +25,7 @@ from .._version import __version__
 from ..runtime import tolerances
 from .backends import BACKENDS
 from .fk import fk_nodes
-from .ir import HINT, POSE, Assign, Program, Store, Wrap, _node_exprs
+from .ir import HINT, POSE, Assign, Program, Store, Wrap, _node_exprs, _uses
 
 
 def templates_dir() -> Path:
@@ -87,28 +87,15 @@ def _lines(nodes: list, printer) -> list[SimpleNamespace]:
 
 
 def _loads(program: Program) -> list[Assign]:
-    """The solver's first nodes: read the pose and hint entries the program uses."""
-    return ([Assign(sp.Symbol(v), POSE[idx // 4, idx % 4]) for v, idx in _used_inputs(program)]
-            + [Assign(sp.Symbol(v), HINT[idx]) for v, idx in _used_hints(program)])
-
-
-def _used_inputs(program: Program) -> list[tuple[str, int]]:
-    """The pose entries the program reads (name, row-major index): loading the others would be
-    dead code (and a warning in C)."""
+    """The solver's first nodes: read the pose entries (row-major) and the hint entries (cos,
+    sin of each joint's theta) that the program uses; loading the others would be dead code
+    (and a warning in C)."""
     used: set = set()
     for nd in program.nodes:
-        for e in _node_exprs(nd):
-            used |= e.free_symbols
-    return [(str(s), (k // 4) * 4 + k % 4) for k, s in enumerate(program.inputs) if s in used]
-
-
-def _used_hints(program: Program) -> list[tuple[str, int]]:
-    """The hint entries (cos, sin of each joint's theta) the program reads, with their index."""
-    used: set = set()
-    for nd in program.nodes:
-        for e in _node_exprs(nd):
-            used |= e.free_symbols
-    return [(str(h), 2 * k + i) for k, pair in enumerate(program.hints) for i, h in enumerate(pair) if h in used]
+        used |= _uses(nd)
+    pose = [Assign(s, POSE[k // 4, k % 4]) for k, s in enumerate(program.inputs) if s in used]
+    hint = [Assign(h, HINT[2 * k + i]) for k, pair in enumerate(program.hints) for i, h in enumerate(pair) if h in used]
+    return pose + hint
 
 
 def render(program: Program, lang: str) -> dict[str, str]:
