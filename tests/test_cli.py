@@ -125,7 +125,7 @@ def test_no_closed_form_exits_3(capsys, monkeypatch):
     def refuse(args):
         raise NoClosedForm("joints 2, 3 and 4 are parallel and none is solvable first")
 
-    monkeypatch.setattr(cli, "_cmd_show", refuse)
+    monkeypatch.setattr(cli.robots, "_cmd_show", refuse)
     assert_one_line_error(*run(capsys, "show", "table9"), "parallel", exit_code=3)
 
 

@@ -228,13 +228,13 @@ def test_matplotlib_is_the_plot_extra():
 
 def test_a_quick_run_on_a_terminal_shows_no_progress_bar(capsys, monkeypatch):
     clock = iter([0.0, 0.1, 0.2, 0.3])
-    monkeypatch.setattr(cli.time, "monotonic", lambda: next(clock))
-    bar = cli._Progress("ikgen track x", delay=0.5)
+    monkeypatch.setattr(cli.motion.time, "monotonic", lambda: next(clock))
+    bar = cli.motion._Progress("ikgen track x", delay=0.5)
     for done in (0, 50, 90, 100):
         bar(done, 100)
     assert capsys.readouterr().err == ""
     clock = iter([0.0, 0.6, 0.65, 0.9])
-    bar = cli._Progress("ikgen track x", delay=0.5)
+    bar = cli.motion._Progress("ikgen track x", delay=0.5)
     for done in (0, 50, 90, 100):
         bar(done, 100)
     assert capsys.readouterr().err == ("\rikgen track x [###############               ]  50.0% 50/100"

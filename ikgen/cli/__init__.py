@@ -1,0 +1,81 @@
+"""The ``ikgen`` command line.
+
+Each sub-command is a ``_cmd_<name>(args) -> int`` function plus an ``add_<name>(subparsers)``
+that registers it, in a module per group: ``robots`` (robots, show, fk, dh), ``solve`` (classify,
+generate, ik) and ``motion`` (track); ``args`` holds the arguments and checks they share.
+``_COMMANDS`` lists the registrations in the order ``ikgen --help`` shows them. Add a command by
+writing both functions and appending its ``add_`` function there.
+
+Exit codes: 0 success, 2 bad input (``IkgenError.exit_code``; 3 for ``NoClosedForm``), with a
+one-line ``ikgen: error: ...`` on stderr and no traceback; 4 from ``ikgen track`` when the
+trajectory it wrote has unreachable or jumping samples.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Callable, Sequence
+
+from .._version import __version__
+from ..errors import IkgenError
+from ..robot.robotfile import load
+from . import motion, robots, solve
+from .args import ROBOT_HELP, add_links, joint_values
+from .motion import TRACK_FLAGGED
+from .robots import show_text
+
+__all__ = ["ROBOT_HELP", "TRACK_FLAGGED", "build_parser", "joint_values", "main", "show_text"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but usage errors are one line and exit 2 like every other bad input."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"ikgen: error: {message} (see '{self.prog} --help')\n")
+
+
+_COMMANDS: list[Callable] = [robots.add_robots, robots.add_show, robots.add_fk, solve.add_classify,
+                             solve.add_generate, solve.add_ik, robots.add_dh, motion.add_track]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every registered sub-command."""
+    parser = _Parser(prog="ikgen", description="Generate closed-form inverse-kinematics solvers from a robot's "
+                                               "standard Denavit-Hartenberg table.")
+    parser.add_argument("--version", action="version", version=f"ikgen {__version__}")
+    sub = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND", required=True,
+                                parser_class=_Parser)
+    for add in _COMMANDS:
+        add(sub)
+    for p in sub.choices.values():  # every command that reads a robot: --base/--tip for a URDF
+        if any(a.dest in ("robot", "urdf") for a in p._actions):
+            add_links(p)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ikgen command line; returns the exit code."""
+    for stream in (sys.stdout, sys.stderr):
+        # Axis relations print as ⊥ and ∥: never die on a terminal that cannot show them.
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="replace")
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:  # --help, --version and usage errors: argparse has printed already
+        return e.code if isinstance(e.code, int) else 0
+    try:
+        if isinstance(getattr(args, "robot", None), str):
+            # ROBOT is read once, here, for every command (a URDF with its --base/--tip chain); the
+            # commands' own load(args.robot) then passes the Robot through.
+            args.robot = load(args.robot, base_link=args.base, tip_link=args.tip)
+        return args.func(args)
+    except IkgenError as e:
+        print("ikgen: error: " + " ".join(str(e).split("\n")), file=sys.stderr)
+        return e.exit_code
+    except BrokenPipeError:  # e.g. `ikgen robots | head -1`: stop quietly, as cat would
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except KeyboardInterrupt:
+        return 130

@@ -1,0 +1,96 @@
+"""Arguments shared by the sub-commands, and their checks (each written once).
+
+The checks run inside the commands, after the robot is read, and raise ``IkgenError``: the
+command line then prints one ``ikgen: error: ...`` line and exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Collection, Sequence
+
+import numpy as np
+
+from ..codegen.backends import DEFAULT_RUNTIME, runtimes
+from ..errors import IkgenError
+from ..method.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL, Tolerance
+from ..robot.model import Robot
+from .text import fmt
+
+ROBOT_HELP = ("a robot file (TOML or JSON), the name of a built-in robot (see 'ikgen robots'), or a URDF file "
+              "(with --base and --tip)")
+
+
+def add_robot(p: argparse.ArgumentParser) -> None:
+    """The ROBOT argument."""
+    p.add_argument("robot", metavar="ROBOT", help=ROBOT_HELP)
+
+
+def add_links(p: argparse.ArgumentParser) -> None:
+    """--base and --tip, for a URDF: every command that takes a robot has them."""
+    p.add_argument("--base", metavar="LINK", help="URDF only: the chain's base link (default: the root link)")
+    p.add_argument("--tip", metavar="LINK",
+                   help="URDF only: the chain's tip link (default: the one leaf below the base, if there is one)")
+
+
+def add_tolerances(p: argparse.ArgumentParser) -> None:
+    """--angle-tol and --length-tol, the classifier's tolerances."""
+    p.add_argument("--angle-tol", type=float, default=DEFAULT_ANGLE_TOL, metavar="RAD",
+                   help=f"alpha within this of 0, ±90° or 180° counts as that value (default {DEFAULT_ANGLE_TOL:g})")
+    p.add_argument("--length-tol", type=float, default=DEFAULT_LENGTH_TOL, metavar="M",
+                   help=f"a or d within this of 0 counts as 0 (default {DEFAULT_LENGTH_TOL:g} m)")
+
+
+def add_runtime(p: argparse.ArgumentParser, help: str) -> None:
+    """--backend: the runtime that builds and loads the generated solver (``help`` without the default)."""
+    p.add_argument("--backend", choices=runtimes(), default=DEFAULT_RUNTIME, help=f"{help} (default {DEFAULT_RUNTIME})")
+
+
+def tolerance(value: float, flag: str) -> float:
+    """A tolerance: a finite number >= 0."""
+    if not (math.isfinite(value) and value >= 0):
+        raise IkgenError(f"{flag} must be a finite number >= 0, got {value}")
+    return value
+
+
+def tolerances(args: argparse.Namespace) -> Tolerance:
+    """The classifier's tolerances from --angle-tol and --length-tol."""
+    return Tolerance(angle=tolerance(args.angle_tol, "--angle-tol"), length=tolerance(args.length_tol, "--length-tol"))
+
+
+def positive(value: float, flag: str, shown: float | None = None) -> float:
+    """A finite number > 0; ``shown``: the value as typed, when ``value`` is it converted (to radians)."""
+    if not (math.isfinite(value) and value > 0):
+        raise IkgenError(f"{flag} must be a finite number > 0, got {value if shown is None else shown:g}")
+    return value
+
+
+def numbers(values: Sequence[float], sizes: Collection[int], error: str) -> np.ndarray:
+    """A flag's values as an array: as many as one of ``sizes``, all finite, or ``IkgenError(error)``."""
+    v = np.array(values, dtype=float)
+    if v.size not in sizes or not np.all(np.isfinite(v)):
+        raise IkgenError(error)
+    return v
+
+
+def joint_values(robot: Robot, q, rad: bool) -> np.ndarray:
+    """Joint values as typed on the command line to radians and metres: degrees unless rad, for
+    turning joints; a prismatic joint's value is a length in metres either way."""
+    q = np.asarray(q, dtype=float)
+    return q if rad else np.where([j.prismatic for j in robot.joints], q, np.radians(q))
+
+
+def joints(robot: Robot, values: Sequence[float], flag: str, rad: bool, itemised: bool = False) -> np.ndarray:
+    """One finite value per joint from ``flag``, in radians and metres (see ``joint_values``).
+
+    ``itemised``: a wrong count and a value that is not finite are two different messages."""
+    n = len(values)
+    if itemised:
+        if n != robot.dof:
+            raise IkgenError(f"{robot.name} has {robot.dof} joints, but {flag} gave {n} value{'s' * (n != 1)}")
+        q = numbers(values, (n,), f"{flag} values must be finite numbers, got {' '.join(fmt(v) for v in values)}")
+    else:
+        q = numbers(values, (robot.dof,), f"{robot.name} has {robot.dof} joints: {flag} needs {robot.dof} finite "
+                                          f"values, got {n}")
+    return joint_values(robot, q, rad)

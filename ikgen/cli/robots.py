@@ -1,0 +1,135 @@
+"""``ikgen robots``, ``show``, ``fk`` and ``dh``: the built-in robots, a robot's table, its forward
+kinematics, and a URDF converted to a table."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from ..errors import IkgenError
+from ..method.structure import axis_relations
+from ..robot.model import Robot, xyz_rpy
+from ..robot import urdf
+from ..robot.robotfile import builtin_robots, dump, load
+from .args import add_robot, joints, tolerance
+from .text import fmt, pose_lines, table
+
+
+# -- robots ------------------------------------------------------------------------------------
+def add_robots(sub) -> None:
+    """Register ``ikgen robots``."""
+    p = sub.add_parser("robots", help="list the built-in robots",
+                       description="List the built-in robots, one per line with a short description.")
+    p.set_defaults(func=_cmd_robots)
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    robots = builtin_robots()
+    for line in table([[r.name, r.description] for r in robots], right=set()):
+        print(line)
+    return 0
+
+
+# -- show --------------------------------------------------------------------------------------
+def add_show(sub) -> None:
+    """Register ``ikgen show``."""
+    p = sub.add_parser("show", help="print a robot's DH table, limits and axis relations",
+                       description="Print a robot's standard-DH table (lengths in m, angles in degrees), "
+                                   "joint limits, base and tool transforms, and its axis relations the way "
+                                   "the paper writes them.")
+    add_robot(p)
+    p.set_defaults(func=_cmd_show)
+
+
+def _frame_line(label: str, m: np.ndarray) -> str:
+    xyz, rpy = xyz_rpy(m)
+    return (f"{label}: xyz = [{', '.join(fmt(v) for v in xyz)}] m, "
+            f"rpy = [{', '.join(fmt(math.degrees(v)) for v in rpy)}] deg (R = Rz(yaw) Ry(pitch) Rx(roll))")
+
+
+def show_text(robot: Robot) -> str:
+    """The text ``ikgen show`` prints for a robot."""
+    out = [f"{robot.name}: {robot.description}" if robot.description else robot.name,
+           f"{robot.dof} joints, standard DH: A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), "
+           "theta_k = q_k + offset_k",
+           ""]
+    sliding = any(j.prismatic for j in robot.joints)
+    rows = [["k", "type", "d [m]", "a [m]", "alpha [deg]", "offset [deg]",
+             "limits [deg; m if prismatic]" if sliding else "limits [deg]"]]
+    for k, j in enumerate(robot.joints, start=1):
+        if j.limits is None:
+            lim = "-"
+        elif j.prismatic:  # a slide: d + q in metres, at the fixed theta shown as its offset
+            lim = f"[{fmt(j.limits[0])}, {fmt(j.limits[1])}] m"
+        else:
+            lim = f"[{fmt(math.degrees(j.limits[0]))}, {fmt(math.degrees(j.limits[1]))}]"
+        rows.append([str(k), j.type, fmt(j.d), fmt(j.a), fmt(math.degrees(j.alpha)),
+                     fmt(math.degrees(j.offset)), lim])
+    out += ["  " + line for line in table(rows, right={0, 2, 3, 4, 5})]
+    if sliding:
+        out.append("  (a prismatic joint slides: its length is d + q; its theta is fixed at the offset shown)")
+    out.append("")
+    for label, m in (("base", robot.base), ("tool", robot.tool)):
+        if not np.array_equal(m, np.eye(4)):
+            out.append(_frame_line(label, m))
+    out.append(f"axes: {axis_relations(robot)}")
+    return "\n".join(out)
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    print(show_text(load(args.robot)))
+    return 0
+
+
+# -- fk ----------------------------------------------------------------------------------------
+def add_fk(sub) -> None:
+    """Register ``ikgen fk``."""
+    p = sub.add_parser("fk", help="print the tool pose for given joint values",
+                       description="Forward kinematics: print the 4x4 pose of the tool in the world "
+                                   "(base · A_1 ··· A_n · tool) for the given joint values, to 4 decimals.")
+    add_robot(p)
+    p.add_argument("--q", type=float, nargs="+", required=True, metavar="Q",
+                   help="one value per joint, base first (degrees unless --rad; metres for a prismatic joint)")
+    p.add_argument("--rad", action="store_true", help="the --q values are in radians")
+    p.set_defaults(func=_cmd_fk)
+
+
+def _cmd_fk(args: argparse.Namespace) -> int:
+    robot = load(args.robot)
+    for line in pose_lines(robot.fk(joints(robot, args.q, "--q", args.rad, itemised=True))):
+        print(line)
+    return 0
+
+
+# -- dh ----------------------------------------------------------------------------------------
+def add_dh(sub) -> None:
+    """Register ``ikgen dh``."""
+    p = sub.add_parser("dh", help="convert a URDF chain to a DH table (and a robot file)",
+                       description="Read the chain from --base to --tip of a URDF, convert it to an exact "
+                                   "standard-DH table with theta offsets and base/tool transforms, and print the "
+                                   "table, the FK check against the URDF, and how close each pair of consecutive "
+                                   "axes is to parallel or perpendicular (to choose --angle-tol). With --out, "
+                                   "write the table as a robot file.")
+    p.add_argument("urdf", metavar="URDF", help="a URDF file")
+    p.add_argument("--out", metavar="FILE", help="write the robot file here (.toml, or .json for JSON)")
+    p.add_argument("--parallel-tol", type=float, default=urdf.DEFAULT_PARALLEL_TOL, metavar="RAD",
+                   help="convert axes within this of parallel as exactly parallel: not exact, but no far-away "
+                        f"common normal (default {urdf.DEFAULT_PARALLEL_TOL:g})")
+    p.set_defaults(func=_cmd_dh)
+
+
+def _cmd_dh(args: argparse.Namespace) -> int:
+    parallel_tol = tolerance(args.parallel_tol, "--parallel-tol")
+    conv = urdf.convert(urdf.read(args.urdf).chain(args.base, args.tip), parallel_tol)
+    print(show_text(conv.robot))
+    print()
+    print(conv.text())
+    if args.out:
+        try:
+            dump(conv.robot, args.out)
+        except OSError as e:
+            raise IkgenError(f"cannot write {args.out}: {e.strerror}") from None
+        print(f"wrote {args.out}")
+    return 0

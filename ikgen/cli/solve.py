@@ -1,0 +1,125 @@
+"""``ikgen classify``, ``generate`` and ``ik``: the plan, the generated solver, and one pose solved."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from ..codegen.backends import DEFAULT_LANGUAGE, languages
+from ..codegen.generate import generate
+from ..errors import IkgenError, NoClosedForm
+from ..method.classify import classify
+from ..method.structure import axis_relations
+from ..robot.robotfile import load
+from ..runtime.compile import compile as compile_solver
+from .args import add_robot, add_runtime, add_tolerances, joints, numbers, tolerances
+from .text import pose_lines, table
+
+
+# -- classify ----------------------------------------------------------------------------------
+def add_classify(sub) -> None:
+    """Register ``ikgen classify``."""
+    p = sub.add_parser("classify", help="decide whether the robot has a closed-form inverse, and how",
+                       description="Print the axis relations and the plan of basic problems that solves the "
+                                   "robot's inverse kinematics (the paper's Figure 2), or the reason there is "
+                                   "no closed form. Exit 0 when there is one, 3 when there is not.")
+    add_robot(p)
+    p.add_argument("--json", action="store_true", help="print the plan (or the reason) as JSON")
+    add_tolerances(p)
+    p.set_defaults(func=_cmd_classify)
+
+
+def _cmd_classify(args: argparse.Namespace) -> int:
+    robot = load(args.robot)
+    tol = tolerances(args)
+    try:
+        plan = classify(robot, tol)
+    except NoClosedForm as e:
+        if args.json:
+            print(json.dumps({"closed_form": False, "robot": robot.name, "reason": e.reason, "step": e.step,
+                              "joints": list(e.joints), "relations": axis_relations(robot, tol)}, indent=2,
+                             ensure_ascii=False))
+        else:
+            print(f"axes: {axis_relations(robot, tol)}")
+            print(f"no closed form: {e.reason}")
+        return e.exit_code
+    if args.json:
+        print(json.dumps(plan.to_dict(), indent=2, ensure_ascii=False))
+        return 0
+    print(f"axes: {plan.relations}")
+    print(plan.describe())
+    print(f"(alpha tolerance {tol.angle:g} rad, length tolerance {tol.length:g} m)")
+    return 0
+
+
+# -- generate ----------------------------------------------------------------------------------
+def add_generate(sub) -> None:
+    """Register ``ikgen generate``."""
+    p = sub.add_parser("generate", help="write the robot's solver in Python (numba) and/or C",
+                       description="Classify the robot, derive its solver and write it: <name>_ik.py "
+                                   "(Python, numba) and/or <name>_ik.h and <name>_ik.c (C99).")
+    add_robot(p)
+    p.add_argument("--lang", choices=languages() + ["all"], default=DEFAULT_LANGUAGE,
+                   help=f"which solver to write (default {DEFAULT_LANGUAGE})")
+    p.add_argument("--out", default=".", metavar="DIR", help="directory to write into (default: current)")
+    add_tolerances(p)
+    p.set_defaults(func=_cmd_generate)
+
+
+def _cmd_generate(args: argparse.Namespace) -> int:
+    robot = load(args.robot)
+    try:
+        g = generate(robot, args.lang, args.out, tolerances(args))
+    except OSError as e:
+        raise IkgenError(f"cannot write into {args.out}: {e.strerror}") from None
+    print(f"{robot.name}: {g.plan.relations}")
+    for line in g.plan.describe().splitlines():
+        print("  " + line)
+    for p in g.paths:
+        print(f"wrote {p}")
+    print(f"generated in {g.seconds * 1000:.0f} ms")
+    return 0
+
+
+# -- ik ----------------------------------------------------------------------------------------
+def add_ik(sub) -> None:
+    """Register ``ikgen ik``."""
+    p = sub.add_parser("ik", help="solve one pose and print every solution",
+                       description="Solve the inverse kinematics of one pose with the robot's generated solver "
+                                   "and print every solution in degrees, like the paper's tables. Give the pose "
+                                   "as 16 (or 12) row-major numbers with --pose, or as joint values with --q "
+                                   "(the pose is then their forward kinematics).")
+    add_robot(p)
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--pose", type=float, nargs="+", metavar="T", help="the 4x4 tool pose, row-major (metres)")
+    g.add_argument("--q", type=float, nargs="+", metavar="Q",
+                   help="joint values whose pose to solve (degrees unless --rad; metres for a prismatic joint)")
+    p.add_argument("--rad", action="store_true", help="--q values and the printed solutions in radians")
+    add_runtime(p, "the generated C (compiled with cc) or the generated Python under numba")
+    p.set_defaults(func=_cmd_ik)
+
+
+def _cmd_ik(args: argparse.Namespace) -> int:
+    robot = load(args.robot)
+    if args.q is not None:
+        pose = robot.fk(joints(robot, args.q, "--q", args.rad))
+    else:
+        v = numbers(args.pose, (12, 16), f"--pose needs 16 (or 12) finite row-major numbers, got {len(args.pose)}")
+        pose = np.vstack([v[:12].reshape(3, 4), [0, 0, 0, 1]])
+    solver = compile_solver(robot, args.backend)
+    sols = solver.ik(pose)
+    print("pose:")
+    for line in pose_lines(pose):
+        print("  " + line)
+    unit = "rad" if args.rad else "deg"
+    rows = [["No."] + [f"d{k + 1} [m]" if j.prismatic else f"θ{k + 1} [{unit}]" for k, j in enumerate(robot.joints)]]
+    for i, s in enumerate(sols, start=1):
+        vals = s if args.rad else np.where([j.prismatic for j in robot.joints], s, np.degrees(s))
+        rows.append([str(i)] + [f"{round(x, 4) + 0.0:.4f}" for x in vals])
+    print(f"{len(sols)} solution{'s' * (len(sols) != 1)} ({solver.backend}):")
+    if len(sols):
+        for line in table(rows, right=set(range(robot.dof + 1))):
+            print("  " + line)
+    return 0
