@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Collection, Sequence
+from typing import Callable, Collection, Sequence
 
 import numpy as np
 
@@ -22,9 +22,14 @@ ROBOT_HELP = ("a robot file (TOML or JSON), the name of a built-in robot (see 'i
               "(with --base and --tip)")
 
 
-def add_robot(p: argparse.ArgumentParser) -> None:
-    """The ROBOT argument."""
-    p.add_argument("robot", metavar="ROBOT", help=ROBOT_HELP)
+def command(sub, name: str, func: Callable[[argparse.Namespace], int], help: str, description: str,
+            robot: bool = True) -> argparse.ArgumentParser:
+    """A sub-command's parser, running ``func``; its first argument is ROBOT unless ``robot`` is false."""
+    p = sub.add_parser(name, help=help, description=description)
+    if robot:
+        p.add_argument("robot", metavar="ROBOT", help=ROBOT_HELP)
+    p.set_defaults(func=func)
+    return p
 
 
 def add_links(p: argparse.ArgumentParser) -> None:

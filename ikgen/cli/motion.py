@@ -9,22 +9,22 @@ import time
 
 from ..errors import IkgenError
 from ..robot.robotfile import load
-from .args import add_robot, add_runtime, joints, positive
+from .args import command, add_runtime, joints, positive
 
 TRACK_FLAGGED = 4  # exit code: the trajectory was written, but some samples are unreachable or jump
 
 
 def add_track(sub) -> None:
     """Register ``ikgen track``."""
-    p = sub.add_parser("track", help="plan a Cartesian path under an S-curve and solve it into a joint trajectory",
-                       description="Sample a Cartesian path (a path file: line, arc or curve) under a 7- or "
-                                   "15-segment S-curve speed law every dt seconds, solve each pose with the "
-                                   "solution nearest the previous one, and write time, s, the tool pose, the "
-                                   "joints and their velocity, acceleration and jerk as CSV (SI units, radians). "
-                                   f"Exit 0 when every sample is reached without a jump, {TRACK_FLAGGED} when some "
-                                   "are not (the CSV is still written and its status column marks them), 2 on "
-                                   "bad input, 3 when the robot has no closed form.")
-    add_robot(p)
+    p = command(sub, "track", _cmd_track,
+                "plan a Cartesian path under an S-curve and solve it into a joint trajectory",
+                "Sample a Cartesian path (a path file: line, arc or curve) under a 7- or "
+                "15-segment S-curve speed law every dt seconds, solve each pose with the "
+                "solution nearest the previous one, and write time, s, the tool pose, the "
+                "joints and their velocity, acceleration and jerk as CSV (SI units, radians). "
+                f"Exit 0 when every sample is reached without a jump, {TRACK_FLAGGED} when some "
+                "are not (the CSV is still written and its status column marks them), 2 on "
+                "bad input, 3 when the robot has no closed form.")
     p.add_argument("--path", required=True, metavar="PATH.toml", help="the path file (see the README)")
     p.add_argument("--law", choices=["s15", "s7"], default="s15",
                    help="15-segment (sine jerk, default) or 7-segment (square jerk) S-curve")
@@ -45,7 +45,6 @@ def add_track(sub) -> None:
     add_runtime(p, "the solver backend")
     p.add_argument("--progress", action="store_true",
                    help="show a progress bar on stderr even when it is not a terminal")
-    p.set_defaults(func=_cmd_track)
 
 
 class _Progress:

@@ -13,16 +13,15 @@ from ..method.structure import axis_relations
 from ..robot.model import Robot, xyz_rpy
 from ..robot import urdf
 from ..robot.robotfile import builtin_robots, dump, load
-from .args import add_robot, joints, tolerance
+from .args import command, joints, tolerance
 from .text import fmt, pose_lines, table
 
 
 # -- robots ------------------------------------------------------------------------------------
 def add_robots(sub) -> None:
     """Register ``ikgen robots``."""
-    p = sub.add_parser("robots", help="list the built-in robots",
-                       description="List the built-in robots, one per line with a short description.")
-    p.set_defaults(func=_cmd_robots)
+    command(sub, "robots", _cmd_robots, "list the built-in robots",
+            "List the built-in robots, one per line with a short description.", robot=False)
 
 
 def _cmd_robots(args: argparse.Namespace) -> int:
@@ -35,12 +34,10 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 # -- show --------------------------------------------------------------------------------------
 def add_show(sub) -> None:
     """Register ``ikgen show``."""
-    p = sub.add_parser("show", help="print a robot's DH table, limits and axis relations",
-                       description="Print a robot's standard-DH table (lengths in m, angles in degrees), "
-                                   "joint limits, base and tool transforms, and its axis relations the way "
-                                   "the paper writes them.")
-    add_robot(p)
-    p.set_defaults(func=_cmd_show)
+    command(sub, "show", _cmd_show, "print a robot's DH table, limits and axis relations",
+            "Print a robot's standard-DH table (lengths in m, angles in degrees), "
+            "joint limits, base and tool transforms, and its axis relations the way "
+            "the paper writes them.")
 
 
 def _frame_line(label: str, m: np.ndarray) -> str:
@@ -86,14 +83,12 @@ def _cmd_show(args: argparse.Namespace) -> int:
 # -- fk ----------------------------------------------------------------------------------------
 def add_fk(sub) -> None:
     """Register ``ikgen fk``."""
-    p = sub.add_parser("fk", help="print the tool pose for given joint values",
-                       description="Forward kinematics: print the 4x4 pose of the tool in the world "
-                                   "(base · A_1 ··· A_n · tool) for the given joint values, to 4 decimals.")
-    add_robot(p)
+    p = command(sub, "fk", _cmd_fk, "print the tool pose for given joint values",
+                "Forward kinematics: print the 4x4 pose of the tool in the world "
+                "(base · A_1 ··· A_n · tool) for the given joint values, to 4 decimals.")
     p.add_argument("--q", type=float, nargs="+", required=True, metavar="Q",
                    help="one value per joint, base first (degrees unless --rad; metres for a prismatic joint)")
     p.add_argument("--rad", action="store_true", help="the --q values are in radians")
-    p.set_defaults(func=_cmd_fk)
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
@@ -106,18 +101,17 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 # -- dh ----------------------------------------------------------------------------------------
 def add_dh(sub) -> None:
     """Register ``ikgen dh``."""
-    p = sub.add_parser("dh", help="convert a URDF chain to a DH table (and a robot file)",
-                       description="Read the chain from --base to --tip of a URDF, convert it to an exact "
-                                   "standard-DH table with theta offsets and base/tool transforms, and print the "
-                                   "table, the FK check against the URDF, and how close each pair of consecutive "
-                                   "axes is to parallel or perpendicular (to choose --angle-tol). With --out, "
-                                   "write the table as a robot file.")
+    p = command(sub, "dh", _cmd_dh, "convert a URDF chain to a DH table (and a robot file)",
+                "Read the chain from --base to --tip of a URDF, convert it to an exact "
+                "standard-DH table with theta offsets and base/tool transforms, and print the "
+                "table, the FK check against the URDF, and how close each pair of consecutive "
+                "axes is to parallel or perpendicular (to choose --angle-tol). With --out, "
+                "write the table as a robot file.", robot=False)
     p.add_argument("urdf", metavar="URDF", help="a URDF file")
     p.add_argument("--out", metavar="FILE", help="write the robot file here (.toml, or .json for JSON)")
     p.add_argument("--parallel-tol", type=float, default=urdf.DEFAULT_PARALLEL_TOL, metavar="RAD",
                    help="convert axes within this of parallel as exactly parallel: not exact, but no far-away "
                         f"common normal (default {urdf.DEFAULT_PARALLEL_TOL:g})")
-    p.set_defaults(func=_cmd_dh)
 
 
 def _cmd_dh(args: argparse.Namespace) -> int:

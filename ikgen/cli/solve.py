@@ -14,21 +14,19 @@ from ..method.classify import classify
 from ..method.structure import axis_relations
 from ..robot.robotfile import load
 from ..runtime.compile import compile as compile_solver
-from .args import add_robot, add_runtime, add_tolerances, joints, numbers, tolerances
+from .args import command, add_runtime, add_tolerances, joints, numbers, tolerances
 from .text import pose_lines, table
 
 
 # -- classify ----------------------------------------------------------------------------------
 def add_classify(sub) -> None:
     """Register ``ikgen classify``."""
-    p = sub.add_parser("classify", help="decide whether the robot has a closed-form inverse, and how",
-                       description="Print the axis relations and the plan of basic problems that solves the "
-                                   "robot's inverse kinematics (the paper's Figure 2), or the reason there is "
-                                   "no closed form. Exit 0 when there is one, 3 when there is not.")
-    add_robot(p)
+    p = command(sub, "classify", _cmd_classify, "decide whether the robot has a closed-form inverse, and how",
+                "Print the axis relations and the plan of basic problems that solves the "
+                "robot's inverse kinematics (the paper's Figure 2), or the reason there is "
+                "no closed form. Exit 0 when there is one, 3 when there is not.")
     p.add_argument("--json", action="store_true", help="print the plan (or the reason) as JSON")
     add_tolerances(p)
-    p.set_defaults(func=_cmd_classify)
 
 
 def _cmd_classify(args: argparse.Namespace) -> int:
@@ -57,15 +55,13 @@ def _cmd_classify(args: argparse.Namespace) -> int:
 # -- generate ----------------------------------------------------------------------------------
 def add_generate(sub) -> None:
     """Register ``ikgen generate``."""
-    p = sub.add_parser("generate", help="write the robot's solver in Python (numba) and/or C",
-                       description="Classify the robot, derive its solver and write it: <name>_ik.py "
-                                   "(Python, numba) and/or <name>_ik.h and <name>_ik.c (C99).")
-    add_robot(p)
+    p = command(sub, "generate", _cmd_generate, "write the robot's solver in Python (numba) and/or C",
+                "Classify the robot, derive its solver and write it: <name>_ik.py "
+                "(Python, numba) and/or <name>_ik.h and <name>_ik.c (C99).")
     p.add_argument("--lang", choices=languages() + ["all"], default=DEFAULT_LANGUAGE,
                    help=f"which solver to write (default {DEFAULT_LANGUAGE})")
     p.add_argument("--out", default=".", metavar="DIR", help="directory to write into (default: current)")
     add_tolerances(p)
-    p.set_defaults(func=_cmd_generate)
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
@@ -86,19 +82,17 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 # -- ik ----------------------------------------------------------------------------------------
 def add_ik(sub) -> None:
     """Register ``ikgen ik``."""
-    p = sub.add_parser("ik", help="solve one pose and print every solution",
-                       description="Solve the inverse kinematics of one pose with the robot's generated solver "
-                                   "and print every solution in degrees, like the paper's tables. Give the pose "
-                                   "as 16 (or 12) row-major numbers with --pose, or as joint values with --q "
-                                   "(the pose is then their forward kinematics).")
-    add_robot(p)
+    p = command(sub, "ik", _cmd_ik, "solve one pose and print every solution",
+                "Solve the inverse kinematics of one pose with the robot's generated solver "
+                "and print every solution in degrees, like the paper's tables. Give the pose "
+                "as 16 (or 12) row-major numbers with --pose, or as joint values with --q "
+                "(the pose is then their forward kinematics).")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--pose", type=float, nargs="+", metavar="T", help="the 4x4 tool pose, row-major (metres)")
     g.add_argument("--q", type=float, nargs="+", metavar="Q",
                    help="joint values whose pose to solve (degrees unless --rad; metres for a prismatic joint)")
     p.add_argument("--rad", action="store_true", help="--q values and the printed solutions in radians")
     add_runtime(p, "the generated C (compiled with cc) or the generated Python under numba")
-    p.set_defaults(func=_cmd_ik)
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:

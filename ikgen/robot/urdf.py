@@ -19,7 +19,7 @@ import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -128,6 +128,19 @@ def _number(text: str | None, what: str, source: str) -> float | None:
     return _numbers(text, 1, (), what, source)[0]
 
 
+def _named(root: ET.Element, tag: str, source: str) -> Iterator[tuple[str, ET.Element]]:
+    """The ``<tag>`` elements below the root with their names, each checked as it comes: named, and once."""
+    seen = set()
+    for el in root.findall(tag):
+        name = el.get("name")
+        if not name:
+            raise RobotError(f"{source}: a <{tag}> has no name")
+        if name in seen:
+            raise RobotError(f"{source}: {tag} '{name}' is defined twice")
+        seen.add(name)
+        yield name, el
+
+
 class Urdf:
     """The link tree of a URDF file: every link and joint by name, checked for structure only."""
 
@@ -136,23 +149,11 @@ class Urdf:
         if root.tag != "robot":
             raise RobotError(f"{source}: not a URDF: the top element is <{root.tag}>, not <robot>")
         self.name = root.get("name") or Path(source).stem
-        self.links: list[str] = []
-        for el in root.findall("link"):
-            name = el.get("name")
-            if not name:
-                raise RobotError(f"{source}: a <link> has no name")
-            if name in self.links:
-                raise RobotError(f"{source}: link '{name}' is defined twice")
-            self.links.append(name)
+        self.links: list[str] = [name for name, _ in _named(root, "link", source)]
         self.elements: dict[str, ET.Element] = {}
         self.parent_joint: dict[str, str] = {}  # child link -> joint name
         self.children: dict[str, list[str]] = {name: [] for name in self.links}  # link -> joint names
-        for el in root.findall("joint"):
-            name = el.get("name")
-            if not name:
-                raise RobotError(f"{source}: a <joint> has no name")
-            if name in self.elements:
-                raise RobotError(f"{source}: joint '{name}' is defined twice")
+        for name, el in _named(root, "joint", source):
             self.elements[name] = el
             ends = {}
             for end in ("parent", "child"):
