@@ -106,7 +106,7 @@ def test_bot1(name):
         ("3.2.2", 1, (1, 2), (), 2),
         ("3.3.1", 2, (4, 5, 6), (), 2),
     ]
-    assert plan.steps[0].data["part"] == "axial" and plan.steps[1].data["part"] == "planar"
+    assert plan.steps[0].data.part == "axial" and plan.steps[1].data.part == "planar"
     assert plan.max_solutions == 8
 
 
@@ -461,7 +461,8 @@ def test_step_describe_lines():
 def test_step_from_dict_minimal():
     s = Step.from_dict({"problem": "3.4.1", "type": 3, "joints": [1, 2], "branches": 1})
     assert s == Step("3.4.1", 3, (1, 2), 1)
-    assert s.sums == () and s.facts == () and s.note == "" and s.data == {}
+    assert s.sums == () and s.facts == () and s.note == "" and s.data is None
+    assert s.to_dict()["data"] == {}
 
 
 # -- property tests: random DH tables from the structural grammar ---------------------------------
@@ -530,11 +531,11 @@ def check_step_claims(r, plan):
     axial_at = set()
     for st_ in plan.steps:
         if st_.type == 1:
-            s = st_.data["start"]
+            s = st_.data.start
             if st_.problem == "3.2.1":
                 # Equation 14: along axis s+2, in the frame after joint s+1, the wrist point is constant
                 assert_depends_only_on(r, lambda f: in_frame(f[s + 1], wrist(f))[:, 2], keep=())
-            elif st_.data["part"] == "axial":
+            elif st_.data.part == "axial":
                 axial_at.add(s)
                 # along the common axis of joints s+1, s+2 only θ_{s+3} moves the wrist point
                 assert_depends_only_on(r, lambda f: in_frame(f[s], wrist(f))[:, 2], keep=(s + 2,))
@@ -542,8 +543,8 @@ def check_step_claims(r, plan):
                 keep = (s, s + 1, s + 2) if s in axial_at else (s, s + 1)
                 assert_depends_only_on(r, lambda f: in_frame(f[s], wrist(f)), keep=keep)
         elif st_.type == 2:
-            s = st_.data["start"]
-            chains = st_.data["chains"]
+            s = st_.data.start
+            chains = [list(c) for c in st_.data.chains]
             # the rotation of the reduced robot depends only on the sub-chain sums: move the
             # joints inside each chain, keeping its sum (signed: after an alpha = 180° row the
             # next axis points the other way, Rotz(a) Rotx(π) Rotz(b) = Rotz(a - b) Rotx(π))
@@ -576,8 +577,8 @@ def check_plan_shape(r, plan):
         assert all(1 <= j <= n for j in s.joints)
         assert list(s.joints) == sorted(s.joints)
     rot = next(s for s in plan.steps if s.type == 2)
-    start = rot.data["start"]
-    assert all(s.data["start"] < start for s in plan.steps if s.type == 1)
+    start = rot.data.start
+    assert all(s.data.start < start for s in plan.steps if s.type == 1)
     # the rotation covers the unsolved joints start+1..n: single-joint chains solved, longer ones summed
     covered = sorted(list(rot.joints) + [j for c in rot.sums for j in c])
     assert covered == list(range(start + 1, n + 1))

@@ -256,28 +256,28 @@ class _Lowerer:
         start = 0
         for step in self.plan.steps:
             if step.type == 1:
-                s0 = step.data["start"]
+                s0 = step.data.start
                 if s0 != start:
                     T, W = self._stage_target(T, W, list(range(start, s0)), s0)
                     start = s0
                 # a sliding last joint cannot be decoupled: the prismatic steps then use the tool point
                 point = T[:3, 3] if self._prism(self.n - 1) else W[:3, :]
                 if step.problem == "P.1":
-                    self.pP1(s0, step.data["count"], point)
+                    self.pP1(s0, step.data.count, point)
                 elif step.problem == "P.2":
                     self.pP2(s0, point)
                 elif step.problem == "3.2.1":
                     self.p321(s0, W)
-                elif step.data.get("part") == "axial":
+                elif step.data.part == "axial":
                     self.p322_axial(s0, W)
                 else:
                     self.p322_planar(s0, W)
             elif step.type == 2:
-                s0 = step.data["start"]
+                s0 = step.data.start
                 if s0 != start:
                     T, W = self._stage_target(T, W, list(range(start, s0)), s0)
                     start = s0
-                self.chains = [list(c) for c in step.data["chains"]]
+                self.chains = [list(c) for c in step.data.chains]
                 self.rotation(T)
                 self.setup_type3(T)
             else:
@@ -581,16 +581,16 @@ class _Lowerer:
         return sp.Matrix([sp.expand(e) for e in known]), unknown
 
     def type3_step(self, step: Step) -> None:
-        chain = [j for j in step.data["chain"]]
+        chain = [j for j in step.data.chain]
         k = self.chains.index(chain)
         name = self._cname(chain, 0)
         if step.problem == "P.3":
-            self.pP3(k, step.data["slide"])
+            self.pP3(k, step.data.slide)
             return
-        if step.data["proj"] is None:
+        if step.data.proj is None:
             self.planar(k, step)
             return
-        x = self.chains.index(list(step.data["proj"]))
+        x = self.chains.index(list(step.data.proj))
         q, unknown = self._position_in(x)
         c, s = sp.Symbol(f"_c{k}_0"), sp.Symbol(f"_s{k}_0")
         lhs = q[2]

@@ -25,118 +25,19 @@ kinematics demands, each explained where it is tested.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
 
 from ..errors import NoClosedForm
 from ..robot.model import Robot
+from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported: ikgen.classify.Plan, ...)
+from .problems import PROBLEMS
+from .problems.p321 import P321Data
+from .problems.p322 import P322Data
+from .problems.prismatic import P1Data, P2Data, P3Data
+from .problems.rotation import RotationData
 from .structure import OTHER, PERP, RowShape, Tolerance, axis_relations, shapes
-
-PLAN_FORMAT = 1
-
-
-@dataclass(frozen=True)
-class Step:
-    """One basic problem of a plan.
-
-    ``joints`` are the joints whose angles the step fixes (1-based, original numbering);
-    ``sums`` are sub-chains whose angle sum it fixes (type 2). ``branches`` is how many
-    solutions the step opens per incoming one (1 or 2). ``data`` carries what the lowering
-    needs, ``facts`` the structural facts the step relied on, in words.
-    """
-
-    problem: str
-    type: int
-    joints: tuple[int, ...]
-    branches: int
-    sums: tuple[tuple[int, ...], ...] = ()
-    facts: tuple[str, ...] = ()
-    note: str = ""
-    data: dict[str, Any] = field(default_factory=dict, compare=False)
-
-    def describe(self) -> str:
-        """A one-line description such as "θ1 by 3.2.1 (translation, ...), 2 branches"."""
-        kinds = {1: "translation", 2: "rotation", 3: "sub-chains"}
-        groups = sorted([tuple(s) for s in self.sums] + [(j,) for j in self.joints])
-        slides = set(self.data.get("prismatic", ()))  # a prismatic joint's unknown is its length d
-        head = ", ".join("+".join(f"{'d' if j in slides else 'θ'}{j}" for j in g) for g in groups)
-        detail = kinds[self.type] + (f", {self.note}" if self.note else "")
-        br = "1 branch" if self.branches == 1 else f"{self.branches} branches"
-        return f"{head} by {self.problem} ({detail}), {br}"
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "problem": self.problem,
-            "type": self.type,
-            "joints": list(self.joints),
-            "sums": [list(s) for s in self.sums],
-            "branches": self.branches,
-            "facts": list(self.facts),
-            "note": self.note,
-            "data": self.data,
-        }
-
-    @staticmethod
-    def from_dict(d: dict[str, Any]) -> "Step":
-        return Step(
-            problem=d["problem"],
-            type=int(d["type"]),
-            joints=tuple(d["joints"]),
-            branches=int(d["branches"]),
-            sums=tuple(tuple(s) for s in d.get("sums", ())),
-            facts=tuple(d.get("facts", ())),
-            note=d.get("note", ""),
-            data=dict(d.get("data", {})),
-        )
-
-
-@dataclass(frozen=True)
-class Plan:
-    """An ordered list of basic problems that solves a robot's inverse kinematics."""
-
-    robot: str
-    dof: int
-    steps: tuple[Step, ...]
-    relations: str
-    tolerance: Tolerance = Tolerance()
-
-    @property
-    def max_solutions(self) -> int:
-        """The product of the branches: an upper bound on the number of distinct solutions."""
-        return math.prod(s.branches for s in self.steps)
-
-    def describe(self) -> str:
-        """The plan as readable lines, as `ikgen classify` prints it."""
-        lines = [f"{i + 1}. {s.describe()}" for i, s in enumerate(self.steps)]
-        lines.append(f"at most {self.max_solutions} solution{'s' if self.max_solutions != 1 else ''}")
-        return "\n".join(lines)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "format": PLAN_FORMAT,
-            "closed_form": True,
-            "robot": self.robot,
-            "dof": self.dof,
-            "relations": self.relations,
-            "tolerance": {"angle": self.tolerance.angle, "length": self.tolerance.length},
-            "max_solutions": self.max_solutions,
-            "steps": [s.to_dict() for s in self.steps],
-        }
-
-    @staticmethod
-    def from_dict(d: dict[str, Any]) -> "Plan":
-        tol = d.get("tolerance", {})
-        return Plan(
-            robot=d["robot"],
-            dof=int(d["dof"]),
-            steps=tuple(Step.from_dict(s) for s in d["steps"]),
-            relations=d.get("relations", ""),
-            tolerance=Tolerance(angle=float(tol.get("angle", Tolerance().angle)),
-                                length=float(tol.get("length", Tolerance().length))),
-        )
-
 
 def sub_chains(sh: list[RowShape], start: int) -> list[list[int]]:
     """Group joints start..n-1 (0-based) into maximal runs of parallel axes."""
@@ -198,8 +99,8 @@ class _Classifier:
         self.check_rank()
         slides = [k + 1 for k, j in enumerate(self.robot.joints) if j.prismatic]
         if slides:
-            for st in self.steps:
-                st.data["prismatic"] = [j for j in st.joints if j in slides]
+            self.steps = [replace(st, data=replace(st.data, prismatic=tuple(j for j in st.joints if j in slides)))
+                          for st in self.steps]
         return Plan(self.robot.name, n, tuple(self.steps), axis_relations(self.robot, self.tol), self.tol)
 
     def _skew_alpha(self, k: int) -> str:
@@ -305,7 +206,7 @@ class _Classifier:
             facts.append(f"a{j + 1} = 0 and a = d = 0 up to the wrist point")
         self.steps.append(Step("P.1", 1, _j(range(s, j)), 1, facts=tuple(facts),
                                note="leading prismatic joints, linear in the translation",
-                               data={"start": s, "count": count}))
+                               data=P1Data(s, count)))
         return j
 
     def pP2(self, s: int, last: int) -> int:
@@ -336,7 +237,7 @@ class _Classifier:
         facts = (f"alpha{s + 1} = ±90° (z{s + 1} ⊥ z{s + 2})", f"joint {s + 2} prismatic along z{s + 2}")
         self.steps.append(Step("P.2", 1, _j([s, s + 1]), 2, facts=facts,
                                note="polar coordinates of the wrist point: a quadratic in the slide",
-                               data={"start": s}))
+                               data=P2Data(s)))
         return s + 2
 
     def _no_slide(self, ks, what: str, why: str) -> None:
@@ -394,7 +295,7 @@ class _Classifier:
                 facts.append(f"a = d = 0 for joints {g + 2}..{last}")
         dsum = "+".join(f"d{k + 1}" for k in range(s + 1, m + 1)) or "0"
         self.steps.append(
-            Step("3.2.1", 1, _j([s]), 2, facts=tuple(facts), note=f"D = {dsum}", data={"start": s})
+            Step("3.2.1", 1, _j([s]), 2, facts=tuple(facts), note=f"D = {dsum}", data=P321Data(s))
         )
         return s + 1
 
@@ -441,11 +342,11 @@ class _Classifier:
         if third:
             self.steps.append(
                 Step("3.2.2", 1, _j([s + 2]), 2, facts=tuple(facts),
-                     note=f"θ{s + 3} from the translation along axis {s + 1}", data={"start": s, "part": "axial"})
+                     note=f"θ{s + 3} from the translation along axis {s + 1}", data=P322Data(s, "axial"))
             )
         self.steps.append(
             Step("3.2.2", 1, _j([s, s + 1]), 2, facts=tuple(facts) if not third else (),
-                 note="planar two-link, law of cosines", data={"start": s, "part": "planar"})
+                 note="planar two-link, law of cosines", data=P322Data(s, "planar"))
         )
         return s + 3 if third else s + 2
 
@@ -467,7 +368,7 @@ class _Classifier:
         self.steps.append(
             Step(problem, 2, _j(solved), 2 if nc == 3 else 1,
                  sums=tuple(_j(c) for c in turning if len(c) > 1), facts=tuple(facts), note=note,
-                 data={"start": s, "chains": chains})
+                 data=RotationData(s, tuple(tuple(c) for c in chains)))
         )
         rem = [len(c) - 1 for c in turning] + [0] * (3 - nc)
         chains = chains + [[] for _ in range(3 - nc)]
@@ -476,7 +377,7 @@ class _Classifier:
             chain = next(c for c in chains if k in c)
             self.steps.append(Step("P.3", 3, _j([k]), 1, facts=(f"joint {k + 1} prismatic along z{k + 1}",),
                                    note=f"linear, along axis {chain[0] + 1} once the rest is known",
-                                   data={"chain": chain, "proj": None, "slide": k}))
+                                   data=P3Data(tuple(chain), None, k)))
 
     def _check_slides(self, chains: list[list[int]]) -> list[int]:
         """Prismatic joints inside the sub-chains of a rotation step: each slides along its
@@ -583,14 +484,14 @@ class _Classifier:
         full = {tuple(k for k in c if not self._prismatic(k)): c for c in self._type2_chains()}
         self.steps.append(
             Step(problem, 3, _j(joints), branches, note=note,
-                 data={"chain": full.get(tuple(chain), chain),
-                       "proj": None if proj is None else full.get(tuple(proj), proj)})
+                 data=PROBLEMS[problem].Data(chain=tuple(full.get(tuple(chain), chain)),
+                                             proj=None if proj is None else tuple(full.get(tuple(proj), proj))))
         )
 
     def _type2_chains(self) -> list[list[int]]:
         for st in reversed(self.steps):
             if st.type == 2:
-                return st.data["chains"]
+                return st.data.chains
         return []
 
 
