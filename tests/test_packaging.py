@@ -64,8 +64,10 @@ def test_quick_start_ikgen_commands_run(capsys, tmp_path, monkeypatch):
     assert "8 solutions" in out and "-60.0000   120.0000  -135.0000   -45.0000  -45.0000" in out
 
 
-def test_readme_robot_file_example_loads(tmp_path):
-    example = re.search(r"```toml\n(.*?)```", README, flags=re.S).group(1)
+def test_robot_file_example_loads(tmp_path):
+    # the first robot file of the manual's Robot files page (the README links to it)
+    robots_page = (ROOT / "docs" / "robots.md").read_text(encoding="utf-8")
+    example = re.search(r"```toml\n(.*?)```", robots_page, flags=re.S).group(1)
     path = tmp_path / "example.toml"
     path.write_text(example, encoding="utf-8")
     robot = load(path)
