@@ -26,7 +26,7 @@ from .ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap
 from ..robot.model import Robot
 from ..robot.symbolic import dh as _dh, dh_inv as _dh_inv, exact_matrix, exact_trig as _exact_trig, num as _num
 from ..robot.symbolic import rigid_inverse, rotx as _rotx_exact, rotz as _rotz
-from ..method.structure import ANTIPARALLEL, shapes
+from ..method.structure import ANTIPARALLEL, shapes, snapped_rows
 
 # An equation A cos + B sin = C is out of reach when |C| exceeds sqrt(A²+B²) by more than
 # REACH_EPS times the robot's size: round-off at the workspace boundary is clamped, a pose a
@@ -73,11 +73,9 @@ class _Lowerer:
         self.scale = robot.scale
         self.nbranch = 0
         self.cs: dict[int, tuple[sp.Expr, sp.Expr]] = {}  # 0-based joint -> (cos, sin) of theta
-        # the robot's rows with alpha snapped to its ideal value (the last row's alpha is free)
-        # and a, d within the length tolerance of 0 set to 0, as the classifier reads them
-        self.rows = [(0.0 if sh.d_zero else j.d, 0.0 if sh.a_zero else j.a,
-                      sh.alpha if k < self.n - 1 or sh.relation != "other" else j.alpha)
-                     for k, (j, sh) in enumerate(zip(robot.joints, self.sh))]
+        # the robot's rows as the classifier reads them: alpha snapped, a, d within the length
+        # tolerance of 0 set to 0
+        self.rows = snapped_rows(robot, plan.tolerance, self.sh)
         # a prismatic joint's theta is fixed: its (cos, sin) are known from the start; its
         # length d + q is known once q (in self.qv) is
         self.qv: dict[int, sp.Expr] = {}

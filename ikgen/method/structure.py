@@ -63,6 +63,17 @@ def shapes(robot: Robot, tol: Tolerance = Tolerance()) -> list[RowShape]:
     return [row_shape(j.alpha, j.a, j.d, tol) for j in robot.joints]
 
 
+def snapped_rows(robot: Robot, tol: Tolerance = Tolerance(), sh: list[RowShape] | None = None
+                 ) -> list[tuple[float, float, float]]:
+    """The DH rows ``(d, a, alpha)`` as the method reads them: alpha snapped to 0, ±π/2 or π
+    (within the angle tolerance; any other alpha as it is) and a, d within the length tolerance
+    of 0 set to 0. The classifier's rank check and the lowering both work on these rows, so that
+    the structural zeros a plan relies on hold exactly in the equations. ``sh``: the robot's
+    ``shapes`` when already at hand."""
+    sh = shapes(robot, tol) if sh is None else sh
+    return [(0.0 if s.d_zero else j.d, 0.0 if s.a_zero else j.a, s.alpha) for j, s in zip(robot.joints, sh)]
+
+
 _SUP = {"a": "\u1d43", "d": "\u1d48"}
 
 
