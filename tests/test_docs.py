@@ -28,7 +28,8 @@ Markers, on the line right before a block (an HTML comment, invisible on the ren
 ``pip install ...`` steps are not re-run: a command line ``pip install ... && rest`` runs
 ``rest``, and a line that is only a ``pip install`` is left out. This test runs where ikgen and
 its test dependencies are installed already; .ci/run runs the Quick start's install lines in
-fresh virtual environments.
+fresh virtual environments. A snippet that runs pytest is not run either (it would run the test
+suite inside itself); it is reported as skipped.
 
 Snippets that build a solver (a C compiler, numba, ``make``) are marked ``compiles``, and those
 that run numba also ``numba``; the others are quick.
@@ -59,6 +60,8 @@ FENCE = re.compile(r"^```([A-Za-z0-9_+-]*)[ \t]*$")
 MARKER = re.compile(r"^<!--\s*(not run|requires|file)\s*:\s*(.*?)\s*-->$")
 COMPILES = re.compile(r"\bikgen (ik|track)\b|\bcompile\(|\bfollow\(|\btrack\(|(^|[;&|\s])(cc|make)\s|"
                       r"benchmarks/|^import \w+_ik\b", re.M)
+RUNS_PYTEST = re.compile(r"\bpytest\b")
+NESTED = "IKGEN_DOCS_SNIPPET"  # set in the snippets' environment: a nested test run skips these tests
 NUMBA = re.compile(r"[\"']numba[\"']|--backend numba|^import \w+_ik\b|benchmarks/run\.py", re.M)
 
 
@@ -154,6 +157,7 @@ def _env() -> dict:
     bindir = str(Path(sys.executable).parent)  # the environment's ikgen, python and pip
     env["PATH"] = bindir + os.pathsep + env.get("PATH", "")
     env.pop("PYTHONPATH", None)
+    env[NESTED] = "1"
     return env
 
 
@@ -226,8 +230,12 @@ def _matches(expected: list[str], got: list[str]) -> bool:
 
 @pytest.mark.parametrize("block", _params())
 def test_snippet_runs(block: Block, workdirs, tmp_path):
+    if os.environ.get(NESTED):
+        pytest.skip("a snippet of the documentation runs the tests: not again inside it")
     if block.marker and block.marker[0] == "not run":
         pytest.skip(f"not run: {block.marker[1]}")
+    if RUNS_PYTEST.search(block.text):
+        pytest.skip("runs the test suite (not inside the test suite)")
     if block.marker and block.marker[0] == "requires" and importlib.util.find_spec(block.marker[1]) is None:
         pytest.skip(f"needs {block.marker[1]}, which is not installed")
     cwd = workdirs(block.page)
