@@ -135,6 +135,7 @@ def test_round_trip_within_limits(name, backend):
 
 
 @pytest.mark.parametrize("name", ["scara_ls6", "gantry6"])
+@pytest.mark.compiles
 def test_c_and_python_agree(name):
     r = ikgen.load(name)
     c, py = ikgen.compile(r, "c"), ikgen.compile(r, "numba")
@@ -166,6 +167,7 @@ def test_a_slide_is_never_wrapped(backend):
     assert len(s.ik(out)) and len(s.ik_limited(out)) == 0 and s.ik_nearest(out, q) is None
 
 
+@pytest.mark.compiles
 def test_generated_c_of_prismatic_robots_compiles_strictly(tmp_path):
     import shutil
     import subprocess

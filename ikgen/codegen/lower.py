@@ -21,6 +21,7 @@ import numpy as np
 import sympy as sp
 
 from ..method.classify import Plan, Step
+from ..method.problems import PROBLEMS
 from ..errors import IkgenError, NoClosedForm
 from .ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap
 from ..robot.model import Robot
@@ -63,7 +64,10 @@ def _lin_cs(expr, c, s, what: str):
     return A, B, K
 
 
-class _Lowerer:
+class Lowerer:
+    """The lowering's state and its shared machinery; each step's equations are its problem's
+    ``lower(lw, step)`` (``ikgen.method.problems``)."""
+
     def __init__(self, robot: Robot, plan: Plan, verify: bool | None) -> None:
         self.robot = robot
         self.plan = plan
@@ -90,9 +94,10 @@ class _Lowerer:
 
     def _needs_verify(self) -> bool:
         # With fewer than six joints the pose over-determines the angles: only poses on the
-        # reachable set have solutions, which the last check decides. 3.4.5 and 3.4.6 have a
-        # coefficient that vanishes at run time in singular poses, where the angle is a guess.
-        return self.n < 6 or any(st.problem in ("3.4.5", "3.4.6") for st in self.plan.steps)
+        # reachable set have solutions, which the last check decides. Some problems (3.4.5,
+        # 3.4.6) have a coefficient that vanishes at run time in singular poses, where the angle
+        # is a guess: their ``needs_verify``.
+        return self.n < 6 or any(getattr(PROBLEMS.get(st.problem), "needs_verify", False) for st in self.plan.steps)
 
     # -- emission helpers --------------------------------------------------------------------
     def assign(self, name: str, expr, comment: str = "") -> sp.Symbol:
@@ -198,7 +203,7 @@ class _Lowerer:
             unknown.append(q)
         return _num(d) + q
 
-    def _stage_target(self, T: sp.Matrix, W: sp.Matrix, joints: list[int], stage: int):
+    def stage_target(self, T: sp.Matrix, W: sp.Matrix, joints: list[int], stage: int):
         """Reduce the target and wrist point by solved leading joints (Equation 20)."""
         M = sp.eye(4)
         for k in joints:
@@ -251,35 +256,18 @@ class _Lowerer:
         wexpr = T[:3, 3] - _num(a) * T[:3, 0] - _num(d) * (sa * T[:3, 1] + ca * T[:3, 2])
         W = sp.Matrix([self.assign(f"w{'xyz'[i]}", sp.expand(wexpr[i]), "wrist point" if i == 0 else "")
                        for i in range(3)] + [1])
+        self.T, self.W = T, W
         start = 0
         for step in self.plan.steps:
-            if step.type == 1:
+            problem = PROBLEMS.get(step.problem)
+            if problem is None:
+                raise LoweringError(f"the plan's step {step.problem!r} is no basic problem ikgen knows")
+            if step.type in (1, 2):  # steps on leading joints: first reduce by the solved ones (Equation 20)
                 s0 = step.data.start
                 if s0 != start:
-                    T, W = self._stage_target(T, W, list(range(start, s0)), s0)
+                    self.T, self.W = self.stage_target(self.T, self.W, list(range(start, s0)), s0)
                     start = s0
-                # a sliding last joint cannot be decoupled: the prismatic steps then use the tool point
-                point = T[:3, 3] if self._prism(self.n - 1) else W[:3, :]
-                if step.problem == "P.1":
-                    self.pP1(s0, step.data.count, point)
-                elif step.problem == "P.2":
-                    self.pP2(s0, point)
-                elif step.problem == "3.2.1":
-                    self.p321(s0, W)
-                elif step.data.part == "axial":
-                    self.p322_axial(s0, W)
-                else:
-                    self.p322_planar(s0, W)
-            elif step.type == 2:
-                s0 = step.data.start
-                if s0 != start:
-                    T, W = self._stage_target(T, W, list(range(start, s0)), s0)
-                    start = s0
-                self.chains = [list(c) for c in step.data.chains]
-                self.rotation(T)
-                self.setup_type3(T)
-            else:
-                self.type3_step(step)
+            problem.lower(self, step)
         for k in range(self.n):
             if k not in self.cs or (self._prism(k) and k not in self.qv):
                 raise LoweringError(f"the plan leaves joint {k + 1} unsolved")
@@ -731,4 +719,4 @@ class _Lowerer:
 
 def lower(robot: Robot, plan: Plan, verify: bool | None = None) -> Program:
     """The straight-line program solving ``robot`` by ``plan`` (see the module docstring)."""
-    return _Lowerer(robot, plan, verify).lower()
+    return Lowerer(robot, plan, verify).lower()

@@ -30,13 +30,13 @@ from dataclasses import replace
 from ..errors import NoClosedForm
 from ..robot.model import Robot
 from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported: ikgen.classify.Plan, ...)
-from .problems import PROBLEMS
+from .problems import of_type, type3_table
 from .problems.p321 import P321Data
 from .problems.p322 import P322Data
-from .problems.prismatic import P1Data, P2Data, P3Data
-from .problems.rotation import RotationData
+from .problems.prismatic import P1Data, P2Data
 from .rank import _jacobian_rank, degenerate  # noqa: F401  (_jacobian_rank: ikgen.classify's)
 from .structure import OTHER, PERP, RowShape, Tolerance, axis_relations, shapes, snapped_rows
+
 
 def sub_chains(sh: list[RowShape], start: int) -> list[list[int]]:
     """Group joints start..n-1 (0-based) into maximal runs of parallel axes."""
@@ -54,16 +54,28 @@ def _j(ks) -> tuple[int, ...]:
     return tuple(k + 1 for k in ks)
 
 
-class _Classifier:
+class Classifier:
+    """The classifier's state, which the basic problems' rules read and extend.
+
+    ``sh`` are the rows' shapes (``structure.shapes``), ``steps`` the plan so far, ``chains``
+    the sub-chains of the robot reduced to its unsolved joints (set by the loop before it asks
+    the problems). Rules raise ``fail(reason, unsolved joints)``.
+    """
+
     def __init__(self, robot: Robot, tol: Tolerance) -> None:
         self.robot = robot
         self.tol = tol
         self.sh = shapes(robot, tol)
         self.n = robot.dof
         self.steps: list[Step] = []
+        self.chains: list[list[int]] = []
 
     def fail(self, reason: str, unsolved: range | list[int]) -> NoClosedForm:
+        """The refusal at this point of the plan: ``unsolved`` are 0-based joints."""
         return NoClosedForm(reason, step=len(self.steps), joints=_j(unsolved))
+
+    def prismatic(self, k: int) -> bool:
+        return self.robot.joints[k].prismatic
 
     # -- entry -------------------------------------------------------------------------------
     def run(self) -> Plan:
@@ -84,17 +96,19 @@ class _Classifier:
                 f"axes {pairs} are neither parallel nor perpendicular, which none of the basic problems covers",
                 range(n),
             )
+        translation = of_type(1)
         start = 0
         while start < n:
-            if self.robot.joints[start].prismatic:
-                start = self.pP1(start)
+            self.chains = sub_chains(sh, start)
+            # type 1 while the rotation has more than three unknowns (and first, leading slides)
+            problem = next((p for p in translation if p.applies(self, start)), None)
+            if problem is not None:
+                start = problem.classify(self, start)
                 continue
-            chains = sub_chains(sh, start)
-            if len(chains) > 3:
-                start = self.type1(start)
-            else:
-                self.type2_and_3(start, chains)
-                break
+            if len(self.chains) > 3:
+                raise self._no_translation(start)
+            self.rotation_and_subchains(start)
+            break
         self.check_rank()
         slides = [k + 1 for k, j in enumerate(self.robot.joints) if j.prismatic]
         if slides:
@@ -111,41 +125,78 @@ class _Classifier:
         return (f"alpha{k + 1} (joint {k + 1}) = {math.degrees(alpha):.12g}° is {abs(wrapped - ideal):.3g} rad "
                 f"from {abs(math.degrees(ideal)) if abs(ideal) == math.pi else math.degrees(ideal):g}°")
 
+    def _no_translation(self, s: int) -> NoClosedForm:
+        """The rotation still has more than three unknowns and no type-1 problem applies."""
+        sh = self.sh
+        if sh[s].parallel and sh[s + 1].parallel:
+            return self.fail(
+                f"axes {s + 1}, {s + 2} and {s + 3} are parallel while the rotation still has more than "
+                f"three unknowns: the translation then gives only two equations for the three joints "
+                f"(the paper's counter-example to Pieper's criterion)",
+                range(s, self.n),
+            )
+        return self.fail("no basic problem of the translation type applies", range(s, self.n))
+
     def check_rank(self) -> None:
         """Refuse a robot degenerate at generic configurations (``rank.degenerate``)."""
         reason = degenerate(self.robot, snapped_rows(self.robot, self.tol, self.sh))
         if reason:
             raise self.fail(reason, range(self.n))
 
+    # -- type 2, then type 3 ---------------------------------------------------------------------
+    def rotation_and_subchains(self, s: int) -> None:
+        """At most three sub-chains: a type-2 step for their sums, type-3 steps for the joints
+        inside them, chosen by the remaining unknowns [s1, s2, s3] (the registry's table)."""
+        chains = self.chains
+        subchain = of_type(3)
+        for p in subchain:  # conditions on the sub-chains themselves (the slides inside them, P.3)
+            p.check_chains(self, chains)
+        rotation = next((p for p in of_type(2) if p.applies(self, s)), None)
+        if rotation is None:
+            raise self.fail("no basic problem of the rotation type applies", range(s, self.n))
+        rotation.classify(self, s)
+        turning = [[k for k in c if not self.prismatic(k)] for c in chains]
+        rem = [len(c) - 1 for c in turning] + [0] * (3 - len(chains))
+        chains = chains + [[] for _ in range(3 - len(chains))]
+        self.subchains(rem, chains)
+        for p in subchain:  # steps after the table's (P.3: a slide, once the rest is known)
+            p.finish(self, chains)
+
+    def subchains(self, rem: list[int], chains: list[list[int]]) -> None:
+        """Finish the sub-chains with unknown joints: basic problems 3.4.1-3.4.6.
+
+        ``rem[k]`` is how many joints of sub-chain k are still unknown (its sum is known, so a
+        chain of length L has L-1). Each sub-problem projects the position onto the axis of one
+        sub-chain, where that chain's unknown terms vanish, leaving Equation 16 in a single
+        joint of another chain; the last chain standing is planar: 3.4.1 or 3.4.2.
+        """
+        full = list(chains)
+        table = type3_table()
+        while any(rem):
+            if rem[0] == 0:  # first sub-chain fully known: reduce the robot by it (Equation 20)
+                rem = rem[1:] + [0]
+                chains = chains[1:] + [[]]
+                continue
+            entry = table.get(tuple(rem))
+            if entry is None:
+                unknown = [k for c, r in zip(chains, rem) for k in c[:r]]
+                keys = ["[" + ",".join(str(x) for x in key) + "]" for key in table]
+                raise self.fail(
+                    f"after the rotation step the sub-chains still hold {list(rem)} unknown joints; no basic "
+                    f"problem of the sub-chain type solves that (only {', '.join(keys[:-1])} and {keys[-1]} are)",
+                    unknown,
+                )
+            entry.problem.classify(self, entry, chains, full)
+            rem[entry.solve] = 0
+
+    # == not yet moved into ikgen/method/problems ==================================================
     # -- type 1: translation of the wrist point ------------------------------------------------
-    def type1(self, s: int) -> int:
-        """Solve leading joint(s) of the robot reduced to joints s..n-1; return the new start."""
-        sh, n = self.sh, self.n
-        last = n - 1  # decoupled: its row never matters for the wrist point O_{n-1}
-        if sh[s].relation == PERP and self.robot.joints[s + 1].prismatic:
-            return self.pP2(s, last)
-        if sh[s].relation == PERP:
-            return self.p321(s, last)
-        if sh[s].parallel and sh[s + 1].relation == PERP:
-            return self.p322(s, last)
-        if sh[s].parallel and sh[s + 1].parallel:
-            raise self.fail(
-                f"axes {s + 1}, {s + 2} and {s + 3} are parallel while the rotation still has more than "
-                f"three unknowns: the translation then gives only two equations for the three joints "
-                f"(the paper's counter-example to Pieper's criterion)",
-                range(s, n),
-            )
-        raise self.fail("no basic problem of the translation type applies", range(s, n))
-
     # -- prismatic joints (beyond the paper) -------------------------------------------------------
-    def _prismatic(self, k: int) -> bool:
-        return self.robot.joints[k].prismatic
-
     def _point_end(self) -> int:
         """Rows that move the point the translation steps solve for: the wrist point O_{n-1}
         when the last joint turns (Section 2.3), the tool point itself when it slides (a
         sliding last joint cannot be decoupled: its length is unknown)."""
-        return self.n - 1 if not self._prismatic(self.n - 1) else self.n
+        return self.n - 1 if not self.prismatic(self.n - 1) else self.n
 
     def pP1(self, s: int) -> int:
         """Basic problem P.1 (beyond the paper): leading prismatic joints s..s+j-1, whose axes are
@@ -158,7 +209,7 @@ class _Classifier:
         three such joints would be redundant.
         """
         j = s
-        while j < self.n and self._prismatic(j):
+        while j < self.n and self.prismatic(j):
             j += 1
         count = j - s
         if count > 3:
@@ -170,7 +221,7 @@ class _Classifier:
             if j < end - 1 and not self.sh[j].a_zero:
                 bad.append(f"a{j + 1}")
             for k in range(j + 1, end - 1 if end == self.n - 1 else end):
-                if self._prismatic(k):
+                if self.prismatic(k):
                     bad.append(f"joint {k + 1} (prismatic)")
                 elif not (self.sh[k].a_zero and self.sh[k].d_zero):
                     bad.append(f"a{k + 1}/d{k + 1}")
@@ -207,9 +258,9 @@ class _Classifier:
         if g < end - 1 and not self.sh[g].a_zero:
             bad.append(f"a{g + 1}")
         for k in range(g + 1, end - 1 if end == self.n - 1 else end):
-            if self._prismatic(k) or not (self.sh[k].a_zero and self.sh[k].d_zero):
+            if self.prismatic(k) or not (self.sh[k].a_zero and self.sh[k].d_zero):
                 bad.append(f"a{k + 1}/d{k + 1}")
-        if any(self._prismatic(k) for k in range(g, self.n)) and end == self.n:
+        if any(self.prismatic(k) for k in range(g, self.n)) and end == self.n:
             bad.append("a sliding last joint")
         if bad:
             raise self.fail(
@@ -222,12 +273,12 @@ class _Classifier:
         return s + 2
 
     def _no_slide(self, ks, what: str, why: str) -> None:
-        bad = [k for k in ks if self._prismatic(k)]
+        bad = [k for k in ks if self.prismatic(k)]
         if bad:
             raise self.fail(f"{what}: joint {bad[0] + 1} is prismatic, and {why}", range(min(ks), self.n))
 
     def _turning_last(self, what: str) -> None:
-        if self._prismatic(self.n - 1):
+        if self.prismatic(self.n - 1):
             raise self.fail(f"{what} needs the wrist point (Section 2.3), but the last joint slides, so "
                             f"its length is unknown and the last link cannot be decoupled", range(self.n))
 
@@ -331,47 +382,18 @@ class _Classifier:
         )
         return s + 3 if third else s + 2
 
-    # -- type 2 and type 3 ---------------------------------------------------------------------
-    def type2_and_3(self, s: int, chains: list[list[int]]) -> None:
-        nc = len(chains)
-        slides = self._check_slides(chains)
-        problem = "3.3.1" if nc == 3 else "3.3.2"
-        note = {3: "three mutually perpendicular sub-chains", 2: "two perpendicular sub-chains",
-                1: "a single sub-chain (first formula of Equation 32)"}[nc]
-        facts = []
-        for c in chains[:-1]:
-            facts.append(f"alpha{c[-1] + 1} = ±90° (z{c[-1] + 1} ⊥ z{c[-1] + 2})")
-        for c in chains:
-            if len(c) > 1:
-                facts.append("z" + " ∥ z".join(str(k + 1) for k in c))
-        turning = [[k for k in c if not self._prismatic(k)] for c in chains]
-        solved = tuple(c[0] for c in turning if len(c) == 1)
-        self.steps.append(
-            Step(problem, 2, _j(solved), 2 if nc == 3 else 1,
-                 sums=tuple(_j(c) for c in turning if len(c) > 1), facts=tuple(facts), note=note,
-                 data=RotationData(s, tuple(tuple(c) for c in chains)))
-        )
-        rem = [len(c) - 1 for c in turning] + [0] * (3 - nc)
-        chains = chains + [[] for _ in range(3 - nc)]
-        self.type3(rem, chains, slides)
-        for k in slides:
-            chain = next(c for c in chains if k in c)
-            self.steps.append(Step("P.3", 3, _j([k]), 1, facts=(f"joint {k + 1} prismatic along z{k + 1}",),
-                                   note=f"linear, along axis {chain[0] + 1} once the rest is known",
-                                   data=P3Data(tuple(chain), None, k)))
-
     def _check_slides(self, chains: list[list[int]]) -> list[int]:
         """Prismatic joints inside the sub-chains of a rotation step: each slides along its
         chain's axis, so it changes only the position's component along that axis and is found
         last, linearly (P.3). Covered: one such joint, with a = 0, in a chain that ends with a
         turning joint."""
-        slides = [k for c in chains for k in c if self._prismatic(k)]
+        slides = [k for c in chains for k in c if self.prismatic(k)]
         where = "the rotation step"
         for c in chains:
-            if all(self._prismatic(k) for k in c):
+            if all(self.prismatic(k) for k in c):
                 raise self.fail(f"{where}: sub-chain {c[0] + 1}..{c[-1] + 1} has no turning joint, so it is a fixed "
                                 f"rotation between the others, which no basic problem covers", c)
-            if self._prismatic(c[-1]):
+            if self.prismatic(c[-1]):
                 raise self.fail(f"{where}: joint {c[-1] + 1} slides at the end of its sub-chain (not covered)", c)
         if len(slides) > 1:
             raise self.fail(f"{where}: joints {', '.join(str(k + 1) for k in slides)} are prismatic; one sliding "
@@ -381,104 +403,9 @@ class _Classifier:
                 raise self.fail(f"{where}: prismatic joint {k + 1} has a{k + 1} ≠ 0 (not covered)", [k])
         return slides
 
-    def _need_a(self, k: int, why: str) -> None:
-        if self.sh[k].a_zero:
-            raise self.fail(
-                f"a{k + 1} = 0: joint {k + 1}'s angle does not move the tool within its sub-chain, so "
-                f"{why} cannot be determined (the robot is degenerate)",
-                [k],
-            )
-
-    def type3(self, rem: list[int], chains: list[list[int]], slides: list[int] = ()) -> None:
-        """Finish the sub-chains with unknown joints: basic problems 3.4.1-3.4.6.
-
-        ``rem[k]`` is how many joints of sub-chain k are still unknown (its sum is known, so a
-        chain of length L has L-1). Each sub-problem projects the position onto the axis of one
-        sub-chain, where that chain's unknown terms vanish, leaving Equation 16 in a single
-        joint of another chain; the last chain standing is planar: 3.4.1 or 3.4.2.
-        """
-        full = list(chains)
-        while any(rem):
-            if rem[0] == 0:  # first sub-chain fully known: reduce the robot by it (Equation 20)
-                rem = rem[1:] + [0]
-                chains = chains[1:] + [[]]
-                continue
-            key = tuple(rem)
-            c1, c2, c3 = ([k for k in c if not self._prismatic(k)] for c in chains)
-            self._slides_clear(key, chains, full, slides)
-            if key == (1, 0, 0):
-                self._need_a(c1[0], f"θ{c1[0] + 1}")
-                self._emit3("3.4.1", [c1[0], c1[1]], 1, "planar, one joint", chain=c1, proj=None)
-                rem[0] = 0
-            elif key == (2, 0, 0):
-                self._need_a(c1[0], f"θ{c1[0] + 1}")
-                self._need_a(c1[1], f"θ{c1[1] + 1}")
-                self._emit3("3.4.2", c1[:3], 2, "planar two-link, law of cosines", chain=c1, proj=None)
-                rem[0] = 0
-            elif key in ((1, 1, 0), (2, 1, 0)):
-                self._need_a(c2[0], f"θ{c2[0] + 1}")
-                self._emit3("3.4.3", [c2[0], c2[1]], 2, f"translation along axis {c1[0] + 1}",
-                            chain=c2, proj=c1)
-                rem[1] = 0
-            elif key == (1, 2, 0):
-                self._need_a(c1[0], f"θ{c1[0] + 1}")
-                self._emit3("3.4.4", [c1[0], c1[1]], 2, f"translation along axis {c2[0] + 1}",
-                            chain=c1, proj=c2)
-                rem[0] = 0
-            elif key in ((1, 0, 1), (2, 0, 1)):
-                self._need_a(c3[0], f"θ{c3[0] + 1}")
-                self._emit3("3.4.5", [c3[0], c3[1]], 2, f"translation along axis {c1[0] + 1}",
-                            chain=c3, proj=c1)
-                rem[2] = 0
-            elif key == (1, 0, 2):
-                self._need_a(c1[0], f"θ{c1[0] + 1}")
-                self._emit3("3.4.6", [c1[0], c1[1]], 2, f"translation along axis {c3[0] + 1}",
-                            chain=c1, proj=c3)
-                rem[0] = 0
-            else:
-                unknown = [k for c, r in zip(chains, rem) for k in c[:r]]
-                raise self.fail(
-                    f"after the rotation step the sub-chains still hold {list(rem)} unknown joints; no basic "
-                    f"problem of the sub-chain type solves that (only [1,0,0], [2,0,0], [1,1,0], [2,1,0], "
-                    f"[1,2,0], [1,0,1], [2,0,1] and [1,0,2] are)",
-                    unknown,
-                )
-
-    def _slides_clear(self, key, chains, full, slides) -> None:
-        """A projection onto a chain's axis (3.4.3-3.4.6) must not see an unknown slide: one
-        along that very axis, or along an axis two sub-chains away (not perpendicular to it)."""
-        proj = {(1, 1, 0): 0, (2, 1, 0): 0, (1, 2, 0): 1, (1, 0, 1): 0, (2, 0, 1): 0, (1, 0, 2): 2}.get(key)
-        if proj is None or not slides:
-            return
-        target = chains[proj]
-        ti = full.index(target)
-        for k in slides:
-            ci = next(i for i, c in enumerate(full) if k in c)
-            if ci == ti or abs(ci - ti) == 2:
-                raise self.fail(f"the sub-chain step projects the position onto axis {target[0] + 1}, where the "
-                                f"unknown slide of prismatic joint {k + 1} does not vanish (not covered)", [k])
-
-    def _emit3(self, problem: str, joints: list[int], branches: int, note: str, chain: list[int],
-               proj: list[int] | None) -> None:
-        """Record a type-3 step solving ``joints`` (the first of them fixed by the equation,
-        the next one from the chain's known sum)."""
-        full = {tuple(k for k in c if not self._prismatic(k)): c for c in self._type2_chains()}
-        self.steps.append(
-            Step(problem, 3, _j(joints), branches, note=note,
-                 data=PROBLEMS[problem].Data(chain=tuple(full.get(tuple(chain), chain)),
-                                             proj=None if proj is None else tuple(full.get(tuple(proj), proj))))
-        )
-
-    def _type2_chains(self) -> list[list[int]]:
-        for st in reversed(self.steps):
-            if st.type == 2:
-                return st.data.chains
-        return []
-
-
 def classify(robot: Robot, tol: Tolerance | None = None) -> Plan:
     """Decide whether ``robot`` has a closed-form inverse, and by which basic problems.
 
     Raises ``NoClosedForm`` (with ``.reason`` and ``.step``) when it is outside the method.
     """
-    return _Classifier(robot, tol or Tolerance()).run()
+    return Classifier(robot, tol or Tolerance()).run()

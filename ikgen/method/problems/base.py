@@ -41,6 +41,16 @@ def j1(ks: Iterable[int]) -> tuple[int, ...]:
     return tuple(k + 1 for k in ks)
 
 
+def need_a(cl: "Classifier", k: int, why: str) -> None:
+    """Joint k's angle must move the tool within its sub-chain: a_k ≠ 0."""
+    if cl.sh[k].a_zero:
+        raise cl.fail(
+            f"a{k + 1} = 0: joint {k + 1}'s angle does not move the tool within its sub-chain, so "
+            f"{why} cannot be determined (the robot is degenerate)",
+            [k],
+        )
+
+
 class Problem:
     """A basic problem: its id, type, step data class, rule and lowering."""
 

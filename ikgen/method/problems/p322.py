@@ -4,8 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 from ..plan import StepData
+from ..structure import PERP
 from .base import TranslationProblem
+
+if TYPE_CHECKING:
+    from ..classify import Classifier
 
 
 @dataclass(frozen=True)
@@ -17,6 +23,18 @@ class P322Data(StepData):
 class Problem322(TranslationProblem):
     id = "3.2.2"
     Data = P322Data
+
+    def applies(self, cl: "Classifier", s: int) -> bool:
+        return len(cl.chains) > 3 and cl.sh[s].parallel and cl.sh[s + 1].relation == PERP
+
+    def classify(self, cl: "Classifier", s: int) -> int:
+        return cl.p322(s, cl.n - 1)
+
+    def lower(self, lw, step) -> None:
+        if step.data.part == "axial":
+            lw.p322_axial(step.data.start, lw.W)
+        else:
+            lw.p322_planar(step.data.start, lw.W)
 
 
 P322 = Problem322()

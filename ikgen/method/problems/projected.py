@@ -1,12 +1,21 @@
 """Basic problems 3.4.3-3.4.6: one joint of a sub-chain from the position projected on the
-axis of another sub-chain (type 3)."""
+axis of another sub-chain (type 3).
+
+Along the axis of sub-chain x, x's own a-terms vanish (they lie in the plane normal to it), so
+with the other chains' sums known the projected position holds a single unknown angle, the
+first partial sum of the chain solved: Equation 16, two branches.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from ..plan import StepData
-from .base import SubChainProblem
+from ..plan import Step, StepData
+from .base import SubChainProblem, Type3Entry, j1, need_a
+
+if TYPE_CHECKING:
+    from ..classify import Classifier
 
 
 @dataclass(frozen=True)
@@ -18,11 +27,43 @@ class ProjectedData(StepData):
 class Projected(SubChainProblem):
     Data = ProjectedData
 
-    def __init__(self, id: str) -> None:
+    def __init__(self, id: str, table: dict[tuple[int, int, int], tuple[int, int]], needs_verify: bool = False
+                 ) -> None:
         self.id = id
+        self.table = table
+        self.needs_verify = needs_verify
+
+    def classify(self, cl: "Classifier", entry: Type3Entry, chains: list[list[int]],
+                 full: list[list[int]]) -> None:
+        self._slides_clear(cl, entry, chains, full)
+        c = [k for k in chains[entry.solve] if not cl.prismatic(k)]
+        x = [k for k in chains[entry.proj] if not cl.prismatic(k)]
+        need_a(cl, c[0], f"θ{c[0] + 1}")
+        cl.steps.append(Step(self.id, 3, j1(c[:2]), 2, note=f"translation along axis {x[0] + 1}",
+                             data=ProjectedData(tuple(chains[entry.solve]), tuple(chains[entry.proj]))))
+
+    @staticmethod
+    def _slides_clear(cl: "Classifier", entry: Type3Entry, chains: list[list[int]], full: list[list[int]]) -> None:
+        """The projection onto a chain's axis must not see an unknown slide: one along that very
+        axis, or along an axis two sub-chains away (not perpendicular to it)."""
+        slides = [k for c in full for k in c if cl.prismatic(k)]  # all unknown until P.3, which comes last
+        if not slides:
+            return
+        target = chains[entry.proj]
+        ti = full.index(target)
+        for k in slides:
+            ci = next(i for i, c in enumerate(full) if k in c)
+            if ci == ti or abs(ci - ti) == 2:
+                raise cl.fail(f"the sub-chain step projects the position onto axis {target[0] + 1}, where the "
+                              f"unknown slide of prismatic joint {k + 1} does not vanish (not covered)", [k])
+
+    def lower(self, lw, step) -> None:
+        lw.type3_step(step)
 
 
-P343 = Projected("3.4.3")
-P344 = Projected("3.4.4")
-P345 = Projected("3.4.5")
-P346 = Projected("3.4.6")
+# remaining unknowns -> (sub-chain solved, sub-chain projected on)
+P343 = Projected("3.4.3", {(1, 1, 0): (1, 0), (2, 1, 0): (1, 0)})
+P344 = Projected("3.4.4", {(1, 2, 0): (0, 1)})
+# the coefficients vanish at run time in singular poses, where the angle is a guess
+P345 = Projected("3.4.5", {(1, 0, 1): (2, 0), (2, 0, 1): (2, 0)}, needs_verify=True)
+P346 = Projected("3.4.6", {(1, 0, 2): (0, 2)}, needs_verify=True)
