@@ -53,7 +53,7 @@ class LoweringError(IkgenError):
     """The forward kinematics does not have the form the plan's step relies on."""
 
 
-def _lin_cs(expr, c, s, what: str):
+def lin_cs(expr, c, s, what: str):
     """Split expr = A c + B s + K (checking it has that form) and return (A, B, K)."""
     e = sp.expand(expr)
     # coeff, not Poly: Poly would turn every coefficient into a float once one number is
@@ -110,7 +110,7 @@ class Lowerer:
         value an undetermined angle keeps in a singular configuration."""
         c, s = sp.Integer(1), sp.Integer(0)
         for k, sg in terms:
-            hc, hs = self.cs[k] if self._prism(k) else self.hints[k]  # a slide's theta is fixed
+            hc, hs = self.cs[k] if self.prism(k) else self.hints[k]  # a slide's theta is fixed
             c, s = c * hc - s * sg * hs, s * hc + c * sg * hs
         return sp.expand(c), sp.expand(s)
 
@@ -142,6 +142,9 @@ class Lowerer:
         s = self.assign(f"s{name}", ys * inv)
         self.angle[c] = a
         return c, s
+
+    def comment(self, text: str) -> None:
+        self.nodes.append(Comment(text))
 
     def branch(self, comment: str) -> sp.Symbol:
         self.nbranch += 1
@@ -187,14 +190,14 @@ class Lowerer:
         return self._pair(name, xs, ys, inv)
 
     # -- the target at each stage --------------------------------------------------------------
-    def _prism(self, k: int) -> bool:
+    def prism(self, k: int) -> bool:
         return self.robot.joints[k].prismatic
 
-    def _d(self, k: int, unknown: list | None = None):
+    def row_d(self, k: int, unknown: list | None = None):
         """Row k's d: a number, or d + q for a prismatic joint (q a fresh symbol, appended to
         ``unknown``, while it is not solved)."""
         d = self.rows[k][0]
-        if not self._prism(k):
+        if not self.prism(k):
             return d
         if k in self.qv:
             return _num(d) + self.qv[k]
@@ -208,7 +211,7 @@ class Lowerer:
         M = sp.eye(4)
         for k in joints:
             _, a, al = self.rows[k]
-            M = _dh_inv(*self.cs[k], self._d(k), a, al) * M
+            M = _dh_inv(*self.cs[k], self.row_d(k), a, al) * M
         Tn = sp.expand(M * T)
         Wn = sp.expand(M * W)
         names = [[f"r{i + 1}{j + 1}_{stage}" for j in range(3)] + [f"p{'xyz'[i]}_{stage}"] for i in range(3)]
@@ -219,7 +222,7 @@ class Lowerer:
         W2 = sp.Matrix([self.assign(f"w{'xyz'[i]}_{stage}", Wn[i]) for i in range(3)] + [1])
         return T2, W2
 
-    def _chain_point(self, first: int, last: int):
+    def chain_point(self, first: int, last: int):
         """Origin of frame `last` (after row last-1) in frame `first`, with unknown joints as
         fresh symbols; returns (point, unknown symbols)."""
         M = sp.eye(4)
@@ -231,7 +234,7 @@ class Lowerer:
             else:
                 c, s = sp.Symbol(f"_c{k}"), sp.Symbol(f"_s{k}")
                 unknowns += [c, s]
-            M = M * _dh(c, s, self._d(k, unknowns), a, al)
+            M = M * _dh(c, s, self.row_d(k, unknowns), a, al)
         return sp.expand(M[:3, 3]), unknowns
 
     # -- steps -----------------------------------------------------------------------------------
@@ -269,7 +272,7 @@ class Lowerer:
                     start = s0
             problem.lower(self, step)
         for k in range(self.n):
-            if k not in self.cs or (self._prism(k) and k not in self.qv):
+            if k not in self.cs or (self.prism(k) and k not in self.qv):
                 raise LoweringError(f"the plan leaves joint {k + 1} unsolved")
         if self.verify:
             self.emit_verify(inputs)
@@ -288,12 +291,12 @@ class Lowerer:
 
     # -- prismatic joints (beyond the paper) -----------------------------------------------------
     def _end(self) -> int:
-        return self.n if self._prism(self.n - 1) else self.n - 1
+        return self.n if self.prism(self.n - 1) else self.n - 1
 
     def pP1(self, s0: int, count: int, point) -> None:
         """P.1: leading slides s0..s0+count-1 along axes fixed in the base: point = c + U q,
         solved by least squares q = (UᵀU)⁻¹Uᵀ(point − c) (exact for three independent axes)."""
-        P, unknowns = self._chain_point(s0, self._end())
+        P, unknowns = self.chain_point(s0, self._end())
         qs = [sp.Symbol(f"_q{k}") for k in range(s0, s0 + count)]
         extra = P.free_symbols & (set(unknowns) - set(qs))
         if extra:
@@ -317,7 +320,7 @@ class Lowerer:
         """P.2: joint s0 turns, joint s0+1 slides along the perpendicular axis. With
         F(q) = a e_x + Rotx(α)(A_{s0+1}(q) Y), point − d e_z = Rotz(θ) F(q): the quadratic
         |F_xy(q)| = |point_xy| gives q (two roots), the angle from F_xy to point_xy gives θ."""
-        Y, unknowns = self._chain_point(s0 + 2, self._end())
+        Y, unknowns = self.chain_point(s0 + 2, self._end())
         if Y.free_symbols & set(unknowns):
             raise LoweringError(f"P.2 at joint {s0 + 1}: the point depends on later joints: {Y.T}")
         d0, a0, al0 = self.rows[s0]
@@ -359,13 +362,13 @@ class Lowerer:
     def p321(self, s0: int, W) -> None:
         """3.2.1: the wrist point's component along axis s0+2, in the frame after joint s0+1, is
         a constant K: (A_{s0}^{-1} W)_z = K, linear in cos θ, sin θ (Equation 14)."""
-        K, unknowns = self._chain_point(s0 + 1, self.n - 1)
+        K, unknowns = self.chain_point(s0 + 1, self.n - 1)
         if K[2].free_symbols & set(unknowns):
             raise LoweringError(f"3.2.1 at joint {s0 + 1}: the wrist point moves along axis {s0 + 2}: {K[2]}")
         c, s = sp.Symbol("_c"), sp.Symbol("_s")
         d, a, al = self.rows[s0]
         lhs = (_dh_inv(c, s, d, a, al) * W)[2]
-        A, B, K0 = _lin_cs(lhs - K[2], c, s, f"3.2.1 at joint {s0 + 1}")
+        A, B, K0 = lin_cs(lhs - K[2], c, s, f"3.2.1 at joint {s0 + 1}")
         self.cs[s0] = self.solve2(f"{s0 + 1}", A, B, -K0, f"θ{s0 + 1} by 3.2.1: A cos θ + B sin θ = C",
                                   self.hint([(s0, 1)]))
         self.theta[s0] = self.angle[self.cs[s0][0]]
@@ -373,13 +376,13 @@ class Lowerer:
     def p322_axial(self, s0: int, W) -> None:
         """3.2.2, first part: along the common axis of joints s0+1, s0+2 only θ_{s0+3} moves the
         wrist point: W_z = (A_{s0} ... A_{n-1} O)_z, linear in cos, sin of θ_{s0+3} (Eq. 24-26)."""
-        P, unknowns = self._chain_point(s0, self.n - 1)
+        P, unknowns = self.chain_point(s0, self.n - 1)
         k3 = s0 + 2
         c3, s3 = sp.Symbol(f"_c{k3}"), sp.Symbol(f"_s{k3}")
         others = set(unknowns) - {c3, s3}
         if P[2].free_symbols & others:
             raise LoweringError(f"3.2.2 at joint {s0 + 1}: the axial equation involves other joints: {P[2]}")
-        A, B, K0 = _lin_cs(W[2] - P[2], c3, s3, f"3.2.2 at joint {s0 + 1}")
+        A, B, K0 = lin_cs(W[2] - P[2], c3, s3, f"3.2.2 at joint {s0 + 1}")
         # W_z - (A c + B s + K) = 0 with the signs of _lin_cs: -(A c + B s) = K0 - W_z ...
         self.cs[k3] = self.solve2(f"{k3 + 1}", -A, -B, K0, f"θ{k3 + 1} by 3.2.2 (translation along axis {s0 + 1})",
                                   self.hint([(k3, 1)]))
@@ -391,7 +394,7 @@ class Lowerer:
         θ_{s0} (Equation 16), then Equation 14 gives ψ."""
         d0, a0, al0 = self.rows[s0]
         d1, a1, al1 = self.rows[s0 + 1]
-        Y, unknowns = self._chain_point(s0 + 2, self.n - 1)
+        Y, unknowns = self.chain_point(s0 + 2, self.n - 1)
         if set(unknowns) & Y.free_symbols:
             raise LoweringError(f"3.2.2 at joint {s0 + 1}: the wrist point depends on unsolved joints: {Y}")
         inner = _rotx_exact(al0) * (sp.Matrix([_num(a1), 0, _num(d1)]) + _rotx_exact(al1) * Y)
@@ -421,13 +424,13 @@ class Lowerer:
         self.theta[s0 + 1] = sigma * (self.angle[cpsi] - self.angle[c0])
 
     # -- type 2 ------------------------------------------------------------------------------------
-    def _chain_end(self, chain: list[int]):
+    def chain_end(self, chain: list[int]):
         """Rotx at the end of a sub-chain, with the anti-parallel flips inside it folded in."""
         flips = sum(1 for k in chain[:-1] if self.sh[k].relation == ANTIPARALLEL)
         al = self.rows[chain[-1]][2] + flips * math.pi
         return _rotx_exact(al), math.remainder(al, 2 * math.pi)
 
-    def _chain_signs(self, chain: list[int]) -> list[int]:
+    def chain_signs(self, chain: list[int]) -> list[int]:
         """σ_t: the sign with which joint t of the chain enters the chain's angle sum."""
         out, sg = [], 1
         for k in chain:
@@ -436,7 +439,7 @@ class Lowerer:
                 sg = -sg
         return out
 
-    def _cname(self, chain: list[int], t: int | None = None) -> str:
+    def cname(self, chain: list[int], t: int | None = None) -> str:
         ks = chain if t is None else chain[: t + 1]
         return "".join(str(k + 1) for k in ks)
 
@@ -444,24 +447,24 @@ class Lowerer:
         """Type 2: R = Π_k Rotz(Φ_k) E_k (Equations 11, 29, 31); solve the chain sums Φ_k."""
         chains = self.chains
         nc = len(chains)
-        E = [self._chain_end(c)[0] for c in chains]
+        E = [self.chain_end(c)[0] for c in chains]
         R = sp.Matrix(T[:3, :3]) * E[-1].T
         self.nodes.append(Comment(f"rotation step ({self.plan_label(2)}): R = Π Rotz(Φk) Rotx(αk)"))
         Rn = [[self.assign(f"m{i + 1}{j + 1}", sp.expand(R[i, j])) for j in range(3)] for i in range(3)]
         Rm = sp.Matrix(Rn)
         self.phi: dict[tuple[int, int], tuple[sp.Expr, sp.Expr]] = {}
-        names = [f"{self._cname(c)}" for c in chains]
+        names = [f"{self.cname(c)}" for c in chains]
         if nc == 1:
-            cs = self.unit(names[0], Rm[0, 0], Rm[1, 0], self._hint_chain(0), "Φ1 from R = Rotz(Φ1)")
-            self._set_sum(0, cs)
+            cs = self.unit(names[0], Rm[0, 0], Rm[1, 0], self.hint_chain(0), "Φ1 from R = Rotz(Φ1)")
+            self.set_sum(0, cs)
         elif nc == 2:
             s1 = int(sp.sign(E[0][2, 1]))
             # third column of Rotz(Φ1) X1 Rotz(Φ2) is (s1 sinΦ1, -s1 cosΦ1, 0)
             cs1 = self.unit(names[0], -s1 * Rm[1, 2], s1 * Rm[0, 2], "reject", "Φ1 from the third column")
-            self._set_sum(0, cs1)
+            self.set_sum(0, cs1)
             M = (_rotz(*cs1) * E[0]).T * Rm
-            cs2 = self.unit(names[1], sp.expand(M[0, 0]), sp.expand(M[1, 0]), self._hint_chain(1), "Φ2 = what is left")
-            self._set_sum(1, cs2)
+            cs2 = self.unit(names[1], sp.expand(M[0, 0]), sp.expand(M[1, 0]), self.hint_chain(1), "Φ2 = what is left")
+            self.set_sum(1, cs2)
         else:
             s1 = int(sp.sign(E[0][2, 1]))
             s2 = int(sp.sign(E[1][2, 1]))
@@ -471,19 +474,19 @@ class Lowerer:
             # The solution with sin Φ2 >= 0 first; the other is (Φ1 + π, −Φ2, Φ3 + π), the same
             # rotation, so its angles need no atan2 of their own.
             ap2 = self.assign(f"a{names[1]}p", sp.atan2(sq, cb))
-            cs1 = self.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], self._hint_chain(0),
+            cs1 = self.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], self.hint_chain(0),
                             "Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest)",
                             eps=SING_EPS)
             M = (_rotz(*cs1) * E[0] * _rotz(cb, sq) * E[1]).T * Rm
-            cs3 = self.unit(f"{names[2]}p", sp.expand(M[0, 0]), sp.expand(M[1, 0]), self._hint_chain(2),
+            cs3 = self.unit(f"{names[2]}p", sp.expand(M[0, 0]), sp.expand(M[1, 0]), self.hint_chain(2),
                             "Φ3 = what is left")
             sg = self.branch("the two wrist solutions (sin Φ2 >= 0, and its mirror)")
             self.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(SING_EPS)), "singular wrist: one solution"))
             sb = self.assign(f"s{names[1]}", sg * sq)
             self.angle[cb] = self.assign(f"a{names[1]}", sg * ap2)
-            self._set_sum(0, self._mirror(names[0], cs1, sg))
-            self._set_sum(1, (cb, sb))
-            self._set_sum(2, self._mirror(names[2], cs3, sg))
+            self.set_sum(0, self._mirror(names[0], cs1, sg))
+            self.set_sum(1, (cb, sb))
+            self.set_sum(2, self._mirror(names[2], cs3, sg))
 
     def _mirror(self, name: str, cs, sg) -> tuple[sp.Symbol, sp.Symbol]:
         """(cos, sin) and angle of φ on the sg = +1 branch, of φ + π on the other."""
@@ -496,11 +499,11 @@ class Lowerer:
         self.angle[c] = a
         return c, s
 
-    def _hint_chain(self, k: int, t: int | None = None):
+    def hint_chain(self, k: int, t: int | None = None):
         """Hint (cos, sin) of chain k's partial sum up to joint t (its whole sum by default)."""
         chain = self.chains[k]
         t = len(chain) - 1 if t is None else t
-        return self.hint(list(zip(chain[: t + 1], self._chain_signs(chain)[: t + 1])))
+        return self.hint(list(zip(chain[: t + 1], self.chain_signs(chain)[: t + 1])))
 
     def plan_label(self, typ: int) -> str:
         for st in self.plan.steps:
@@ -508,7 +511,7 @@ class Lowerer:
                 return st.problem
         return ""
 
-    def _set_sum(self, k: int, cs) -> None:
+    def set_sum(self, k: int, cs) -> None:
         chain = self.chains[k]
         self.phi[(k, len(chain) - 1)] = cs
         if len(chain) == 1:
@@ -516,14 +519,14 @@ class Lowerer:
             self.theta[chain[0]] = self.angle[cs[0]]
 
     # -- type 3 ------------------------------------------------------------------------------------
-    def setup_type3(self, T) -> None:
+    def setup_subchains(self, T) -> None:
         """Positions of the sub-chains (Equation 33): p = Σ_k B_k (Σ_t a_t e(φ_kt) + D_k e_z)."""
         self.p_base = sp.Matrix(T[:3, 3])
-        self.E = [self._chain_end(c)[0] for c in self.chains]
+        self.E = [self.chain_end(c)[0] for c in self.chains]
         for k in range(len(self.chains)):  # chains the rotation already fixed (a slide aside)
-            self._finish_chain(k)
+            self.finish_chain(k)
 
-    def _rel(self, x: int, y: int) -> sp.Matrix:
+    def rel(self, x: int, y: int) -> sp.Matrix:
         """Rotation taking chain y's base-frame coordinates to chain x's."""
         if x == y:
             return sp.eye(3)
@@ -532,15 +535,15 @@ class Lowerer:
             for i in range(x, y):
                 M = M * _rotz(*self.phi[(i, len(self.chains[i]) - 1)]) * self.E[i]
             return M
-        return self._rel(y, x).T
+        return self.rel(y, x).T
 
-    def _chain_terms(self, k: int) -> list[tuple[int, sp.Matrix]]:
+    def chain_terms(self, k: int) -> list[tuple[int, sp.Matrix]]:
         """Each term of chain k's position in its own base frame: (t, vector) with t = -1 for
         the known d-sum, else the a-term of joint t."""
         chain = self.chains[k]
-        sig = self._chain_signs(chain)
+        sig = self.chain_signs(chain)
         # the d-terms lie along the chain's axis; a slide's is d + q (q a symbol until P.3)
-        dsum = sum(sg * (self._d(j) if self._prism(j) else _num(self.rows[j][0])) for sg, j in zip(sig, chain))
+        dsum = sum(sg * (self.row_d(j) if self.prism(j) else _num(self.rows[j][0])) for sg, j in zip(sig, chain))
         terms: list[tuple[int, sp.Matrix]] = [(-1, sp.Matrix([0, 0, dsum]))]
         for t, j in enumerate(chain):
             a = self.rows[j][1]
@@ -553,13 +556,13 @@ class Lowerer:
             terms.append((t, sp.Matrix([_num(a) * c, _num(a) * s, 0])))
         return terms
 
-    def _position_in(self, x: int):
+    def position_in(self, x: int):
         """p - (everything known) in chain x's base frame, and the unknown terms in that frame."""
-        known = self._rel(x, 0) * self.p_base
+        known = self.rel(x, 0) * self.p_base
         unknown = []
         for k in range(len(self.chains)):
-            R = self._rel(x, k)
-            for t, v in self._chain_terms(k):
+            R = self.rel(x, k)
+            for t, v in self.chain_terms(k):
                 if t >= 0 and (k, t) not in self.phi:
                     unknown.append((k, t, R * v))
                 else:
@@ -569,15 +572,12 @@ class Lowerer:
     def type3_step(self, step: Step) -> None:
         chain = [j for j in step.data.chain]
         k = self.chains.index(chain)
-        name = self._cname(chain, 0)
+        name = self.cname(chain, 0)
         if step.problem == "P.3":
             self.pP3(k, step.data.slide)
             return
-        if step.data.proj is None:
-            self.planar(k, step)
-            return
         x = self.chains.index(list(step.data.proj))
-        q, unknown = self._position_in(x)
+        q, unknown = self.position_in(x)
         c, s = sp.Symbol(f"_c{k}_0"), sp.Symbol(f"_s{k}_0")
         lhs = q[2]
         rhs = 0
@@ -591,20 +591,20 @@ class Lowerer:
             rhs = rhs + v[2]
         if any(str(v).startswith("_q") for v in (lhs.free_symbols | sp.sympify(rhs).free_symbols)):
             raise LoweringError(f"{step.problem}: an unknown slide enters the projected equation")
-        A, B, K0 = _lin_cs(rhs, c, s, step.problem)
+        A, B, K0 = lin_cs(rhs, c, s, step.problem)
         if A == 0 and B == 0:
             raise LoweringError(f"{step.problem}: the projected equation does not involve θ{chain[0] + 1}")
         self.nodes.append(Comment(f"θ{chain[0] + 1} by {step.problem}: translation along axis {self.chains[x][0] + 1}"))
         lhs_s = self.assign(f"h{name}", lhs - K0)
-        cs = self.solve2(name, A, B, lhs_s, f"A cos φ + B sin φ = C for φ = {self._sumtext(chain, 0)}",
+        cs = self.solve2(name, A, B, lhs_s, f"A cos φ + B sin φ = C for φ = {self.sumtext(chain, 0)}",
                          self.hint([(chain[0], 1)]))
         self.phi[(k, 0)] = cs
-        self._finish_chain(k)
+        self.finish_chain(k)
 
     def pP3(self, k: int, j: int) -> None:
         """P.3: the slide of joint j along chain k's axis: with every other term known, the
         position's component along that axis is linear in q."""
-        q, unknown = self._position_in(k)
+        q, unknown = self.position_in(k)
         if unknown:
             raise LoweringError(f"P.3 at joint {j + 1}: other unknowns remain")
         qs = sp.Symbol(f"_q{j}")
@@ -616,59 +616,23 @@ class Lowerer:
         self.nodes.append(Comment(f"d{j + 1} by P.3: along axis {self.chains[k][0] + 1}"))
         self.qv[j] = self.assign(f"q{j + 1}", sp.expand(-rest / coef))
 
-    def planar(self, k: int, step: Step) -> None:
-        """3.4.1 / 3.4.2: chain k's unknown a-terms in its own plane: q_xy = Σ a_t e(φ_t)."""
-        chain = self.chains[k]
-        q, unknown = self._position_in(k)
-        ts = sorted(t for kk, t, _ in unknown if kk == k)
-        if any(kk != k for kk, _, _ in unknown):
-            raise LoweringError(f"{step.problem}: other sub-chains still have unknowns")
-        name = self._cname(chain, 0)
-        self.nodes.append(Comment(f"{', '.join(f'θ{j + 1}' for j in chain)} by {step.problem}: planar in the frame of axis {chain[0] + 1}"))
-        qx = self.assign(f"qx{name}", q[0])
-        qy = self.assign(f"qy{name}", q[1])
-        a1 = self.rows[chain[ts[0]]][1]
-        if len(ts) == 1:
-            sgn = 1 if a1 > 0 else -1
-            cs = self.unit(self._cname(chain, ts[0]), sgn * qx, sgn * qy, "reject",
-                           f"{self._sumtext(chain, ts[0])} (Equation 34)", scale=self.scale)
-            self.phi[(k, ts[0])] = cs
-        elif len(ts) == 2:
-            a2 = self.rows[chain[ts[1]]][1]
-            A1, A2 = _num(a1), _num(a2)
-            C = (qx**2 + qy**2 + A1**2 - A2**2) / (2 * A1)
-            cs1 = self.solve2(self._cname(chain, ts[0]), qx, qy, C,
-                              f"{self._sumtext(chain, ts[0])}: law of cosines (Equation 35)",
-                              self._hint_chain(k, ts[0]))
-            self.phi[(k, ts[0])] = cs1
-            sgn = 1 if a2 > 0 else -1
-            vx = sgn * (qx - A1 * cs1[0])
-            vy = sgn * (qy - A1 * cs1[1])
-            cs2 = self.unit(self._cname(chain, ts[1]), vx, vy, self._hint_chain(k, ts[1]),
-                            f"{self._sumtext(chain, ts[1])} (Equation 14)",
-                            scale=self.scale)
-            self.phi[(k, ts[1])] = cs2
-        else:
-            raise LoweringError(f"{step.problem}: {len(ts)} unknowns in one plane")
-        self._finish_chain(k)
-
-    def _sumtext(self, chain: list[int], t: int) -> str:
-        sig = self._chain_signs(chain)
+    def sumtext(self, chain: list[int], t: int) -> str:
+        sig = self.chain_signs(chain)
         out = ""
         for i in range(t + 1):
             out += ("" if i == 0 else (" + " if sig[i] > 0 else " - ")) + f"θ{chain[i] + 1}"
         return out
 
-    def _finish_chain(self, k: int) -> None:
+    def finish_chain(self, k: int) -> None:
         """Once all partial sums of chain k are known, recover each joint: θ_t = σ_t (φ_t - φ_{t-1})."""
         chain = self.chains[k]
-        sig = self._chain_signs(chain)
+        sig = self.chain_signs(chain)
         # a slide's partial sum is the one before it turned by its fixed theta
         prev_cs, prev_a = (sp.Integer(1), sp.Integer(0)), sp.Integer(0)
         for t, j in enumerate(chain):
             if (k, t) in self.phi:
                 prev_cs, prev_a = self.phi[(k, t)], self.angle.get(self.phi[(k, t)][0])
-            elif self._prism(j) and prev_a is not None:
+            elif self.prism(j) and prev_a is not None:
                 th = sig[t] * self.robot.joints[j].offset
                 ct, st = _exact_trig(th)
                 c = sp.expand(prev_cs[0] * ct - prev_cs[1] * st)
@@ -683,7 +647,7 @@ class Lowerer:
         prev = (sp.Integer(1), sp.Integer(0))
         for t, j in enumerate(chain):
             cf, sf = self.phi[(k, t)]
-            if self._prism(j):  # its theta is fixed; its length comes from P.3
+            if self.prism(j):  # its theta is fixed; its length comes from P.3
                 prev = (cf, sf)
                 continue
             if t == 0:  # the first joint of a chain enters its sum with sign +1
@@ -703,7 +667,7 @@ class Lowerer:
         M = sp.eye(4)
         for k in range(self.n):
             _, a, al = self.rows[k]
-            M = M * _dh(*self.cs[k], self._d(k), a, al)
+            M = M * _dh(*self.cs[k], self.row_d(k), a, al)
             if k < self.n - 1:  # one frame at a time: a product of n matrices, not its expansion
                 M = sp.Matrix(4, 4, lambda i, j: self.assign(f"f{k + 1}_{i + 1}{j + 1}", sp.expand(M[i, j]))
                               if i < 3 else M[i, j])

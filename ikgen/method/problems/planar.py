@@ -14,6 +14,7 @@ from ..plan import Step, StepData
 from .base import SubChainProblem, Type3Entry, j1, need_a
 
 if TYPE_CHECKING:
+    from ...codegen.lower import Lowerer
     from ..classify import Classifier
 
 
@@ -42,8 +43,45 @@ class Planar(SubChainProblem):
         cl.steps.append(Step(self.id, 3, j1(c[:r + 1]), self.branches, note=self.note,
                              data=PlanarData(tuple(chains[entry.solve]))))
 
-    def lower(self, lw, step) -> None:
-        lw.type3_step(step)
+    def lower(self, lw: "Lowerer", step: Step) -> None:
+        """Chain k's unknown a-terms in its own plane: q_xy = Σ a_t e(φ_t), every other chain known;
+        one unknown partial sum is the direction of q (Equation 34), two the law of cosines
+        (Equation 35) and what is left (Equation 14)."""
+        from ...codegen.lower import LoweringError
+        from ...robot.symbolic import num
+
+        chain = list(step.data.chain)
+        k = lw.chains.index(chain)
+        q, unknown = lw.position_in(k)
+        ts = sorted(t for kk, t, _ in unknown if kk == k)
+        if any(kk != k for kk, _, _ in unknown):
+            raise LoweringError(f"{step.problem}: other sub-chains still have unknowns")
+        name = lw.cname(chain, 0)
+        lw.comment(f"{', '.join(f'θ{j + 1}' for j in chain)} by {step.problem}: planar in the frame of axis {chain[0] + 1}")
+        qx = lw.assign(f"qx{name}", q[0])
+        qy = lw.assign(f"qy{name}", q[1])
+        a1 = lw.rows[chain[ts[0]]][1]
+        if len(ts) == 1:
+            sgn = 1 if a1 > 0 else -1
+            cs = lw.unit(lw.cname(chain, ts[0]), sgn * qx, sgn * qy, "reject",
+                         f"{lw.sumtext(chain, ts[0])} (Equation 34)", scale=lw.scale)
+            lw.phi[(k, ts[0])] = cs
+        elif len(ts) == 2:
+            a2 = lw.rows[chain[ts[1]]][1]
+            A1, A2 = num(a1), num(a2)
+            C = (qx**2 + qy**2 + A1**2 - A2**2) / (2 * A1)
+            cs1 = lw.solve2(lw.cname(chain, ts[0]), qx, qy, C,
+                            f"{lw.sumtext(chain, ts[0])}: law of cosines (Equation 35)", lw.hint_chain(k, ts[0]))
+            lw.phi[(k, ts[0])] = cs1
+            sgn = 1 if a2 > 0 else -1
+            vx = sgn * (qx - A1 * cs1[0])
+            vy = sgn * (qy - A1 * cs1[1])
+            cs2 = lw.unit(lw.cname(chain, ts[1]), vx, vy, lw.hint_chain(k, ts[1]),
+                          f"{lw.sumtext(chain, ts[1])} (Equation 14)", scale=lw.scale)
+            lw.phi[(k, ts[1])] = cs2
+        else:
+            raise LoweringError(f"{step.problem}: {len(ts)} unknowns in one plane")
+        lw.finish_chain(k)
 
 
 P341 = Planar("3.4.1", (1, 0, 0), 1, "planar, one joint")

@@ -44,7 +44,7 @@ class SlidesFirst(TranslationProblem):
         return cl.pP1(s)
 
     def lower(self, lw, step) -> None:
-        point = lw.T[:3, 3] if lw._prism(lw.n - 1) else lw.W[:3, :]
+        point = lw.T[:3, 3] if lw.prism(lw.n - 1) else lw.W[:3, :]
         lw.pP1(step.data.start, step.data.count, point)
 
 
@@ -59,7 +59,7 @@ class Polar(TranslationProblem):
         return cl.pP2(s, cl.n - 1)
 
     def lower(self, lw, step) -> None:
-        point = lw.T[:3, 3] if lw._prism(lw.n - 1) else lw.W[:3, :]
+        point = lw.T[:3, 3] if lw.prism(lw.n - 1) else lw.W[:3, :]
         lw.pP2(step.data.start, point)
 
 

@@ -57,7 +57,7 @@ class Rotation(RotationProblem):
     def lower(self, lw, step) -> None:
         lw.chains = [list(c) for c in step.data.chains]
         lw.rotation(lw.T)
-        lw.setup_type3(lw.T)
+        lw.setup_subchains(lw.T)
 
 
 P331 = Rotation("3.3.1", {3: "three mutually perpendicular sub-chains"}, 2)
