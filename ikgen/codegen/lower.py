@@ -572,34 +572,7 @@ class Lowerer:
     def type3_step(self, step: Step) -> None:
         chain = [j for j in step.data.chain]
         k = self.chains.index(chain)
-        name = self.cname(chain, 0)
-        if step.problem == "P.3":
-            self.pP3(k, step.data.slide)
-            return
-        x = self.chains.index(list(step.data.proj))
-        q, unknown = self.position_in(x)
-        c, s = sp.Symbol(f"_c{k}_0"), sp.Symbol(f"_s{k}_0")
-        lhs = q[2]
-        rhs = 0
-        for kk, t, v in unknown:
-            if kk == x:
-                if sp.expand(v[2]) != 0:
-                    raise LoweringError(f"{step.problem}: chain {x + 1}'s own terms do not vanish along its axis")
-                continue
-            if (kk, t) != (k, 0):
-                raise LoweringError(f"{step.problem}: unexpected unknown term of chain {kk + 1}")
-            rhs = rhs + v[2]
-        if any(str(v).startswith("_q") for v in (lhs.free_symbols | sp.sympify(rhs).free_symbols)):
-            raise LoweringError(f"{step.problem}: an unknown slide enters the projected equation")
-        A, B, K0 = lin_cs(rhs, c, s, step.problem)
-        if A == 0 and B == 0:
-            raise LoweringError(f"{step.problem}: the projected equation does not involve θ{chain[0] + 1}")
-        self.nodes.append(Comment(f"θ{chain[0] + 1} by {step.problem}: translation along axis {self.chains[x][0] + 1}"))
-        lhs_s = self.assign(f"h{name}", lhs - K0)
-        cs = self.solve2(name, A, B, lhs_s, f"A cos φ + B sin φ = C for φ = {self.sumtext(chain, 0)}",
-                         self.hint([(chain[0], 1)]))
-        self.phi[(k, 0)] = cs
-        self.finish_chain(k)
+        self.pP3(k, step.data.slide)
 
     def pP3(self, k: int, j: int) -> None:
         """P.3: the slide of joint j along chain k's axis: with every other term known, the

@@ -15,6 +15,7 @@ from ..plan import Step, StepData
 from .base import SubChainProblem, Type3Entry, j1, need_a
 
 if TYPE_CHECKING:
+    from ...codegen.lower import Lowerer
     from ..classify import Classifier
 
 
@@ -57,8 +58,40 @@ class Projected(SubChainProblem):
                 raise cl.fail(f"the sub-chain step projects the position onto axis {target[0] + 1}, where the "
                               f"unknown slide of prismatic joint {k + 1} does not vanish (not covered)", [k])
 
-    def lower(self, lw, step) -> None:
-        lw.type3_step(step)
+    def lower(self, lw: "Lowerer", step: Step) -> None:
+        """Chain k's first partial sum from the position along chain x's axis, in x's base frame,
+        where x's own unknown a-terms vanish: A cos φ + B sin φ = C (Equation 16)."""
+        import sympy as sp
+
+        from ...codegen.lower import LoweringError, lin_cs
+
+        chain = list(step.data.chain)
+        k = lw.chains.index(chain)
+        name = lw.cname(chain, 0)
+        x = lw.chains.index(list(step.data.proj))
+        q, unknown = lw.position_in(x)
+        c, s = sp.Symbol(f"_c{k}_0"), sp.Symbol(f"_s{k}_0")
+        lhs = q[2]
+        rhs = 0
+        for kk, t, v in unknown:
+            if kk == x:
+                if sp.expand(v[2]) != 0:
+                    raise LoweringError(f"{step.problem}: chain {x + 1}'s own terms do not vanish along its axis")
+                continue
+            if (kk, t) != (k, 0):
+                raise LoweringError(f"{step.problem}: unexpected unknown term of chain {kk + 1}")
+            rhs = rhs + v[2]
+        if any(str(v).startswith("_q") for v in (lhs.free_symbols | sp.sympify(rhs).free_symbols)):
+            raise LoweringError(f"{step.problem}: an unknown slide enters the projected equation")
+        A, B, K0 = lin_cs(rhs, c, s, step.problem)
+        if A == 0 and B == 0:
+            raise LoweringError(f"{step.problem}: the projected equation does not involve θ{chain[0] + 1}")
+        lw.comment(f"θ{chain[0] + 1} by {step.problem}: translation along axis {lw.chains[x][0] + 1}")
+        lhs_s = lw.assign(f"h{name}", lhs - K0)
+        cs = lw.solve2(name, A, B, lhs_s, f"A cos φ + B sin φ = C for φ = {lw.sumtext(chain, 0)}",
+                       lw.hint([(chain[0], 1)]))
+        lw.phi[(k, 0)] = cs
+        lw.finish_chain(k)
 
 
 # remaining unknowns -> (sub-chain solved, sub-chain projected on)
