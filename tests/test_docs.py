@@ -10,7 +10,7 @@ is ``sh``, ``bash``, ``console`` or ``python``:
 * ``python``: written to a file outside the working directory and run by this Python.
 
 Each page runs in its own working directory: a copy of the repository's files without the
-package and the tests (``examples/``, ``benchmarks/``, ``generated/``, ``tools/``, ...), as in a
+package (``examples/``, ``benchmarks/``, ``generated/``, ``tools/``, ``tests/``, ...), as in a
 clone where ikgen is installed, plus ``ur5.urdf``, a UR5 in ur_description's style written by
 tests/test_urdf.py's helpers (the URDF page's snippets need a URDF and the repository has none).
 A page's snippets run in order in that directory, so a later snippet may use what an earlier one
@@ -52,9 +52,9 @@ ROOT = Path(__file__).resolve().parent.parent
 PAGES = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md")), "CONTRIBUTING.md"]
 RUN_LANGS = {"sh", "bash", "console", "python"}
 TIMEOUT = 300  # seconds per snippet
-# Not copied into a page's working directory: the package itself (it is installed), the tests,
-# and what is not part of a clone.
-SKIP_COPY = {".git", ".venv", "ikgen", "tests", "build", "dist", "__pycache__", ".pytest_cache", ".ruff_cache"}
+# Not copied into a page's working directory: the package itself (it is installed: a copy would
+# shadow it for ``python -m``), and what is not part of a clone.
+SKIP_COPY = {".git", ".venv", "ikgen", "build", "dist", "__pycache__", ".pytest_cache", ".ruff_cache"}
 
 FENCE = re.compile(r"^```([A-Za-z0-9_+-]*)[ \t]*$")
 MARKER = re.compile(r"^<!--\s*(not run|requires|file)\s*:\s*(.*?)\s*-->$")
@@ -131,7 +131,7 @@ def _copy_repository(dest: Path) -> None:
 
 def _write_urdf(dest: Path) -> None:
     sys.path.insert(0, str(Path(__file__).parent))
-    from test_urdf import ur5_joints, urdf_text
+    from _urdf import ur5_joints, urdf_text
 
     (dest / "ur5.urdf").write_text(urdf_text("ur5", ur5_joints()), encoding="utf-8")
 
