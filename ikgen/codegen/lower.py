@@ -91,6 +91,10 @@ class Lowerer:
         self.hints = [(sp.Symbol(f"hc{k + 1}"), sp.Symbol(f"hs{k + 1}")) for k in range(self.n)]
         self.angle: dict[sp.Symbol, sp.Symbol] = {}  # cos symbol of a solved pair -> its atan2 angle
         self.theta: dict[int, sp.Expr] = {}  # 0-based joint -> theta as a sum of solved angles
+        # the rotation step's sub-chains (0-based joints), and their partial sums solved so far:
+        # (chain, t) -> (cos, sin) of σ_0 θ_0 + ... + σ_t θ_t
+        self.chains: list[list[int]] = []
+        self.phi: dict[tuple[int, int], tuple[sp.Expr, sp.Expr]] = {}
 
     def _needs_verify(self) -> bool:
         # With fewer than six joints the pose over-determines the angles: only poses on the
@@ -443,80 +447,11 @@ class Lowerer:
         ks = chain if t is None else chain[: t + 1]
         return "".join(str(k + 1) for k in ks)
 
-    def rotation(self, T) -> None:
-        """Type 2: R = Π_k Rotz(Φ_k) E_k (Equations 11, 29, 31); solve the chain sums Φ_k."""
-        chains = self.chains
-        nc = len(chains)
-        E = [self.chain_end(c)[0] for c in chains]
-        R = sp.Matrix(T[:3, :3]) * E[-1].T
-        self.nodes.append(Comment(f"rotation step ({self.plan_label(2)}): R = Π Rotz(Φk) Rotx(αk)"))
-        Rn = [[self.assign(f"m{i + 1}{j + 1}", sp.expand(R[i, j])) for j in range(3)] for i in range(3)]
-        Rm = sp.Matrix(Rn)
-        self.phi: dict[tuple[int, int], tuple[sp.Expr, sp.Expr]] = {}
-        names = [f"{self.cname(c)}" for c in chains]
-        if nc == 1:
-            cs = self.unit(names[0], Rm[0, 0], Rm[1, 0], self.hint_chain(0), "Φ1 from R = Rotz(Φ1)")
-            self.set_sum(0, cs)
-        elif nc == 2:
-            s1 = int(sp.sign(E[0][2, 1]))
-            # third column of Rotz(Φ1) X1 Rotz(Φ2) is (s1 sinΦ1, -s1 cosΦ1, 0)
-            cs1 = self.unit(names[0], -s1 * Rm[1, 2], s1 * Rm[0, 2], "reject", "Φ1 from the third column")
-            self.set_sum(0, cs1)
-            M = (_rotz(*cs1) * E[0]).T * Rm
-            cs2 = self.unit(names[1], sp.expand(M[0, 0]), sp.expand(M[1, 0]), self.hint_chain(1), "Φ2 = what is left")
-            self.set_sum(1, cs2)
-        else:
-            s1 = int(sp.sign(E[0][2, 1]))
-            s2 = int(sp.sign(E[1][2, 1]))
-            # Rotz(a) X1 Rotz(b) X2 Rotz(c): third column (s2 sb ca, s2 sb sa, -s1 s2 cb)
-            cb = self.assign(f"c{names[1]}", -s1 * s2 * Rm[2, 2], "Φ2 from the third column (Equation 30)")
-            sq = self.assign(f"sq{names[1]}", sp.sqrt(Rm[0, 2] ** 2 + Rm[1, 2] ** 2))
-            # The solution with sin Φ2 >= 0 first; the other is (Φ1 + π, −Φ2, Φ3 + π), the same
-            # rotation, so its angles need no atan2 of their own.
-            ap2 = self.assign(f"a{names[1]}p", sp.atan2(sq, cb))
-            cs1 = self.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], self.hint_chain(0),
-                            "Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest)",
-                            eps=SING_EPS)
-            M = (_rotz(*cs1) * E[0] * _rotz(cb, sq) * E[1]).T * Rm
-            cs3 = self.unit(f"{names[2]}p", sp.expand(M[0, 0]), sp.expand(M[1, 0]), self.hint_chain(2),
-                            "Φ3 = what is left")
-            sg = self.branch("the two wrist solutions (sin Φ2 >= 0, and its mirror)")
-            self.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(SING_EPS)), "singular wrist: one solution"))
-            sb = self.assign(f"s{names[1]}", sg * sq)
-            self.angle[cb] = self.assign(f"a{names[1]}", sg * ap2)
-            self.set_sum(0, self._mirror(names[0], cs1, sg))
-            self.set_sum(1, (cb, sb))
-            self.set_sum(2, self._mirror(names[2], cs3, sg))
-
-    def _mirror(self, name: str, cs, sg) -> tuple[sp.Symbol, sp.Symbol]:
-        """(cos, sin) and angle of φ on the sg = +1 branch, of φ + π on the other."""
-        c = self.assign(f"c{name}", sg * cs[0])
-        s = self.assign(f"s{name}", sg * cs[1])
-        ap = self.angle[cs[0]]
-        af, a = sp.Symbol(f"a{name}f"), sp.Symbol(f"a{name}")
-        self.nodes.append(Select(af, ap >= 0, ap - sp.pi, ap + sp.pi))
-        self.nodes.append(Select(a, sg > 0, ap, af))
-        self.angle[c] = a
-        return c, s
-
     def hint_chain(self, k: int, t: int | None = None):
         """Hint (cos, sin) of chain k's partial sum up to joint t (its whole sum by default)."""
         chain = self.chains[k]
         t = len(chain) - 1 if t is None else t
         return self.hint(list(zip(chain[: t + 1], self.chain_signs(chain)[: t + 1])))
-
-    def plan_label(self, typ: int) -> str:
-        for st in self.plan.steps:
-            if st.type == typ:
-                return st.problem
-        return ""
-
-    def set_sum(self, k: int, cs) -> None:
-        chain = self.chains[k]
-        self.phi[(k, len(chain) - 1)] = cs
-        if len(chain) == 1:
-            self.cs[chain[0]] = cs
-            self.theta[chain[0]] = self.angle[cs[0]]
 
     # -- type 3 ------------------------------------------------------------------------------------
     def setup_subchains(self, T) -> None:

@@ -14,6 +14,7 @@ from ..plan import Step, StepData
 from .base import RotationProblem, j1
 
 if TYPE_CHECKING:
+    from ...codegen.lower import Lowerer
     from ..classify import Classifier
 
 
@@ -54,10 +55,84 @@ class Rotation(RotationProblem):
                  data=RotationData(s, tuple(tuple(c) for c in chains)))
         )
 
-    def lower(self, lw, step) -> None:
+    def lower(self, lw: "Lowerer", step: Step) -> None:
+        """R = Π_k Rotz(Φ_k) E_k (Equations 11, 29, 31): the chain sums Φ_k from the target's
+        rotation; then the sub-chains' positions for the type-3 steps (Equation 33)."""
+        import sympy as sp
+
+        from ...codegen.ir import Reject
+        from ...codegen.lower import SING_EPS
+        from ...robot.symbolic import rotz
+
+        T = lw.T
         lw.chains = [list(c) for c in step.data.chains]
-        lw.rotation(lw.T)
-        lw.setup_subchains(lw.T)
+        chains = lw.chains
+        nc = len(chains)
+        E = [lw.chain_end(c)[0] for c in chains]
+        R = sp.Matrix(T[:3, :3]) * E[-1].T
+        lw.comment(f"rotation step ({step.problem}): R = Π Rotz(Φk) Rotx(αk)")
+        Rn = [[lw.assign(f"m{i + 1}{j + 1}", sp.expand(R[i, j])) for j in range(3)] for i in range(3)]
+        Rm = sp.Matrix(Rn)
+        names = [f"{lw.cname(c)}" for c in chains]
+        if nc == 1:
+            cs = lw.unit(names[0], Rm[0, 0], Rm[1, 0], lw.hint_chain(0), "Φ1 from R = Rotz(Φ1)")
+            _set_sum(lw, 0, cs)
+        elif nc == 2:
+            s1 = int(sp.sign(E[0][2, 1]))
+            # third column of Rotz(Φ1) X1 Rotz(Φ2) is (s1 sinΦ1, -s1 cosΦ1, 0)
+            cs1 = lw.unit(names[0], -s1 * Rm[1, 2], s1 * Rm[0, 2], "reject", "Φ1 from the third column")
+            _set_sum(lw, 0, cs1)
+            M = (rotz(*cs1) * E[0]).T * Rm
+            cs2 = lw.unit(names[1], sp.expand(M[0, 0]), sp.expand(M[1, 0]), lw.hint_chain(1), "Φ2 = what is left")
+            _set_sum(lw, 1, cs2)
+        else:
+            s1 = int(sp.sign(E[0][2, 1]))
+            s2 = int(sp.sign(E[1][2, 1]))
+            # Rotz(a) X1 Rotz(b) X2 Rotz(c): third column (s2 sb ca, s2 sb sa, -s1 s2 cb)
+            cb = lw.assign(f"c{names[1]}", -s1 * s2 * Rm[2, 2], "Φ2 from the third column (Equation 30)")
+            sq = lw.assign(f"sq{names[1]}", sp.sqrt(Rm[0, 2] ** 2 + Rm[1, 2] ** 2))
+            # The solution with sin Φ2 >= 0 first; the other is (Φ1 + π, −Φ2, Φ3 + π), the same
+            # rotation, so its angles need no atan2 of their own.
+            ap2 = lw.assign(f"a{names[1]}p", sp.atan2(sq, cb))
+            cs1 = lw.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], lw.hint_chain(0),
+                          "Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest)",
+                          eps=SING_EPS)
+            M = (rotz(*cs1) * E[0] * rotz(cb, sq) * E[1]).T * Rm
+            cs3 = lw.unit(f"{names[2]}p", sp.expand(M[0, 0]), sp.expand(M[1, 0]), lw.hint_chain(2),
+                          "Φ3 = what is left")
+            sg = lw.branch("the two wrist solutions (sin Φ2 >= 0, and its mirror)")
+            lw.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(SING_EPS)), "singular wrist: one solution"))
+            sb = lw.assign(f"s{names[1]}", sg * sq)
+            lw.angle[cb] = lw.assign(f"a{names[1]}", sg * ap2)
+            _set_sum(lw, 0, _mirror(lw, names[0], cs1, sg))
+            _set_sum(lw, 1, (cb, sb))
+            _set_sum(lw, 2, _mirror(lw, names[2], cs3, sg))
+        lw.setup_subchains(T)
+
+
+def _mirror(lw: "Lowerer", name: str, cs, sg):
+    """(cos, sin) and angle of φ on the sg = +1 branch, of φ + π on the other."""
+    import sympy as sp
+
+    from ...codegen.ir import Select
+
+    c = lw.assign(f"c{name}", sg * cs[0])
+    s = lw.assign(f"s{name}", sg * cs[1])
+    ap = lw.angle[cs[0]]
+    af, a = sp.Symbol(f"a{name}f"), sp.Symbol(f"a{name}")
+    lw.nodes.append(Select(af, ap >= 0, ap - sp.pi, ap + sp.pi))
+    lw.nodes.append(Select(a, sg > 0, ap, af))
+    lw.angle[c] = a
+    return c, s
+
+
+def _set_sum(lw: "Lowerer", k: int, cs) -> None:
+    """Chain k's whole sum is cs; a one-joint chain's sum is its joint's angle."""
+    chain = lw.chains[k]
+    lw.phi[(k, len(chain) - 1)] = cs
+    if len(chain) == 1:
+        lw.cs[chain[0]] = cs
+        lw.theta[chain[0]] = lw.angle[cs[0]]
 
 
 P331 = Rotation("3.3.1", {3: "three mutually perpendicular sub-chains"}, 2)
