@@ -26,10 +26,17 @@ class Backend:
     files: tuple[tuple[str, str], ...]  # (template, output name pattern with {name})
     runtime: str  # the ikgen.compile backend that loads it
     loader: str  # "module:function" in ikgen.runtime: loader(program, directory) -> solver
+    # "module:function" that escapes text from input files (names, descriptions) wherever this
+    # language's templates print it: its comments and docstrings
+    text: str = "ikgen.codegen.escape:c_comment"
 
     def printer_class(self) -> type:
         """The printer class, imported now."""
         return _resolve(self.printer)
+
+    def text_escaper(self) -> Any:
+        """The escaper of input text for this language's comments, imported now."""
+        return _resolve(self.text)
 
     def loader_function(self) -> Any:
         """The loader, imported now: ``loader(program, directory)`` builds and loads the solver
@@ -45,6 +52,7 @@ BACKENDS: dict[str, Backend] = {
         files=(("solver.py.j2", "{name}_ik.py"),),
         runtime="numba",
         loader="ikgen.runtime.compile:load_numba",
+        text="ikgen.codegen.escape:py_docstring",
     ),
     "c": Backend(
         name="c",
@@ -53,6 +61,7 @@ BACKENDS: dict[str, Backend] = {
         files=(("solver.h.j2", "{name}_ik.h"), ("solver.c.j2", "{name}_ik.c")),
         runtime="c",
         loader="ikgen.runtime.compile:load_c",
+        text="ikgen.codegen.escape:c_comment",
     ),
 }
 

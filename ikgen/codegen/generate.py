@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -64,12 +67,36 @@ def generate(robot: Robot, lang: str = "all", out: str | Path | None = None,
     for lg in langs:
         files.update(render(program, lg))
     seconds = time.perf_counter() - t0
-    paths: list[Path] = []
-    if out is not None:
-        d = Path(out)
-        d.mkdir(parents=True, exist_ok=True)
-        for name, text in files.items():
-            p = d / name
-            p.write_text(text)
-            paths.append(p)
+    paths = write_files(Path(out), files) if out is not None else []
     return Generated(program.plan, program, files, seconds, tuple(paths))
+
+
+def write_files(directory: Path, files: dict[str, str], keep_same: bool = False) -> list[Path]:
+    """Write ``files`` ({file name: text}) into ``directory`` and return their paths.
+
+    A file name is a bare name (never a path: no separator, no ``..``, no NUL), so nothing is
+    written outside ``directory``. Each file is written beside its final name and then renamed
+    over it, so an interrupted generation leaves the old file or the new one, never half of
+    one. With ``keep_same``, a file that already holds the same text is left untouched.
+    """
+    for name in files:
+        if (not name or name in (".", "..") or "\0" in name or "/" in name or "\\" in name
+                or Path(name).name != name):
+            raise ValueError(f"refusing to write {name!r}: a generated file name must be a bare file name")
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, text in files.items():
+        path = directory / name
+        paths.append(path)
+        if keep_same and path.is_file() and path.read_text(encoding="utf-8") == text:
+            continue
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=directory)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+                f.write(text)
+            os.replace(tmp, path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+    return paths

@@ -23,7 +23,9 @@ import sympy as sp
 
 from .._version import __version__
 from ..runtime import tolerances
+from . import escape
 from .backends import BACKENDS
+from .escape import Untrusted
 from .fk import fk_nodes
 from .ir import HINT, POSE, Assign, Program, Store, Wrap, _node_exprs, _uses
 
@@ -37,14 +39,21 @@ def templates_dir() -> Path:
     return Path(str(resources.files("ikgen.templates")))
 
 
-def _env() -> jinja2.Environment:
-    return jinja2.Environment(
+def _env(escape_text) -> jinja2.Environment:
+    """The templates' environment. Text from input files reaches the context only as
+    ``Untrusted``, and the environment prints such a value through ``escape_text`` (the
+    backend's escaper for its comments and docstrings) unless a template asks for a literal
+    with the ``c_string`` or ``py_string`` filter: no template can print it raw by forgetting."""
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(templates_dir())),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
         trim_blocks=True,
         lstrip_blocks=True,
+        finalize=lambda v: escape_text(v) if isinstance(v, Untrusted) else v,
     )
+    env.filters.update(c_string=escape.c_string, py_string=escape.py_string)
+    return env
 
 
 def robot_hash(program: Program) -> str:
@@ -111,7 +120,7 @@ def render(program: Program, lang: str) -> dict[str, str]:
         version=__version__,
         name=r.name,
         NAME=r.name.upper(),
-        description=r.description,
+        description=Untrusted(r.description),
         dof=r.dof,
         max_solutions=program.max_solutions,
         hash=robot_hash(program),
@@ -137,6 +146,6 @@ def render(program: Program, lang: str) -> dict[str, str]:
         tolerance=program.plan.tolerance,
         tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values().items()}),
     )
-    env = _env()
+    env = _env(spec.text_escaper())
     return {pat.format(name=r.name): env.get_template(f"{spec.templates}/{tpl}").render(**ctx)
             for tpl, pat in spec.files}

@@ -41,13 +41,9 @@ def cache_dir() -> Path:
 
 
 def _write(d: Path, files: dict[str, str]) -> None:
-    d.mkdir(parents=True, exist_ok=True)
-    for name, text in files.items():
-        p = d / name
-        if not p.exists() or p.read_text() != text:
-            tmp = p.with_suffix(p.suffix + f".tmp{os.getpid()}")
-            tmp.write_text(text)
-            tmp.replace(p)
+    from ..codegen.generate import write_files
+
+    write_files(d, files, keep_same=True)  # the cache: a file already there is kept
 
 
 def _ptr(a: np.ndarray) -> int:
