@@ -363,20 +363,6 @@ class Lowerer:
         self.cs[s0] = cs
         self.theta[s0] = self.angle[cs[0]]
 
-    def p321(self, s0: int, W) -> None:
-        """3.2.1: the wrist point's component along axis s0+2, in the frame after joint s0+1, is
-        a constant K: (A_{s0}^{-1} W)_z = K, linear in cos θ, sin θ (Equation 14)."""
-        K, unknowns = self.chain_point(s0 + 1, self.n - 1)
-        if K[2].free_symbols & set(unknowns):
-            raise LoweringError(f"3.2.1 at joint {s0 + 1}: the wrist point moves along axis {s0 + 2}: {K[2]}")
-        c, s = sp.Symbol("_c"), sp.Symbol("_s")
-        d, a, al = self.rows[s0]
-        lhs = (_dh_inv(c, s, d, a, al) * W)[2]
-        A, B, K0 = lin_cs(lhs - K[2], c, s, f"3.2.1 at joint {s0 + 1}")
-        self.cs[s0] = self.solve2(f"{s0 + 1}", A, B, -K0, f"θ{s0 + 1} by 3.2.1: A cos θ + B sin θ = C",
-                                  self.hint([(s0, 1)]))
-        self.theta[s0] = self.angle[self.cs[s0][0]]
-
     def p322_axial(self, s0: int, W) -> None:
         """3.2.2, first part: along the common axis of joints s0+1, s0+2 only θ_{s0+3} moves the
         wrist point: W_z = (A_{s0} ... A_{n-1} O)_z, linear in cos, sin of θ_{s0+3} (Eq. 24-26)."""

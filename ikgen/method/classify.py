@@ -31,7 +31,7 @@ from ..errors import NoClosedForm
 from ..robot.model import Robot
 from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported: ikgen.classify.Plan, ...)
 from .problems import of_type, type3_table
-from .problems.p321 import P321Data
+from .problems.base import no_slide, turning_last, zero_rows
 from .problems.p322 import P322Data
 from .problems.prismatic import P1Data, P2Data
 from .rank import _jacobian_rank, degenerate  # noqa: F401  (_jacobian_rank: ikgen.classify's)
@@ -273,63 +273,13 @@ class Classifier:
         return s + 2
 
     def _no_slide(self, ks, what: str, why: str) -> None:
-        bad = [k for k in ks if self.prismatic(k)]
-        if bad:
-            raise self.fail(f"{what}: joint {bad[0] + 1} is prismatic, and {why}", range(min(ks), self.n))
+        no_slide(self, ks, what, why)
 
     def _turning_last(self, what: str) -> None:
-        if self.prismatic(self.n - 1):
-            raise self.fail(f"{what} needs the wrist point (Section 2.3), but the last joint slides, so "
-                            f"its length is unknown and the last link cannot be decoupled", range(self.n))
+        turning_last(self, what)
 
     def _zero_rows(self, first: int, last: int) -> list[int]:
-        """Rows first..last-1 whose a or d is nonzero (they would move the wrist point)."""
-        return [k for k in range(first, last) if not (self.sh[k].a_zero and self.sh[k].d_zero)]
-
-    def p321(self, s: int, last: int) -> int:
-        """Basic problem 3.2.1 (also 3.2.3): z_s ⊥ z_{s+1} ∥ ... ∥ z_m ⊥ z_g^a, then a = d = 0.
-
-        Why: in the frame after joint s, the component of the wrist point along axis s+1 must not
-        depend on the later joints. Joints s+1..m are parallel to axis s+1, so their a-terms lie
-        in the plane normal to it and their d-terms add constants. Joint g = m+1 has its axis
-        perpendicular to axis s+1, so its d-term lies in that plane; its a-term would swing out of
-        it with theta_g, hence a_g = 0. Any later row (before the decoupled last) would move the
-        point out of the plane, hence a = d = 0 there. Then
-        n_s (px sin θ_s − py cos θ_s) = Σ ±d, Equation 14 with two branches.
-        """
-        sh = self.sh
-        m = s + 1
-        while m < last and sh[m].parallel:
-            m += 1
-        self._no_slide(range(s + 1, m + 1), f"joint {s + 1} by 3.2.1",
-                       "it would slide the wrist point along the axis the equation projects on")
-        self._no_slide(range(m + 2, last), f"joint {s + 1} by 3.2.1", "it would move the wrist point")
-        self._turning_last(f"joint {s + 1} by 3.2.1")
-        facts = [f"alpha{s + 1} = ±90° (z{s + 1} ⊥ z{s + 2})"]
-        if m > s + 1:
-            facts.append(f"z{s + 2} ∥ ... ∥ z{m + 1}")
-        if m < last:
-            g = m + 1
-            facts.append(f"alpha{m + 1} = ±90° (z{m + 1} ⊥ z{g + 1})")
-            bad = []
-            if g < last and not sh[g].a_zero:
-                bad.append(f"a{g + 1}")
-            bad += [f"a{k + 1}/d{k + 1}" for k in self._zero_rows(g + 1, last)]
-            if bad:
-                raise self.fail(
-                    f"joint {s + 1} cannot be isolated from the translation: {', '.join(bad)} must be 0 "
-                    f"(they move the wrist point along axis {s + 2} as the later joints turn)",
-                    range(s, self.n),
-                )
-            if g < last:
-                facts.append(f"a{g + 1} = 0")
-            if g + 1 < last:
-                facts.append(f"a = d = 0 for joints {g + 2}..{last}")
-        dsum = "+".join(f"d{k + 1}" for k in range(s + 1, m + 1)) or "0"
-        self.steps.append(
-            Step("3.2.1", 1, _j([s]), 2, facts=tuple(facts), note=f"D = {dsum}", data=P321Data(s))
-        )
-        return s + 1
+        return zero_rows(self, first, last)
 
     def p322(self, s: int, last: int) -> int:
         """Basic problem 3.2.2: z_s ∥ z_{s+1} ⊥ z_{s+2}, then a_{s+3} = 0, then a = d = 0.

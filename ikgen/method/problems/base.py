@@ -51,6 +51,25 @@ def need_a(cl: "Classifier", k: int, why: str) -> None:
         )
 
 
+def no_slide(cl: "Classifier", ks, what: str, why: str) -> None:
+    """None of joints ``ks`` may slide (``what`` the step, ``why`` a slide would break it)."""
+    bad = [k for k in ks if cl.prismatic(k)]
+    if bad:
+        raise cl.fail(f"{what}: joint {bad[0] + 1} is prismatic, and {why}", range(min(ks), cl.n))
+
+
+def turning_last(cl: "Classifier", what: str) -> None:
+    """The step needs the wrist point: the last joint must turn (Section 2.3)."""
+    if cl.prismatic(cl.n - 1):
+        raise cl.fail(f"{what} needs the wrist point (Section 2.3), but the last joint slides, so "
+                      f"its length is unknown and the last link cannot be decoupled", range(cl.n))
+
+
+def zero_rows(cl: "Classifier", first: int, last: int) -> list[int]:
+    """Rows first..last-1 whose a or d is nonzero (they would move the wrist point)."""
+    return [k for k in range(first, last) if not (cl.sh[k].a_zero and cl.sh[k].d_zero)]
+
+
 class Problem:
     """A basic problem: its id, type, step data class, rule and lowering."""
 
