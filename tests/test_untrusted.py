@@ -150,3 +150,44 @@ def test_an_interrupted_write_leaves_the_old_solver(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert write_files(out, {"r_ik.c": "new\n"}) == [out / "r_ik.c"]
     assert (out / "r_ik.c").read_text() == "new\n" and [p.name for p in out.iterdir()] == ["r_ik.c"]
+
+
+XML_TEXT = st.lists(st.one_of(st.sampled_from([h for h in HOSTILE if h not in ("\x00", "\x1b")]),
+                              st.text(st.characters(min_codepoint=0x20, max_codepoint=0x2fff, exclude_categories=("Cs",)),
+                                      min_size=1, max_size=3)),
+                    min_size=1, max_size=4).map("".join)
+
+
+def _urdf(robot_name: str, links: list[str], joints: list[str]) -> str:
+    """The UR5 table as a URDF: joint k sits at DH frame k-1 and turns about its z."""
+    from xml.sax.saxutils import quoteattr
+
+    out = [f"<robot name={quoteattr(robot_name)}>"] + [f"  <link name={quoteattr(n)}/>" for n in links]
+    origins = [(0.0, 0.0, 0.0)] + UR5_ROWS
+    for k, name in enumerate(joints):
+        d, a, al = origins[k]
+        kind = "revolute" if k < 6 else "fixed"
+        out.append(f"  <joint name={quoteattr(name)} type=\"{kind}\"><parent link={quoteattr(links[k])}/>"
+                   f"<child link={quoteattr(links[k + 1])}/><origin xyz=\"{a} 0 {d}\" rpy=\"{al * 3.141592653589793 / 180} 0 0\"/>"
+                   + ("<axis xyz=\"0 0 1\"/><limit lower=\"-3\" upper=\"3\" effort=\"1\" velocity=\"1\"/>" if kind != "fixed" else "")
+                   + "</joint>")
+    return "\n".join(out + ["</robot>"]) + "\n"
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
+@given(XML_TEXT, st.lists(XML_TEXT, min_size=8, max_size=8, unique=True), st.lists(XML_TEXT, min_size=7, max_size=7, unique=True))
+@settings(max_examples=15, derandomize=True, deadline=None, suppress_health_check=list(HealthCheck))
+def test_hostile_urdf_names_stay_data(tmp_path_factory, robot_name, links, joints):
+    tmp = tmp_path_factory.mktemp("urdf")
+    path = tmp / "hostile.urdf"
+    path.write_text(_urdf(robot_name, links, joints), encoding="utf-8")
+    try:
+        robot = ikgen.load(str(path), base_link=links[0], tip_link=links[7])
+    except ikgen.RobotError as e:  # a name the reader refuses: one line naming it
+        assert "\n" not in str(e)
+        return
+    assert all(n in robot.description for n in joints[:6])
+    program = dataclasses.replace(_ur5_program(), robot=robot)
+    files = {**render(program, "python"), **render(program, "c")}
+    _check_python(files[f"{robot.name}_ik.py"], robot, tmp)
+    _check_c({k: v for k, v in files.items() if k.endswith((".c", ".h"))}, robot, tmp)
