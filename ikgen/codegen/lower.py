@@ -363,56 +363,6 @@ class Lowerer:
         self.cs[s0] = cs
         self.theta[s0] = self.angle[cs[0]]
 
-    def p322_axial(self, s0: int, W) -> None:
-        """3.2.2, first part: along the common axis of joints s0+1, s0+2 only θ_{s0+3} moves the
-        wrist point: W_z = (A_{s0} ... A_{n-1} O)_z, linear in cos, sin of θ_{s0+3} (Eq. 24-26)."""
-        P, unknowns = self.chain_point(s0, self.n - 1)
-        k3 = s0 + 2
-        c3, s3 = sp.Symbol(f"_c{k3}"), sp.Symbol(f"_s{k3}")
-        others = set(unknowns) - {c3, s3}
-        if P[2].free_symbols & others:
-            raise LoweringError(f"3.2.2 at joint {s0 + 1}: the axial equation involves other joints: {P[2]}")
-        A, B, K0 = lin_cs(W[2] - P[2], c3, s3, f"3.2.2 at joint {s0 + 1}")
-        # W_z - (A c + B s + K) = 0 with the signs of _lin_cs: -(A c + B s) = K0 - W_z ...
-        self.cs[k3] = self.solve2(f"{k3 + 1}", -A, -B, K0, f"θ{k3 + 1} by 3.2.2 (translation along axis {s0 + 1})",
-                                  self.hint([(k3, 1)]))
-        self.theta[k3] = self.angle[self.cs[k3][0]]
-
-    def p322_planar(self, s0: int, W) -> None:
-        """3.2.2, second part: W = d e_z + a_{s0} e(θ_{s0}) + Rotz(ψ) U, ψ = θ_{s0} ± θ_{s0+1},
-        where U (known once θ_{s0+2} is) is what joint s0+1 carries. The law of cosines gives
-        θ_{s0} (Equation 16), then Equation 14 gives ψ."""
-        d0, a0, al0 = self.rows[s0]
-        d1, a1, al1 = self.rows[s0 + 1]
-        Y, unknowns = self.chain_point(s0 + 2, self.n - 1)
-        if set(unknowns) & Y.free_symbols:
-            raise LoweringError(f"3.2.2 at joint {s0 + 1}: the wrist point depends on unsolved joints: {Y}")
-        inner = _rotx_exact(al0) * (sp.Matrix([_num(a1), 0, _num(d1)]) + _rotx_exact(al1) * Y)
-        U = [sp.expand(inner[0]), sp.expand(inner[1])]
-        if U[0] == 0 and U[1] == 0:
-            raise NoClosedForm(
-                f"the wrist point lies on axis {s0 + 2} whatever the later joints do, so θ{s0 + 2} "
-                f"cannot be determined (the robot is degenerate)", joints=(s0 + 1, s0 + 2))
-        sigma = -1 if self.sh[s0].relation == ANTIPARALLEL else 1
-        name = f"{s0 + 1}"
-        ux = self.assign(f"ux{name}", U[0], f"θ{s0 + 1}, θ{s0 + 2} by 3.2.2: planar two-link")
-        uy = self.assign(f"uy{name}", U[1])
-        a_ = _num(a0)
-        C = (W[0] ** 2 + W[1] ** 2 + a_**2 - ux**2 - uy**2) / (2 * a_)
-        c0, s0_ = self.solve2(name, W[0], W[1], C, f"θ{s0 + 1}: law of cosines", self.hint([(s0, 1)]))
-        vx = self.assign(f"vx{name}", W[0] - a_ * c0)
-        vy = self.assign(f"vy{name}", W[1] - a_ * s0_)
-        cpsi, spsi = self.unit(f"{s0 + 1}{s0 + 2}", ux * vx + uy * vy, ux * vy - uy * vx,
-                               self.hint([(s0, 1), (s0 + 1, sigma)]),
-                               f"ψ = θ{s0 + 1} {'+' if sigma > 0 else '-'} θ{s0 + 2} (Equation 14)",
-                               scale=self.scale**2)
-        self.cs[s0] = (c0, s0_)
-        c1 = self.assign(f"c{s0 + 2}", cpsi * c0 + spsi * s0_)
-        s1 = self.assign(f"s{s0 + 2}", sigma * (spsi * c0 - cpsi * s0_))
-        self.cs[s0 + 1] = (c1, s1)
-        self.theta[s0] = self.angle[c0]
-        self.theta[s0 + 1] = sigma * (self.angle[cpsi] - self.angle[c0])
-
     # -- type 2 ------------------------------------------------------------------------------------
     def chain_end(self, chain: list[int]):
         """Rotx at the end of a sub-chain, with the anti-parallel flips inside it folded in."""

@@ -31,11 +31,9 @@ from ..errors import NoClosedForm
 from ..robot.model import Robot
 from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported: ikgen.classify.Plan, ...)
 from .problems import of_type, type3_table
-from .problems.base import no_slide, turning_last, zero_rows
-from .problems.p322 import P322Data
 from .problems.prismatic import P1Data, P2Data
 from .rank import _jacobian_rank, degenerate  # noqa: F401  (_jacobian_rank: ikgen.classify's)
-from .structure import OTHER, PERP, RowShape, Tolerance, axis_relations, shapes, snapped_rows
+from .structure import OTHER, RowShape, Tolerance, axis_relations, shapes, snapped_rows
 
 
 def sub_chains(sh: list[RowShape], start: int) -> list[list[int]]:
@@ -271,66 +269,6 @@ class Classifier:
                                note="polar coordinates of the wrist point: a quadratic in the slide",
                                data=P2Data(s)))
         return s + 2
-
-    def _no_slide(self, ks, what: str, why: str) -> None:
-        no_slide(self, ks, what, why)
-
-    def _turning_last(self, what: str) -> None:
-        turning_last(self, what)
-
-    def _zero_rows(self, first: int, last: int) -> list[int]:
-        return zero_rows(self, first, last)
-
-    def p322(self, s: int, last: int) -> int:
-        """Basic problem 3.2.2: z_s ∥ z_{s+1} ⊥ z_{s+2}, then a_{s+3} = 0, then a = d = 0.
-
-        Why: along the common axis of joints s and s+1 the wrist point moves only with joint s+2
-        (its a-term, and the d-term of joint s+3 when axis s+3 is perpendicular to axis s+2), which
-        gives A cos θ + B sin θ = C (Equation 16) for θ_{s+2}: Equations 24-26. An a-term of joint
-        s+3 or any later a/d would bring more joints in, hence the zeros. With θ_{s+2} known the
-        rest is planar, a two-link problem in joints s and s+1: the law of cosines for θ_s
-        (Equation 16 again) and Equation 14 for θ_s + θ_{s+1}. a_s = 0 would make axes s and s+1
-        coincide, and their angles could not be told apart.
-        """
-        sh = self.sh
-        self._no_slide(range(s, last), f"joints {s + 1}-{s + 3} by 3.2.2", "3.2.2 covers turning joints only")
-        self._turning_last(f"joints {s + 1}-{s + 3} by 3.2.2")
-        facts = [f"alpha{s + 1} = {'0' if sh[s].sign > 0 else '180°'} (z{s + 1} ∥ z{s + 2})",
-                 f"alpha{s + 2} = ±90° (z{s + 2} ⊥ z{s + 3})"]
-        if sh[s].a_zero:
-            raise self.fail(
-                f"axes {s + 1} and {s + 2} are parallel with a{s + 1} = 0: they coincide, so only the sum of "
-                f"their angles is determined (the robot is degenerate)",
-                range(s, self.n),
-            )
-        bad = []
-        if s + 3 < last and not sh[s + 3].a_zero:
-            bad.append(f"a{s + 4}")
-        bad += [f"a{k + 1}/d{k + 1}" for k in self._zero_rows(s + 4, last)]
-        if bad:
-            raise self.fail(
-                f"joints {s + 1}-{s + 3} cannot be isolated from the translation: {', '.join(bad)} must be 0",
-                range(s, self.n),
-            )
-        if s + 3 < last:
-            facts.append(f"a{s + 4} = 0")
-        if s + 4 < last:
-            facts.append(f"a = d = 0 for joints {s + 5}..{last}")
-        # Does θ_{s+2} move the wrist point? Through a_{s+2}, or through d_{s+3} when axis s+3
-        # is perpendicular to axis s+2 (and joint s+3 is not the decoupled last one).
-        third = s + 2 < last and (
-            not sh[s + 2].a_zero or (s + 3 < last and not sh[s + 3].d_zero and sh[s + 2].relation == PERP)
-        )
-        if third:
-            self.steps.append(
-                Step("3.2.2", 1, _j([s + 2]), 2, facts=tuple(facts),
-                     note=f"θ{s + 3} from the translation along axis {s + 1}", data=P322Data(s, "axial"))
-            )
-        self.steps.append(
-            Step("3.2.2", 1, _j([s, s + 1]), 2, facts=tuple(facts) if not third else (),
-                 note="planar two-link, law of cosines", data=P322Data(s, "planar"))
-        )
-        return s + 3 if third else s + 2
 
     def _check_slides(self, chains: list[list[int]]) -> list[int]:
         """Prismatic joints inside the sub-chains of a rotation step: each slides along its
