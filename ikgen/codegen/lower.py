@@ -20,9 +20,9 @@ import math
 import numpy as np
 import sympy as sp
 
-from ..method.classify import Plan, Step
+from ..method.classify import Plan
 from ..method.problems import PROBLEMS
-from ..errors import IkgenError, NoClosedForm
+from ..errors import IkgenError
 from .ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap
 from ..robot.model import Robot
 from ..robot.symbolic import dh as _dh, dh_inv as _dh_inv, exact_matrix, exact_trig as _exact_trig, num as _num
@@ -293,76 +293,6 @@ class Lowerer:
         return Program(self.robot, self.plan, inputs, self.nodes, self.verify, self.rows, DUP_EPS,
                        [self.cs[k] for k in range(self.n)], hints=self.hints)
 
-    # -- prismatic joints (beyond the paper) -----------------------------------------------------
-    def _end(self) -> int:
-        return self.n if self.prism(self.n - 1) else self.n - 1
-
-    def pP1(self, s0: int, count: int, point) -> None:
-        """P.1: leading slides s0..s0+count-1 along axes fixed in the base: point = c + U q,
-        solved by least squares q = (UᵀU)⁻¹Uᵀ(point − c) (exact for three independent axes)."""
-        P, unknowns = self.chain_point(s0, self._end())
-        qs = [sp.Symbol(f"_q{k}") for k in range(s0, s0 + count)]
-        extra = P.free_symbols & (set(unknowns) - set(qs))
-        if extra:
-            raise LoweringError(f"P.1 at joint {s0 + 1}: the point depends on turning joints: {P.T}")
-        c = P.subs({q: 0 for q in qs})
-        U = np.array([[float(sp.diff(P[i], q)) for q in qs] for i in range(3)])
-        if any(sp.diff(P[i], q, 2) != 0 for i in range(3) for q in qs):
-            raise LoweringError(f"P.1 at joint {s0 + 1}: the point is not linear in the slides")
-        if np.linalg.matrix_rank(U, tol=1e-9) < count:
-            raise NoClosedForm(f"the prismatic joints {s0 + 1}..{s0 + count} slide along dependent axes, so "
-                               f"their lengths cannot be told apart (the robot is degenerate)",
-                               joints=tuple(range(s0 + 1, s0 + count + 1)))
-        G = np.linalg.solve(U.T @ U, U.T)
-        self.nodes.append(Comment(f"joints {s0 + 1}..{s0 + count} by P.1: q = (UᵀU)⁻¹Uᵀ(point − c)"))
-        r = [self.assign(f"dp{i + 1}_{s0 + 1}", sp.expand(point[i] - c[i])) for i in range(3)]
-        for m, k in enumerate(range(s0, s0 + count)):
-            expr = sum(sp.Float(G[m, i]) * r[i] for i in range(3) if abs(G[m, i]) > 1e-15)
-            self.qv[k] = self.assign(f"q{k + 1}", expr)
-
-    def pP2(self, s0: int, point) -> None:
-        """P.2: joint s0 turns, joint s0+1 slides along the perpendicular axis. With
-        F(q) = a e_x + Rotx(α)(A_{s0+1}(q) Y), point − d e_z = Rotz(θ) F(q): the quadratic
-        |F_xy(q)| = |point_xy| gives q (two roots), the angle from F_xy to point_xy gives θ."""
-        Y, unknowns = self.chain_point(s0 + 2, self._end())
-        if Y.free_symbols & set(unknowns):
-            raise LoweringError(f"P.2 at joint {s0 + 1}: the point depends on later joints: {Y.T}")
-        d0, a0, al0 = self.rows[s0]
-        _, a1, al1 = self.rows[s0 + 1]
-        q = sp.Symbol(f"_q{s0 + 1}")
-        v = _dh(*self.cs[s0 + 1], _num(self.rows[s0 + 1][0]) + q, a1, al1) * sp.Matrix([Y[0], Y[1], Y[2], 1])
-        F = sp.Matrix([_num(a0), 0, 0]) + _rotx_exact(al0) * v[:3, :]
-        F = F.applyfunc(sp.expand)
-        u = [F[i].subs(q, 0) for i in range(2)]
-        w = [sp.diff(F[i], q) for i in range(2)]
-        if any(sp.diff(F[i], q, 2) != 0 for i in range(3)) or sp.diff(F[2], q) != 0:
-            raise LoweringError(f"P.2 at joint {s0 + 1}: unexpected form {F.T}")
-        A = sp.expand(w[0] ** 2 + w[1] ** 2)
-        if A == 0:
-            raise NoClosedForm(f"joint {s0 + 2} slides along axis {s0 + 1}, so it cannot be told apart from "
-                               f"joint {s0 + 1} (the robot is degenerate)", joints=(s0 + 1, s0 + 2))
-        name = f"{s0 + 2}"
-        self.nodes.append(Comment(f"θ{s0 + 1}, d{s0 + 2} by P.2: |F_xy(q)| = |point_xy|, a quadratic in q"))
-        R2 = self.assign(f"R2_{name}", point[0] ** 2 + point[1] ** 2)
-        B = 2 * (u[0] * w[0] + u[1] * w[1])
-        C = u[0] ** 2 + u[1] ** 2 - R2
-        disc = self.assign(f"disc{name}", sp.expand(B**2 - 4 * A * C))
-        eps = sp.Float(REACH_EPS * self.scale**2)
-        self.nodes.append(Reject(disc < -eps * 4 * A, "out of reach"))
-        sq = self.assign(f"sq{name}", sp.sqrt(sp.Max(disc, 0, evaluate=False)))
-        sg = self.branch(f"the two roots of the slide {s0 + 2}")
-        self.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(DUP_EPS) * sp.sqrt(A) * sp.Float(self.scale)),
-                                 "a single root"))
-        qv = self.assign(f"q{s0 + 2}", (-B + sg * sq) / (2 * A))
-        self.qv[s0 + 1] = qv
-        fx = self.assign(f"fx{name}", u[0] + qv * w[0])
-        fy = self.assign(f"fy{name}", u[1] + qv * w[1])
-        cs = self.unit(f"{s0 + 1}", fx * point[0] + fy * point[1], fx * point[1] - fy * point[0],
-                       self.hint([(s0, 1)]), f"θ{s0 + 1}: the angle from F_xy to the point",
-                       scale=self.scale**2)
-        self.cs[s0] = cs
-        self.theta[s0] = self.angle[cs[0]]
-
     # -- type 2 ------------------------------------------------------------------------------------
     def chain_end(self, chain: list[int]):
         """Rotx at the end of a sub-chain, with the anti-parallel flips inside it folded in."""
@@ -439,26 +369,6 @@ class Lowerer:
                 else:
                     known = known - R * v
         return sp.Matrix([sp.expand(e) for e in known]), unknown
-
-    def type3_step(self, step: Step) -> None:
-        chain = [j for j in step.data.chain]
-        k = self.chains.index(chain)
-        self.pP3(k, step.data.slide)
-
-    def pP3(self, k: int, j: int) -> None:
-        """P.3: the slide of joint j along chain k's axis: with every other term known, the
-        position's component along that axis is linear in q."""
-        q, unknown = self.position_in(k)
-        if unknown:
-            raise LoweringError(f"P.3 at joint {j + 1}: other unknowns remain")
-        qs = sp.Symbol(f"_q{j}")
-        e = sp.expand(q[2])
-        coef = e.coeff(qs, 1)
-        rest = e.subs(qs, 0)
-        if coef == 0 or (coef.free_symbols | rest.free_symbols) & {qs} or sp.expand(e - coef * qs - rest) != 0:
-            raise LoweringError(f"P.3 at joint {j + 1}: the axial component is not linear in the slide: {e}")
-        self.nodes.append(Comment(f"d{j + 1} by P.3: along axis {self.chains[k][0] + 1}"))
-        self.qv[j] = self.assign(f"q{j + 1}", sp.expand(-rest / coef))
 
     def sumtext(self, chain: list[int], t: int) -> str:
         sig = self.chain_signs(chain)

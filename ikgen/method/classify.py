@@ -31,7 +31,6 @@ from ..errors import NoClosedForm
 from ..robot.model import Robot
 from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported: ikgen.classify.Plan, ...)
 from .problems import of_type, type3_table
-from .problems.prismatic import P1Data, P2Data
 from .rank import _jacobian_rank, degenerate  # noqa: F401  (_jacobian_rank: ikgen.classify's)
 from .structure import OTHER, RowShape, Tolerance, axis_relations, shapes, snapped_rows
 
@@ -187,109 +186,6 @@ class Classifier:
             entry.problem.classify(self, entry, chains, full)
             rem[entry.solve] = 0
 
-    # == not yet moved into ikgen/method/problems ==================================================
-    # -- type 1: translation of the wrist point ------------------------------------------------
-    # -- prismatic joints (beyond the paper) -------------------------------------------------------
-    def _point_end(self) -> int:
-        """Rows that move the point the translation steps solve for: the wrist point O_{n-1}
-        when the last joint turns (Section 2.3), the tool point itself when it slides (a
-        sliding last joint cannot be decoupled: its length is unknown)."""
-        return self.n - 1 if not self.prismatic(self.n - 1) else self.n
-
-    def pP1(self, s: int) -> int:
-        """Basic problem P.1 (beyond the paper): leading prismatic joints s..s+j-1, whose axes are
-        fixed in the base, move the point linearly: point = c + Σ q_k u_k with constant u_k.
-
-        Why: no joint before them turns, so their directions u_k are constants, and the rest of
-        the chain must not move the point: the first turning joint r needs a_r = 0 (its d-term
-        lies along its own axis, fixed in the base), and every later row up to the point needs
-        a = d = 0 (a spherical wrist). Then q = (UᵀU)⁻¹Uᵀ(point − c), one solution. More than
-        three such joints would be redundant.
-        """
-        j = s
-        while j < self.n and self.prismatic(j):
-            j += 1
-        count = j - s
-        if count > 3:
-            raise self.fail(f"joints {s + 1}-{j} are {count} prismatic joints in a row: only three "
-                            f"translations exist, so the robot is redundant", range(s, self.n))
-        end = self._point_end()
-        bad = []
-        if j < end:
-            if j < end - 1 and not self.sh[j].a_zero:
-                bad.append(f"a{j + 1}")
-            for k in range(j + 1, end - 1 if end == self.n - 1 else end):
-                if self.prismatic(k):
-                    bad.append(f"joint {k + 1} (prismatic)")
-                elif not (self.sh[k].a_zero and self.sh[k].d_zero):
-                    bad.append(f"a{k + 1}/d{k + 1}")
-            if end == self.n and j < self.n:
-                bad.append(f"joint {self.n} turns the tool point (a sliding last joint after turning ones)")
-        if bad:
-            raise self.fail(
-                f"the prismatic joint{'s' if count > 1 else ''} {', '.join(str(k + 1) for k in range(s, j))} "
-                f"cannot be solved from the translation alone: {', '.join(bad)} must be 0 so that the "
-                f"turning joints after them do not move the {'wrist' if end == self.n - 1 else 'tool'} point",
-                range(s, self.n))
-        facts = [f"joints {s + 1}..{j} prismatic, no turning joint before them"]
-        if j < self.n:
-            facts.append(f"a{j + 1} = 0 and a = d = 0 up to the wrist point")
-        self.steps.append(Step("P.1", 1, _j(range(s, j)), 1, facts=tuple(facts),
-                               note="leading prismatic joints, linear in the translation",
-                               data=P1Data(s, count)))
-        return j
-
-    def pP2(self, s: int, last: int) -> int:
-        """Basic problem P.2 (beyond the paper): z_s ⊥ z_{s+1} with joint s+1 prismatic (the
-        Stanford arm's shoulder): θ_s and the length q_{s+1} are the polar coordinates of the
-        wrist point in the plane normal to axis s.
-
-        Why: in the frame after joint s the point is v0 + q·e_z (the slide is along axis s+1,
-        the rest fixed): the next turning joint needs a = 0 and later rows a = d = 0, as in
-        3.2.1. Turning by θ_s about axis s keeps the point's distance from axis s, so
-        |u_xy + q w_xy| = |W_xy| is a quadratic in q (two roots), and θ_s is the angle between
-        the two vectors. Along axis s the point is fixed (a consistency the earlier steps meet).
-        """
-        end = self._point_end()
-        bad = []
-        g = s + 2
-        if g < end - 1 and not self.sh[g].a_zero:
-            bad.append(f"a{g + 1}")
-        for k in range(g + 1, end - 1 if end == self.n - 1 else end):
-            if self.prismatic(k) or not (self.sh[k].a_zero and self.sh[k].d_zero):
-                bad.append(f"a{k + 1}/d{k + 1}")
-        if any(self.prismatic(k) for k in range(g, self.n)) and end == self.n:
-            bad.append("a sliding last joint")
-        if bad:
-            raise self.fail(
-                f"joints {s + 1} (turning) and {s + 2} (sliding) cannot be isolated from the translation: "
-                f"{', '.join(bad)} must be 0", range(s, self.n))
-        facts = (f"alpha{s + 1} = ±90° (z{s + 1} ⊥ z{s + 2})", f"joint {s + 2} prismatic along z{s + 2}")
-        self.steps.append(Step("P.2", 1, _j([s, s + 1]), 2, facts=facts,
-                               note="polar coordinates of the wrist point: a quadratic in the slide",
-                               data=P2Data(s)))
-        return s + 2
-
-    def _check_slides(self, chains: list[list[int]]) -> list[int]:
-        """Prismatic joints inside the sub-chains of a rotation step: each slides along its
-        chain's axis, so it changes only the position's component along that axis and is found
-        last, linearly (P.3). Covered: one such joint, with a = 0, in a chain that ends with a
-        turning joint."""
-        slides = [k for c in chains for k in c if self.prismatic(k)]
-        where = "the rotation step"
-        for c in chains:
-            if all(self.prismatic(k) for k in c):
-                raise self.fail(f"{where}: sub-chain {c[0] + 1}..{c[-1] + 1} has no turning joint, so it is a fixed "
-                                f"rotation between the others, which no basic problem covers", c)
-            if self.prismatic(c[-1]):
-                raise self.fail(f"{where}: joint {c[-1] + 1} slides at the end of its sub-chain (not covered)", c)
-        if len(slides) > 1:
-            raise self.fail(f"{where}: joints {', '.join(str(k + 1) for k in slides)} are prismatic; one sliding "
-                            f"joint among turning ones is covered, not several", slides)
-        for k in slides:
-            if not self.sh[k].a_zero:
-                raise self.fail(f"{where}: prismatic joint {k + 1} has a{k + 1} ≠ 0 (not covered)", [k])
-        return slides
 
 def classify(robot: Robot, tol: Tolerance | None = None) -> Plan:
     """Decide whether ``robot`` has a closed-form inverse, and by which basic problems.
