@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.compiles  # the benchmark builds and times solvers
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

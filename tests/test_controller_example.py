@@ -12,9 +12,9 @@ import pytest
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "controller"
 CC = os.environ.get("CC") or "cc"
 
-pytestmark = pytest.mark.skipif(
+pytestmark = [pytest.mark.compiles, pytest.mark.skipif(
     shutil.which("make") is None or shutil.which(CC) is None,
-    reason=f"the controller example needs make and a C compiler ({CC}) on the PATH")
+    reason=f"the controller example needs make and a C compiler ({CC}) on the PATH")]
 
 
 def make(tmp_path, *args):

@@ -46,6 +46,7 @@ def test_c_comment_text_never_leaves_the_comment(text):
 
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
+@pytest.mark.compiles
 def test_c_escapes_compile_to_inert_text(tmp_path):
     """One file with every hostile sample in a block comment, a line comment and a string:
     it compiles under -Werror (trigraphs on), defines exactly one symbol per string, and the

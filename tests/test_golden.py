@@ -12,6 +12,9 @@ from ikgen import generate, load
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 import golden  # noqa: E402  (the repository's tool, not part of the package)
 
+# Regenerating every built-in's solver (sympy) takes seconds: these tests go with the compiling ones.
+pytestmark = pytest.mark.compiles
+
 
 def test_generated_dir_is_fresh():
     diffs = golden.stale()

@@ -5,6 +5,8 @@ import shlex
 import tomllib
 from pathlib import Path
 
+import pytest
+
 from ikgen import cli, load
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,6 +50,7 @@ def test_ci_runs_the_readme_test_command_verbatim():
     assert (ROOT / ".ci" / "run").stat().st_mode & 0o111
 
 
+@pytest.mark.compiles
 def test_quick_start_ikgen_commands_run(capsys, tmp_path, monkeypatch):
     # The install-free part of the first command; .ci/run runs the whole line in a fresh venv.
     monkeypatch.chdir(tmp_path)

@@ -22,6 +22,8 @@ from ikgen import Joint
 
 from _oracle import check_solutions, solver, wrap
 
+pytestmark = pytest.mark.compiles  # every test here builds solvers
+
 PRINTED = 5e-5 + 1e-6  # degrees
 
 # name: (robot, Θ in degrees, the printed rows (with the errata applied), tolerance in degrees)
