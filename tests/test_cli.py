@@ -9,13 +9,9 @@ import pytest
 from ikgen import NoClosedForm, __version__, cli, load
 from ikgen.robotfile import builtin_names
 
+from _cli import run
+
 FK_UR5 = ["fk", "ur5", "--q", "0", "-60", "120", "-135", "-45", "-45"]
-
-
-def run(capsys, *argv):
-    code = cli.main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def assert_one_line_error(code, out, err, *parts, exit_code=2):

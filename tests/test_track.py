@@ -14,6 +14,8 @@ from ikgen.paths import load_path
 from ikgen.scurve import law
 from ikgen.track import differentiate, track
 
+from _cli import run
+
 HELIX_FILE = Path(__file__).resolve().parent.parent / "examples" / "paths" / "helix.toml"
 HELIX_SPEED = math.sqrt((0.15 * math.pi) ** 2 + 0.05 ** 2)
 Q48_DEG = [0, -60, 120, -135, -45, -45]          # Equation 48's start configuration
@@ -26,11 +28,6 @@ def kingkong():
     robot = ikgen.load("kingkong")
     return robot, ikgen.compile(robot, "c")
 
-
-def run(capsys, *argv):
-    code = cli.main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def read_csv(path):
@@ -48,6 +45,7 @@ def helix_points(start_xyz, s):
     return start_xyz + np.stack([0.15 * np.cos(np.pi * t) - 0.15, 0.15 * np.sin(np.pi * t), 0.05 * t], -1)
 
 
+@pytest.mark.compiles
 def test_track_the_paper_helix_from_the_cli(capsys, tmp_path, kingkong):
     robot, _ = kingkong
     out_csv = tmp_path / "traj.csv"
@@ -93,6 +91,7 @@ def test_track_the_paper_helix_from_the_cli(capsys, tmp_path, kingkong):
         assert np.abs(block[0]).max() < 1e-6 and np.abs(block[-1]).max() < 1e-6
 
 
+@pytest.mark.compiles
 def test_full_helix_at_2_ms_through_the_api(kingkong):
     """The paper's 2 ms cycle: ~13,600 poses, each within 1e-9 m of the path."""
     robot, solver = kingkong
@@ -104,6 +103,7 @@ def test_full_helix_at_2_ms_through_the_api(kingkong):
     assert np.abs(np.diff(r.q, axis=0)).max() < 0.002
 
 
+@pytest.mark.compiles
 def test_joint_jerk_is_continuous_under_s15_and_jumps_under_s7(kingkong):
     """Figures 11-16 against 20-25, as numbers: the largest step of a joint's jerk between samples
     shrinks with dt under the 15-segment law and stays put under the 7-segment one."""
@@ -136,6 +136,7 @@ def test_differentiate_is_exact_on_low_order_polynomials():
     assert not vel.any() and not acc.any() and not jerk.any()
 
 
+@pytest.mark.compiles
 def test_unreachable_steps_exit_4_and_are_marked(capsys, tmp_path):
     f = tmp_path / "far.toml"
     f.write_text('type = "line"\nend = [2, 0, 0]\n')  # KingKong reaches about 1 m
@@ -149,12 +150,14 @@ def test_unreachable_steps_exit_4_and_are_marked(capsys, tmp_path):
     assert status[0] == "ok" and status[-1] == "unreachable"
 
 
+@pytest.mark.compiles
 def test_jumps_exit_4(capsys, tmp_path):
     code, out, err = run(capsys, "track", "kingkong", "--path", HELIX_FILE, *LIMITS, "--dt", "0.05",
                          "--start-q", *Q48_DEG, "--max-jump", "0.001", "--out", tmp_path / "j.csv")
     assert code == 4 and "joint jump above 0.001 deg per step" in err and err.count("\n") == 1
 
 
+@pytest.mark.compiles
 def test_radians_and_a_slerped_line(capsys, tmp_path):
     f = tmp_path / "line.toml"
     f.write_text('type = "line"\nend = [0, 0, 0.05]\n[orientation]\nmode = "slerp"\nrpy = [0, 0, 0]\n')
@@ -169,6 +172,7 @@ def test_radians_and_a_slerped_line(capsys, tmp_path):
     np.testing.assert_allclose(fk[:3, 3], robot.fk(Q48)[:3, 3] + [0, 0, 0.05], atol=1e-9)
 
 
+@pytest.mark.compiles
 def test_progress_bar(capsys, tmp_path):
     code, out, err = run(capsys, "track", "kingkong", "--path", HELIX_FILE, *LIMITS, "--dt", "0.05",
                          "--start-q", *Q48_DEG, "--out", tmp_path / "p.csv", "--progress")
@@ -198,6 +202,7 @@ def test_bad_track_input_is_one_line_exit_2(capsys, tmp_path, argv, message):
     assert not (tmp_path / "x.csv").exists()
 
 
+@pytest.mark.compiles
 def test_plot(capsys, tmp_path):
     pytest.importorskip("matplotlib")
     png = tmp_path / "traj.png"
