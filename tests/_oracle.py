@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 import ikgen
+from ikgen.robotfile import builtin_names
 
 POS_TOL = 1e-9  # relative to robot.scale
 ORI_TOL = 1e-9  # rad
@@ -99,6 +100,40 @@ def stop_numba_warmup() -> None:
             proc.kill()
         proc.wait()
     _WARM.clear()
+
+
+def closed_form_builtins() -> list[str]:
+    """The built-in robots classify gives a plan, in ``builtin_names()`` order."""
+    out = []
+    for name in builtin_names():
+        try:
+            ikgen.classify(ikgen.load(name))
+            out.append(name)
+        except ikgen.NoClosedForm:
+            pass
+    return out
+
+
+def configs(robot, n, seed):
+    """n seeded random configurations: revolute joints in [-pi, pi], prismatic ones within their
+    limits (or +-0.5 m)."""
+    lo = np.array([(j.limits[0] if j.limits else -0.5) if j.prismatic else -np.pi for j in robot.joints])
+    hi = np.array([(j.limits[1] if j.limits else 0.5) if j.prismatic else np.pi for j in robot.joints])
+    return np.random.default_rng(seed).uniform(lo, hi, (n, robot.dof))
+
+
+def jacobian(robot, q, eps=1e-6):
+    """Geometric Jacobian (linear; angular velocity in the world) by central differences."""
+    J = np.empty((6, robot.dof))
+    R0 = robot.fk(q)[:3, :3]
+    for k in range(robot.dof):
+        dq = np.zeros(robot.dof)
+        dq[k] = eps
+        tp, tm = robot.fk(q + dq), robot.fk(q - dq)
+        J[:3, k] = (tp[:3, 3] - tm[:3, 3]) / (2 * eps)
+        w = (tp[:3, :3] - tm[:3, :3]) / (2 * eps) @ R0.T
+        J[3:, k] = (w[2, 1], w[0, 2], w[1, 0])
+    return J
 
 
 def wrap(x):

@@ -21,6 +21,8 @@ from ikgen import Joint, NoClosedForm, Plan, Robot, Step, Tolerance, classify, l
 from ikgen.model import dh_matrix
 from ikgen.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL, row_shape
 
+from grammar import FAMILIES, PAPER_FAMILIES, dh_tables, family_members, near_misses
+
 LONG = os.environ.get("IKGEN_LONG_TESTS") == "1"
 PROPERTY = settings(
     max_examples=3000 if LONG else 150,
@@ -30,7 +32,6 @@ PROPERTY = settings(
     suppress_health_check=[HealthCheck.too_slow],
 )
 
-H = math.pi / 2
 UR_FAMILY = ["ur3", "ur3e", "ur5", "ur5e", "ur10", "ur10e", "ur16e", "kingkong", "kingkong_table3"]
 
 
@@ -467,24 +468,6 @@ def test_step_from_dict_minimal():
 
 # -- property tests: random DH tables from the structural grammar ---------------------------------
 ALL_PROBLEMS = {"3.2.1", "3.2.2", "3.3.1", "3.3.2", "3.4.1", "3.4.2", "3.4.3", "3.4.4", "3.4.5", "3.4.6"}
-ALPHAS = [0.0, H, -H, math.pi]
-nonzero = st.floats(0.02, 1.0).flatmap(lambda x: st.sampled_from([x, -x]))
-length = st.one_of(st.just(0.0), nonzero)
-row = st.tuples(length, length, st.sampled_from(ALPHAS + [-math.pi, 3 * H, 2 * math.pi]),
-                st.sampled_from([0.0, 0.0, 0.7, -2.0]))
-
-
-def build(rows, last_alpha=None):
-    js = [Joint(d, a, al, offset=o) for d, a, al, o in rows]
-    if last_alpha is not None:
-        js[-1] = Joint(js[-1].d, js[-1].a, last_alpha, js[-1].offset)
-    return Robot("random", js)
-
-
-grammar = st.builds(build, st.integers(1, 7).flatmap(lambda n: st.lists(row, min_size=n, max_size=n)),
-                    st.one_of(st.none(), st.floats(-math.pi, math.pi)))
-
-
 def ideal(r, tol=Tolerance()):
     """The robot as the classifier sees it: alpha snapped, zero lengths exactly zero, no offsets."""
     rows = []
@@ -612,86 +595,34 @@ def check_outcome(r):
 
 
 @PROPERTY
-@given(grammar)
+@given(dh_tables())
 def test_random_tables_give_a_plan_or_a_reason(r):
     check_outcome(r)
 
 
 # -- structure, never numbers ---------------------------------------------------------------------
-FAMILIES = {
-    # name: (alphas in degrees, which lengths are zero as (d_zero, a_zero) per row; None = random)
-    # (1 = zero, 0 = nonzero, None = either); the last row is always free
-    "ur": ([90, 0, 0, 90, -90, 0], [(None, 1), (None, 0), (None, 0), (None, 1), (None, 1), (None, None)]),
-    "puma": ([90, 0, -90, 90, -90, 0], [(None, 1), (None, 0), (None, None), (0, 1), (1, 1), (None, None)]),
-    "bot1": ([0, 90, 0, -90, 90, 0], [(None, 0), (None, None), (None, 0), (None, 1), (1, 1), (None, None)]),
-    "bot2": ([0, -90, 90, 0, 0, 0], [(None, 0), (None, None), (None, None), (None, 0), (None, 0), (None, None)]),
-}
-FAMILY_PLAN = {
-    "ur": UR_STEPS,
-    "puma": [("3.2.1", 1, (1,), (), 2), ("3.2.2", 1, (2, 3), (), 2), ("3.3.1", 2, (4, 5, 6), (), 2)],
-    "bot1": [("3.2.2", 1, (3,), (), 2), ("3.2.2", 1, (1, 2), (), 2), ("3.3.1", 2, (4, 5, 6), (), 2)],
-    "bot2": [("3.3.1", 2, (3,), ((1, 2), (4, 5, 6)), 2), ("3.4.6", 3, (1, 2), (), 2),
-             ("3.4.2", 3, (4, 5, 6), (), 2)],
-}
-
-
-@st.composite
-def family_member(draw, family):
-    alphas, zeros = FAMILIES[family]
-    rows = []
-    for al, (dz, az) in zip(alphas, zeros):
-        d = 0.0 if dz == 1 else draw(nonzero) if dz == 0 else draw(length)
-        a = 0.0 if az == 1 else draw(nonzero) if az == 0 else draw(length)
-        sign = draw(st.sampled_from([1, -1])) if al in (90, -90) else 1
-        flip = draw(st.sampled_from([0, 180])) if al in (0, 180) else 0
-        offset = draw(st.floats(-math.pi, math.pi))
-        rows.append(Joint(d, a, math.radians(sign * al + flip), offset))
-    last_alpha = draw(st.floats(-math.pi, math.pi))
-    rows[-1] = Joint(rows[-1].d, rows[-1].a, last_alpha, rows[-1].offset)
-    return Robot(family, rows)
-
-
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 @settings(PROPERTY, max_examples=300 if LONG else 25)
 @given(data=st.data())
 def test_random_lengths_give_the_same_plan(family, data):
     """Any nonzero lengths (and signs of ±90°, 0 or 180° for parallel, offsets, the last row)
     give the family's plan: the classifier reads structure, never numbers."""
-    r = data.draw(family_member(family))
+    r = data.draw(family_members(family))
     plan = classify(r)
-    assert steps(plan) == FAMILY_PLAN[family]
+    assert steps(plan) == list(FAMILIES[family].steps)
     check_step_claims(ideal(r), plan)
 
 
 def test_paper_families_match_their_builtins():
-    for family, name in (("ur", "ur5"), ("puma", "puma560"), ("bot1", "bot1"), ("bot2", "bot2")):
-        assert steps(classify(load(name))) == FAMILY_PLAN[family]
+    for family, name in PAPER_FAMILIES.items():
+        assert steps(classify(load(name))) == list(FAMILIES[family].steps)
 
 
-@st.composite
-def near_a_family(draw):
-    """A 6-joint structure one or two changes (an alpha, a length zero or not) away from an
-    accepted one: most random tables are refused early, these reach every kind of step."""
-    alphas, zeros = draw(st.sampled_from(
-        list(FAMILIES.values()) + [(al, [(None, None)] * len(al)) for al, _ in SUB_CHAIN_CASES]))
-    alphas, zeros = list(alphas), [list(z) for z in zeros]
-    for _ in range(draw(st.integers(0, 2))):
-        k = draw(st.integers(0, len(alphas) - 1))
-        what = draw(st.sampled_from(["alpha", "d", "a"]))
-        if what == "alpha":
-            alphas[k] = draw(st.sampled_from([0, 90, -90, 180]))
-        else:
-            i = 0 if what == "d" else 1
-            zeros[k][i] = 0 if zeros[k][i] == 1 else 1
-    rows = []
-    for al, (dz, az) in zip(alphas, zeros):
-        d = 0.0 if dz == 1 else draw(nonzero) if dz == 0 else draw(length)
-        a = 0.0 if az == 1 else draw(nonzero) if az == 0 else draw(length)
-        rows.append(Joint(d, a, math.radians(al)))
-    return Robot("near", rows)
+# the sub-chain structures above, every length zero or not, join the families as starting points
+near_a_family = near_misses(extra=[[("*", "*", al) for al in alphas] for alphas, _ in SUB_CHAIN_CASES])
 
 
 @settings(PROPERTY, max_examples=3000 if LONG else 200)
-@given(near_a_family())
+@given(near_a_family)
 def test_tables_near_a_family_give_a_plan_or_a_reason(r):
     check_outcome(r)

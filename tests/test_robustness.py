@@ -26,8 +26,11 @@ import pytest
 import ikgen
 from ikgen import Joint
 
-from _oracle import check_solutions, poses_from, random_rotations, solver
-from test_solvers import BUILTINS, configs
+from _oracle import check_solutions, closed_form_builtins, configs, poses_from, random_rotations, solver
+
+pytestmark = pytest.mark.compiles  # every test here builds solvers
+
+BUILTINS = closed_form_builtins()
 
 UR5_Q = np.array([0.1, -0.5, 0.7, 0.2, 0.9, -0.3])
 

@@ -1,4 +1,4 @@
-"""Choosing a solution (issue 5): ik_limited, ik_nearest and ikgen.follow on both backends.
+"""Choosing a solution: ik_limited, ik_nearest and ikgen.follow on both backends.
 
 Every case is a function of a solver that returns its numbers; the per-backend tests check the
 numbers against the robot's own (numpy) forward kinematics and against brute force, and
@@ -20,44 +20,23 @@ import pytest
 import ikgen
 from ikgen.model import dh_matrix
 
+from _oracle import jacobian
+from _oracle import solver as oracle_solver
+
+pytestmark = pytest.mark.compiles  # every test here builds solvers
+
 BACKENDS = ("numba", "c")
 TWO_PI = 2.0 * math.pi
 SLACK = 1e-12  # the generated limit test's slack: a solution this far past a limit still counts
 
 
-@pytest.fixture(scope="module", autouse=True)
-def _ikgen_cache(tmp_path_factory):
-    mp = pytest.MonkeyPatch()
-    mp.setenv("IKGEN_CACHE", str(tmp_path_factory.mktemp("ikgen-cache")))
-    yield
-    mp.undo()
-
-
-_SOLVERS: dict = {}
-
-
 def solver(name: str, backend: str):
-    if (name, backend) not in _SOLVERS:
-        _SOLVERS[name, backend] = ikgen.compile(ikgen.load(name), backend)
-    return _SOLVERS[name, backend]
+    """The built-in robot's solver, compiled once per session (tests/_oracle.py)."""
+    return oracle_solver(ikgen.load(name), backend)
 
 
 def fk_error(robot, q, pose) -> float:
     return float(np.max(np.abs(robot.fk(q) - pose)))
-
-
-def jacobian(robot, q, eps=1e-6):
-    """Geometric Jacobian (linear; angular velocity in the world) by central differences."""
-    J = np.empty((6, robot.dof))
-    R0 = robot.fk(q)[:3, :3]
-    for k in range(robot.dof):
-        dq = np.zeros(robot.dof)
-        dq[k] = eps
-        tp, tm = robot.fk(q + dq), robot.fk(q - dq)
-        J[:3, k] = (tp[:3, 3] - tm[:3, 3]) / (2 * eps)
-        w = (tp[:3, :3] - tm[:3, :3]) / (2 * eps) @ R0.T
-        J[3:, k] = (w[2, 1], w[0, 2], w[1, 0])
-    return J
 
 
 def joint_rates(robot, qs, velocities):

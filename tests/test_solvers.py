@@ -29,25 +29,17 @@ import numpy as np
 import pytest
 
 import ikgen
-from ikgen import Joint, NoClosedForm, Robot, cli, transform
+from ikgen import Joint, NoClosedForm, Robot, cli
 from ikgen.model import dh_matrix
 from ikgen.robotfile import builtin_names
 
-from _oracle import (SAME, check_agree, check_solutions, pose_errors, poses_from, random_rotations, solver,
-                     start_numba_warmup, stop_numba_warmup, wrap)
+from _oracle import (SAME, check_agree, check_solutions, closed_form_builtins, configs, pose_errors, poses_from,
+                     random_rotations, solver, start_numba_warmup, stop_numba_warmup, wrap)
+from grammar import FAMILIES, VARIANTS, family_robot, steps
 
 P2, PI = math.pi / 2, math.pi
 
-
-def _closed_form(name: str) -> bool:
-    try:
-        ikgen.classify(ikgen.load(name))
-        return True
-    except NoClosedForm:
-        return False
-
-
-BUILTINS = [n for n in builtin_names() if _closed_form(n)]
+BUILTINS = closed_form_builtins()
 NO_CLOSED_FORM = [n for n in builtin_names() if n not in BUILTINS]
 
 
@@ -78,14 +70,6 @@ def _numba_in_the_background(request, tmp_path_factory):
     stop_numba_warmup()
 
 
-def configs(robot, n, seed):
-    """n seeded random configurations: revolute joints in [-pi, pi], prismatic ones within their
-    limits (or +-0.5 m)."""
-    lo = np.array([(j.limits[0] if j.limits else -0.5) if j.prismatic else -np.pi for j in robot.joints])
-    hi = np.array([(j.limits[1] if j.limits else 0.5) if j.prismatic else np.pi for j in robot.joints])
-    return np.random.default_rng(seed).uniform(lo, hi, (n, robot.dof))
-
-
 def roundtrip(robot, backend, qs, label):
     s = solver(robot, backend)
     poses = robot.fk(qs)
@@ -105,6 +89,7 @@ def test_the_builtins_with_and_without_a_closed_form():
 
 
 @pytest.mark.parametrize("name", BUILTINS)
+@pytest.mark.compiles
 def test_builtin_roundtrip_c(name):
     robot = ikgen.load(name)
     roundtrip(robot, "c", configs(robot, 3000, 1), name)
@@ -141,94 +126,21 @@ def test_ik_single_pose_matches_the_batch(backend):
             s.ik(np.full((4, 4), np.nan))
 
 
-# -- random robots, one family per basic problem's structure ---------------------------------------
-# A family is a DH pattern, one (d, a, alpha) per row: "L" a random nonzero length (0.05-0.5 m,
-# either sign), "0" a zero the structure needs; alpha "P" = ±90°, "A" = 0 or 180° (parallel or
-# anti-parallel), "F" = any angle (the last row's alpha is never restricted). The plan is what
-# classify must give: (problem, joints solved, sub-chain sums solved).
-FAMILIES = {
-    # UR-like: z1 ⊥ z2 ∥ z3 ∥ z4 ⊥ z5ᵃ ⊥ z6; a4 may be nonzero (it lies in the arm's plane)
-    "ur": ([("L", "0", "P"), ("L", "L", "A"), ("L", "L", "A"), ("L", "L", "P"), ("L", "0", "P"), ("L", "L", "F")],
-           [("3.2.1", (1,), ()), ("3.3.1", (5, 6), ((2, 3, 4),)), ("3.4.2", (2, 3, 4), ())]),
-    # the same with a shoulder offset a1 and a4 = 0
-    "ur_a1": ([("L", "L", "P"), ("L", "L", "A"), ("L", "L", "A"), ("L", "0", "P"), ("L", "0", "P"), ("L", "L", "F")],
-              [("3.2.1", (1,), ()), ("3.3.1", (5, 6), ((2, 3, 4),)), ("3.4.2", (2, 3, 4), ())]),
-    # Puma-like: z1 ⊥ z2 ∥ z3 ⊥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6 (a spherical wrist)
-    "puma": ([("L", "L", "P"), ("L", "L", "A"), ("L", "L", "P"), ("L", "0", "P"), ("0", "0", "P"), ("L", "L", "F")],
-             [("3.2.1", (1,), ()), ("3.2.2", (2, 3), ()), ("3.3.1", (4, 5, 6), ())]),
-    # Bot1-like: z1 ∥ z2 ⊥ z3 ∥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6, θ3 from the translation along axis 1 (via a3)
-    "bot1": ([("L", "L", "A"), ("L", "L", "P"), ("L", "L", "A"), ("L", "0", "P"), ("0", "0", "P"), ("L", "L", "F")],
-             [("3.2.2", (3,), ()), ("3.2.2", (1, 2), ()), ("3.3.1", (4, 5, 6), ())]),
-    # the same with z3 ⊥ z4: θ3 moves the wrist point through d4, not a3
-    "bot1_d4": ([("L", "L", "A"), ("L", "L", "P"), ("L", "0", "P"), ("L", "0", "P"), ("0", "0", "P"), ("L", "L", "F")],
-                [("3.2.2", (3,), ()), ("3.2.2", (1, 2), ()), ("3.3.1", (4, 5, 6), ())]),
-    # Bot2-like: z1 ∥ z2 ⊥ z3 ⊥ z4 ∥ z5 ∥ z6
-    "bot2": ([("L", "L", "A"), ("L", "L", "P"), ("L", "L", "P"), ("L", "L", "A"), ("L", "L", "A"), ("L", "L", "F")],
-             [("3.3.1", (3,), ((1, 2), (4, 5, 6))), ("3.4.6", (1, 2), ()), ("3.4.2", (4, 5, 6), ())]),
-    # sub-chains of 3, 2, 1 joints: 3.4.3
-    "p343": ([("L", "L", "A"), ("L", "L", "A"), ("L", "L", "P"), ("L", "L", "A"), ("L", "L", "P"), ("L", "L", "F")],
-             [("3.3.1", (6,), ((1, 2, 3), (4, 5))), ("3.4.3", (4, 5), ()), ("3.4.2", (1, 2, 3), ())]),
-    # 2, 3, 1: 3.4.4
-    "p344": ([("L", "L", "A"), ("L", "L", "P"), ("L", "L", "A"), ("L", "L", "A"), ("L", "L", "P"), ("L", "L", "F")],
-             [("3.3.1", (6,), ((1, 2), (3, 4, 5))), ("3.4.4", (1, 2), ()), ("3.4.2", (3, 4, 5), ())]),
-    # 3, 1, 2: 3.4.5
-    "p345": ([("L", "L", "A"), ("L", "L", "A"), ("L", "L", "P"), ("L", "L", "P"), ("L", "L", "A"), ("L", "L", "F")],
-             [("3.3.1", (4,), ((1, 2, 3), (5, 6))), ("3.4.5", (5, 6), ()), ("3.4.2", (1, 2, 3), ())]),
-    # fewer than six joints: the pose over-determines the angles (the solver checks by FK)
-    "dof5_343_341": ([("L", "L", "A"), ("L", "L", "P"), ("L", "L", "A"), ("L", "L", "P"), ("L", "L", "F")],
-                     [("3.3.1", (5,), ((1, 2), (3, 4))), ("3.4.3", (3, 4), ()), ("3.4.1", (1, 2), ())]),
-    "dof5_345_341": ([("L", "L", "A"), ("L", "L", "P"), ("L", "L", "P"), ("L", "L", "A"), ("L", "L", "F")],
-                     [("3.3.1", (3,), ((1, 2), (4, 5))), ("3.4.5", (4, 5), ()), ("3.4.1", (1, 2), ())]),
-    "dof5_332_343_342": ([("L", "L", "A"), ("L", "L", "A"), ("L", "L", "P"), ("L", "L", "A"), ("L", "L", "F")],
-                         [("3.3.2", (), ((1, 2, 3), (4, 5))), ("3.4.3", (4, 5), ()), ("3.4.2", (1, 2, 3), ())]),
-    "dof4_332_343_341": ([("L", "L", "A"), ("L", "L", "P"), ("L", "L", "A"), ("L", "L", "F")],
-                         [("3.3.2", (), ((1, 2), (3, 4))), ("3.4.3", (3, 4), ()), ("3.4.1", (1, 2), ())]),
-    "dof3_332_341": ([("L", "L", "A"), ("L", "L", "P"), ("L", "L", "F")],
-                     [("3.3.2", (3,), ((1, 2),)), ("3.4.1", (1, 2), ())]),
-    "dof3_332_342": ([("L", "L", "A"), ("L", "L", "A"), ("L", "L", "F")],
-                     [("3.3.2", (), ((1, 2, 3),)), ("3.4.2", (1, 2, 3), ())]),
-    "dof2_332_341": ([("L", "L", "A"), ("L", "L", "F")],
-                     [("3.3.2", (), ((1, 2),)), ("3.4.1", (1, 2), ())]),
-    "dof1_332": ([("L", "L", "F")], [("3.3.2", (1,), ())]),
-}
-VARIANTS = ("plain", "mixed")  # plain: alpha 0 for parallel axes, no offsets, no base/tool
+# -- random robots, one family per basic problem's structure (tests/grammar.py) ---------------------
 FAMILY_CASES = [(f, v) for f in FAMILIES for v in VARIANTS]
-
-
-def family_robot(family: str, variant: str) -> Robot:
-    """A random robot of the family. "mixed": every parallel pair anti-parallel with
-    probability 1/2 (at least one), random theta offsets, random base and tool transforms."""
-    spec, _ = FAMILIES[family]
-    rng = np.random.default_rng([sorted(FAMILIES).index(family), VARIANTS.index(variant)])
-    mixed = variant == "mixed"
-    anti = [mixed and rng.random() < 0.5 for _ in spec]
-    par = [k for k, (_, _, al) in enumerate(spec) if al == "A"]
-    if mixed and par and not any(anti[k] for k in par):
-        anti[par[0]] = True
-
-    def length(code):
-        return 0.0 if code == "0" else float(rng.choice([-1.0, 1.0]) * rng.uniform(0.05, 0.5))
-
-    joints = []
-    for k, (d, a, al) in enumerate(spec):
-        alpha = {"P": float(rng.choice([P2, -P2])), "A": PI if anti[k] else 0.0,
-                 "F": float(rng.uniform(-PI, PI))}[al]
-        joints.append(Joint(length(d), length(a), alpha, float(rng.uniform(-PI, PI)) if mixed else 0.0))
-    base = transform(rng.uniform(-1, 1, 3), rng.uniform(-PI, PI, 3)) if mixed else None
-    tool = transform(rng.uniform(-0.2, 0.2, 3), rng.uniform(-PI, PI, 3)) if mixed else None
-    return Robot(f"{family}_{variant}", joints, base=base, tool=tool)
 
 
 @pytest.mark.parametrize("family,variant", FAMILY_CASES)
 def test_family_plan_is_the_intended_one(family, variant):
     robot = family_robot(family, variant)
     plan = ikgen.classify(robot)
-    assert [(s.problem, s.joints, s.sums) for s in plan.steps] == FAMILIES[family][1]
-    if variant == "mixed" and any(al == "A" for _, _, al in FAMILIES[family][0]):
+    assert steps(plan) == FAMILIES[family].steps
+    if variant == "mixed" and any(al == "A" for _, _, al in FAMILIES[family].rows):
         assert any(j.alpha == PI for j in robot.joints), "the mixed variant has an anti-parallel pair"
 
 
 @pytest.mark.parametrize("family,variant", FAMILY_CASES)
+@pytest.mark.compiles
 def test_family_roundtrip_c(family, variant):
     robot = family_robot(family, variant)
     roundtrip(robot, "c", configs(robot, 2000, 5), robot.name)
@@ -254,6 +166,7 @@ ARBITRARY = [(n, None) for n in BUILTINS] + [(f, "mixed") for f in FAMILIES]
 
 
 @pytest.mark.parametrize("name,variant", ARBITRARY, ids=[f"{n}-{v}" if v else n for n, v in ARBITRARY])
+@pytest.mark.compiles
 def test_arbitrary_poses_give_only_right_solutions(name, variant):
     """Random rotations and positions out to 1.5x the robot's size: mostly out of reach for the
     low-DOF robots, partly for the others. Whatever comes back must be right."""
@@ -508,6 +421,7 @@ def test_wrist_singular_solutions_are_valid(name):
 
 
 @pytest.mark.parametrize("name", ["puma560", "puma560_paper", "bot1"])
+@pytest.mark.compiles
 def test_spherical_wrist_singular_keeps_theta4_and_gives_theta6_the_sum(name):
     """At θ5 = 0 the spherical wrist's Rotz(θ4) Rotx(α4) Rotz(θ5) Rotx(α5) is Rotz(θ4 + θ6) (here
     α4 = -α5): ik() keeps θ4 at its value at q = 0 (0) and gives θ6 the sum. The arm joints of
@@ -556,6 +470,7 @@ UR5_SINGULAR_LOST = [1.5, -0.4, 0.5, -2.2, 0.0, -1.3]
 @pytest.mark.xfail(strict=True, reason="UR5 at θ5 = 0: the free θ2+θ3+θ4 is taken as 0, which can put the "
                                        "arm's target out of reach, so a reachable pose gets no solution")
 @pytest.mark.parametrize("name", ["ur5", "kingkong"])
+@pytest.mark.compiles
 def test_wrist_singular_ur5_like_always_has_a_solution(name):
     robot = ikgen.load(name)
     qs = np.vstack([UR5_SINGULAR_LOST, configs(robot, 300, 14)])
@@ -593,6 +508,7 @@ def shoulder_configs(robot, qs):
 
 
 @pytest.mark.parametrize("name", ["puma560", "ur5"])
+@pytest.mark.compiles
 def test_shoulder_singular_solutions_are_valid(name):
     """The wrist point on axis 1: θ1 is free (the 3.2.1 equation reads 0 = 0) and keeps its hint.
     Whatever comes back must reproduce the pose; the Puma (spherical wrist, position decoupled
@@ -613,6 +529,7 @@ def test_shoulder_singular_solutions_are_valid(name):
 # wrist case above: a free angle must be chosen so that the later steps stay solvable.
 @pytest.mark.xfail(strict=True, reason="UR5-like shoulder singularity: θ1 = hint can make the planar step "
                                        "unreachable, so a reachable pose gets no solution")
+@pytest.mark.compiles
 def test_shoulder_singular_ur5_like_always_has_a_solution():
     robot = shoulder_robot("ur5")
     qs = shoulder_configs(robot, np.vstack([[-0.4, 0.0, 0.0, -0.4, 0.7, 3.0], configs(robot, 120, 17)]))
@@ -658,6 +575,7 @@ def test_generated_python_imports_only_numpy_and_numba():
         assert _import_lines(text) <= {"math", "numpy", "numba"}, robot.name
 
 
+@pytest.mark.compiles
 def test_generated_python_runs_without_ikgen(tmp_path, capsys):
     """Written by `ikgen generate` and imported by path in a fresh interpreter, the generated
     module solves a pose and never imports ikgen (table7: the smallest JIT)."""
@@ -888,6 +806,7 @@ def _c_robot(key: str) -> Robot:
 
 @needs_cc
 @pytest.mark.parametrize("key", C_ROBOTS)
+@pytest.mark.compiles
 def test_generated_c_compiles_strictly_and_round_trips(tmp_path, key):
     robot = _c_robot(key)
     obj, _ = build_and_run(robot, tmp_path, STRICT)
@@ -918,6 +837,7 @@ def _sanitizers_work(tmp_path) -> bool:
 
 @needs_cc
 @pytest.mark.parametrize("key", BUILTINS + ["p345-mixed"])
+@pytest.mark.compiles
 def test_generated_c_under_address_and_undefined_sanitizers(tmp_path, key):
     """Every closed-form built-in's C under -fsanitize=address,undefined -ftrapv: the driver's
     round trip with zero reports."""
@@ -933,6 +853,7 @@ VALGRIND = shutil.which("valgrind")
 @needs_cc
 @pytest.mark.skipif(VALGRIND is None, reason="valgrind is not installed (Debian: apt-get install valgrind)")
 @pytest.mark.parametrize("key", BUILTINS)
+@pytest.mark.compiles
 def test_generated_c_under_valgrind_memcheck(tmp_path, key):
     """The strict (-O2) build of every closed-form built-in's driver under valgrind's memcheck:
     no invalid access, no uninitialised value used, no leak."""
@@ -945,6 +866,7 @@ def test_generated_c_under_valgrind_memcheck(tmp_path, key):
 
 
 @needs_cc
+@pytest.mark.compiles
 def test_two_robots_link_into_one_program(tmp_path):
     """Every exported name is prefixed: the UR5's and the Puma's solvers link together."""
     srcs = []
