@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""ikgen against the other IK libraries (issue 7): speed, agreement of the solutions, generation time.
+"""ikgen against the other IK libraries: speed, agreement of the solutions, generation time.
 
 The three sections are sections of benchmarks/run.py (``python benchmarks/run.py speed agreement
 generation`` takes the same options); this file also runs them alone:
@@ -55,11 +55,12 @@ import numpy as np  # noqa: E402
 import ikgen  # noqa: E402
 import peers  # noqa: E402
 from peers import Solver, Unavailable, wrap  # noqa: E402
+import report  # noqa: E402  (what the scripts print)
 
 DEFAULT_ROBOTS = ("ur5", "puma560", "puma560_paper", "kingkong", "bot1", "bot2")
 MATCH_TOL = 1e-5        # rad: two solutions are the same configuration (max joint difference)
 EXACT_TOL = 1e-9        # a solution is exact when its FK error is below this (m and rad)
-TARGET_C_US = 0.5       # generated C from a C loop, UR5 and Puma (issue 7)
+TARGET_C_US = 0.5       # generated C from a C loop, UR5 and Puma
 TARGET_BATCH_US = 1.0   # ik_batch per pose
 TARGET_GEN_S = 1.0      # classify + generate
 TARGET_RATIO = 10.0     # C loop vs EAIK from Python and vs the Toolbox's C from C
@@ -625,25 +626,9 @@ def markdown(sections: dict) -> str:
     return "\n".join(out)
 
 
-# -- standalone driver (the same as benchmarks/run.py's) ---------------------------------------------
-def print_table(res: dict) -> None:
-    print(res["title"])
-    rows = [res["columns"]] + [[str(c) for c in r] for r in res["rows"]]
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    for i, r in enumerate(rows):
-        left = res.get("text_columns", 1)
-        print("  " + "  ".join(c.ljust(w) if j < left else c.rjust(w) for j, (c, w) in enumerate(zip(r, widths))))
-        if i == 0:
-            print("  " + "  ".join("-" * w for w in widths))
-    for n in res.get("notes", []):
-        print("  " + n)
-    print()
-
-
+# -- standalone driver ------------------------------------------------------------------------------
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description="ikgen against the other IK libraries (see the module docstring).")
-    p.add_argument("sections", nargs="*", metavar="SECTION", help=f"sections (default all): {', '.join(SECTIONS)}")
-    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p = report.parser("ikgen against the other IK libraries (see the module docstring).", SECTIONS)
     p.add_argument("--markdown", metavar="JSON", help="print the results of an earlier --json run (this "
                    "file's or run.py's) as the README's markdown tables, and exit")
     add_options(p)
@@ -651,16 +636,7 @@ def main(argv=None) -> int:
     if args.markdown:
         print(markdown(json.loads(Path(args.markdown).read_text())["sections"]))
         return 0
-    unknown = [s for s in args.sections if s not in SECTIONS]
-    if unknown:
-        p.error(f"unknown section(s) {', '.join(unknown)}: choose from {', '.join(SECTIONS)}")
-    results = {}
-    for name in args.sections or list(SECTIONS):
-        results[name] = SECTIONS[name][0](args)
-        if not args.json:
-            print_table(results[name])
-    if args.json:
-        print(json.dumps({"environment": environment(), "sections": results}, indent=2, ensure_ascii=False))
+    report.run_sections(p, args, SECTIONS, environment)
     return 0
 
 

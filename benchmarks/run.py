@@ -8,8 +8,8 @@
 
 Sections:
   classify   time of ikgen.classify (median, 99th percentile) over random 6-joint robots drawn
-             from the structural grammar (alpha in {0, ±90°, 180°}, lengths zero or random) and
-             over the built-in robots. Target: median under 1 ms.
+             from the structural grammar (tests/grammar.py: alpha in {0, ±90°, 180°}, lengths
+             zero or random) and over the built-in robots. Target: median under 1 ms.
   speed, agreement, generation
              ikgen against EAIK, ik-geo and the Robotics Toolbox (benchmarks/compare.py, peer
              adapters in benchmarks/peers.py, the C timing loop in benchmarks/c_driver.c): µs per
@@ -19,18 +19,16 @@ Sections:
 
 Adding a section: write ``def bench_<name>(args) -> dict`` returning
 ``{"title": ..., "columns": [...], "rows": [[...], ...], "notes": [...], ...}`` (anything else
-in the dict goes into the JSON only), and register it in SECTIONS with a one-line description.
-Sections may add their own options in ``add_options``.
+in the dict goes into the JSON only; benchmarks/report.py prints it), and register it in SECTIONS
+with a one-line description. Sections may add their own options in ``add_options``.
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
-import json
 import math
 import platform
-import random
 import statistics
 import sys
 import time
@@ -39,15 +37,20 @@ from typing import Callable
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
+import numpy as np  # noqa: E402
+
 import ikgen  # noqa: E402
-from ikgen import Joint, NoClosedForm, Robot, classify  # noqa: E402
+from ikgen import NoClosedForm, Robot, classify  # noqa: E402
 from ikgen.robotfile import builtin_robots  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+# the random robots: the tests' grammar of DH tables (test data, not part of the package)
+sys.path.insert(1, str(Path(__file__).resolve().parents[1] / "tests"))
 import compare  # noqa: E402  (the speed, agreement and generation sections)
+from grammar import random_table  # noqa: E402
+import report  # noqa: E402  (what the scripts print)
 
 CLASSIFY_TARGET_US = 1000.0
-ALPHAS = (0.0, math.pi / 2, -math.pi / 2, math.pi)
 
 
 # -- helpers -------------------------------------------------------------------------------------
@@ -64,15 +67,6 @@ def percentile(xs: list[float], p: float) -> float:
 def stats_us(samples_s: list[float]) -> dict:
     us = [x * 1e6 for x in samples_s]
     return {"n": len(us), "median_us": statistics.median(us), "p99_us": percentile(us, 99), "max_us": max(us)}
-
-
-def random_robot(rng: random.Random, n: int = 6, p_zero: float = 0.5) -> Robot:
-    """A DH table from the structural grammar: alpha in {0, ±90°, 180°}, each length zero with
-    probability p_zero, otherwise uniform in ±[0.02, 1] m."""
-    def length() -> float:
-        return 0.0 if rng.random() < p_zero else rng.choice((1, -1)) * rng.uniform(0.02, 1.0)
-
-    return Robot("random", [Joint(length(), length(), rng.choice(ALPHAS)) for _ in range(n)])
 
 
 def time_calls(fn: Callable[[], object], reps: int) -> list[float]:
@@ -102,8 +96,8 @@ def add_classify_options(p: argparse.ArgumentParser) -> None:
 
 
 def bench_classify(args) -> dict:
-    rng = random.Random(args.seed)
-    robots = [random_robot(rng) for _ in range(args.robots)]
+    rng = np.random.default_rng(args.seed)
+    robots = [random_table(rng, 6) for _ in range(args.robots)]
     builtins = builtin_robots()
     for r in robots[:50] + builtins:  # warm-up: imports, caches
         _classify_or_none(r)
@@ -155,25 +149,8 @@ SECTIONS: dict[str, tuple[Callable, str, Callable[[argparse.ArgumentParser], Non
 }
 
 
-def print_table(res: dict) -> None:
-    print(res["title"])
-    rows = [res["columns"]] + [[str(c) for c in r] for r in res["rows"]]
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    for i, r in enumerate(rows):
-        left = res.get("text_columns", 1)  # the first columns are text: left-aligned
-        print("  " + "  ".join(c.ljust(w) if j < left else c.rjust(w) for j, (c, w) in enumerate(zip(r, widths))))
-        if i == 0:
-            print("  " + "  ".join("-" * w for w in widths))
-    for n in res.get("notes", []):
-        print("  " + n)
-    print()
-
-
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description="ikgen benchmarks (see the module docstring).")
-    p.add_argument("sections", nargs="*", metavar="SECTION",
-                   help=f"sections to run (default all): {', '.join(SECTIONS)}")
-    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p = report.parser("ikgen benchmarks (see the module docstring).", SECTIONS)
     p.add_argument("--list", action="store_true", help="list the sections and exit")
     for _, _, add in SECTIONS.values():
         if add:
@@ -183,19 +160,13 @@ def main(argv=None) -> int:
         for name, (_, desc, _) in SECTIONS.items():
             print(f"{name:12s} {desc}")
         return 0
-    unknown = [s for s in args.sections if s not in SECTIONS]
-    if unknown:
-        p.error(f"unknown section(s) {', '.join(unknown)}: choose from {', '.join(SECTIONS)}")
-    results = {}
-    for name in args.sections or list(SECTIONS):
-        results[name] = SECTIONS[name][0](args)
-        if not args.json:
-            print_table(results[name])
-    if args.json:
-        env = {"ikgen": ikgen.__version__, "python": platform.python_version(), "machine": platform.machine(),
-               "platform": platform.platform()}
-        print(json.dumps({"environment": env, "sections": results}, indent=2, ensure_ascii=False))
+    report.run_sections(p, args, SECTIONS, environment)
     return 0
+
+
+def environment() -> dict:
+    return {"ikgen": ikgen.__version__, "python": platform.python_version(), "machine": platform.machine(),
+            "platform": platform.platform()}
 
 
 if __name__ == "__main__":
