@@ -1,4 +1,4 @@
-"""The classifier (issue 3): the paper's decision flow from the DH structure to a Plan of basic
+"""The classifier: the paper's decision flow from the DH structure to a Plan of basic
 problems, or a NoClosedForm with a reason.
 
 The named robots are checked step by step against the paper (Sections 3-5); the property tests

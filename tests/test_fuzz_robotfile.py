@@ -1,8 +1,9 @@
-"""Fuzzing the robot-file loader (issue 8): whatever the bytes, ``load`` returns a Robot or raises
+"""Fuzzing the robot-file loader: whatever the bytes, ``load`` returns a Robot or raises
 RobotError, and ``ikgen show`` exits 0 or 2 with no traceback. Hypothesis generates TOML-ish and
 JSON-ish text and mutations of a valid file; derandomised (a fixed seed) with a small budget by
-default, IKGEN_LONG_TESTS=1 for a long random run. Also the malformed files of the issue that
-test_robotfile.py's table does not list, each through the command line."""
+default, IKGEN_LONG_TESTS=1 for a long random run. Also malformed files that test_robotfile.py's
+table does not list (binary, prose, huge, NaN/inf, bad units, names without letters, duplicate
+keys), each through the command line."""
 
 from __future__ import annotations
 
@@ -116,7 +117,7 @@ def test_fuzz_cli_show_exits_0_or_2(tmp_path_factory, capsys, text):
     assert (code == 2) == err.startswith("ikgen: error: "), err
 
 
-# -- the issue's malformed files, through the command line ---------------------------------------
+# -- malformed files, through the command line --------------------------------------------------
 def _joint(d="0.1", a="0.2", alpha="90"):
     return f"[[joints]]\nd = {d}\na = {a}\nalpha = {alpha}\n"
 

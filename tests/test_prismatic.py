@@ -1,4 +1,4 @@
-"""Prismatic joints (issue 9): robot files, FK, classification (P.1, P.2, P.3), and generated
+"""Prismatic joints: robot files, FK, classification (P.1, P.2, P.3), and generated
 solvers that round-trip on thousands of configurations within the limits, in C and in Python."""
 
 import math

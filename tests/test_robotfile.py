@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 from ikgen import Joint, Robot, RobotError, load, normalize_name, transform
 from ikgen.robotfile import builtin_names, builtin_robots, dump, from_dict, to_toml
 
-ISSUE_EXAMPLE = """
+# a robot file with every field of the format, each commented
+FORMAT_EXAMPLE = """
 name = "ur5"
 description = "Universal Robots UR5"
 convention = "standard"      # standard DH; anything else: a clear error for now
@@ -107,8 +108,8 @@ def test_bot1_changed_has_the_errata_alphas():
 
 
 # -- the file format ---------------------------------------------------------------------------
-def test_issue_example_loads(tmp_path):
-    robot = load(write(tmp_path, ISSUE_EXAMPLE))
+def test_the_format_example_loads(tmp_path):
+    robot = load(write(tmp_path, FORMAT_EXAMPLE))
     assert robot.name == "ur5" and robot.dof == 1
     j = robot.joints[0]
     assert (j.d, j.a, j.alpha, j.offset, j.type) == (0.089159, 0.0, math.pi / 2, 0.0, "revolute")
@@ -118,20 +119,20 @@ def test_issue_example_loads(tmp_path):
 
 
 def test_optional_fields_default(tmp_path):
-    text = ISSUE_EXAMPLE.replace('type = "revolute"', "").replace("offset = 0", "").replace("limits = [-360, 360]", "")
+    text = FORMAT_EXAMPLE.replace('type = "revolute"', "").replace("offset = 0", "").replace("limits = [-360, 360]", "")
     j = load(write(tmp_path, text)).joints[0]
     assert (j.type, j.offset, j.limits) == ("revolute", 0.0, None)
 
 
 def test_offsets_and_radians(tmp_path):
-    text = ISSUE_EXAMPLE.replace('angle_unit = "deg"', 'angle_unit = "rad"').replace("alpha = 90", "alpha = 1.25")
+    text = FORMAT_EXAMPLE.replace('angle_unit = "deg"', 'angle_unit = "rad"').replace("alpha = 90", "alpha = 1.25")
     text = text.replace("offset = 0 ", "offset = -0.5 ").replace("[-360, 360]", "[-3, 3]")
     j = load(write(tmp_path, text)).joints[0]
     assert (j.alpha, j.offset, j.limits) == (1.25, -0.5, (-3.0, 3.0))
 
 
 def test_rpy_is_fixed_axis_roll_then_pitch_then_yaw(tmp_path):
-    text = ISSUE_EXAMPLE.replace("rpy = [0, 0, 0]", "rpy = [10, 20, 30]") + '\n[base]\nrpy = [0, 0, 90]\n'
+    text = FORMAT_EXAMPLE.replace("rpy = [0, 0, 0]", "rpy = [10, 20, 30]") + '\n[base]\nrpy = [0, 0, 90]\n'
     robot = load(write(tmp_path, text))
     r, p, y = np.radians([10, 20, 30])
     rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
@@ -145,7 +146,7 @@ def test_rpy_is_fixed_axis_roll_then_pitch_then_yaw(tmp_path):
 def test_name_normalisation(tmp_path):
     assert normalize_name("KUKA KR6") == "kuka_kr6"
     assert normalize_name("  Universal-Robots UR5e ") == "universal_robots_ur5e"
-    robot = load(write(tmp_path, ISSUE_EXAMPLE.replace('name = "ur5"', 'name = "KUKA KR6"')))
+    robot = load(write(tmp_path, FORMAT_EXAMPLE.replace('name = "ur5"', 'name = "KUKA KR6"')))
     assert robot.name == "kuka_kr6"
 
 
@@ -156,11 +157,11 @@ def test_toml_and_json_give_the_same_robot(tmp_path):
         "joints": [{"type": "revolute", "d": 0.089159, "a": 0.0, "alpha": 90, "offset": 0, "limits": [-360, 360]}],
         "tool": {"xyz": [0, 0, 0.1], "rpy": [0, 0, 0]},
     }
-    from_toml = load(write(tmp_path, ISSUE_EXAMPLE))
+    from_toml = load(write(tmp_path, FORMAT_EXAMPLE))
     assert load(write(tmp_path, json.dumps(as_json), "robot.json")) == from_toml
     # no suffix: the content decides
     assert load(write(tmp_path, json.dumps(as_json), "robot_json")) == from_toml
-    assert load(write(tmp_path, ISSUE_EXAMPLE, "robot_toml")) == from_toml
+    assert load(write(tmp_path, FORMAT_EXAMPLE, "robot_toml")) == from_toml
 
 
 @pytest.mark.parametrize("name", PAPER + OTHERS)
@@ -372,7 +373,7 @@ def test_missing_file_and_unknown_name(tmp_path):
 
 
 def test_file_wins_over_builtin_name(tmp_path, monkeypatch):
-    write(tmp_path, ISSUE_EXAMPLE.replace('name = "ur5"', 'name = "mine"'), "ur5")
+    write(tmp_path, FORMAT_EXAMPLE.replace('name = "ur5"', 'name = "mine"'), "ur5")
     monkeypatch.chdir(tmp_path)
     assert load("ur5").name == "mine"
 

@@ -1,4 +1,4 @@
-"""Robustness of the generated solvers (issue 8): what ik does with input that is not a pose, and
+"""Robustness of the generated solvers: what ik does with input that is not a pose, and
 with valid poses chosen to be hostile.
 
 - not a pose: NaN/inf, a rotation part off orthonormal beyond 1e-6 (max |R^T R - I|) or a

@@ -1,4 +1,4 @@
-"""Correctness of the generated solvers (issue 4), judged by forward kinematics (tests/_oracle.py).
+"""Correctness of the generated solvers, judged by forward kinematics (tests/_oracle.py).
 
 - every built-in robot with a closed form, C and numba: seeded random configurations round-trip
   (every solution reproduces the pose, the source configuration is among them, no duplicates,
