@@ -12,7 +12,7 @@ is ``sh``, ``bash``, ``console`` or ``python``:
 Each page runs in its own working directory: a copy of the repository's files without the
 package (``examples/``, ``benchmarks/``, ``generated/``, ``tools/``, ``tests/``, ...), as in a
 clone where ikgen is installed, plus ``ur5.urdf``, a UR5 in ur_description's style written by
-tests/test_urdf.py's helpers (the URDF page's snippets need a URDF and the repository has none).
+tests/_urdf.py (the URDF page's snippets need a URDF and the repository has none).
 A page's snippets run in order in that directory, so a later snippet may use what an earlier one
 wrote (``solvers/``, a compiled program). Generated solvers are cached for the whole session
 (IKGEN_CACHE, tests/conftest.py): a robot's numba solver is compiled once for every snippet that
@@ -130,7 +130,6 @@ def _copy_repository(dest: Path) -> None:
 
 
 def _write_urdf(dest: Path) -> None:
-    sys.path.insert(0, str(Path(__file__).parent))
     from _urdf import ur5_joints, urdf_text
 
     (dest / "ur5.urdf").write_text(urdf_text("ur5", ur5_joints()), encoding="utf-8")
