@@ -1,10 +1,17 @@
 """Lowering: turn a Plan into a straight-line program (IR) with the robot's numbers folded in.
 
-Every equation is derived here from the forward kinematics of the (reduced) robot with sympy,
+Every equation is derived from the forward kinematics of the (reduced) robot with sympy,
 never transcribed from the paper: a step's coefficients (the D, L of Equation 14, the A, B, C
 of Equation 16) are read off the expanded FK, and the lowering checks that the FK really has
 the form the classifier promised (for instance, that the wrist point's component along an
 axis does not depend on the later joints). A mismatch is a ``LoweringError``, never wrong code.
+
+Each basic problem's equations are its own ``lower(lw, step)`` (``ikgen.method.problems``);
+this module is the driver (``Lowerer.lower``: the wrist point, the target reduced by the solved
+leading joints before each type-1 and type-2 step, each step by ``PROBLEMS[step.problem]``,
+the final FK check, the ``Program``) and the machinery the problems share: ``assign``,
+``unit``, ``solve2``, ``branch``, ``hint``, ``stage_target``, ``chain_point`` and the
+sub-chain positions of Equation 33 (``position_in``, ``finish_chain``, ...).
 
 Unknown angles are carried as (cos, sin) pairs, so the program is polynomial arithmetic, a few
 square roots, and one atan2 per joint at the very end.
@@ -241,7 +248,7 @@ class Lowerer:
             M = M * _dh(c, s, self.row_d(k, unknowns), a, al)
         return sp.expand(M[:3, 3]), unknowns
 
-    # -- steps -----------------------------------------------------------------------------------
+    # -- the driver ------------------------------------------------------------------------------
     def lower(self) -> Program:
         names = ("r11", "r12", "r13", "px", "r21", "r22", "r23", "py", "r31", "r32", "r33", "pz")
         T = sp.Matrix([[sp.Symbol(n) for n in names[4 * i:4 * i + 4]] for i in range(3)] + [[0, 0, 0, 1]])
@@ -263,6 +270,8 @@ class Lowerer:
         wexpr = T[:3, 3] - _num(a) * T[:3, 0] - _num(d) * (sa * T[:3, 1] + ca * T[:3, 2])
         W = sp.Matrix([self.assign(f"w{'xyz'[i]}", sp.expand(wexpr[i]), "wrist point" if i == 0 else "")
                        for i in range(3)] + [1])
+        # the target and the wrist point in the base frame of the robot reduced to its unsolved
+        # joints, which the problems read (stage_target reduces them by solved leading joints)
         self.T, self.W = T, W
         start = 0
         for step in self.plan.steps:
@@ -293,7 +302,7 @@ class Lowerer:
         return Program(self.robot, self.plan, inputs, self.nodes, self.verify, self.rows, DUP_EPS,
                        [self.cs[k] for k in range(self.n)], hints=self.hints)
 
-    # -- type 2 ------------------------------------------------------------------------------------
+    # -- sub-chains: the rotation step (type 2) and the sub-chain steps (type 3) share these -------
     def chain_end(self, chain: list[int]):
         """Rotx at the end of a sub-chain, with the anti-parallel flips inside it folded in."""
         flips = sum(1 for k in chain[:-1] if self.sh[k].relation == ANTIPARALLEL)
@@ -319,7 +328,7 @@ class Lowerer:
         t = len(chain) - 1 if t is None else t
         return self.hint(list(zip(chain[: t + 1], self.chain_signs(chain)[: t + 1])))
 
-    # -- type 3 ------------------------------------------------------------------------------------
+    # -- the sub-chains' positions (Equation 33) --------------------------------------------------
     def setup_subchains(self, T) -> None:
         """Positions of the sub-chains (Equation 33): p = Σ_k B_k (Σ_t a_t e(φ_kt) + D_k e_z)."""
         self.p_base = sp.Matrix(T[:3, 3])

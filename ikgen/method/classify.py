@@ -5,21 +5,26 @@ The classifier reads only which adjacent axes are parallel or perpendicular and 
 vanish (``ikgen.structure``). It never forms an equation: the lowering step derives those from
 the forward kinematics of each reduced robot, and checks the classifier's claims as it does.
 
-Decision flow, for the robot reduced to its unsolved joints j..n (i of them):
+This module is the decision loop only. The basic problems, each with its rule (when it
+applies, and the reason in words when its conditions fail), its step data and its lowering,
+are in ``ikgen.method.problems``; the loop asks them through the registry ``PROBLEMS``, in its
+order, and names none. Decision flow, for the robot reduced to its unsolved joints j..n (i of
+them):
 
 * P = number of alpha = 0 (or pi) among the first i-1 rows; i - P is the number of sub-chains
   (maximal runs of parallel axes).
 * i - P > 3: the rotation has more than three unknowns. Take a type-1 step on the translation
-  of the wrist point O_{n-1} (the last link decoupled, Section 2.3): basic problem 3.2.1 (one
-  joint) or 3.2.2 (two or three joints); then reduce the robot by the solved leading joints
-  (Equation 20) and repeat.
+  of the wrist point O_{n-1} (the last link decoupled, Section 2.3): the first type-1 problem
+  that applies (3.2.1 for one joint, 3.2.2 for two or three; P.1 and P.2 for slides, P.1 also
+  before the count); then reduce the robot by the solved leading joints (Equation 20) and repeat.
 * i - P <= 3: a type-2 step solves the (signed) sum of every sub-chain from the rotation
   (3.3.1 for three sub-chains, 3.3.2 for two or one); sub-chains that still hold unknown joints
-  are finished by type-3 steps (3.4.1 - 3.4.6), chosen by the remaining lengths [s1, s2, s3].
+  are finished by type-3 steps (3.4.1 - 3.4.6), chosen by the remaining lengths [s1, s2, s3]
+  from the registry's table (``problems.type3_table``); a slide inside a sub-chain last (P.3).
 
 Numbering in the paper is garbled in places (its 3.2.1 heading says z1 ∥ z2 where its formula
-needs z1 ⊥ z2; Equations 25 and 26 are swapped); the conditions below are the ones the forward
-kinematics demands, each explained where it is tested.
+needs z1 ⊥ z2; Equations 25 and 26 are swapped); the conditions the problems test are the ones
+the forward kinematics demands, each explained where it is tested.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from ..errors import NoClosedForm
 from ..robot.model import Robot
 from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported: ikgen.classify.Plan, ...)
 from .problems import of_type, type3_table
+from .problems.base import j1
 from .rank import _jacobian_rank, degenerate  # noqa: F401  (_jacobian_rank: ikgen.classify's)
 from .structure import OTHER, RowShape, Tolerance, axis_relations, shapes, snapped_rows
 
@@ -44,11 +50,6 @@ def sub_chains(sh: list[RowShape], start: int) -> list[list[int]]:
         else:
             chains.append([k + 1])
     return chains
-
-
-def _j(ks) -> tuple[int, ...]:
-    """0-based joint indices to the 1-based numbers users see."""
-    return tuple(k + 1 for k in ks)
 
 
 class Classifier:
@@ -69,7 +70,7 @@ class Classifier:
 
     def fail(self, reason: str, unsolved: range | list[int]) -> NoClosedForm:
         """The refusal at this point of the plan: ``unsolved`` are 0-based joints."""
-        return NoClosedForm(reason, step=len(self.steps), joints=_j(unsolved))
+        return NoClosedForm(reason, step=len(self.steps), joints=j1(unsolved))
 
     def prismatic(self, k: int) -> bool:
         return self.robot.joints[k].prismatic
