@@ -35,7 +35,7 @@ from dataclasses import replace
 from ..errors import NoClosedForm
 from ..robot.model import Robot
 from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported: ikgen.classify.Plan, ...)
-from .problems import of_type, type3_table
+from .problems import of_type, type3_keys_text, type3_table
 from .problems.base import j1
 from .rank import _jacobian_rank, degenerate  # noqa: F401  (_jacobian_rank: ikgen.classify's)
 from .structure import OTHER, RowShape, Tolerance, axis_relations, shapes, snapped_rows
@@ -67,13 +67,18 @@ class Classifier:
         self.n = robot.dof
         self.steps: list[Step] = []
         self.chains: list[list[int]] = []
+        self.slides = {k for k, j in enumerate(robot.joints) if j.prismatic}  # 0-based sliding joints
 
     def fail(self, reason: str, unsolved: range | list[int]) -> NoClosedForm:
         """The refusal at this point of the plan: ``unsolved`` are 0-based joints."""
         return NoClosedForm(reason, step=len(self.steps), joints=j1(unsolved))
 
     def prismatic(self, k: int) -> bool:
-        return self.robot.joints[k].prismatic
+        return k in self.slides
+
+    def turning(self, chain: list[int]) -> list[int]:
+        """The joints of ``chain`` that turn (a sub-chain's sum is of its turning joints)."""
+        return [k for k in chain if k not in self.slides] if self.slides else list(chain)
 
     # -- entry -------------------------------------------------------------------------------
     def run(self) -> Plan:
@@ -108,7 +113,7 @@ class Classifier:
             self.rotation_and_subchains(start)
             break
         self.check_rank()
-        slides = [k + 1 for k, j in enumerate(self.robot.joints) if j.prismatic]
+        slides = sorted(k + 1 for k in self.slides)
         if slides:
             self.steps = [replace(st, data=replace(st.data, prismatic=tuple(j for j in st.joints if j in slides)))
                           for st in self.steps]
@@ -153,8 +158,7 @@ class Classifier:
         if rotation is None:
             raise self.fail("no basic problem of the rotation type applies", range(s, self.n))
         rotation.classify(self, s)
-        turning = [[k for k in c if not self.prismatic(k)] for c in chains]
-        rem = [len(c) - 1 for c in turning] + [0] * (3 - len(chains))
+        rem = [len(self.turning(c)) - 1 for c in chains] + [0] * (3 - len(chains))
         chains = chains + [[] for _ in range(3 - len(chains))]
         self.subchains(rem, chains)
         for p in subchain:  # steps after the table's (P.3: a slide, once the rest is known)
@@ -178,10 +182,9 @@ class Classifier:
             entry = table.get(tuple(rem))
             if entry is None:
                 unknown = [k for c, r in zip(chains, rem) for k in c[:r]]
-                keys = ["[" + ",".join(str(x) for x in key) + "]" for key in table]
                 raise self.fail(
                     f"after the rotation step the sub-chains still hold {list(rem)} unknown joints; no basic "
-                    f"problem of the sub-chain type solves that (only {', '.join(keys[:-1])} and {keys[-1]} are)",
+                    f"problem of the sub-chain type solves that (only {type3_keys_text()} are)",
                     unknown,
                 )
             entry.problem.classify(self, entry, chains, full)

@@ -14,7 +14,53 @@ from __future__ import annotations
 from . import p321, p322, planar, prismatic, projected, rotation
 from .base import Problem, SubChainProblem, Type3Entry
 
-PROBLEMS: dict[str, Problem] = {p.id: p for p in (
+class _Registry(dict):
+    """A dict that counts its changes, so that what classify derives from it (``_views``) is
+    computed once per content, and a problem registered later (or for a test) is seen at once."""
+
+    version = 0
+
+    def _changed(self) -> None:
+        self.version += 1
+
+    def __setitem__(self, key, value):
+        super().__setitem__(key, value)
+        self._changed()
+
+    def __delitem__(self, key):
+        super().__delitem__(key)
+        self._changed()
+
+    def pop(self, *args):
+        out = super().pop(*args)
+        self._changed()
+        return out
+
+    def popitem(self):
+        out = super().popitem()
+        self._changed()
+        return out
+
+    def setdefault(self, key, default=None):
+        out = super().setdefault(key, default)
+        self._changed()
+        return out
+
+    def update(self, *args, **kwargs):
+        super().update(*args, **kwargs)
+        self._changed()
+
+    def clear(self):
+        super().clear()
+        self._changed()
+
+    def __ior__(self, other):
+        super().__ior__(other)
+        self._changed()
+        return self
+
+
+PROBLEMS: dict[str, Problem] = _Registry({p.id: p for p in (
     prismatic.P1,  # leading slides: tried before the sub-chains are counted
     prismatic.P2,  # z_s ⊥ z_{s+1} with a sliding s+1: before 3.2.1, which takes z_s ⊥ z_{s+1} otherwise
     p321.P321,
@@ -28,25 +74,47 @@ PROBLEMS: dict[str, Problem] = {p.id: p for p in (
     projected.P345,
     projected.P346,
     prismatic.P3,
-)}
+)})
 
 
-def of_type(t: int) -> list[Problem]:
+def of_type(t: int) -> tuple[Problem, ...]:
     """The registered problems of type t (1, 2, 3), in registry order."""
-    return [p for p in PROBLEMS.values() if p.type == t]
+    return _views()[0].get(t, ())
 
 
 def type3_table() -> dict[tuple[int, int, int], Type3Entry]:
     """Remaining unknowns of the sub-chains -> the type-3 problem for them, in registry order:
     the one table behind classify's choice, its refusal text and the projection checks."""
+    return _views()[1]
+
+
+def type3_keys_text() -> str:
+    """The table's keys as the refusal lists them: "[1,0,0], [2,0,0], ... and [1,0,2]"."""
+    return _views()[2]
+
+
+_last: tuple[int, tuple] | None = None  # (the registry's version, the views derived from it)
+
+
+def _views() -> tuple[dict[int, tuple[Problem, ...]], dict[tuple[int, int, int], Type3Entry], str]:
+    """What classify reads of the registry on every call, derived once per registry content."""
+    global _last
+    version = PROBLEMS.version
+    if _last is not None and _last[0] == version:
+        return _last[1]
+    by_type: dict[int, list[Problem]] = {}
     table: dict[tuple[int, int, int], Type3Entry] = {}
     for p in PROBLEMS.values():
+        by_type.setdefault(p.type, []).append(p)
         if isinstance(p, SubChainProblem):
             for key, (solve, proj) in p.table.items():
                 if key in table:
                     raise RuntimeError(f"{p.id} and {table[key].problem.id} both claim the sub-chain unknowns {list(key)}")
                 table[key] = Type3Entry(key, p, solve, proj)
-    return table
+    keys = ["[" + ",".join(str(x) for x in key) + "]" for key in table]
+    text = ", ".join(keys[:-1]) + " and " + keys[-1] if len(keys) > 1 else "".join(keys)
+    _last = (version, ({t: tuple(ps) for t, ps in by_type.items()}, table, text))
+    return _last[1]
 
 
-__all__ = ["PROBLEMS", "Problem", "Type3Entry", "of_type", "type3_table"]
+__all__ = ["PROBLEMS", "Problem", "Type3Entry", "of_type", "type3_keys_text", "type3_table"]

@@ -53,7 +53,7 @@ def need_a(cl: "Classifier", k: int, why: str) -> None:
 
 def no_slide(cl: "Classifier", ks, what: str, why: str) -> None:
     """None of joints ``ks`` may slide (``what`` the step, ``why`` a slide would break it)."""
-    bad = [k for k in ks if cl.prismatic(k)]
+    bad = [k for k in ks if cl.prismatic(k)] if cl.slides else []
     if bad:
         raise cl.fail(f"{what}: joint {bad[0] + 1} is prismatic, and {why}", range(min(ks), cl.n))
 

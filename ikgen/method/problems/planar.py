@@ -37,7 +37,7 @@ class Planar(SubChainProblem):
                  full: list[list[int]]) -> None:
         """Each unknown joint's a-term must be nonzero: it is what moves the point in the plane."""
         r = entry.key[entry.solve]  # unknown partial sums; with the known sum, r + 1 joints
-        c = [k for k in chains[entry.solve] if not cl.prismatic(k)]
+        c = cl.turning(chains[entry.solve])
         for k in c[:r]:
             need_a(cl, k, f"θ{k + 1}")
         cl.steps.append(Step(self.id, 3, j1(c[:r + 1]), self.branches, note=self.note,

@@ -230,6 +230,8 @@ class SlideLast(SubChainProblem):
         chain's axis, so it changes only the position's component along that axis and is found
         last, linearly (P.3). Covered: one such joint, with a = 0, in a chain that ends with a
         turning joint."""
+        if not cl.slides:
+            return
         slides = [k for c in chains for k in c if cl.prismatic(k)]
         where = "the rotation step"
         for c in chains:
@@ -246,6 +248,8 @@ class SlideLast(SubChainProblem):
                 raise cl.fail(f"{where}: prismatic joint {k + 1} has a{k + 1} ≠ 0 (not covered)", [k])
 
     def finish(self, cl: "Classifier", chains: list[list[int]]) -> None:
+        if not cl.slides:
+            return
         for k in (k for c in chains for k in c if cl.prismatic(k)):
             chain = next(c for c in chains if k in c)
             cl.steps.append(Step(self.id, 3, j1([k]), 1, facts=(f"joint {k + 1} prismatic along z{k + 1}",),

@@ -37,8 +37,8 @@ class Projected(SubChainProblem):
     def classify(self, cl: "Classifier", entry: Type3Entry, chains: list[list[int]],
                  full: list[list[int]]) -> None:
         self._slides_clear(cl, entry, chains, full)
-        c = [k for k in chains[entry.solve] if not cl.prismatic(k)]
-        x = [k for k in chains[entry.proj] if not cl.prismatic(k)]
+        c = cl.turning(chains[entry.solve])
+        x = cl.turning(chains[entry.proj])
         need_a(cl, c[0], f"θ{c[0] + 1}")
         cl.steps.append(Step(self.id, 3, j1(c[:2]), 2, note=f"translation along axis {x[0] + 1}",
                              data=ProjectedData(tuple(chains[entry.solve]), tuple(chains[entry.proj]))))
@@ -47,9 +47,9 @@ class Projected(SubChainProblem):
     def _slides_clear(cl: "Classifier", entry: Type3Entry, chains: list[list[int]], full: list[list[int]]) -> None:
         """The projection onto a chain's axis must not see an unknown slide: one along that very
         axis, or along an axis two sub-chains away (not perpendicular to it)."""
-        slides = [k for c in full for k in c if cl.prismatic(k)]  # all unknown until P.3, which comes last
-        if not slides:
+        if not cl.slides:
             return
+        slides = [k for c in full for k in c if cl.prismatic(k)]  # all unknown until P.3, which comes last
         target = chains[entry.proj]
         ti = full.index(target)
         for k in slides:

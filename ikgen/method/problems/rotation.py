@@ -47,7 +47,7 @@ class Rotation(RotationProblem):
         for c in chains:
             if len(c) > 1:
                 facts.append("z" + " ∥ z".join(str(k + 1) for k in c))
-        turning = [[k for k in c if not cl.prismatic(k)] for c in chains]
+        turning = [cl.turning(c) for c in chains]
         solved = tuple(c[0] for c in turning if len(c) == 1)
         cl.steps.append(
             Step(self.id, 2, j1(solved), self.branches,
