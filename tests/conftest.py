@@ -68,8 +68,10 @@ def _fast_tier(config) -> bool:
     return "not compiles" in " ".join((config.getoption("markexpr", "") or "").split())
 
 
-class CompilesUnmarked(Exception):
-    """Raised in the fast tier where a test starts a C compiler or imports numba."""
+class CompilesUnmarked(BaseException):
+    """Raised in the fast tier where a test starts a C compiler or imports numba. Not an
+    Exception: neither the test's own ``except Exception`` nor hypothesis (which would shrink,
+    compiling again and again) catches it."""
 
 
 class _NoNumba:

@@ -174,6 +174,7 @@ def _urdf(robot_name: str, links: list[str], joints: list[str]) -> str:
     return "\n".join(out + ["</robot>"]) + "\n"
 
 
+@pytest.mark.compiles
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
 @given(XML_TEXT, st.lists(XML_TEXT, min_size=8, max_size=8, unique=True), st.lists(XML_TEXT, min_size=7, max_size=7, unique=True))
 @settings(max_examples=15, derandomize=True, deadline=None, suppress_health_check=list(HealthCheck))
