@@ -14,6 +14,7 @@ import importlib as _importlib
 import importlib.abc as _abc
 import importlib.util as _util
 import sys as _sys
+import types as _types
 
 from .errors import IkgenError, MotionError, NoClosedForm, RobotError
 from .robot.model import Joint, Robot, normalize_name, transform
@@ -66,6 +67,20 @@ class _MovedModules(_abc.MetaPathFinder, _abc.Loader):
 
 if not any(isinstance(f, _MovedModules) for f in _sys.meta_path):
     _sys.meta_path.append(_MovedModules())
+
+
+class _Package(_types.ModuleType):
+    """``ikgen`` itself. Importing a submodule binds it as an attribute of its package, so
+    ``import ikgen.classify`` (an old module path) would replace the function
+    ``ikgen.classify`` with the module: the package keeps its functions."""
+
+    def __setattr__(self, name, value):
+        if name in _MOVED and isinstance(value, _types.ModuleType) and callable(self.__dict__.get(name)):
+            return
+        super().__setattr__(name, value)
+
+
+_sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str):

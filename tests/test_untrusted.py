@@ -192,3 +192,15 @@ def test_hostile_urdf_names_stay_data(tmp_path_factory, robot_name, links, joint
     files = {**render(program, "python"), **render(program, "c")}
     _check_python(files[f"{robot.name}_ik.py"], robot, tmp)
     _check_c({k: v for k, v in files.items() if k.endswith((".c", ".h"))}, robot, tmp)
+
+
+def test_errors_about_hostile_files_stay_one_inert_line(tmp_path, capsys):
+    """A file name or field that holds line breaks or terminal escapes is named in the error
+    escaped: one line, no escape sequence reaches the terminal."""
+    bad = tmp_path / "arm\x1b[2J\u202e.toml"
+    bad.write_text('name = "x"\nconvention = "standard"\nlength_unit = "m"\nangle_unit = "deg"\n'
+                   'description = 3\n[[joints]]\nd = 0\na = 1\nalpha = 0\n', encoding="utf-8")
+    assert cli.main(["show", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "\x1b" not in err and "\u202e" not in err
+    assert "\\x1b[2J\\u202e.toml" in err and "description" in err

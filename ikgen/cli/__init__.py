@@ -19,6 +19,7 @@ import sys
 from typing import Callable, Sequence
 
 from .._version import __version__
+from ..codegen.escape import one_line
 from ..errors import IkgenError
 from ..robot.robotfile import load
 from . import motion, robots, solve
@@ -72,7 +73,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.robot = load(args.robot, base_link=args.base, tip_link=args.tip)
         return args.func(args)
     except IkgenError as e:
-        print("ikgen: error: " + " ".join(str(e).split("\n")), file=sys.stderr)
+        print("ikgen: error: " + one_line(str(e)), file=sys.stderr)
         return e.exit_code
     except BrokenPipeError:  # e.g. `ikgen robots | head -1`: stop quietly, as cat would
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import unicodedata
 
-__all__ = ["Untrusted", "c_comment", "c_string", "py_comment", "py_docstring", "py_string", "visible"]
+__all__ = ["Untrusted", "c_comment", "one_line", "c_string", "py_comment", "py_docstring", "py_string", "visible"]
 
 
 class Untrusted(str):
@@ -45,6 +45,13 @@ def visible(text: str) -> str:
             o = ord(ch)
             out.append(f"\\x{o:02x}" if o < 0x100 else f"\\u{o:04x}" if o < 0x10000 else f"\\U{o:08x}")
     return "".join(out)
+
+
+def one_line(text: str) -> str:
+    """A message for a terminal: its lines joined by spaces, and any other control or
+    invisible character (an escape sequence in a file name, say) written as an escape, so an
+    input file cannot move the cursor, recolour or hide text. Backslashes are left as they are."""
+    return visible(" ".join(text.split("\n"))).replace("\\\\", "\\")
 
 
 def c_comment(text: str) -> str:
