@@ -221,11 +221,7 @@ class Robot:
     # -- forward kinematics ------------------------------------------------------------------
     def fk(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
         """Pose of the tool in the world: q (dof,) -> (4, 4); q (N, dof) -> (N, 4, 4). Radians."""
-        q = np.asarray(q, dtype=float)
-        single = q.ndim == 1
-        qb = np.atleast_2d(q)
-        if qb.ndim != 2 or qb.shape[1] != self.dof:
-            raise ValueError(f"{self.name}: q must have shape ({self.dof},) or (N, {self.dof}), got {q.shape}")
+        qb, single = configurations(q, self.dof, f"{self.name}: ")
         t = np.broadcast_to(self.base, (qb.shape[0], 4, 4)).copy()
         for k, j in enumerate(self.joints):
             t = t @ dh_matrix(*j.theta_d(qb[:, k]), j.a, j.alpha)
@@ -249,6 +245,16 @@ class Robot:
             else:
                 mats.append(dh_matrix_sym(qs[k] + sp.Float(j.offset) if j.offset else qs[k], j.d, j.a, j.alpha))
         return qs, mats
+
+
+def configurations(q, dof: int, who: str = "") -> tuple[np.ndarray, bool]:
+    """q as an (N, dof) float array, and whether it was one configuration (dof,); a
+    ValueError (prefixed by ``who``) for any other shape."""
+    q = np.asarray(q, dtype=float)
+    qb = np.atleast_2d(q)
+    if qb.ndim != 2 or qb.shape[1] != dof:
+        raise ValueError(f"{who}q must have shape ({dof},) or (N, {dof}), got {q.shape}")
+    return qb, q.ndim == 1
 
 
 def dh_matrix(theta, d, a: float, alpha: float) -> np.ndarray:

@@ -24,7 +24,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..errors import RobotError
-from .model import Robot, transform
+from .model import Robot, configurations, transform
 from .urdf_dh import (CHECK_CONFIGURATIONS, DEFAULT_PARALLEL_TOL, NEAR_IDEAL, Conversion, Pair, convert, fk_errors,
                       report_text, snap_error, snapped)
 
@@ -91,11 +91,7 @@ class Chain:
 
     def fk(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
         """The URDF's forward kinematics: the tip link in the base link, q (dof,) -> (4, 4) or (N, dof) -> (N, 4, 4)."""
-        q = np.asarray(q, dtype=float)
-        single = q.ndim == 1
-        qb = np.atleast_2d(q)
-        if qb.ndim != 2 or qb.shape[1] != self.dof:
-            raise ValueError(f"q must have shape ({self.dof},) or (N, {self.dof}), got {q.shape}")
+        qb, single = configurations(q, self.dof)
         t = np.broadcast_to(np.eye(4), (qb.shape[0], 4, 4)).copy()
         k = 0
         for j in self.joints:
