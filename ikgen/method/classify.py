@@ -2,7 +2,7 @@
 whether the inverse kinematics has a closed form, and by which sequence of basic problems.
 
 The classifier reads only which adjacent axes are parallel or perpendicular and which lengths
-vanish (``ikgen.structure``). It never forms an equation: the lowering step derives those from
+vanish (``ikgen.method.structure``). It never forms an equation: the lowering step derives those from
 the forward kinematics of each reduced robot, and checks the classifier's claims as it does.
 
 This module is the decision loop only. The basic problems, each with its rule (when it
