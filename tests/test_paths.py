@@ -276,9 +276,9 @@ def test_parse_path_from_a_table():
     assert spec.build(START).length == pytest.approx(0.1)
 
 
-def test_the_readme_path_file_example_is_a_valid_path_file(tmp_path):
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
-    section = readme.split("### Path files", 1)[1]
+def test_the_documented_path_file_example_is_a_valid_path_file(tmp_path):
+    manual = (Path(__file__).resolve().parent.parent / "docs" / "motion.md").read_text(encoding="utf-8")
+    section = manual.split("## Path files", 1)[1]
     example = section.split("```toml\n", 1)[1].split("```", 1)[0]
     spec = load_path(write(tmp_path, example))
     assert spec.type == "curve" and spec.build(START).length == pytest.approx(2.36942, abs=1e-5)
