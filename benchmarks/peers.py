@@ -42,7 +42,7 @@ from typing import Any, Callable
 import numpy as np
 
 import ikgen
-from ikgen.build import C_FLAGS, cache_dir
+from ikgen.runtime.compile import C_FLAGS, cache_dir
 from ikgen.model import Robot, dh_matrix
 
 TWO_PI = 2.0 * math.pi
@@ -293,7 +293,7 @@ def toolbox_derive(robot: Robot, use_cache: bool = False) -> ToolboxDerived:
 
 
 def toolbox_cflags() -> list[str]:
-    """ikgen's C flags (``ikgen.build.C_FLAGS``) for the Toolbox's generated C, but GNU C99: that
+    """ikgen's C flags (``ikgen.runtime.compile.C_FLAGS``) for the Toolbox's generated C, but GNU C99: that
     code uses M_PI_2, which <math.h> leaves out under strict -std=c99."""
     return [("-std=gnu99" if f == "-std=c99" else f) for f in C_FLAGS]
 

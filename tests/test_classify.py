@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from ikgen import Joint, NoClosedForm, Plan, Robot, Step, Tolerance, classify, load
 from ikgen.model import dh_matrix
-from ikgen.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL, row_shape
+from ikgen.method.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL, row_shape
 
 from grammar import FAMILIES, PAPER_FAMILIES, dh_tables, family_members, near_misses
 

@@ -141,7 +141,7 @@ def test_c_ik_refuses_only_non_finite_input():
     assert "-1 when the pose holds a NaN or an infinity" in header
     assert "not checked further" in header and "1e-6" in header
     out = np.empty((s.max_solutions, robot.dof))
-    from ikgen.build import _ptr
+    from ikgen.runtime.compile import _ptr
     pose = robot.fk(UR5_Q)
     bad = pose.copy()
     bad[0, 3] = np.inf

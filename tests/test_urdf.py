@@ -326,7 +326,7 @@ def test_report_lists_each_tolerance_level(tmp_path):
     assert "pair 1-2 counts as ideal" in levels[0] and "pairs 1-2, 3-4 count as ideal" in levels[1]
     for line in levels:
         tol = float(line.split()[1])
-        assert line.endswith(ikgen.structure.axis_relations(conv.robot, ikgen.Tolerance(angle=tol)))
+        assert line.endswith(ikgen.method.structure.axis_relations(conv.robot, ikgen.Tolerance(angle=tol)))
 
 
 def test_exact_conversion_agrees_for_every_angle(tmp_path):
