@@ -63,7 +63,7 @@ def test_show_a_file_with_a_tool_and_no_limits(capsys, tmp_path):
 
 
 def test_fk_prints_the_pose_to_4_decimals(capsys):
-    code, out, err = run(capsys, "fk", "kingkong", "--q", "0", "-60", "120", "-135", "-45", "-45")
+    code, out, err = run(capsys, "fk", "kingkong", "--q", "0", "-60", "120", "-135", "-45", "-45", "--digits", "4")
     assert code == 0 and err == ""
     # the paper's Equation 48, digit for digit
     assert out.split("\n") == [
@@ -73,6 +73,14 @@ def test_fk_prints_the_pose_to_4_decimals(capsys):
         "   0.0000    0.0000    0.0000    1.0000",
         "",
     ]
+
+
+def test_fk_prints_the_pose_at_full_precision_by_default(capsys):
+    code, out, err = run(capsys, "fk", "kingkong", "--q", "0", "-60", "120", "-135", "-45", "-45")
+    assert code == 0 and err == ""
+    printed = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    assert np.array_equal(printed, load("kingkong").fk(np.radians([0, -60, 120, -135, -45, -45])))
+    assert out.splitlines()[-1].split() == ["0", "0", "0", "1"]
 
 
 def test_fk_degrees_and_radians_agree(capsys):

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 from typing import Callable, Sequence
 
@@ -30,8 +31,19 @@ from .robots import show_text
 __all__ = ["ROBOT_HELP", "TRACK_FLAGGED", "build_parser", "joint_values", "main", "show_text"]
 
 
+# Every way float() writes a negative number: argparse alone takes "-1e-05" and "-inf" for options,
+# so a pose printed by `ikgen fk` could not be pasted back as values.
+_NEGATIVE_NUMBER = re.compile(r"^-(\d[\d_]*\.?[\d_]*|\.\d[\d_]*)([eE][+-]?\d[\d_]*)?$|^-(inf|infinity|nan)$",
+                              re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse, but usage errors are one line and exit 2 like every other bad input."""
+    """argparse, but usage errors are one line and exit 2 like every other bad input, and a
+    negative number in any notation is a value, never an option."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(2, f"ikgen: error: {message} (see '{self.prog} --help')\n")

@@ -16,6 +16,8 @@ from ..codegen.backends import DEFAULT_RUNTIME, runtimes
 from ..errors import IkgenError
 from ..method.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL, Tolerance
 from ..robot.model import Robot
+from ..runtime.poses import nearest_pose, rotation_error
+from ..runtime.tolerances import ORTHO_TOL, TYPED_POSE_TOL
 from .text import fmt
 
 ROBOT_HELP = ("a robot file (TOML or JSON), the name of a built-in robot (see 'ikgen robots'), or a URDF file "
@@ -99,3 +101,31 @@ def joints(robot: Robot, values: Sequence[float], flag: str, rad: bool, itemised
         q = numbers(values, (robot.dof,), f"{robot.name} has {robot.dof} joints: {flag} needs {robot.dof} finite "
                                           f"values, got {n}")
     return joint_values(robot, q, rad)
+
+
+def typed_pose(values: Sequence[float], flag: str = "--pose") -> tuple[np.ndarray, float | None]:
+    """16 (or 12, the top three rows) row-major numbers as the rigid pose to solve, and how far
+    their rotation part was from orthonormal (max |R^T R - I|) when it had to be projected onto
+    the nearest rotation (``ikgen.nearest_pose``, within ``TYPED_POSE_TOL``), else None.
+
+    ``IkgenError`` for another count, NaN or inf, a bottom row off [0 0 0 1], a rotation part
+    farther from orthonormal, or a reflection."""
+    n = len(values)
+    if n not in (12, 16):
+        raise IkgenError(f"{flag} needs 16 (or 12) finite row-major numbers, got {n}")
+    v = np.array(values, dtype=float)
+    pose = np.vstack([v.reshape(-1, 4), [0.0, 0.0, 0.0, 1.0]])[:4]
+    try:
+        rigid = nearest_pose(pose, TYPED_POSE_TOL)
+    except ValueError as e:
+        raise IkgenError(f"{flag}: {e}") from None
+    err = rotation_error(pose)
+    return rigid, (err if err > ORTHO_TOL else None)
+
+
+def finite_pose(pose: np.ndarray, what: str) -> np.ndarray:
+    """``pose`` when every entry is finite, else ``IkgenError`` (joint values so large their
+    forward kinematics overflows)."""
+    if not np.isfinite(pose).all():
+        raise IkgenError(f"the pose of {what} is not finite (a value too large?)")
+    return pose

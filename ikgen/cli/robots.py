@@ -13,8 +13,8 @@ from ..method.structure import axis_relations
 from ..robot.model import Robot, xyz_rpy
 from ..robot import urdf
 from ..robot.robotfile import builtin_robots, dump, load
-from .args import command, joints, tolerance
-from .text import fmt, pose_lines, table
+from .args import command, finite_pose, joints, tolerance
+from .text import exact_pose_lines, fmt, pose_lines, table
 
 
 # -- robots ------------------------------------------------------------------------------------
@@ -85,15 +85,26 @@ def add_fk(sub) -> None:
     """Register ``ikgen fk``."""
     p = command(sub, "fk", _cmd_fk, "print the tool pose for given joint values",
                 "Forward kinematics: print the 4x4 pose of the tool in the world "
-                "(base · A_1 ··· A_n · tool) for the given joint values, to 4 decimals.")
+                "(base · A_1 ··· A_n · tool) for the given joint values, every entry at full "
+                "precision (pasted into 'ikgen ik --pose' it solves back exactly), or to N "
+                "decimals with --digits N.")
     p.add_argument("--q", type=float, nargs="+", required=True, metavar="Q",
                    help="one value per joint, base first (degrees unless --rad; metres for a prismatic joint)")
     p.add_argument("--rad", action="store_true", help="the --q values are in radians")
+    p.add_argument("--digits", type=int, metavar="N",
+                   help=f"print each entry to N decimals (0 to {MAX_DECIMALS}; 4 as the paper prints poses) "
+                        "instead of at full precision")
+
+
+MAX_DECIMALS = 17  # a float64 has nothing to show beyond the 17th
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
     robot = load(args.robot)
-    for line in pose_lines(robot.fk(joints(robot, args.q, "--q", args.rad, itemised=True))):
+    if args.digits is not None and not 0 <= args.digits <= MAX_DECIMALS:
+        raise IkgenError(f"--digits must be a whole number from 0 to {MAX_DECIMALS}, got {args.digits}")
+    pose = finite_pose(robot.fk(joints(robot, args.q, "--q", args.rad, itemised=True)), "the --q values")
+    for line in exact_pose_lines(pose) if args.digits is None else pose_lines(pose, args.digits):
         print(line)
     return 0
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 import numpy as np
 
@@ -14,7 +15,8 @@ from ..method.classify import classify
 from ..method.structure import axis_relations
 from ..robot.robotfile import load
 from ..runtime.compile import compile as compile_solver
-from .args import command, add_runtime, add_tolerances, joints, numbers, tolerances
+from ..runtime.tolerances import TYPED_POSE_TOL
+from .args import command, add_runtime, add_tolerances, finite_pose, joints, tolerances, typed_pose
 from .text import pose_lines, table
 
 
@@ -86,7 +88,9 @@ def add_ik(sub) -> None:
                 "Solve the inverse kinematics of one pose with the robot's generated solver "
                 "and print every solution in degrees, like the paper's tables. Give the pose "
                 "as 16 (or 12) row-major numbers with --pose, or as joint values with --q "
-                "(the pose is then their forward kinematics).")
+                "(the pose is then their forward kinematics). A --pose whose rotation part is "
+                f"off orthonormal by at most {TYPED_POSE_TOL:g} (max |R^T R - I|; a pose printed to 4 "
+                "decimals is) is solved as its nearest rotation, with a note on stderr.")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--pose", type=float, nargs="+", metavar="T", help="the 4x4 tool pose, row-major (metres)")
     g.add_argument("--q", type=float, nargs="+", metavar="Q",
@@ -98,12 +102,17 @@ def add_ik(sub) -> None:
 def _cmd_ik(args: argparse.Namespace) -> int:
     robot = load(args.robot)
     if args.q is not None:
-        pose = robot.fk(joints(robot, args.q, "--q", args.rad))
+        pose = finite_pose(robot.fk(joints(robot, args.q, "--q", args.rad)), "the --q values")
     else:
-        v = numbers(args.pose, (12, 16), f"--pose needs 16 (or 12) finite row-major numbers, got {len(args.pose)}")
-        pose = np.vstack([v[:12].reshape(3, 4), [0, 0, 0, 1]])
+        pose, err = typed_pose(args.pose)
+        if err is not None:
+            print(f"ikgen: note: the pose's rotation is {err:.2g} from orthonormal (max |R^T R - I|); "
+                  "solving its nearest rotation", file=sys.stderr)
     solver = compile_solver(robot, args.backend)
-    sols = solver.ik(pose)
+    try:
+        sols = solver.ik(pose)
+    except ValueError as e:  # the solver's own pose check: a pose of these tolerances passes it
+        raise IkgenError(str(e)) from None
     print("pose:")
     for line in pose_lines(pose):
         print("  " + line)

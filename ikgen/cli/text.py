@@ -18,7 +18,28 @@ def table(rows: list[list[str]], right: set[int]) -> list[str]:
             for r in rows]
 
 
-def pose_lines(pose: np.ndarray) -> list[str]:
-    """A 4x4 pose, one line per row, to 4 decimals."""
+def pose_lines(pose: np.ndarray, decimals: int = 4) -> list[str]:
+    """A 4x4 pose, one line per row, to ``decimals`` decimals (4: as the paper prints poses)."""
     # Adding 0.0 turns a rounded -0.0 into 0.0, so no entry prints as "-0.0000".
-    return [" ".join(f"{round(v, 4) + 0.0:9.4f}" for v in row) for row in pose]
+    return [" ".join(f"{round(float(v), decimals) + 0.0:{decimals + 5}.{decimals}f}" for v in row) for row in pose]
+
+
+def exact(x: float) -> str:
+    """The shortest text that reads back as the float x (``repr``), "0" for ±0, no ".0"."""
+    s = repr(float(x))
+    if s in ("0.0", "-0.0"):
+        return "0"
+    return s[:-2] if s.endswith(".0") else s
+
+
+def exact_pose_lines(pose: np.ndarray) -> list[str]:
+    """A 4x4 pose, one line per row, every entry at full precision (it reads back bit for bit),
+    each column aligned on its decimal points."""
+    cells = [[exact(v).partition(".") for v in row] for row in pose]
+    cols = []
+    for j in range(len(cells[0])):
+        left = max(len(c[j][0]) for c in cells)
+        right = max(len(c[j][2]) for c in cells)
+        cols.append([whole.rjust(left + 2) + (dot + frac).ljust(right + 1) for whole, dot, frac in
+                     (c[j] for c in cells)])
+    return ["".join(col[i] for col in cols).rstrip() for i in range(len(cells))]

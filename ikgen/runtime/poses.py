@@ -5,15 +5,19 @@ orthonormal (max |R^T R - I| within ORTHO_TOL) and not a reflection, and a botto
 [0 0 0 1] within ROW_TOL; anything else is a ValueError saying what is wrong. The generated
 Python module makes the same checks in its own code (it imports nothing of ikgen), with the
 same tolerances, rendered into it from ``ikgen.runtime.tolerances``.
+
+``nearest_pose`` is the one way to turn a nearly rigid pose (typed by hand, printed to a few
+decimals) into one they accept: the command line solves its poses through it too.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
-from .tolerances import ORTHO_TOL, ROW_TOL
+from .tolerances import ORTHO_TOL, ROW_TOL, TYPED_POSE_TOL
 
 
 def _array(x, name: str, noun: str, shape: str) -> np.ndarray:
@@ -67,6 +71,51 @@ def _refuse(q: np.ndarray, name: str, batch: bool) -> None:
         i = int(np.argmax(det <= 0))
         raise ValueError(f"{name}: the rotation part of the pose is a reflection (det R = {det[i]:.6g}), "
                          f"not a rotation{which(i)}")
+
+
+def rotation_error(pose: np.ndarray) -> float:
+    """max |R^T R - I| of the rotation part of the finite (4, 4) float array ``pose``: inf where
+    it overflows."""
+    r = pose[:3, :3]
+    with np.errstate(over="ignore", invalid="ignore"):  # entries near 1e154 and beyond square to inf
+        err = float(np.abs(r.T @ r - np.eye(3)).max())
+    return err if math.isfinite(err) else math.inf
+
+
+def nearest_pose(pose, tol: float = TYPED_POSE_TOL) -> np.ndarray:
+    """The rigid transform nearest ``pose``, a (4, 4) array: its rotation part replaced by the
+    nearest rotation (the polar factor U V^T of its SVD U S V^T), its bottom row set to [0 0 0 1],
+    its translation kept. A pose that the solvers accept already (max |R^T R - I| within
+    ``ORTHO_TOL``) keeps its rotation part bit for bit.
+
+    ValueError, saying what is wrong, for: a shape other than (4, 4), entries that are not real
+    numbers, NaN or infinite entries, a bottom row off [0 0 0 1] by more than ``ROW_TOL``, a
+    rotation part more than ``tol`` from orthonormal (max |R^T R - I|, named in the message), or a
+    reflection (det R <= 0). ``tol`` defaults to ``TYPED_POSE_TOL``, which every rotation printed
+    to 4 decimals is within."""
+    if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not (math.isfinite(tol) and tol >= 0):
+        raise ValueError(f"tol must be a finite number >= 0, got {tol!r}")
+    a = _array(pose, "nearest_pose", "pose", "(4, 4)")
+    if a.shape != (4, 4):
+        raise ValueError(f"nearest_pose: pose must have shape (4, 4), got {a.shape}")
+    p = np.array(a, dtype=np.float64)
+    if not np.isfinite(p).all():
+        raise ValueError("the pose holds NaN or infinite entries")
+    if np.abs(p[3] - [0.0, 0.0, 0.0, 1.0]).max() > ROW_TOL:
+        raise ValueError(f"the bottom row of the pose must be [0 0 0 1] (within {ROW_TOL:g}), "
+                         f"got [{' '.join(f'{v:g}' for v in p[3])}]")
+    err = rotation_error(p)
+    if err > tol:
+        raise ValueError(f"the rotation part of the pose is {err:.3g} from orthonormal (max |R^T R - I|), "
+                         f"beyond the tolerance {tol:g}")
+    det = float(np.linalg.det(p[:3, :3]))
+    if not det > 0:
+        raise ValueError(f"the rotation part of the pose is a reflection (det R = {det:.6g}), not a rotation")
+    if err > ORTHO_TOL:
+        u, _, vt = np.linalg.svd(p[:3, :3])
+        p[:3, :3] = u @ vt  # det +1: det R > 0 and the singular values are positive
+    p[3] = [0.0, 0.0, 0.0, 1.0]
+    return p
 
 
 def as_pose(pose, name: str) -> np.ndarray:
