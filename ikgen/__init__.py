@@ -22,6 +22,7 @@ from .robot.robotfile import load
 from .method.classify import Plan, Step, classify
 from .codegen.generate import generate
 from .runtime.compile import compile
+from .runtime.poses import nearest_pose
 from .motion.follow import Trajectory, follow
 from .method.structure import Tolerance
 
@@ -91,5 +92,5 @@ def __getattr__(name: str):
 
 
 __all__ = ["IkgenError", "MotionError", "NoClosedForm", "RobotError", "Joint", "Robot", "normalize_name",
-           "transform", "load", "Plan", "Step", "classify", "generate", "compile", "Tolerance", "Trajectory",
-           "follow", "__version__"]
+           "transform", "load", "Plan", "Step", "classify", "generate", "compile", "nearest_pose", "Tolerance",
+           "Trajectory", "follow", "__version__"]
