@@ -19,6 +19,8 @@ import re
 import sys
 from typing import Callable, Sequence
 
+import numpy as np
+
 from .._version import __version__
 from ..codegen.escape import one_line
 from ..errors import IkgenError
@@ -83,7 +85,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             # ROBOT is read once, here, for every command (a URDF with its --base/--tip chain); the
             # commands' own load(args.robot) then passes the Robot through.
             args.robot = load(args.robot, base_link=args.base, tip_link=args.tip)
-        return args.func(args)
+        # numpy's overflow warnings are not for the user of a command: where numbers the user
+        # typed overflow, the commands check the result (a pose that is not finite is an error)
+        with np.errstate(all="ignore"):
+            return args.func(args)
     except IkgenError as e:
         print("ikgen: error: " + one_line(str(e)), file=sys.stderr)
         return e.exit_code

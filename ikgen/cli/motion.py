@@ -92,7 +92,11 @@ def _cmd_track(args: argparse.Namespace) -> int:
         from ..motion.plot import require_matplotlib
         require_matplotlib()  # before the work, not after it
     path = load_path(args.path).build(robot.fk(q0))
-    law = speed_law(args.law, path.length, args.vmax, args.amax, args.jmax, args.n)
+    try:
+        law = speed_law(args.law, path.length, args.vmax, args.amax, args.jmax, args.n)
+    except (ArithmeticError, ValueError) as e:  # limits so far apart that the S-curve's arithmetic breaks down
+        raise IkgenError(f"no {args.law} S-curve for --vmax {args.vmax:g} --amax {args.amax:g} --jmax {args.jmax:g} "
+                         f"--n {args.n:g} over {path.length:.6g} m: the numbers are too far apart ({e})") from None
     show = args.progress or sys.stderr.isatty()
     progress = _Progress(f"ikgen track {robot.name}", 0.0 if args.progress else 0.5) if show else None
     result = track(robot, path, law, q0, dt=args.dt, backend=args.backend, max_jump=max_jump, progress=progress)

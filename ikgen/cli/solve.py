@@ -101,14 +101,15 @@ def add_ik(sub) -> None:
 
 def _cmd_ik(args: argparse.Namespace) -> int:
     robot = load(args.robot)
+    err = None
     if args.q is not None:
         pose = finite_pose(robot.fk(joints(robot, args.q, "--q", args.rad)), "the --q values")
     else:
         pose, err = typed_pose(args.pose)
-        if err is not None:
-            print(f"ikgen: note: the pose's rotation is {err:.2g} from orthonormal (max |R^T R - I|); "
-                  "solving its nearest rotation", file=sys.stderr)
     solver = compile_solver(robot, args.backend)
+    if err is not None:  # after the solver: a robot without a closed form gets its one error line only
+        print(f"ikgen: note: the pose's rotation is {err:.2g} from orthonormal (max |R^T R - I|); "
+              "solving its nearest rotation", file=sys.stderr)
     try:
         sols = solver.ik(pose)
     except ValueError as e:  # the solver's own pose check: a pose of these tolerances passes it
