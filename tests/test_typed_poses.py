@@ -96,7 +96,7 @@ def test_a_rounded_pose_becomes_the_nearest_rigid_transform(decimals):
         printed = _rounded(exact, decimals)
         if rotation_error(printed) > TYPED_POSE_TOL:
             assert decimals <= 3  # rounding to 3 decimals may move R^T R by 1.7e-3: an error naming it
-            with pytest.raises(ValueError, match=r"from orthonormal \(max \|R\^T R - I\|\), beyond the tolerance 0.001"):
+            with pytest.raises(ValueError, match=r"orthonormal \(max \|R\^T R - I\|\), beyond the tolerance 0.001"):
                 nearest_pose(printed)
             continue
         p = nearest_pose(printed)
