@@ -297,7 +297,7 @@ def test_singular_pose_free_angle_keeps_its_current_value(backend):
 
 
 # a singular UR5 configuration (θ5 = 0) whose free sum θ2 + θ3 + θ4 = -1.6 matters: with the sum
-# at 0, as plain ik() takes it, the wrist point is out of the arm's reach
+# at 0, plain ik()'s hint, the wrist point is out of the arm's reach
 UR5_QS_FAR = np.array([0.4, -1.3, 0.3, -0.6, 0.0, 0.7])
 
 
@@ -307,13 +307,16 @@ def case_singular_far(s):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_singular_branch_plain_ik_can_miss_ik_nearest_does_not(backend):
-    """Plain ik() fixes the free sum at 0; where that puts the rest out of reach, the singular
-    branch gives no solution (only the other shoulder's two remain). ik_nearest, keeping the
-    current sum, finds the configuration the pose came from."""
+def test_singular_branch_plain_ik_moves_the_free_sum_ik_nearest_keeps_it(backend):
+    """Plain ik() takes the free sum nearest 0 that the arm can reach: the singular branch gives
+    one solution, the arm stretched (θ3 = 0, the edge of its reach), beside the other shoulder's
+    two. ik_nearest, keeping the current sum, finds the configuration the pose came from."""
     r = ikgen.load("ur5")
     out = case_singular_far(solver("ur5", backend))
-    assert len(out["ik"]) == 2 and all(abs(sl[0] - UR5_QS_FAR[0]) > 1.0 for sl in out["ik"])
+    assert len(out["ik"]) == 3
+    wrist = [sl for sl in out["ik"] if abs(sl[0] - UR5_QS_FAR[0]) < 1e-9]
+    assert len(wrist) == 1 and abs(wrist[0][2]) < 1e-6 and abs(math.sin(wrist[0][4])) < 1e-9
+    assert sum(abs(sl[0] - UR5_QS_FAR[0]) > 1.0 for sl in out["ik"]) == 2  # the other shoulder
     assert all(fk_error(r, sl, r.fk(UR5_QS_FAR)) < 1e-10 for sl in out["ik"])
     assert np.allclose(out["nearest"], UR5_QS_FAR, atol=1e-9, rtol=0)
 

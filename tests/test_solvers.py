@@ -459,33 +459,70 @@ def test_wrist_near_singular(name, t5):
 
 
 # A minimal reproducer: the UR5 at q = (1.5, -0.4, 0.5, -2.2, 0, -1.3) (radians). At θ5 = 0 only
-# θ2+θ3+θ4 and θ6 together are determined, and the solver takes θ2+θ3+θ4 = 0 (its hint). But the
-# wrist point, hence the planar two-link target of θ2, θ3, moves with θ2+θ3+θ4 (through d5), so
-# for that choice the target can be out of the arm's reach although the pose is reachable: the
-# solver then returns no solution at all. A fix must pick θ2+θ3+θ4 so that the planar step is
-# solvable (an Equation 16 in it), which touches the rotation and the sub-chain steps together.
+# θ2+θ3+θ4 and θ6 together are determined. The wrist point, hence the planar two-link target of
+# θ2, θ3, moves with θ2+θ3+θ4 (through d5), and for its hint value (0) that target is out of the
+# arm's reach although the pose is reachable: the solver takes the value nearest the hint that
+# the arm can reach instead.
 UR5_SINGULAR_LOST = [1.5, -0.4, 0.5, -2.2, 0.0, -1.3]
 
 
-@pytest.mark.xfail(strict=True, reason="UR5 at θ5 = 0: the free θ2+θ3+θ4 is taken as 0, which can put the "
-                                       "arm's target out of reach, so a reachable pose gets no solution")
+@pytest.mark.numba("ur5", "kingkong")
 @pytest.mark.parametrize("name", ["ur5", "kingkong"])
-@pytest.mark.compiles
 def test_wrist_singular_ur5_like_always_has_a_solution(name):
+    """θ5 = 0 exactly, on many seeded random configurations: every pose gets a solution, on both
+    backends, and every solution reproduces the pose. The free θ2+θ3+θ4 is its hint (0 for ik)
+    wherever the arm can reach the planar target from there; elsewhere it moved to the nearest
+    value the arm reaches, the edge of the arm's reach (θ3 = 0 or π, a double root). (The other
+    root of θ1 gives a regular wrist, θ5 ≠ 0.)"""
     robot = ikgen.load(name)
-    qs = np.vstack([UR5_SINGULAR_LOST, configs(robot, 300, 14)])
+    qs = np.vstack([UR5_SINGULAR_LOST, configs(robot, 2000, 14), configs(robot, 2000, 18)])
     qs[:, 4] = 0.0
-    sols, counts = solver(robot, "c").ik_batch(robot.fk(qs))
-    assert counts.min() >= 1, f"{name}: {np.sum(counts == 0)} reachable poses with θ5 = 0 got no solution"
+    poses = robot.fk(qs)
+    for backend in ("c", "numba"):
+        sols, counts = solver(robot, backend).ik_batch(poses)
+        assert counts.min() >= 1, f"{name} ({backend}): {np.sum(counts == 0)} of {len(qs)} poses with θ5 = 0 got no solution"
+        check_solutions(robot, poses, sols, counts, label=f"{name} θ5 = 0 ({backend})")
+        valid = np.arange(sols.shape[1])[None] < counts[:, None]
+        s = sols[valid]
+        s = s[np.abs(s[:, 4]) < 1e-9]  # the singular wrists (the other θ1 gives a regular one)
+        kept = np.abs(wrap(s[:, 1] + s[:, 2] + s[:, 3])) < 1e-9
+        edge = np.abs(np.sin(s[:, 2])) < 1e-6
+        assert np.all(kept | edge), f"{name} ({backend}): θ2+θ3+θ4 moved off its hint, yet not to the arm's reach"
+        assert kept.mean() > 0.8 and (~kept).any()
 
 
 @pytest.mark.numba("ur5")
-def test_ur5_singular_reproducer_is_lost():
-    """The reproducer above really is reachable and really gets no solution (today)."""
+def test_ur5_singular_reproducer_is_solved():
+    """The reproducer above: θ2+θ3+θ4 = 0 puts the planar target out of reach, and the solver
+    takes the nearest value that the arm reaches, with θ3 = 0 (stretched)."""
     robot = ikgen.load("ur5")
     pose = robot.fk(np.array(UR5_SINGULAR_LOST))
-    assert len(solver(robot, "c").ik(pose)) == 0
-    assert len(solver(robot, "numba").ik(pose)) == 0
+    for backend in ("c", "numba"):
+        sol = np.atleast_2d(solver(robot, backend).ik(pose))
+        assert len(sol) >= 1
+        pe, oe = pose_errors(robot, sol, np.broadcast_to(pose, (len(sol), 4, 4)))
+        assert pe.max() < 1e-9 and oe.max() < 1e-9
+        assert np.all(np.abs(wrap(sol[:, 1] + sol[:, 2] + sol[:, 3])) > 0.1) and np.abs(sol[:, 2]).max() < 1e-6
+
+
+@pytest.mark.numba("ur5", "kingkong")
+@pytest.mark.parametrize("name", ["ur5", "kingkong"])
+def test_wrist_singular_nearest_always_has_a_solution(name):
+    """θ5 = 0 and a random current configuration (the hint of ik_nearest; the UR5's limits of
+    ±2π and KingKong's continuous joints hide no solution): a solution every time, reproducing
+    the pose."""
+    robot = ikgen.load(name)
+    qs = configs(robot, 200, 19)
+    qs[:, 4] = 0.0
+    current = configs(robot, 200, 20)
+    for backend in ("c", "numba"):
+        s = solver(robot, backend)
+        for q, cur in zip(qs, current):
+            pose = robot.fk(q)
+            x = s.ik_nearest(pose, cur)
+            assert x is not None, f"{name} ({backend}): no nearest solution for {q!r} from {cur!r}"
+            pe, oe = pose_errors(robot, np.asarray(x)[None], pose[None])
+            assert pe.max() < 1e-9 and oe.max() < 1e-9
 
 
 def shoulder_robot(name: str) -> Robot:

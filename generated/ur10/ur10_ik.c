@@ -136,19 +136,37 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
         /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
         /* Φ2 from the third column (Equation 30) */
         const double sq5 = sqrt(r13_1*r13_1 + r33*r33);
+        const double t0 = hc2*hs3;
+        const double t1 = hc3*hs2;
+        const double t2 = hs2*hs3;
         const double a5p = ur10_atan2_(sq5, r33_1);
-        /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+        /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
+        const double bA234 = px_1*px_1 + py_1*py_1 + 0.00850084*sq5*sq5 + 0.01338649;
+        const double bhc234 = hc2*hc3*hc4 - hc4*t2 - hs4*t0 - hs4*t1;
+        const double bhs234 = hc2*hc3*hs4 + hc4*t0 + hc4*t1 - hs4*t2;
+        const double bB234 = 0.1844*px_1*sq5 + 0.2314*py_1;
+        const double bC234 = -0.2314*px_1 + 0.1844*py_1*sq5;
+        const double bu234 = bB234*bhc234 + bC234*bhs234;
+        const double bv234 = bB234*bhs234 - bC234*bhc234;
+        const double buc234 = fmin(1.4025664899999999 - bA234, fmax(bu234, 0.0015760899999999966 - bA234));
+        const double brr234 = bB234*bB234 + bC234*bC234;
+        const double bw234 = sqrt(fmax(0.0, brr234 - buc234*buc234));
+        const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
+        /* the hint when it is in the band */
+        const double bx234 = (buc234 == bu234 || brr234 <= 8.031406368223237e-24) ? bhc234 : bB234*buc234 - bC234*bws234;
+        const double by234 = (buc234 == bu234 || brr234 <= 8.031406368223237e-24) ? bhs234 : bB234*bws234 + bC234*buc234;
+        /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
         const double u234px = -r13_1;
         const double u234py = -r33;
         const double u234pn2 = u234px*u234px + u234py*u234py;
         /* singular: the angle keeps its hint value */
-        const double u234pxs = (u234pn2 > 1.0000000000000001e-20) ? u234px : hc2*hc3*hc4 - hc2*hs3*hs4 - hc3*hs2*hs4 - hc4*hs2*hs3;
-        const double u234pys = (u234pn2 > 1.0000000000000001e-20) ? u234py : hc2*hc3*hs4 + hc2*hc4*hs3 + hc3*hc4*hs2 - hs2*hs3*hs4;
+        const double u234pxs = (u234pn2 > 1.0000000000000001e-20) ? u234px : bx234;
+        const double u234pys = (u234pn2 > 1.0000000000000001e-20) ? u234py : by234;
         const double u234pn = sqrt(u234pxs*u234pxs + u234pys*u234pys);
         const double a234p = ur10_atan2_(u234pys, u234pxs);
-        const double t0 = 1.0/u234pn;
-        const double c234p = t0*u234pxs;
-        const double s234p = t0*u234pys;
+        const double t3 = 1.0/u234pn;
+        const double c234p = t3*u234pxs;
+        const double s234p = t3*u234pys;
         /* Φ3 = what is left */
         const double u6px = c234p*r11_1*r33_1 + r31*r33_1*s234p + r31_1*sq5;
         const double u6py = c234p*r31 - r11_1*s234p;
@@ -169,14 +187,14 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
             const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
             const double a6 = (sg2 > 0.0) ? a6p : a6f;
             /* θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2 */
-            const double t1 = 0.0922*s5;
-            const double qx2 = c234*t1 + px_1 - 0.1157*s234;
-            const double qy2 = 0.1157*c234 + py_1 + s234*t1;
+            const double t4 = 0.0922*s5;
+            const double qx2 = c234*t4 + px_1 - 0.1157*s234;
+            const double qy2 = 0.1157*c234 + py_1 + s234*t4;
             /* θ2: law of cosines (Equation 35) */
-            const double t2 = qx2*qx2;
-            const double t3 = qy2*qy2;
-            const double C2 = -0.8169934640522876*t2 - 0.8169934640522876*t3 - 0.0384123447712418;
-            const double rr2 = t2 + t3;
+            const double t5 = qx2*qx2;
+            const double t6 = qy2*qy2;
+            const double C2 = -0.8169934640522876*t5 - 0.8169934640522876*t6 - 0.0384123447712418;
+            const double rr2 = t5 + t6;
             const double rho2 = sqrt(rr2);
             if (fabs(C2) > rho2 + 1.6834409999999997e-10) continue; /* out of reach */
             const double deg2 = (rho2 > 1.6834409999999997e-10) ? 0.0 : 1.0;

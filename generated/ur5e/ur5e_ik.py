@@ -163,19 +163,37 @@ def _solve(pose, hint, out):
         # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
         # Φ2 from the third column (Equation 30)
         sq5 = math.sqrt(r13_1*r13_1 + r33*r33)
+        t0 = hc2*hs3
+        t1 = hc3*hs2
+        t2 = hs2*hs3
         a5p = _atan2(sq5, r33_1)
-        # Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest)
+        # singular wrist: Φ1 nearest its hint among the values the planar step can reach
+        bA234 = px_1*px_1 + py_1*py_1 + 0.009920159999999999*sq5*sq5 + 0.009940089999999999
+        bhc234 = hc2*hc3*hc4 - hc4*t2 - hs4*t0 - hs4*t1
+        bhs234 = hc2*hc3*hs4 + hc4*t0 + hc4*t1 - hs4*t2
+        bB234 = 0.1992*px_1*sq5 + 0.1994*py_1
+        bC234 = -0.1994*px_1 + 0.1992*py_1*sq5
+        bu234 = bB234*bhc234 + bC234*bhs234
+        bv234 = bB234*bhs234 - bC234*bhc234
+        buc234 = min(0.6678158399999998 - bA234, max(bu234, 0.0010758399999999998 - bA234))
+        brr234 = bB234*bB234 + bC234*bC234
+        bw234 = math.sqrt(max(0.0, brr234 - buc234*buc234))
+        bws234 = bw234 if (bv234 >= 0.0) else -bw234
+        # the hint when it is in the band
+        bx234 = bhc234 if (buc234 == bu234) or (brr234 <= 2.9657361799970616e-24) else bB234*buc234 - bC234*bws234
+        by234 = bhs234 if (buc234 == bu234) or (brr234 <= 2.9657361799970616e-24) else bB234*bws234 + bC234*buc234
+        # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
         u234px = -r13_1
         u234py = -r33
         u234pn2 = u234px*u234px + u234py*u234py
         # singular: the angle keeps its hint value
-        u234pxs = u234px if (u234pn2 > 1.0000000000000001e-20) else hc2*hc3*hc4 - hc2*hs3*hs4 - hc3*hs2*hs4 - hc4*hs2*hs3
-        u234pys = u234py if (u234pn2 > 1.0000000000000001e-20) else hc2*hc3*hs4 + hc2*hc4*hs3 + hc3*hc4*hs2 - hs2*hs3*hs4
+        u234pxs = u234px if (u234pn2 > 1.0000000000000001e-20) else bx234
+        u234pys = u234py if (u234pn2 > 1.0000000000000001e-20) else by234
         u234pn = math.sqrt(u234pxs*u234pxs + u234pys*u234pys)
         a234p = _atan2(u234pys, u234pxs)
-        t0 = 1.0/u234pn
-        c234p = t0*u234pxs
-        s234p = t0*u234pys
+        t3 = 1.0/u234pn
+        c234p = t3*u234pxs
+        s234p = t3*u234pys
         # Φ3 = what is left
         u6px = c234p*r11_1*r33_1 + r31*r33_1*s234p + r31_1*sq5
         u6py = c234p*r31 - r11_1*s234p
@@ -196,14 +214,14 @@ def _solve(pose, hint, out):
             a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
             a6 = a6p if (sg2 > 0.0) else a6f
             # θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2
-            t1 = 0.0996*s5
-            qx2 = c234*t1 + px_1 - 0.0997*s234
-            qy2 = 0.0997*c234 + py_1 + s234*t1
+            t4 = 0.0996*s5
+            qx2 = c234*t4 + px_1 - 0.0997*s234
+            qy2 = 0.0997*c234 + py_1 + s234*t4
             # θ2: law of cosines (Equation 35)
-            t2 = qx2*qx2
-            t3 = qy2*qy2
-            C2 = -1.1764705882352942*t2 - 1.1764705882352942*t3 - 0.03153430588235293
-            rr2 = t2 + t3
+            t5 = qx2*qx2
+            t6 = qy2*qy2
+            C2 = -1.1764705882352942*t5 - 1.1764705882352942*t6 - 0.03153430588235293
+            rr2 = t5 + t6
             rho2 = math.sqrt(rr2)
             if (abs(C2) > rho2 + 1.3123e-10):  # out of reach
                 continue

@@ -200,6 +200,35 @@ class Lowerer:
         self.nodes.append(Select(inv, sp.Eq(deg, 0), 1 / rho2, sp.Integer(1)))
         return self._pair(name, xs, ys, inv)
 
+    def nearest_in_band(self, name: str, A, B, C, lo: float, hi: float, hint, comment: str = ""
+                        ) -> tuple[sp.Expr, sp.Expr]:
+        """The angle φ nearest the hint with lo ≤ A + B cos φ + C sin φ ≤ hi, as an unnormalised
+        (x, y) direction (for ``unit``'s on_zero, which normalises it).
+
+        With B cos φ + C sin φ = R cos(φ − φ0), R = √(B² + C²), the band is an interval of
+        cos(φ − φ0): the hint's R cos(φh − φ0) = B hc + C hs is clamped into [lo − A, hi − A],
+        R sin(φ − φ0) keeps the sign of the hint's (B hs − C hc) and the magnitude that makes the
+        pair length R, and (x, y) = R² (cos φ, sin φ) is that pair turned back by φ0. No atan2,
+        one square root. The hint itself comes back, exactly, when it is inside the band (or when
+        R = 0: then φ moves nothing and no choice is better)."""
+        A = self.assign(f"bA{name}", A, comment)
+        hc, hs = self.assign(f"bhc{name}", hint[0]), self.assign(f"bhs{name}", hint[1])
+        B = self.assign(f"bB{name}", B)
+        C = self.assign(f"bC{name}", C)
+        u = self.assign(f"bu{name}", B * hc + C * hs)
+        v = self.assign(f"bv{name}", B * hs - C * hc)
+        uc = self.assign(f"buc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
+                                              evaluate=False))
+        rr = self.assign(f"brr{name}", B**2 + C**2)
+        w = self.assign(f"bw{name}", sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False)))
+        ws = sp.Symbol(f"bws{name}")
+        self.nodes.append(Select(ws, v >= 0, w, -w))
+        keep = sp.Or(sp.Eq(uc, u), rr <= sp.Float((UNIT_EPS * self.scale**2) ** 2))
+        x, y = sp.Symbol(f"bx{name}"), sp.Symbol(f"by{name}")
+        self.nodes.append(Select(x, keep, hc, B * uc - C * ws, "the hint when it is in the band"))
+        self.nodes.append(Select(y, keep, hs, C * uc + B * ws))
+        return x, y
+
     # -- the target at each stage --------------------------------------------------------------
     def prism(self, k: int) -> bool:
         return self.robot.joints[k].prismatic

@@ -84,5 +84,21 @@ class Planar(SubChainProblem):
         lw.finish_chain(k)
 
 
+def reach_band(lw: "Lowerer", chain: list[int]):
+    """The planar two-link step (3.4.2) of ``chain`` as a condition on its target: (qx, qy, lo,
+    hi), q the point the step will read (``position_in``, with the sums ``lw.phi`` holds now) and
+    lo ≤ qx² + qy² ≤ hi the two links' reach, (|a1| − |a2|)² to (|a1| + |a2|)². None when the
+    chain's unknowns are not two a-terms of its own (the step would not be this one)."""
+    from ...robot.symbolic import num
+
+    k = lw.chains.index(chain)
+    q, unknown = lw.position_in(k)
+    ts = sorted(t for kk, t, _ in unknown if kk == k)
+    if len(ts) != 2 or any(kk != k for kk, _, _ in unknown):
+        return None
+    a1, a2 = (abs(float(num(lw.rows[chain[t]][1]))) for t in ts)
+    return q[0], q[1], (a1 - a2) ** 2, (a1 + a2) ** 2
+
+
 P341 = Planar("3.4.1", (1, 0, 0), 1, "planar, one joint")
 P342 = Planar("3.4.2", (2, 0, 0), 2, "planar two-link, law of cosines")

@@ -94,9 +94,10 @@ class Rotation(RotationProblem):
             # The solution with sin Φ2 >= 0 first; the other is (Φ1 + π, −Φ2, Φ3 + π), the same
             # rotation, so its angles need no atan2 of their own.
             ap2 = lw.assign(f"a{names[1]}p", sp.atan2(sq, cb))
-            cs1 = lw.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], lw.hint_chain(0),
-                          "Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest)",
-                          eps=SING_EPS)
+            free = _free_sum(lw, step, names[0], (cb, sq), T)
+            what = "keeps its hint value" if free is None else "is the value above"
+            cs1 = lw.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], free or lw.hint_chain(0),
+                          f"Φ1 (singular when sin Φ2 = 0: Φ1 {what}, Φ3 takes the rest)", eps=SING_EPS)
             M = (rotz(*cs1) * E[0] * rotz(cb, sq) * E[1]).T * Rm
             cs3 = lw.unit(f"{names[2]}p", sp.expand(M[0, 0]), sp.expand(M[1, 0]), lw.hint_chain(2),
                           "Φ3 = what is left")
@@ -108,6 +109,51 @@ class Rotation(RotationProblem):
             _set_sum(lw, 1, (cb, sb))
             _set_sum(lw, 2, _mirror(lw, names[2], cs3, sg))
         lw.setup_subchains(T)
+
+
+def _free_sum(lw: "Lowerer", step: Step, name: str, cs2, T):
+    """Φ1's value where the wrist is singular, when a planar two-link step (3.4.2) on the first
+    sub-chain follows: the value nearest its hint for which that step has a solution.
+
+    The step's target q is the position less the later sub-chains' d-terms, which turn with Φ1:
+    with Φ2 = cs2 (its sin Φ2 ≥ 0 branch, the only one where the wrist is singular) and Φ1 a
+    symbol pair (c, s), q = K + c U + s W with W = U turned by 90°, so |q|² = A + B c + C s
+    (A = |K|² + |U|², B = 2 K·U, C = 2 K·W), derived from the very expressions the planar step
+    will read, and the two links' reach is a band of it (``Lowerer.nearest_in_band``). None for
+    any other plan, or if q does not have that form (Φ1 then keeps its hint)."""
+    import sympy as sp
+
+    from ...codegen.lower import LoweringError, lin_cs
+    from .planar import reach_band
+
+    chain = lw.chains[0]
+    if not any(st.problem == "3.4.2" and list(st.data.chain) == chain for st in lw.plan.steps):
+        return None
+    c, s = sp.Symbol("_cfree"), sp.Symbol("_sfree")
+    free3 = sp.Symbol("_cfree3"), sp.Symbol("_sfree3")  # Φ3: the band must not depend on it
+    saved = dict(lw.phi)
+    lw.p_base = sp.Matrix(T[:3, 3])
+    lw.E = [lw.chain_end(ch)[0] for ch in lw.chains]
+    for k, cs in enumerate(((c, s), cs2, free3)):
+        lw.phi[(k, len(lw.chains[k]) - 1)] = cs
+    try:
+        band = reach_band(lw, chain)
+    finally:
+        lw.phi = saved
+    if band is None:
+        return None
+    qx, qy, lo, hi = band
+    try:
+        (ux, wx, kx), (uy, wy, ky) = lin_cs(qx, c, s, "q_x"), lin_cs(qy, c, s, "q_y")
+    except LoweringError:
+        return None
+    U, W, K = sp.Matrix([ux, uy]), sp.Matrix([wx, wy]), sp.Matrix([kx, ky])
+    if (any(x.name.startswith("_") for e in (*U, *W, *K) for x in e.free_symbols)
+            or sp.expand(U.dot(U) - W.dot(W)) != 0 or sp.expand(U.dot(W)) != 0):
+        return None
+    return lw.nearest_in_band(name, sp.expand(K.dot(K) + U.dot(U)), sp.expand(2 * K.dot(U)),
+                              sp.expand(2 * K.dot(W)), lo, hi, lw.hint_chain(0),
+                              "singular wrist: Φ1 nearest its hint among the values the planar step can reach")
 
 
 def _mirror(lw: "Lowerer", name: str, cs, sg):
