@@ -16,6 +16,11 @@ Sections:
              call from a C loop, from Python and per pose in ik_batch, interleaved; solution
              counts, FK errors and recovered configurations on the same random poses; classify +
              generate against the Toolbox's analytic_ik(). Peers from ``pip install -e .[bench]``.
+  singular   ikgen's C and numba solvers, EAIK and ik-geo at and near singular configurations
+             (benchmarks/singular.py): wrist, shoulder, elbow stretched and folded, pairs of them,
+             Bot1's and Bot2's coincidences, at 0 and 1e-12 ... 1e-3 rad from the singular set;
+             per family and distance the poses with no exact solution, without the original
+             configuration, the wrong and the duplicate solutions. ``--n`` configurations each.
 
 Adding a section: write ``def bench_<name>(args) -> dict`` returning
 ``{"title": ..., "columns": [...], "rows": [[...], ...], "notes": [...], ...}`` (anything else
@@ -47,6 +52,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 # the random robots: the tests' grammar of DH tables (test data, not part of the package)
 sys.path.insert(1, str(Path(__file__).resolve().parents[1] / "tests"))
 import compare  # noqa: E402  (the speed, agreement and generation sections)
+import singular  # noqa: E402  (the singular section)
 from grammar import random_table  # noqa: E402
 import report  # noqa: E402  (what the scripts print)
 
@@ -146,6 +152,7 @@ SECTIONS: dict[str, tuple[Callable, str, Callable[[argparse.ArgumentParser], Non
     "classify": (bench_classify, "ikgen.classify over random 6-joint robots and the built-ins",
                  add_classify_options),
     **compare.SECTIONS,
+    **singular.SECTIONS,
 }
 
 
