@@ -275,9 +275,11 @@ def measure(args) -> dict:
         for fi, (fam, conds) in enumerate(ROBOTS[name].items()):
             rng = np.random.default_rng([args.singular_seed, ri, fi])
             q_sing, joints = family_configs(robot, conds, n, rng)
+            vals = q_sing[:, joints]
+            spread = np.max(np.abs(peers.wrap(vals - vals[:1])), axis=0)
             out["singular_values"].setdefault(name, {})[fam] = {
                 "joints": [j + 1 for j in joints],
-                "examples": np.round(q_sing[:3][:, joints], 12).tolist()}
+                "constant": [float(v) if w < 1e-9 else None for v, w in zip(vals[0], spread)]}
             rows = {}
             for di, dist in enumerate(DISTANCES):
                 q = q_sing.copy()
@@ -330,6 +332,12 @@ def bench_singular(args) -> dict:
                  + (f"; the peers solve the first {res['peer_n']} of them" if res["peer_n"] != res["n"] else ""))
     notes.append("at an exact singularity the solutions form a continuum: a solver returns one member, so "
                  "ORIG counts poses whose original configuration is another member")
+    for name, fams in res["singular_values"].items():
+        parts = []
+        for fam, sv in fams.items():
+            vals = [f"θ{j} = {v:.6g}" if v is not None else f"θ{j} varies" for j, v in zip(sv["joints"], sv["constant"])]
+            parts.append(f"{fam}: {', '.join(vals)}")
+        notes.append(f"{name} singular joints: " + "; ".join(parts))
     for name, why in res["skipped"].items():
         for peer, msg in why.items():
             notes.append(f"{name}: {peer} —: {msg}")
