@@ -44,3 +44,27 @@ def test_bench_ikgen_only(capsys, tmp_path):
     gen = out["sections"]["generation"]["generation"]["ur5"]
     assert gen["ikgen"]["generate_s"] > 0 and "toolbox" not in gen
     assert (tmp_path / "ur5" / "ikgen" / "ur5_ik.c").exists()
+
+
+@pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None, reason="needs a C compiler")
+def test_bench_singular_ikgen_only(capsys):
+    run = _run_py()
+    rc = run.main(["singular", "--robot", "ur5", "--no-peers", "--n", "20", "--json"])
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out)["sections"]["singular"]
+    fams = res["singular"]["robots"]["ur5"]
+    assert "wrist θ5 = 0" in fams and "shoulder" in fams and "elbow folded θ3 = π" in fams
+    values = res["singular"]["singular_values"]["ur5"]
+    assert values["wrist θ5 = 0"]["constant"] == [0.0]
+    assert abs(abs(values["elbow folded θ3 = π"]["constant"][0]) - 3.141592653589793) < 1e-12
+    for fam, by_dist in fams.items():
+        assert list(by_dist) == ["0", "1e-12", "1e-09", "1e-07", "1e-05", "0.001"], fam
+        for dist, cell in by_dist.items():
+            assert set(cell) == {"ikgen-c", "ikgen-numba"}, (fam, dist)
+            c, nb = cell["ikgen-c"], cell["ikgen-numba"]
+            assert c["poses"] == 20
+            assert {k: c[k] for k in ("miss", "orig", "wrong", "dup")} == \
+                {k: nb[k] for k in ("miss", "orig", "wrong", "dup")}, (fam, dist)
+    # far from the singular set every original configuration is found
+    assert all(by_dist["0.001"]["ikgen-c"]["orig"] == 0 for by_dist in fams.values())
+    assert len(res["rows"]) == 6 * len(fams)
