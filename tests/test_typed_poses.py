@@ -383,3 +383,26 @@ def test_track_numbers_never_a_traceback(files, flags, start_q, rad, law):
 def test_dh_parallel_tol_never_a_traceback(files, tol):
     code, out, err = run("dh", files / "ur5.urdf", "--base", "base_link", "--tip", "tool0", "--parallel-tol", tol)
     assert_clean(code, err, codes=(0, 2))
+
+
+@pytest.mark.compiles
+@pytest.mark.parametrize("backend", ["c", "numba"])
+@pytest.mark.parametrize("name", ["ur5", "stanford", "gantry3", "bot2", "puma560"])
+def test_absurdly_far_poses_have_no_solution_and_no_nan(name, backend):
+    """Finite poses far beyond any reach (up to the largest double) are out of reach: no
+    solution, never a NaN or a wrong one, from every entry point."""
+    robot = ikgen.load(name)
+    solver = ikgen.compile(robot, backend)
+    far = ikgen.runtime.tolerances.far(robot)
+    for x in (far * 1.001, 1e20, 1e154, 1e300, 1.7e308, -1.7e308):
+        for axis in range(3):
+            pose = np.eye(4)
+            pose[axis, 3] = x
+            assert len(solver.ik(pose)) == 0, (x, axis)
+            assert len(solver.ik_limited(pose)) == 0
+            sols, counts = solver.ik_batch(pose[None])
+            assert counts.tolist() == [0]
+    if not any(j.prismatic for j in robot.joints):  # twice the reach: computed, and out of reach
+        pose = np.eye(4)
+        pose[0, 3] = far * 0.999
+        assert len(solver.ik(pose)) == 0

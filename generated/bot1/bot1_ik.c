@@ -84,6 +84,8 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
     for (i = 0; i < 12; ++i) {
         if (!isfinite(pose[i])) return -1;
     }
+    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+    if (fabs(pose[3]) > 3.5 || fabs(pose[7]) > 3.5 || fabs(pose[11]) > 3.5) return 0;
     (void)hint;
     {
     const double r11 = pose[0];

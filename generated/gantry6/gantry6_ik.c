@@ -77,6 +77,8 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
     for (i = 0; i < 12; ++i) {
         if (!isfinite(pose[i])) return -1;
     }
+    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+    if (fabs(pose[3]) > 2410000.0 || fabs(pose[7]) > 2410000.0 || fabs(pose[11]) > 2410000.0) return 0;
     (void)hint;
     {
     const double r11 = pose[0];

@@ -112,6 +112,9 @@ def _solve(pose, hint, out):
         for j in range(4):
             if not math.isfinite(pose[i, j]):
                 return -1
+    # beyond the arm's reach: no solution, and no arithmetic that could overflow
+    if abs(pose[0, 3]) > 1660000.0 or abs(pose[1, 3]) > 1660000.0 or abs(pose[2, 3]) > 1660000.0:
+        return 0
     n = 0
     r11 = pose[0, 0]
     r13 = pose[0, 2]

@@ -80,6 +80,8 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     for (i = 0; i < 12; ++i) {
         if (!isfinite(pose[i])) return -1;
     }
+    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+    if (fabs(pose[3]) > 1.8 || fabs(pose[7]) > 1.8 || fabs(pose[11]) > 1.8) return 0;
     (void)hint;
     {
     const double r11 = pose[0];

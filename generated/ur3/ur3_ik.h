@@ -38,7 +38,8 @@ extern "C" {
  * Every solution for a tool pose (4x4, row-major, 16 doubles; the tool in the world frame).
  * solutions must hold UR3_IK_MAX_SOLUTIONS rows; each row is one configuration in
  * radians, every joint in [-pi, pi]. Returns the number of solutions, 0 when the pose is out
- * of reach, -1 when the pose holds a NaN or an infinity. Reentrant; no heap, no globals.
+ * of reach (at once when a coordinate of its position exceeds 1.78 m, twice the arm's
+ * reach), -1 when the pose holds a NaN or an infinity. Reentrant; no heap, no globals.
  * The pose is not checked further: a rotation part that is not orthonormal, or a bottom row
  * other than [0 0 0 1] (which is never read), gives solutions of some nearby pose, or none.
  * Check such input before calling (the Python wrappers refuse max |R^T R - I| > 1e-6,

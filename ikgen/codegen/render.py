@@ -145,6 +145,7 @@ def render(program: Program, lang: str) -> dict[str, str]:
         verify=program.verify,
         tolerance=program.plan.tolerance,
         tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values().items()}),
+        far=printer.constant(tolerances.far(r)),
     )
     env = _env(spec.text_escaper())
     return {pat.format(name=r.name): env.get_template(f"{spec.templates}/{tpl}").render(**ctx)

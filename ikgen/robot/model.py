@@ -212,6 +212,17 @@ class Robot:
         """A characteristic length (the sum of |a| and |d|), for relative tolerances."""
         return float(sum(abs(j.a) + abs(j.d) for j in self.joints)) or 1.0
 
+    def reach(self, slide: float | None = None) -> float:
+        """An upper bound on the tool point's distance from the world origin over every
+        configuration: the triangle inequality over the base, each row's a and d, and the tool,
+        a slide counting ``slide`` when given, else its largest |limit| (inf without limits)."""
+        r = float(np.linalg.norm(self.base[:3, 3])) + float(np.linalg.norm(self.tool[:3, 3]))
+        for j in self.joints:
+            r += abs(j.a) + abs(j.d)
+            if j.prismatic:
+                r += slide if slide is not None else max(map(abs, j.limits)) if j.limits else math.inf
+        return r
+
     def replace(self, **changes) -> "Robot":
         """A copy with some of name, joints, description, base, tool changed."""
         kw = dict(name=self.name, joints=self.joints, description=self.description, base=self.base, tool=self.tool)

@@ -7,6 +7,8 @@ generated files import nothing of ikgen).
 
 from __future__ import annotations
 
+import math
+
 # A pose given to ik is a rigid transform, within round-off:
 ORTHO_TOL = 1e-6  # max |R^T R - I| of its rotation part (and det R > 0)
 ROW_TOL = 1e-9  # its bottom row against [0 0 0 1], entry by entry
@@ -21,6 +23,22 @@ TYPED_POSE_TOL = 1e-3
 # A solution this far outside a joint's limits (radians, or metres for a sliding joint) is
 # still inside them: round-off of the solve must not drop a solution that sits on a limit.
 LIMIT_SLACK = 1e-12
+
+
+# A pose whose translation is farther from the base than REACH_MARGIN times the robot's reach
+# (Robot.reach) is out of reach: the solver returns no solution before any arithmetic, which
+# would otherwise overflow for absurd but finite poses (1e300 m) and give NaN. Every slide counts
+# SLIDE_REACH times the robot's size: _ik solves without the limits, so a slide may go that far.
+REACH_MARGIN = 2.0
+SLIDE_REACH = 1e6
+
+
+def far(robot) -> float:
+    """The distance beyond which the solvers return no solution at once (see REACH_MARGIN),
+    rounded up to three significant digits, as the generated code writes it."""
+    x = REACH_MARGIN * robot.reach(slide=SLIDE_REACH * robot.scale)
+    step = 10.0 ** (math.floor(math.log10(x)) - 2)
+    return float(f"{math.ceil(x / step) * step:.3g}")
 
 
 def template_values() -> dict[str, float]:
