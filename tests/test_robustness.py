@@ -25,8 +25,10 @@ import pytest
 
 import ikgen
 from ikgen import Joint
+from ikgen.codegen.lower import DUP_NOISE
 
-from _oracle import check_solutions, closed_form_builtins, configs, poses_from, random_rotations, solver
+from _oracle import (SAME, check_solutions, closed_form_builtins, configs, joint_diff, poses_from, random_rotations,
+                     solver)
 
 pytestmark = pytest.mark.compiles  # every test here builds solvers
 
@@ -190,23 +192,107 @@ def test_special_joint_values_give_valid_solutions_or_none(name):
     assert (counts > 0).mean() > 0.5, f"{name}: most special configurations got no solution"
 
 
-# Found by the test above: at an exact double root (the UR arms folded, theta3 = pi; bot1_changed
-# and bot2 at theta2 or theta3 on their equations' double roots) round-off can leave the
-# discriminant just above the solver's double-root threshold: the configuration comes back twice,
-# some joints 1e-7 apart (both reproduce the pose to 1e-15). 0 to 33 of 4596 such configurations
-# per robot; the threshold is absolute, so the UR5 scaled by 1e-3 shows it 16 times (scale 1: 2).
+# Found by the test above: at an exact double root (the UR arms folded, theta3 = pi) round-off
+# left the discriminant of the law of cosines just above a fixed double-root threshold, and the
+# configuration came back twice, some joints 1e-7 apart. The planar step now merges its two roots
+# by how far apart their configurations are (solve2's spread): merged, the one configuration is
+# within SAME of both; kept, they differ by more.
 DOUBLE_ROOT_TWICE = [("ur10", [0.0, 0.0, np.pi, np.pi, 0.0, 0.0]), ("ur3", [0.0, np.pi, np.pi, 0.0, 0.0, 0.0]),
                      ("ur10e", [-np.pi / 2, np.pi, np.pi, 0.0, 0.0, 0.0])]
 
 
-@pytest.mark.xfail(strict=True, reason="a double root (arm folded) can come back as two solutions 1e-7 apart")
 @pytest.mark.parametrize("name,q", DOUBLE_ROOT_TWICE, ids=[n for n, _ in DOUBLE_ROOT_TWICE])
 def test_a_double_root_comes_back_once(name, q):
     robot = ikgen.load(name)
     qs = np.array([q])
     poses = robot.fk(qs)
     sols, counts = solver(robot, "c").ik_batch(poses)
-    check_solutions(robot, poses, sols, counts, qs, label=f"{name} double root")
+    # theta5 = 0 here: the wrist's free sum takes its hint, the configuration itself may be lost
+    check_solutions(robot, poses, sols, counts, label=f"{name} double root")
+    assert counts[0] >= 1
+
+
+# The elbow's two links (lengths l1, l2), theta3 where the arm is stretched (folded at that + pi),
+# and whether the wrist (3.3.1) is solved after the elbow. The UR arms and KingKong: a2, a3
+# (planar two-link, 3.4.2, after the wrist); the Puma560: a2 and the forearm (a3, d4) (law of
+# cosines of 3.2.2, before the wrist).
+ELBOW = {
+    "ur10": lambda j: (abs(j[1].a), abs(j[2].a), 0.0, False),
+    "ur3": lambda j: (abs(j[1].a), abs(j[2].a), 0.0, False),
+    "ur10e": lambda j: (abs(j[1].a), abs(j[2].a), 0.0, False),
+    "ur5": lambda j: (abs(j[1].a), abs(j[2].a), 0.0, False),
+    "kingkong": lambda j: (abs(j[1].a), abs(j[2].a), 0.0, False),
+    "puma560": lambda j: (abs(j[1].a), np.hypot(j[2].a, j[3].d), np.arctan2(j[2].a, j[3].d) - np.pi / 2, True),
+}
+
+
+def elbow_tolerance(robot, l1, l2, folded):
+    """How far the configuration a pose came from can be from every solution when the elbow is
+    at or near its double root, through round-off alone. The pose is known to about
+    DUP_NOISE/2 x scale (round-off of the FK that made it and of the solver's reduction): that
+    moves rho - C of the law of cosines (rho the distance the two links span) by as much,
+    rho^2 - C^2 by DUP_NOISE x scale x rho, and near the double root (rho = |l1 -+ l2|) the two
+    roots theta0 +- beta by sin beta = sqrt(DUP_NOISE x scale / rho). Between the two roots'
+    configurations every joint moves by at most 2 beta (1 + l1/l2) (the second link turns by
+    l1/l2 times as much); the solver merges them halfway when they are that close (solve2), so the
+    source is within beta (1 + l1/l2) of a solution, which at the fold of a UR10 (rho = 0.04 m
+    of 1.68 m) is 4.5e-6 rad: more than SAME. Far from the double root it is SAME. A wrist solved
+    after the elbow turns an error e of theta2 + theta3 into up to e / |sin theta5| in theta4 and
+    theta6 (the test divides those joints' differences by that)."""
+    rho = abs(l1 - l2) if folded else l1 + l2
+    lever = 1.0 + max(l1 / l2, l2 / l1)
+    return max(SAME, lever * np.sqrt(DUP_NOISE * robot.scale / rho))
+
+
+@pytest.mark.parametrize("name", list(ELBOW))
+def test_the_elbow_at_its_double_root_comes_back_once(name):
+    """The elbow folded and stretched, and 1e-12, 1e-9, 1e-7, 1e-5 rad from there on either side,
+    the other joints random (the wrist kept off its singularity): no two solutions are the same
+    configuration (within SAME), every one reproduces the pose, and the configuration the pose
+    came from is among them (within elbow_tolerance: an elbow at its double root is determined
+    by the pose only to about the square root of round-off)."""
+    robot = ikgen.load(name)
+    l1, l2, stretched, wrist_after = ELBOW[name](robot.joints)
+    s = solver(robot, "c")
+    rng = np.random.default_rng(87)
+    for folded in (False,) if name == "puma560" else (False, True):  # folded: below
+        tol = elbow_tolerance(robot, l1, l2, folded)
+        for dl in (0.0, 1e-12, 1e-9, 1e-7, 1e-5):
+            for sign in (1.0, -1.0):
+                label = f"{name} elbow {'folded' if folded else 'stretched'} {sign * dl:+g}"
+                qs = configs(robot, 200, int(rng.integers(1 << 30)))
+                qs[:, 2] = stretched + np.pi * folded + sign * dl
+                qs[:, 4] = np.sign(qs[:, 4]) * rng.uniform(0.05, np.pi - 0.05, len(qs))
+                qs = (qs + np.pi) % (2 * np.pi) - np.pi
+                poses = robot.fk(qs)
+                sols, counts = s.ik_batch(poses)
+                check_solutions(robot, poses, sols, counts, label=label)
+                m = sols.shape[1]
+                valid = np.arange(m)[None, :] < counts[:, None]
+                d = joint_diff(robot, sols, qs[:, None, :])
+                if wrist_after:
+                    d[:, :, 3:] *= np.abs(np.sin(qs[:, None, 4:5]))
+                dist = np.where(valid, d.max(-1), np.inf).min(1)
+                worst = int(np.argmax(dist))
+                assert dist[worst] <= tol, (
+                    f"{label}: the source {qs[worst]!r} is {dist[worst]:.3g} rad from the nearest of "
+                    f"{counts[worst]} solutions (allowed {tol:.3g})")
+
+
+# The Puma560's elbow is 3.2.2's law of cosines, which merges its two roots only below the fixed
+# DUP_EPS: folded (rho = 4.8e-4 m of 1.7 m) round-off splits the double root by up to 1e-5 rad, and
+# the configuration can come back twice.
+@pytest.mark.xfail(strict=True, reason="the Puma560 folded can come back as two solutions within 1e-6 rad")
+def test_the_puma560_folded_comes_back_once():
+    robot = ikgen.load("puma560")
+    l1, l2, stretched, _ = ELBOW["puma560"](robot.joints)
+    qs = np.vstack([configs(robot, 200, seed) for seed in (3, 4)])
+    qs[:, 2] = stretched + np.pi + np.repeat([0.0, 1e-12], 200)
+    qs[:, 4] = np.sign(qs[:, 4]) * np.random.default_rng(1).uniform(0.05, np.pi - 0.05, len(qs))
+    qs = (qs + np.pi) % (2 * np.pi) - np.pi
+    poses = robot.fk(qs)
+    sols, counts = solver(robot, "c").ik_batch(poses)
+    check_solutions(robot, poses, sols, counts, label="puma560 folded")
 
 
 def reach_boundary(robot, s, rng, n=64, it=60):

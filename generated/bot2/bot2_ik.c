@@ -190,7 +190,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double deg4 = (rho4 > 2.1000000000000002e-10) ? 0.0 : 1.0;
             const double Cc4 = fmin(rho4, fmax(C4, -rho4));
             const double sq4 = sqrt(fmax(0.0, -Cc4*Cc4 + rr4));
-            const double one4 = (deg4 == 1.0 || sq4 <= 1e-07*rho4) ? 1.0 : 0.0;
+            const double one4 = (deg4 == 1.0 || sq4 <= 4.4444444444444444e-07*rho4 || -Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) ? 1.0 : 0.0;
             const double sqd4 = (one4 == 0.0) ? sq4 : 0.0;
             for (int b3 = 0; b3 < 2; ++b3) { /* the two roots of 4 */
                 const double sg3 = b3 ? -1.0 : 1.0;

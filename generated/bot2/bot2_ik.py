@@ -219,7 +219,7 @@ def _solve(pose, hint, out):
             deg4 = 0.0 if (rho4 > 2.1000000000000002e-10) else 1.0
             Cc4 = min(rho4, max(C4, -rho4))
             sq4 = math.sqrt(max(0.0, -Cc4*Cc4 + rr4))
-            one4 = 1.0 if (deg4 == 1.0) or (sq4 <= 1e-07*rho4) else 0.0
+            one4 = 1.0 if (deg4 == 1.0) or (sq4 <= 4.4444444444444444e-07*rho4) or (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) else 0.0
             sqd4 = sq4 if (one4 == 0.0) else 0.0
             for sg3 in (1.0, -1.0):  # the two roots of 4
                 if (one4 == 1.0) and (sg3 < 0.0):  # a single root

@@ -231,7 +231,7 @@ def _solve(pose, hint, out):
             deg2 = 0.0 if (rho2 > 1.1733600000000002e-10) else 1.0
             Cc2 = min(rho2, max(C2, -rho2))
             sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
-            one2 = 1.0 if (deg2 == 1.0) or (sq2 <= 1e-07*rho2) else 0.0
+            one2 = 1.0 if (deg2 == 1.0) or (sq2 <= 4.686843684368437e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.333955879090354e-13*rho2) else 0.0
             sqd2 = sq2 if (one2 == 0.0) else 0.0
             for sg3 in (1.0, -1.0):  # the two roots of 2
                 if (one2 == 1.0) and (sg3 < 0.0):  # a single root

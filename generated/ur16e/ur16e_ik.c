@@ -202,7 +202,7 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
             const double deg2 = (rho2 > 1.4296499999999998e-10) ? 0.0 : 1.0;
             const double Cc2 = fmin(rho2, fmax(C2, -rho2));
             const double sq2 = sqrt(fmax(0.0, -Cc2*Cc2 + rr2));
-            const double one2 = (deg2 == 1.0 || sq2 <= 1e-07*rho2) ? 1.0 : 0.0;
+            const double one2 = (deg2 == 1.0 || sq2 <= 4.2938931297709925e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.6253238754870834e-13*rho2) ? 1.0 : 0.0;
             const double sqd2 = (one2 == 0.0) ? sq2 : 0.0;
             for (int b3 = 0; b3 < 2; ++b3) { /* the two roots of 2 */
                 const double sg3 = b3 ? -1.0 : 1.0;

@@ -52,6 +52,19 @@ SING_EPS = 1e-10
 # alone puts √(ρ²−C²) at about √ε·ρ ≈ 1.5e-8·ρ (up to several times that) at a workspace edge,
 # so the threshold must sit above it.
 DUP_EPS = 1e-7
+# Two configurations are one when every joint agrees within DUP_SAME rad. A step that knows how
+# far its roots θ0 ± β move the other joints (``solve2``'s spread s: the largest joint distance
+# from the configuration at θ0 to either root's, per radian of β) merges them by that: merged,
+# the one configuration is within DUP_SAME of both; kept, the two differ by more than DUP_SAME.
+DUP_SAME = 1e-6
+# Round-off in ρ² − C² where the root is exactly double, relative to the robot's size times ρ.
+# q (and with it ρ = |q| and C) is computed from the pose through the whole chain, so its error is
+# absolute: up to about K·ε·size, K counting the roundings of the FK that made the pose and of the
+# reduction to q (a few in each of the dof transforms' products, each way: K = 256, about four
+# times the worst measured, 65 on the UR10). ρ − C is then off by up to K·ε·size whatever ρ is, and
+# ρ² − C² = (ρ − C)(ρ + C) by 2ρ·K·ε·size: roots below that are one. Merged, the one root is the
+# exact double root of a pose within K·ε·size of the given one.
+DUP_NOISE = 2 * 256 * 2.0 ** -52
 # Residuals allowed by the final FK check (position relative to robot size, rotation entries).
 VERIFY_EPS = 1e-8
 
@@ -163,13 +176,19 @@ class Lowerer:
         self.nodes.append(Branch(sg, comment))
         return sg
 
-    def solve2(self, name: str, A, B, C, comment: str, hint) -> tuple[sp.Symbol, sp.Symbol]:
+    def solve2(self, name: str, A, B, C, comment: str, hint, spread: float | None = None
+               ) -> tuple[sp.Symbol, sp.Symbol]:
         """Equation 16, A cos θ + B sin θ = C, two branches; returns (cos θ, sin θ).
 
         Solved without atan2: (cos, sin) = (A·C ∓ B·√(ρ²−C²), B·C ± A·√(ρ²−C²)) / ρ² with
         ρ² = A² + B², C clamped to [−ρ, ρ] so round-off at the workspace edge is not lost.
         Where ρ = 0 the angle is undetermined (a singular configuration): it keeps its hint value.
-        A double root (√(ρ²−C²) below DUP_EPS·ρ) opens one branch, not two equal ones.
+        A double root (√(ρ²−C²) below DUP_EPS·ρ) opens one branch, not two equal ones. The roots
+        are θ0 ± β with sin β = √(ρ²−C²)/ρ; when the caller knows the spread s (the merged
+        configuration, at θ0, is up to s·β from either root's in its largest joint, and the two
+        roots' differ by at least s·β), they are one below sin β = DUP_SAME/s (never below
+        DUP_EPS): a merged configuration is then within DUP_SAME of both, two kept ones differ by
+        more. They are one too while ρ² − C² is within round-off, DUP_NOISE·size·ρ.
         """
         self.nodes.append(Comment(comment))
         A = self.assign(f"A{name}", A)
@@ -186,7 +205,13 @@ class Lowerer:
         # a double root: round-off of order √ε·ρ in the discriminant would split it in two; keep
         # one branch, at the clamped (exact) double root
         one = sp.Symbol(f"one{name}")
-        self.nodes.append(Select(one, sp.Or(sp.Eq(deg, 1), disc <= sp.Float(DUP_EPS) * rho), sp.Integer(1),
+        dup = DUP_EPS if spread is None else max(DUP_EPS, DUP_SAME / spread)
+        double = disc <= sp.Float(dup) * rho
+        if spread is not None:
+            # and within round-off: A, B, C carry errors of order ε times the robot's size (not
+            # ρ), which put ρ² − C² at up to DUP_NOISE·size·ρ where the root is exactly double
+            double = sp.Or(double, rho2 - cc**2 <= sp.Float(DUP_NOISE * self.scale) * rho)
+        self.nodes.append(Select(one, sp.Or(sp.Eq(deg, 1), double), sp.Integer(1),
                                  sp.Integer(0)))
         disc1 = sp.Symbol(f"sqd{name}")
         self.nodes.append(Select(disc1, sp.Eq(one, 0), disc, sp.Integer(0)))

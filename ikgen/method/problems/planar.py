@@ -70,8 +70,14 @@ class Planar(SubChainProblem):
             a2 = lw.rows[chain[ts[1]]][1]
             A1, A2 = num(a1), num(a2)
             C = (qx**2 + qy**2 + A1**2 - A2**2) / (2 * A1)
+            # the two roots φ1 = φ0 ± β put the elbow at height h = |a1| sin β on either side of
+            # q, the second link at ±ψ with |a2| sin ψ = h (ψ ≈ β |a1/a2|): from φ0 the joints
+            # move by β, ψ or β ± ψ, at most β (1 + |a1/a2|); between the two roots, by at least
+            # 2β max(1, |a1/a2|), which is more than that
+            spread = 1.0 + abs(float(a1) / float(a2))
             cs1 = lw.solve2(lw.cname(chain, ts[0]), qx, qy, C,
-                            f"{lw.sumtext(chain, ts[0])}: law of cosines (Equation 35)", lw.hint_chain(k, ts[0]))
+                            f"{lw.sumtext(chain, ts[0])}: law of cosines (Equation 35)", lw.hint_chain(k, ts[0]),
+                            spread=spread)
             lw.phi[(k, ts[0])] = cs1
             sgn = 1 if a2 > 0 else -1
             vx = sgn * (qx - A1 * cs1[0])
