@@ -6,15 +6,15 @@ A path is a position ``p(s)`` for arc length ``s`` in ``[0, length]`` (metres) a
 
 * ``Line(p0, p1)`` and ``Arc(start, center, axis, angle)`` (or ``Arc.through(start, via, end)``)
   have exact arc lengths.
-* ``Curve("x(t)", "y(t)", "z(t)", (t0, t1))`` parses three expressions in ``t`` with sympy (after
-  a token check: only numbers, ``t``, ``pi``, ``e``, the functions in ``FUNCTIONS`` and
-  ``+ - * / ** ^ ( ) ,``; nothing is ever passed to Python's ``eval`` unchecked), differentiates
-  them, and re-parameterises by arc length numerically: the length ``L(t) = ∫ |p'(t)| dt`` by
-  adaptive 16-point Gauss–Legendre panels (each panel halved until its two halves agree with the
-  whole to ``tol`` = 1e-12 m, spread over the range), and for each ``s`` the ``t`` with ``L(t) = s``
-  by Newton's method inside the panel, safeguarded by bisection, iterated to round-off. The
-  estimated error of the total length is ``Curve.length_error`` (an error if above 1e-9 m), and
-  the position at arc length s is off from the exact one by no more than that.
+* ``Curve("x(t)", "y(t)", "z(t)", (t0, t1))`` reads three expressions in ``t`` (``parse_expression``:
+  numbers, ``t``, ``pi``, ``e``, the ``FUNCTIONS`` and ``+ - * / ** ^ ( ) ,``, bounded in size and
+  never run as code), differentiates them with sympy, and re-parameterises by arc length
+  numerically: the length ``L(t) = ∫ |p'(t)| dt`` by adaptive 16-point Gauss–Legendre panels (each
+  panel halved until its two halves agree with the whole to ``tol`` = 1e-12 m, spread over the
+  range; at most ``MAX_PANELS``, fewer for long expressions), and for each ``s`` the ``t`` with
+  ``L(t) = s`` by Newton's method inside the panel, safeguarded by bisection, iterated to
+  round-off. The estimated error of the total length is ``Curve.length_error`` (an error if above
+  1e-9 m), and the position at arc length s is off from the exact one by no more than that.
 
 Path files, which describe these placed at a start pose, are read by ``ikgen.motion.paths``.
 """
@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import difflib
 import io
+import cmath
 import math
 import tokenize
+import unicodedata
 
 import numpy as np
 import sympy as sp
-from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
 from ..errors import MotionError
 
@@ -44,6 +45,22 @@ FUNCTIONS = {
 _T = sp.Symbol("t", real=True)
 _NAMES = {"t": _T, "pi": sp.pi, "e": sp.E, **FUNCTIONS}
 _OPS = {"+", "-", "*", "/", "**", "^", "(", ")", ","}
+_LAYOUT = (tokenize.NEWLINE, tokenize.NL, tokenize.INDENT, tokenize.DEDENT)
+_ARITY = {"atan2": (2,), "log": (1, 2)}  # every other function takes one argument
+_UNDEFINED = (sp.zoo, sp.nan, sp.oo, -sp.oo)
+_CMATH = {  # what sympy may make of a real constant, in floating point
+    sp.exp: cmath.exp, sp.log: cmath.log, sp.sin: cmath.sin, sp.cos: cmath.cos, sp.tan: cmath.tan,
+    sp.asin: cmath.asin, sp.acos: cmath.acos, sp.atan: cmath.atan, sp.sinh: cmath.sinh, sp.cosh: cmath.cosh,
+    sp.tanh: cmath.tanh, sp.asinh: cmath.asinh, sp.acosh: cmath.acosh, sp.atanh: cmath.atanh,
+    sp.cot: lambda x: 1 / cmath.tan(x), sp.sec: lambda x: 1 / cmath.cos(x), sp.csc: lambda x: 1 / cmath.sin(x),
+    sp.coth: lambda x: 1 / cmath.tanh(x), sp.acot: lambda x: cmath.atan(1 / x), sp.Abs: abs, sp.atan2: math.atan2,
+}
+MAX_LENGTH = 1000   # characters in an expression
+MAX_DEPTH = 30      # levels of nesting in an expression: sympy recurses some 15 frames deep per level
+MAX_EXPONENT = 100  # the largest number as an exponent
+MAX_BITS = 1024     # exact numbers: numerator and denominator below 2**1024, the float range
+MAX_PANELS = 2**16  # arc length quadrature panels of a curve (some 900 wiggles of a sine over the t range)
+MAX_WORK = 2**30    # ... and expression nodes evaluated at points by the quadrature (a few seconds)
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
@@ -225,50 +242,247 @@ class Arc:
                 f"{self.length:.9g} m")
 
 
+# -- expressions ---------------------------------------------------------------------------------
+class _Refused(Exception):
+    """Why an expression is refused (``parse_expression`` adds the field's name)."""
+
+
+def _short(text: str, n: int = 60) -> str:
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
+def _show(src: str) -> str:
+    """The expression as quoted in a message: short, one line, ASCII."""
+    return ascii(_short(src))
+
+
+class _Builder:
+    """Recursive descent over checked tokens (Python's grammar of sums, products, signs, powers
+    right to left with ``^`` as ``**``, and atoms), building the expression with sympy's
+    constructors. Each node is checked by ``guard`` as it is made; ``power`` and ``call`` check
+    their operands first."""
+
+    def __init__(self, tokens: list[tokenize.TokenInfo], show: str) -> None:
+        self.toks = [k for k in tokens if k.type not in _LAYOUT]  # ends with ENDMARKER
+        self.i, self.show = 0, show
+        self.vals: dict[int, float | None] = {}  # the nodes checked, by id: their values (None: not constant)
+        self.keep: list[sp.Basic] = []  # ... kept alive, so that no id is reused
+
+    def fail(self, why: str) -> None:
+        raise _Refused(f"cannot parse {self.show}: {why}")
+
+    def peek(self) -> str:
+        return self.toks[self.i].string
+
+    def take(self, want: str | None = None) -> tokenize.TokenInfo:
+        tok = self.toks[self.i]
+        if want is not None and tok.string != want:
+            self.fail(f"expected '{want}' at character {tok.start[1] + 1}, found "
+                      + (f"'{tok.string}'" if tok.string else "the end"))
+        self.i = min(self.i + 1, len(self.toks) - 1)
+        return tok
+
+    def deeper(self, depth: int) -> int:
+        if depth >= MAX_DEPTH:
+            raise _Refused(f"{self.show} is nested more than {MAX_DEPTH} levels deep (each parenthesis, function "
+                           "call, sign and power is a level)")
+        return depth + 1
+
+    def parse(self) -> sp.Expr:
+        node = self.sum(0)
+        if self.peek() == ",":
+            raise _Refused(f"{self.show} is not a single expression")
+        if self.peek():
+            self.fail(f"unexpected '{self.peek()}' at character {self.toks[self.i].start[1] + 1}")
+        return node
+
+    def sum(self, depth: int) -> sp.Expr:
+        node = self.product(depth)
+        while self.peek() in ("+", "-"):
+            op = self.take().string
+            rhs = self.product(depth)
+            node = self.guard(node + rhs if op == "+" else node - rhs)
+        return node
+
+    def product(self, depth: int) -> sp.Expr:
+        node = self.signed(depth)
+        while self.peek() in ("*", "/"):
+            op = self.take().string
+            rhs = self.signed(depth)
+            node = self.guard(node * rhs if op == "*" else node / rhs)
+        return node
+
+    def signed(self, depth: int) -> sp.Expr:
+        if self.peek() in ("+", "-"):
+            op = self.take().string
+            arg = self.signed(self.deeper(depth))
+            return arg if op == "+" else self.guard(-arg)
+        base = self.atom(depth)
+        if self.peek() not in ("**", "^"):
+            return base
+        self.take()
+        return self.power(base, self.signed(self.deeper(depth)))
+
+    def atom(self, depth: int) -> sp.Expr:
+        tok = self.take()
+        if tok.type == tokenize.NUMBER:
+            return self.number(tok.string)
+        if tok.string in FUNCTIONS:
+            self.take("(")
+            args = [self.sum(self.deeper(depth))]
+            while self.peek() == ",":
+                self.take()
+                args.append(self.sum(depth + 1))
+            self.take(")")
+            return self.call(tok.string, args)
+        if tok.type == tokenize.NAME:
+            if self.peek() == "(":
+                self.fail(f"'{tok.string}' is not a function")
+            return self.guard(_NAMES[tok.string])
+        if tok.string == "(":
+            node = self.sum(self.deeper(depth))
+            if self.peek() == ",":
+                raise _Refused(f"{self.show} is not a single expression")
+            self.take(")")
+            return node
+        self.fail(f"unexpected '{tok.string}' at character {tok.start[1] + 1}" if tok.string else "it ends too soon")
+
+    def number(self, text: str) -> sp.Expr:
+        is_float = "." in text or ("e" in text.lower() and not text.lower().startswith("0x"))
+        try:
+            value = float(text) if is_float else int(text, 0)
+        except ValueError:
+            self.fail(f"'{text}' is not a number")
+        if math.isinf(value) if is_float else value.bit_length() > MAX_BITS:
+            raise _Refused(f"the number {_show(text)} in {self.show} is beyond the float range")
+        return self.guard(sp.Float(text) if is_float else sp.Integer(value))
+
+    def power(self, base: sp.Expr, exp: sp.Expr) -> sp.Expr:
+        if base is sp.E:
+            return self.call("exp", [exp])
+        if self.vals[id(exp)] is not None and abs(self.vals[id(exp)]) > MAX_EXPONENT:
+            raise _Refused(f"the exponent {_show(str(exp))} in {self.show} is too large (at most {MAX_EXPONENT})")
+        return self.guard(base ** exp)
+
+    def call(self, name: str, args: list[sp.Expr]) -> sp.Expr:
+        arity = _ARITY.get(name, (1,))
+        if len(args) not in arity:
+            self.fail(f"{name} takes {' or '.join(map(str, arity))} argument{'s' * (arity[-1] > 1)}, got {len(args)}")
+        if name == "exp" and args[0].has(sp.log):  # sympy makes x**a of exp(a*log(x)): a is an exponent
+            big = [n for n in args[0].atoms(sp.Rational) if abs(n) > MAX_EXPONENT]
+            if big:
+                raise _Refused(f"the number {_show(str(big[0]))} in {self.show} is too large for an exponent with a "
+                               f"log in it (exp(a*log(x)) is x**a; at most {MAX_EXPONENT})")
+        return self.guard(FUNCTIONS[name](*args))
+
+    def guard(self, node: sp.Expr) -> sp.Expr:
+        """``node``, once each of its parts not seen before is checked by ``value``, innermost first."""
+        todo = [node]
+        while todo:
+            n = todo[-1]
+            if id(n) in self.vals:
+                todo.pop()
+            elif args := [a for a in n.args if id(a) not in self.vals]:
+                todo.extend(args)
+            else:
+                self.vals[id(n)] = self.value(todo.pop())
+                self.keep.append(n)
+        return node
+
+    def value(self, n: sp.Basic) -> float | None:
+        """The value of a constant part of the expression (``None`` if it depends on t), computed in
+        floating point, or ``_Refused`` if it is undefined, not real or beyond the float range: sympy
+        reasons about constants numerically, which takes no time for these and forever for others."""
+        if n.is_Rational and (n.p.bit_length() > MAX_BITS or n.q.bit_length() > MAX_BITS):
+            raise _Refused(f"{self.show} makes an exact number beyond the float range (over {MAX_BITS} bits)")
+        if any(n is u for u in _UNDEFINED):
+            raise _Refused(f"{self.show} is undefined: it divides by zero (or takes log(0), ...)")
+        args = [self.vals[id(a)] for a in n.args]
+        if n.is_Symbol or None in args:
+            return None
+        try:
+            if n.is_Rational:
+                v = n.p / n.q
+            elif n.is_Float or n.is_NumberSymbol:
+                v = float(n)
+            elif n.is_Add or n.is_Mul:
+                v = math.fsum(args) if n.is_Add else math.prod(args)
+            elif n.is_Pow:
+                v = complex(args[0]) ** args[1]
+            elif type(n) in _CMATH:
+                v = _CMATH[type(n)](*args)
+            elif n is sp.I:
+                raise _Refused(f"{self.show} is not real: it has an imaginary constant (like sqrt(-1) or asin(2))")
+            else:
+                raise _Refused(f"cannot evaluate {self.show}: sympy makes a {type(n).__name__} of a constant in it")
+        except OverflowError:
+            v = math.inf
+        except (ZeroDivisionError, ValueError):
+            raise _Refused(f"{self.show} is undefined: it divides by zero (or takes log(0), ...)") from None
+        if not cmath.isfinite(v):
+            raise _Refused(f"{self.show} makes a number beyond the float range")
+        if abs(complex(v).imag) > 1e-12 * max(1.0, abs(v)):
+            raise _Refused(f"{self.show} is not real: it has a constant {complex(v):.6g} (like sqrt(-1) or asin(2))")
+        return complex(v).real
+
+
 def parse_expression(text, field: str = "expression") -> sp.Expr:
-    """A sympy expression in ``t`` from ``text`` (a string or a number), or a ``MotionError``
-    that says what is wrong with it."""
+    """A sympy expression in ``t`` from ``text`` (a string or a number), or a one-line
+    ``MotionError`` naming ``field`` that says what is wrong with it.
+
+    Path files are passed around, so their expressions are data, read by a whitelist in bounded
+    time and memory: at most ``MAX_LENGTH`` (1000) ASCII characters (no look-alike letters or
+    digits, which Python's NFKC normalisation would make names of) on one line; Python's
+    tokenizer, then only numbers, ``t``, ``pi``, ``e``, the ``FUNCTIONS`` and ``+ - * / ** ^ ( ) ,``;
+    then ``_Builder``, a recursive-descent parser that calls sympy's constructors (nothing is
+    compiled or evaluated as Python), with at most ``MAX_DEPTH`` (30) levels of nesting, functions
+    with their number of arguments, and no comma elsewhere. Every constant part made must be real
+    and within the float range (exact numbers below 2**1024), and an exponent that is a number
+    (also a in exp(a*log(x))) at most ``MAX_EXPONENT`` (100): so sympy never builds a number of
+    more than 100 * 1024 bits, and never evaluates a huge constant.
+    """
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
-        raise MotionError(f"{field}: must be a string (an expression in t) or a number, got {text!r}")
+        raise MotionError(f"{field}: must be a string (an expression in t) or a number, got {_short(repr(text))}")
     if not isinstance(text, str):
-        if isinstance(text, float) and not math.isfinite(text):  # an int is finite, however large
-            raise MotionError(f"{field}: must be finite, got {text!r}")
+        if not math.isfinite(text) if isinstance(text, float) else text.bit_length() > MAX_BITS:
+            raise MotionError(f"{field}: must be a finite number, got {_short(repr(text))}")
         return sp.Float(text) if isinstance(text, float) else sp.Integer(text)
+    if len(text) > MAX_LENGTH:
+        raise MotionError(f"{field}: the expression is {len(text)} characters long, over the {MAX_LENGTH} allowed")
     src = text.strip()
+    show = _show(src)
     if not src:
         raise MotionError(f"{field}: the expression is empty")
+    for i, ch in enumerate(src):
+        if not (" " <= ch <= "~" or ch == "\t"):
+            alike = unicodedata.normalize("NFKC", ch)
+            what = (f"the non-ASCII character U+{ord(ch):04X} {unicodedata.name(ch, '')}".rstrip()
+                    + (f" (not {alike!r})" if alike != ch and alike.isascii() else "")
+                    if ord(ch) > 127 else f"the control character {ch!r}")
+            raise MotionError(f"{field}: {show} has {what} at character {i + 1}: write it on one line in ASCII")
     try:
         tokens = list(tokenize.generate_tokens(io.StringIO(src).readline))
-    except (tokenize.TokenError, SyntaxError, IndentationError) as e:
-        raise MotionError(f"{field}: cannot parse {src!r}: {e.args[0] if e.args else e}") from None
+    except (tokenize.TokenError, SyntaxError) as e:
+        raise MotionError(f"{field}: cannot parse {show}: {e.args[0] if e.args else e}") from None
     for tok in tokens:
-        if tok.type in (tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER, tokenize.INDENT, tokenize.DEDENT):
-            continue
-        if tok.type == tokenize.NAME:
-            if tok.string not in _NAMES:
-                close = difflib.get_close_matches(tok.string, list(_NAMES), n=1)
-                hint = f"; did you mean '{close[0]}'?" if close else ""
-                raise MotionError(f"{field}: unknown name '{tok.string}' in {src!r}{hint} (allowed: t, pi, e, "
-                                  f"{', '.join(FUNCTIONS)})")
-        elif tok.type == tokenize.NUMBER:
-            if tok.string[-1] in "jJ":
-                raise MotionError(f"{field}: imaginary number '{tok.string}' in {src!r}")
-        elif tok.type == tokenize.OP and tok.string in _OPS:
-            pass
-        else:
-            raise MotionError(f"{field}: '{tok.string}' is not allowed in {src!r} (only numbers, t, pi, e, "
+        if tok.type == tokenize.NAME and tok.string not in _NAMES:
+            close = difflib.get_close_matches(tok.string, list(_NAMES), n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise MotionError(f"{field}: unknown name {_show(tok.string)} in {show}{hint} (allowed: t, pi, e, "
+                              f"{', '.join(FUNCTIONS)})")
+        if tok.type == tokenize.NUMBER and tok.string[-1] in "jJ":
+            raise MotionError(f"{field}: imaginary number '{tok.string}' in {show}")
+        if tok.type not in (tokenize.NAME, tokenize.NUMBER, tokenize.ENDMARKER, *_LAYOUT) and (
+                tok.type != tokenize.OP or tok.string not in _OPS):
+            raise MotionError(f"{field}: {_show(tok.string)} is not allowed in {show} (only numbers, t, pi, e, "
                               f"functions and + - * / ** ^ ( ))")
     try:
-        expr = parse_expr(src, local_dict=dict(_NAMES), transformations=standard_transformations + (convert_xor,))
-    except Exception as e:  # sympy raises SyntaxError, TypeError, ... for malformed input
-        msg = e.msg if isinstance(e, SyntaxError) and e.msg else (str(e) or type(e).__name__)
-        raise MotionError(f"{field}: cannot parse {src!r}: {msg}") from None
-    if not isinstance(expr, sp.Expr) or isinstance(expr, sp.Tuple):
-        raise MotionError(f"{field}: {src!r} is not a single expression")
-    extra = expr.free_symbols - {_T}
-    if extra:
-        raise MotionError(f"{field}: {src!r} has unknown symbols {', '.join(sorted(map(str, extra)))}")
-    return expr
+        return _Builder(tokens, show).parse()
+    except _Refused as e:
+        raise MotionError(f"{field}: {e}") from None
+    except Exception as e:  # sympy's own refusals (TypeError, ...): one line all the same
+        raise MotionError(f"{field}: cannot evaluate {show}: {_short(' '.join(str(e).split())) or type(e).__name__}"
+                          ) from None
 
 
 def _numeric(expr: sp.Expr):
@@ -318,17 +532,22 @@ class Curve:
         self.t0, self.t1 = t0, t1
         self.offset = _vec(offset, "the curve's offset")
         self.scale = float(scale)
-        self._f = [_numeric(e) for e in exprs]
-        self._df = [_numeric(sp.diff(e, _T)) for e in exprs]
+        try:
+            derivs = [sp.diff(e, _T) for e in exprs]
+            self._f, self._df = [_numeric(e) for e in exprs], [_numeric(d) for d in derivs]
+        except RecursionError:  # a sympy expression given directly, nested too deeply for sympy
+            raise MotionError("the curve's expressions are nested too deeply to differentiate") from None
         grid = np.linspace(t0, t1, 1025)
         for nm, e, f, df in zip(names, exprs, self._f, self._df):
             for what, g in (("", f), ("the derivative of ", df)):
                 vals = g(grid)
                 bad = ~np.isfinite(vals)
                 if np.any(bad):
-                    raise MotionError(f"{nm}: {what}{e} is not a finite real number at t = "
+                    raise MotionError(f"{nm}: {what}{_short(str(e))} is not a finite real number at t = "
                                       f"{grid[np.argmax(bad)]:.6g} (t in [{t0:g}, {t1:g}])")
-        self._integrate(tol)
+        # the work of one speed evaluation, in expression nodes: the panel budget's unit
+        cost = 64 * sum(1 + sum(1 for _ in sp.preorder_traversal(d)) for d in derivs)
+        self._integrate(tol, max(128, min(MAX_PANELS, MAX_WORK // cost)))
 
     # position and speed in the parameter t
     def at(self, t) -> np.ndarray:
@@ -346,15 +565,15 @@ class Curve:
         x = mid[..., None] + half[..., None] * _GL_X
         return half * (self.speed(x) @ _GL_W)
 
-    def _integrate(self, tol: float) -> None:
+    def _integrate(self, tol: float, max_panels: int) -> None:
         t0, t1 = self.t0, self.t1
         width = t1 - t0
         todo = np.linspace(t0, t1, 65)
         lo, hi = todo[:-1], todo[1:]
-        done_lo, done_val, err = [], [], 0.0
+        done_lo, done_val, err, n_done = [], [], 0.0, 0
+        whole = self._quad(lo, hi)
         for _level in range(60):
             mid = (lo + hi) / 2.0
-            whole = self._quad(lo, hi)
             left, right = self._quad(lo, mid), self._quad(mid, hi)
             diff = np.abs(left + right - whole)
             bad_val = ~np.isfinite(whole) | ~np.isfinite(left) | ~np.isfinite(right)
@@ -366,7 +585,13 @@ class Curve:
             done_val += [left[ok], right[ok]]
             if np.all(ok):
                 break
+            n_done += 2 * int(np.sum(ok))
+            if n_done + 2 * int(np.sum(~ok)) > max_panels:  # bounds the time and memory of a wild curve
+                raise MotionError(f"the curve's arc length needs more than {max_panels} panels: its speed |dp/dt| "
+                                  "varies too fast over the t range" + (" for expressions this long" * (
+                                      max_panels < MAX_PANELS)))
             lo, hi = np.concatenate([lo[~ok], mid[~ok]]), np.concatenate([mid[~ok], hi[~ok]])
+            whole = np.concatenate([left[~ok], right[~ok]])  # the halves are the next level's wholes
         else:
             raise MotionError("the curve's arc length does not converge (is its speed finite everywhere?)")
         los, vals = np.concatenate(done_lo), np.concatenate(done_val)
