@@ -1,12 +1,16 @@
 """Cartesian paths by arc length: lines, arcs, parametric curves, orientation, path files."""
 
 import math
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 
-from ikgen import MotionError, transform
+from ikgen import MotionError, cli, transform
 from ikgen.paths import (Arc, CartesianPath, Curve, Fixed, Line, Slerp, load_path, parse_expression, parse_path,
                          quat_from_rot, rot_from_quat, rotation_angle)
 
@@ -169,6 +173,145 @@ def test_expressions_allowed():
     t = parse_expression("2^t + e**t - sqrt(abs(t)) + atan2(t, 1) + 3", "x").free_symbols
     assert {s.name for s in t} == {"t"}
     assert float(parse_expression(0.5, "x")) == 0.5 and float(parse_expression("pi", "x")) == pytest.approx(math.pi)
+
+
+def test_expressions_follow_pythons_arithmetic():
+    t = sp.Symbol("t", real=True)
+    for text, expected in [("-t**2", -t**2), ("2**3**2", 512), ("2^t^2", 2**t**2), ("2*-t", -2 * t), ("t--t", 2 * t),
+                           ("t**-1", 1 / t), ("1/3*t", t / 3), ("-2^2", -4), ("(-2)^2", 4), ("  t\t", t),
+                           ("log(t, 2)", sp.log(t) / sp.log(2)), ("0x10 + 1_000 + 1.5e3", sp.Float(2516)),
+                           ("(t + 1)**100", (t + 1)**100)]:
+        assert parse_expression(text, "x") == expected, text
+
+
+# Path files are downloaded and passed around: an expression is data, refused in bounded time.
+DEEP = "(" * 31 + "t" + ")" * 31
+UNTRUSTED = [
+    ("t.__class__", "'.' is not allowed"),
+    ("().__class__.__bases__", "'.' is not allowed"),
+    ("t.real", "'.' is not allowed"),
+    ("lambda: 0", "unknown name 'lambda'"),
+    ("'a'", "is not allowed"),
+    ('"os"', "is not allowed"),
+    ("__import__('os').system('echo PWNED')", "unknown name '__import__'"),
+    ("eval('1')", "unknown name 'eval'"),
+    ("exec", "unknown name 'exec'"),
+    ("getattr(t, 'real')", "unknown name 'getattr'"),
+    ("t[0]", "'[' is not allowed"),
+    ("t, t", "not a single expression"),
+    ("(t, t)", "not a single expression"),
+    ("sin(t, t)", "sin takes 1 argument, got 2"),
+    ("sin(x=t)", "unknown name 'x'"),
+    ("log(t, base=2)", "unknown name 'base'"),
+    ("t; t", "';' is not allowed"),
+    ("t\nt", r"the control character '\n'"),
+    ("t \\\n + 1", r"the backslash '\\'"),
+    ("t \\ 1", r"the backslash '\\'"),
+    ("t\x00", r"the control character '\x00'"),
+    ("(t := 1)", "':=' is not allowed"),
+    ("f'{t}'", "is not allowed"),
+    ("b'x'", "is not allowed"),
+    ("t # comment", "'# comment' is not allowed"),
+    ("t!", "'!' is not allowed"),
+    ("\u0435", "non-ASCII character U+0435 CYRILLIC SMALL LETTER IE"),   # a Cyrillic e
+    ("\uff54", "U+FF54 FULLWIDTH LATIN SMALL LETTER T (not 't')"),        # NFKC would make 't' of it
+    ("\uff53\uff49\uff4e(t)", "(not 's')"),
+    ("\u017fin(t)", "U+017F LATIN SMALL LETTER LONG S (not 's')"),
+    ("\u212f**t", "U+212F SCRIPT SMALL E (not 'e')"),
+    ("t**\u0661", "U+0661 ARABIC-INDIC DIGIT ONE"),
+    ("\uff11 + t", "U+FF11 FULLWIDTH DIGIT ONE (not '1')"),
+    ("t\u00b2", "U+00B2 SUPERSCRIPT TWO (not '2')"),
+    ("1" * 10**6, "1000000 characters long"),
+    ("t+" * 500_000 + "t", "1000001 characters long"),
+    ("(" * 10**4 + "t" + ")" * 10**4, "20001 characters long"),
+    (DEEP, "nested more than 30 levels deep"),
+    ("-" * 500 + "t", "nested more than 30 levels deep"),
+    ("sin(" * 100 + "t" + ")" * 100, "nested more than 30 levels deep"),
+    ("t" + "**t" * 40, "nested more than 30 levels deep"),
+    ("9**9**9**9", "the exponent '387420489' in '9**9**9**9' is too large"),
+    ("10**10**10", "the exponent '10000000000' in '10**10**10' is too large"),
+    ("t**(10**9)", "the exponent '1000000000' in 't**(10**9)' is too large"),
+    ("t**10**9", "is too large (at most 100)"),
+    ("(t + 1)**101", "the exponent '101'"),
+    ("2**2**2**2**2", "the exponent '65536'"),
+    ("(2*t)**1e9", "is too large"),
+    ("t**(sqrt(2)*10**9)", "is too large"),
+    ("exp(10**30*log(2*t))", "too large for an exponent with a log"),
+    ("e**(10**30*log(3))", "too large for an exponent with a log"),
+    ("9" * 400, "beyond the float range"),
+    ("1e400", "the number '1e400'"),
+    ("1e308*10", "beyond the float range"),
+    ("exp(exp(exp(10)))", "beyond the float range"),
+    ("sin(exp(800))*t", "beyond the float range"),
+    ("exp(700)*exp(700)*t", "beyond the float range"),
+    ("(10**90)**(11/3)*t", "beyond the float range"),
+    ("1/0", "undefined: it divides by zero"),
+    ("t/(1 - 1)", "undefined"),
+    ("log(0)*t", "undefined"),
+    ("sqrt(-1)*t", "not real"),
+    ("asin(2)*t", "not real"),
+    ("log(-2) + t", "not real"),
+    ("1j*t", "imaginary number '1j'"),
+    ("gamma(t)", "unknown name 'gamma'"),
+    ("factorial(t)", "unknown name 'factorial'"),
+]
+
+
+@pytest.mark.parametrize("text, message", UNTRUSTED, ids=lambda v: ascii(v[:24]) if isinstance(v, str) else None)
+def test_untrusted_expressions_are_refused_in_one_line_in_bounded_time(text, message):
+    start = time.perf_counter()
+    with pytest.raises(MotionError) as e:
+        parse_expression(text, "x")
+    assert time.perf_counter() - start < 2.0
+    msg = str(e.value)
+    assert msg.startswith("x: ") and message in msg
+    assert "\n" not in msg and len(msg) < 400 and msg.isascii()
+
+
+@pytest.mark.parametrize("text, message", UNTRUSTED[:: 4], ids=lambda v: ascii(v[:24]) if isinstance(v, str) else None)
+def test_untrusted_expressions_in_a_path_file_name_the_field(text, message):
+    with pytest.raises(MotionError) as e:
+        parse_path({"type": "curve", "x": "0", "y": text, "z": "t", "t": [0, 1]}, "evil.toml")
+    assert str(e.value).startswith("evil.toml: field 'y': ") and message in str(e.value)
+
+
+def test_the_limits_themselves_are_allowed():
+    assert parse_expression("(" * 30 + "t" + ")" * 30, "x").name == "t"
+    long = "+".join(["0.15*cos(pi*t)"] * 66).ljust(1000)
+    assert float(parse_expression(long, "x").subs(sp.Symbol("t", real=True), 0)) == pytest.approx(9.9)
+    with pytest.raises(MotionError, match="1001 characters long, over the 1000 allowed"):
+        parse_expression(long + " ", "x")
+    with pytest.raises(MotionError, match="nested more than 30"):
+        parse_expression("(" * 31 + "t" + ")" * 31, "x")
+    parse_expression("(t + 1)**100 + (2*t)**-100 + t**(1/3) + 10**100 + 1.7e308 + 9**100 + exp(100*log(t))", "x")
+    Curve("0.01*sin(1000*t)", "t", "0", (0, 1))                                  # 159 wiggles
+
+
+def test_a_wildly_oscillating_curve_is_refused_in_bounded_time():
+    start = time.perf_counter()
+    with pytest.raises(MotionError, match="needs more than 65536 panels: its speed"):
+        Curve("sin(1e9*t)", "0", "t", (0, 1))
+    assert time.perf_counter() - start < 5.0
+    long = "+".join(f"0.001*cos(t+{i})" for i in range(40))                  # a smooth y, but a long derivative
+    with pytest.raises(MotionError, match="needs more than [0-9]+ panels: its speed .* for expressions this long"):
+        Curve("sin(1e4*t)", long, "t", (0, 1))
+    assert time.perf_counter() - start < 10.0
+
+
+def test_an_untrusted_path_file_on_the_command_line_is_one_line_exit_2(tmp_path, capsys):
+    f = write(tmp_path, 'type = "curve"\nx = "9**9**9**9"\ny = "0"\nz = "t"\nt = [0, 1]\n', "evil.toml")
+    argv = [sys.executable, "-m", "ikgen", "track", "kingkong", "--path", str(f), "--vmax", "0.1", "--amax", "0.1",
+            "--jmax", "1", "--start-q", "0", "-60", "120", "-135", "-45", "-45", "--out", str(tmp_path / "o.csv")]
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr == f"ikgen: error: {f}: field 'x': the exponent '387420489' in '9**9**9**9' is too large " \
+                          "(at most 100)\n"
+    assert not (tmp_path / "o.csv").exists()
+    for x in ("(" * 10**5 + "t" + ")" * 10**5, "\uff54", "sin(1e9*t)"):     # and inside the test process
+        g = write(tmp_path, f'type = "curve"\nx = "{x}"\ny = "0"\nz = "t"\nt = [0, 1]\n', "evil.toml")
+        code = cli.main(argv[3:6] + [str(g)] + argv[7:])
+        err = capsys.readouterr().err
+        assert code == 2 and err.startswith(f"ikgen: error: {g}: ") and err.count("\n") == 1 and len(err) < 300
 
 
 @pytest.mark.parametrize("x, t, message", [

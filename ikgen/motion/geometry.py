@@ -21,12 +21,13 @@ Path files, which describe these placed at a start pose, are read by ``ikgen.mot
 
 from __future__ import annotations
 
+import cmath
 import difflib
 import io
-import cmath
 import math
 import tokenize
 import unicodedata
+from typing import NoReturn
 
 import numpy as np
 import sympy as sp
@@ -60,7 +61,7 @@ MAX_DEPTH = 30      # levels of nesting in an expression: sympy recurses some 15
 MAX_EXPONENT = 100  # the largest number as an exponent
 MAX_BITS = 1024     # exact numbers: numerator and denominator below 2**1024, the float range
 MAX_PANELS = 2**16  # arc length quadrature panels of a curve (some 900 wiggles of a sine over the t range)
-MAX_WORK = 2**30    # ... and expression nodes evaluated at points by the quadrature (a few seconds)
+MAX_WORK = 2**28    # ... and expression nodes evaluated at points by the quadrature (about a second)
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
@@ -268,7 +269,7 @@ class _Builder:
         self.vals: dict[int, float | None] = {}  # the nodes checked, by id: their values (None: not constant)
         self.keep: list[sp.Basic] = []  # ... kept alive, so that no id is reused
 
-    def fail(self, why: str) -> None:
+    def fail(self, why: str) -> NoReturn:
         raise _Refused(f"cannot parse {self.show}: {why}")
 
     def peek(self) -> str:
@@ -438,8 +439,8 @@ def parse_expression(text, field: str = "expression") -> sp.Expr:
     compiled or evaluated as Python), with at most ``MAX_DEPTH`` (30) levels of nesting, functions
     with their number of arguments, and no comma elsewhere. Every constant part made must be real
     and within the float range (exact numbers below 2**1024), and an exponent that is a number
-    (also a in exp(a*log(x))) at most ``MAX_EXPONENT`` (100): so sympy never builds a number of
-    more than 100 * 1024 bits, and never evaluates a huge constant.
+    (also a in exp(a*log(x))) at most ``MAX_EXPONENT`` (100): so sympy never computes an exact
+    number of more than some 100 * 2048 bits, and never evaluates a huge or complex constant.
     """
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise MotionError(f"{field}: must be a string (an expression in t) or a number, got {_short(repr(text))}")
@@ -454,11 +455,11 @@ def parse_expression(text, field: str = "expression") -> sp.Expr:
     if not src:
         raise MotionError(f"{field}: the expression is empty")
     for i, ch in enumerate(src):
-        if not (" " <= ch <= "~" or ch == "\t"):
-            alike = unicodedata.normalize("NFKC", ch)
+        if not (" " <= ch <= "~" and ch != "\\" or ch == "\t"):
+            alike, kind = unicodedata.normalize("NFKC", ch), "backslash" if ch == "\\" else "control character"
             what = (f"the non-ASCII character U+{ord(ch):04X} {unicodedata.name(ch, '')}".rstrip()
                     + (f" (not {alike!r})" if alike != ch and alike.isascii() else "")
-                    if ord(ch) > 127 else f"the control character {ch!r}")
+                    if ord(ch) > 127 else f"the {kind} {ch!r}")
             raise MotionError(f"{field}: {show} has {what} at character {i + 1}: write it on one line in ASCII")
     try:
         tokens = list(tokenize.generate_tokens(io.StringIO(src).readline))
