@@ -285,6 +285,7 @@ def test_the_limits_themselves_are_allowed():
         parse_expression("(" * 31 + "t" + ")" * 31, "x")
     parse_expression("(t + 1)**100 + (2*t)**-100 + t**(1/3) + 10**100 + 1.7e308 + 9**100 + exp(100*log(t))", "x")
     Curve("0.01*sin(1000*t)", "t", "0", (0, 1))                                  # 159 wiggles
+    Curve("cos(1" + "0" * 300 + ")*t", "atan(" * 5 + "9" * 300 + ")" * 5 + "*t", "t", (0, 1))  # numpy takes no such int
 
 
 def test_a_wildly_oscillating_curve_is_refused_in_bounded_time():

@@ -217,6 +217,16 @@ class Arc:
                 f"{self.length:.9g} m")
 
 
+def _inexact(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with its integers beyond 2**53 as floats, not re-evaluated: numpy makes an object of a
+    larger integer, which its functions refuse (numpy.cos(10**300))."""
+    big = {n: sp.Float(n) for n in expr.atoms(sp.Integer) if abs(n) > 2**53}
+    if not big:
+        return expr
+    with sp.evaluate(False):
+        return expr.xreplace(big)
+
+
 class Curve:
     """The curve ``(x(t), y(t), z(t)) + offset`` for t in ``t_range``, by arc length.
 
@@ -248,7 +258,7 @@ class Curve:
         self.scale = float(scale)
         try:
             derivs = [sp.diff(e, _T) for e in exprs]
-            self._f, self._df = [_numeric(e) for e in exprs], [_numeric(d) for d in derivs]
+            self._f, self._df = [_numeric(_inexact(e)) for e in exprs], [_numeric(_inexact(d)) for d in derivs]
         except RecursionError:  # a sympy expression given directly, nested too deeply for sympy
             raise MotionError("the curve's expressions are nested too deeply to differentiate") from None
         grid = np.linspace(t0, t1, 1025)
