@@ -11,6 +11,7 @@ import pytest
 import sympy as sp
 
 from ikgen import MotionError, cli, transform
+from ikgen.motion.expressions import numeric
 from ikgen.paths import (Arc, CartesianPath, Curve, Fixed, Line, Slerp, load_path, parse_expression, parse_path,
                          quat_from_rot, rot_from_quat, rotation_angle)
 
@@ -176,12 +177,32 @@ def test_expressions_allowed():
 
 
 def test_expressions_follow_pythons_arithmetic():
-    t = sp.Symbol("t", real=True)
-    for text, expected in [("-t**2", -t**2), ("2**3**2", 512), ("2^t^2", 2**t**2), ("2*-t", -2 * t), ("t--t", 2 * t),
-                           ("t**-1", 1 / t), ("1/3*t", t / 3), ("-2^2", -4), ("(-2)^2", 4), ("  t\t", t),
-                           ("log(t, 2)", sp.log(t) / sp.log(2)), ("0x10 + 1_000 + 1.5e3", sp.Float(2516)),
-                           ("(t + 1)**100", (t + 1)**100)]:
-        assert parse_expression(text, "x") == expected, text
+    ts = np.linspace(0.3, 1.7, 15)
+    for text, fn in [("-t**2", lambda t: -t**2), ("2**3**2", lambda t: 512 + 0 * t), ("2^t^2", lambda t: 2**t**2),
+                     ("2*-t", lambda t: -2 * t), ("t--t", lambda t: 2 * t), ("t**-1", lambda t: 1 / t),
+                     ("1/3*t", lambda t: t / 3), ("-2^2", lambda t: -4 + 0 * t), ("(-2)^2", lambda t: 4 + 0 * t),
+                     ("  t\t", lambda t: t), ("log(t, 2)", np.log2), ("0x10 + 1_000 + 1.5e3", lambda t: 2516 + 0 * t),
+                     ("(t + 1)**100", lambda t: (t + 1)**100), ("t - 2*t/4*2 + t", lambda t: t),
+                     ("atan2(t, 1 - t) * abs(t - 1)", lambda t: np.arctan2(t, 1 - t) * abs(t - 1)),
+                     ("sqrt(t)**3 - e**t + exp(-t)*tanh(t)", lambda t: t**1.5 - np.exp(t) + np.exp(-t) * np.tanh(t))]:
+        f = numeric(parse_expression(text, "x"))
+        value, slope = f(ts)
+        h = 1e-6
+        assert np.allclose(value, fn(ts), rtol=1e-12, atol=0), text
+        assert np.allclose(slope, (fn(ts + h) - fn(ts - h)) / (2 * h), rtol=1e-6, atol=1e-6), text
+
+
+def test_expressions_are_built_as_written_in_bounded_time():
+    # sympy's own simplification on construction never runs: these took minutes in sympy
+    start = time.perf_counter()
+    for text in ("atan2(pi, tanh(2**(t*10**16+t**1.5)))", "sin(t)**2 + cos(t)**2 - tanh(sinh(cosh(2**(t*10**15))))",
+                 "+".join(["t"] * 499)):
+        parse_expression(text, "x")
+    with pytest.raises(MotionError, match="not a finite real number"):
+        Curve("exp(10**30*log(2*t))", "0", "t", (0, 1))
+    with pytest.raises(MotionError, match="derivative of atan2"):
+        Curve("atan2(pi, tanh(2**(t*10**16+t**1.5)))", "0", "t", (0, 1))
+    assert time.perf_counter() - start < 5.0
 
 
 # Path files are downloaded and passed around: an expression is data, refused in bounded time.
@@ -236,8 +257,7 @@ UNTRUSTED = [
     ("2**2**2**2**2", "the exponent '65536'"),
     ("(2*t)**1e9", "is too large"),
     ("t**(sqrt(2)*10**9)", "is too large"),
-    ("exp(10**30*log(2*t))", "too large for an exponent with a log"),
-    ("e**(10**30*log(3))", "too large for an exponent with a log"),
+    ("e**(10**30*log(3))", "beyond the float range"),
     ("9" * 400, "beyond the float range"),
     ("1e400", "the number '1e400'"),
     ("1e308*10", "beyond the float range"),
@@ -426,3 +446,33 @@ def test_the_documented_path_file_example_is_a_valid_path_file(tmp_path):
     example = section.split("```toml\n", 1)[1].split("```", 1)[0]
     spec = load_path(write(tmp_path, example))
     assert spec.type == "curve" and spec.build(START).length == pytest.approx(2.36942, abs=1e-5)
+
+
+def _random_expression(rng, depth=0):
+    atoms = ["t", "pi", "e", "2", "10**16", "1.5", "0", "1e300", "3"]
+    if depth > 4 or rng.random() < 0.25:
+        return rng.choice(atoms)
+    r = rng.random()
+    if r < 0.4:
+        fn = rng.choice(["sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "log", "sqrt", "abs"])
+        return f"{fn}({_random_expression(rng, depth + 1)})"
+    if r < 0.5:
+        return f"atan2({_random_expression(rng, depth + 1)}, {_random_expression(rng, depth + 1)})"
+    op = rng.choice(["+", "-", "*", "/", "**"])
+    return f"({_random_expression(rng, depth + 1)}){op}({_random_expression(rng, depth + 1)})"
+
+
+def test_random_expressions_make_a_curve_or_one_line_error_in_bounded_time():
+    import random
+    rng = random.Random(7)
+    for _ in range(300):
+        text = _random_expression(rng)
+        start = time.perf_counter()
+        try:
+            c = Curve(text, "0", "t", (0, 1))
+        except MotionError as e:
+            assert "\n" not in str(e) and len(str(e)) < 400, text
+        else:
+            s = np.linspace(0, c.length, 7)
+            assert np.all(np.isfinite(c.point(s))), text
+        assert time.perf_counter() - start < 5.0, text

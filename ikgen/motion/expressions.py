@@ -1,7 +1,8 @@
 """Expressions in ``t`` from path files, read as data: ``parse_expression`` builds the sympy
-expression from checked tokens with sympy's constructors (nothing is run as Python), bounded in
-length, depth and the size of every number, and ``numeric`` turns one into a vectorised float
-function for the arc-length quadrature of ``ikgen.motion.geometry.Curve``.
+expression, unevaluated, from checked tokens with sympy's constructors (nothing is run as Python),
+bounded in length, depth and the size of every number, and ``numeric`` turns one into a vectorised
+float function of its value and derivative for the arc-length quadrature of
+``ikgen.motion.geometry.Curve``.
 """
 
 from __future__ import annotations
@@ -98,26 +99,26 @@ class _Builder:
         return node
 
     def sum(self, depth: int) -> sp.Expr:
-        node = self.product(depth)
+        terms = [self.product(depth)]
         while self.peek() in ("+", "-"):
             op = self.take().string
             rhs = self.product(depth)
-            node = self.guard(node + rhs if op == "+" else node - rhs)
-        return node
+            terms.append(rhs if op == "+" else self.guard(sp.Mul(sp.S.NegativeOne, rhs)))
+        return terms[0] if len(terms) == 1 else self.guard(sp.Add(*terms))  # flat: a long sum is not deep
 
     def product(self, depth: int) -> sp.Expr:
-        node = self.signed(depth)
+        factors = [self.signed(depth)]
         while self.peek() in ("*", "/"):
             op = self.take().string
             rhs = self.signed(depth)
-            node = self.guard(node * rhs if op == "*" else node / rhs)
-        return node
+            factors.append(rhs if op == "*" else self.guard(sp.Pow(rhs, sp.S.NegativeOne)))
+        return factors[0] if len(factors) == 1 else self.guard(sp.Mul(*factors))
 
     def signed(self, depth: int) -> sp.Expr:
         if self.peek() in ("+", "-"):
             op = self.take().string
             arg = self.signed(self.deeper(depth))
-            return arg if op == "+" else self.guard(-arg)
+            return arg if op == "+" else self.guard(sp.Mul(sp.S.NegativeOne, arg))
         base = self.atom(depth)
         if self.peek() not in ("**", "^"):
             return base
@@ -162,18 +163,14 @@ class _Builder:
         if base is sp.E:
             return self.call("exp", [exp])
         if self.vals[id(exp)] is not None and abs(self.vals[id(exp)]) > MAX_EXPONENT:
-            raise _Refused(f"the exponent {_show(str(exp))} in {self.show} is too large (at most {MAX_EXPONENT})")
-        return self.guard(base ** exp)
+            raise _Refused(f"the exponent {_show(f'{self.vals[id(exp)]:.12g}')} in {self.show} is too large "
+                           f"(at most {MAX_EXPONENT})")
+        return self.guard(sp.Pow(base, exp))
 
     def call(self, name: str, args: list[sp.Expr]) -> sp.Expr:
         arity = _ARITY.get(name, (1,))
         if len(args) not in arity:
             self.fail(f"{name} takes {' or '.join(map(str, arity))} argument{'s' * (arity[-1] > 1)}, got {len(args)}")
-        if name == "exp" and args[0].has(sp.log):  # sympy makes x**a of exp(a*log(x)): a is an exponent
-            big = [n for n in args[0].atoms(sp.Rational) if abs(n) > MAX_EXPONENT]
-            if big:
-                raise _Refused(f"the number {_show(str(big[0]))} in {self.show} is too large for an exponent with a "
-                               f"log in it (exp(a*log(x)) is x**a; at most {MAX_EXPONENT})")
         return self.guard(FUNCTIONS[name](*args))
 
     def guard(self, node: sp.Expr) -> sp.Expr:
@@ -199,7 +196,15 @@ class _Builder:
         if any(n is u for u in _UNDEFINED):
             raise _Refused(f"{self.show} is undefined: it divides by zero (or takes log(0), ...)")
         args = [self.vals[id(a)] for a in n.args]
-        if n.is_Symbol or None in args:
+        if n.is_Symbol:
+            return None
+        if None in args:
+            if n.is_Add or n.is_Mul:  # its constant terms (factors) taken together must be finite too
+                known = [a for a in args if a is not None]
+                with np.errstate(all="ignore"):
+                    part = math.fsum(known) if n.is_Add else float(np.prod(known))
+                if not math.isfinite(part):
+                    raise _Refused(f"{self.show} makes a number beyond the float range")
             return None
         try:
             if n.is_Rational:
@@ -235,12 +240,13 @@ def parse_expression(text, field: str = "expression") -> sp.Expr:
     time and memory: at most ``MAX_LENGTH`` (1000) ASCII characters (no look-alike letters or
     digits, which Python's NFKC normalisation would make names of) on one line; Python's
     tokenizer, then only numbers, ``t``, ``pi``, ``e``, the ``FUNCTIONS`` and ``+ - * / ** ^ ( ) ,``;
-    then ``_Builder``, a recursive-descent parser that calls sympy's constructors (nothing is
-    compiled or evaluated as Python), with at most ``MAX_DEPTH`` (30) levels of nesting, functions
-    with their number of arguments, and no comma elsewhere. Every constant part made must be real
-    and within the float range (exact numbers below 2**1024), and an exponent that is a number
-    (also a in exp(a*log(x))) at most ``MAX_EXPONENT`` (100): so sympy never computes an exact
-    number of more than some 100 * 2048 bits, and never evaluates a huge or complex constant.
+    then ``_Builder``, a recursive-descent parser that calls sympy's constructors unevaluated
+    (``sympy.evaluate(False)``: sympy never simplifies it, which can take forever on short
+    expressions; nothing is compiled or evaluated as Python), with at most ``MAX_DEPTH`` (30) levels
+    of nesting, functions with their number of arguments, and no comma elsewhere. Every constant
+    part must be real and within the float range, computed in floating point (exact numbers below
+    2**1024), and an exponent that is a number at most ``MAX_EXPONENT`` (100). ``numeric`` evaluates
+    the expression and its derivative in floating point, node by node.
     """
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise MotionError(f"{field}: must be a string (an expression in t) or a number, got {_short(repr(text))}")
@@ -278,12 +284,157 @@ def parse_expression(text, field: str = "expression") -> sp.Expr:
             raise MotionError(f"{field}: {_show(tok.string)} is not allowed in {show} (only numbers, t, pi, e, "
                               f"functions and + - * / ** ^ ( ))")
     try:
-        return _Builder(tokens, show).parse()
+        with sp.evaluate(False):  # sympy's simplification on construction can take forever (atan2(pi, tanh(2**t)))
+            return _Builder(tokens, show).parse()
     except _Refused as e:
         raise MotionError(f"{field}: {e}") from None
     except Exception as e:  # sympy's own refusals (TypeError, ...): one line all the same
         raise MotionError(f"{field}: cannot evaluate {show}: {_short(' '.join(str(e).split())) or type(e).__name__}"
                           ) from None
+
+
+# -- numbers from an expression ------------------------------------------------------------------
+def _d_log2(x, dx, b, db):  # log(x, b) = ln x / ln b
+    lb = np.log(b)
+    return np.log(x) / lb, (dx / x * lb - np.log(x) * db / b) / lb**2
+
+
+def _d_atan2(y, dy, x, dx):
+    return np.arctan2(y, x), (x * dy - y * dx) / (x * x + y * y)
+
+
+_RULES = {  # a function of one argument u: its value and its derivative with respect to u, from u
+    sp.sin: lambda u: (np.sin(u), np.cos(u)), sp.cos: lambda u: (np.cos(u), -np.sin(u)),
+    sp.tan: lambda u: (np.tan(u), 1 + np.tan(u)**2), sp.asin: lambda u: (np.arcsin(u), 1 / np.sqrt(1 - u * u)),
+    sp.acos: lambda u: (np.arccos(u), -1 / np.sqrt(1 - u * u)), sp.atan: lambda u: (np.arctan(u), 1 / (1 + u * u)),
+    sp.sinh: lambda u: (np.sinh(u), np.cosh(u)), sp.cosh: lambda u: (np.cosh(u), np.sinh(u)),
+    sp.tanh: lambda u: (np.tanh(u), 1 - np.tanh(u)**2), sp.exp: lambda u: (np.exp(u), np.exp(u)),
+    sp.log: lambda u: (np.log(u), 1 / u), sp.Abs: lambda u: (np.abs(u), np.sign(u)),
+    sp.asinh: lambda u: (np.arcsinh(u), 1 / np.sqrt(u * u + 1)),
+    sp.acosh: lambda u: (np.arccosh(u), 1 / np.sqrt(u * u - 1)),
+    sp.atanh: lambda u: (np.arctanh(u), 1 / (1 - u * u)),
+    sp.cot: lambda u: (1 / np.tan(u), -1 / np.sin(u)**2), sp.sec: lambda u: (1 / np.cos(u), np.tan(u) / np.cos(u)),
+    sp.csc: lambda u: (1 / np.sin(u), -1 / (np.sin(u) * np.tan(u))),
+    sp.coth: lambda u: (1 / np.tanh(u), -1 / np.sinh(u)**2), sp.acot: lambda u: (np.arctan(1 / u), -1 / (1 + u * u)),
+}
+
+
+_ZERO = np.float64(0.0)
+
+
+def _constant(n: sp.Basic) -> float:
+    try:
+        return float(n)
+    except OverflowError:  # an integer beyond the float range (2**1024 - 1): not finite
+        return math.copysign(math.inf, n)
+
+
+def _program(expr: sp.Expr) -> list | None:
+    """``expr`` in post-order, each node as (kind, argument slots, payload), or ``None`` if it has a
+    node that ``numeric`` does not know (a sympy expression given directly, not one parsed here)."""
+    slots: dict[int, int] = {}
+    prog: list = []
+    todo = [(expr, False)]
+    while todo:  # iterative: a parsed expression is shallow, one given directly need not be
+        n, ready = todo.pop()
+        if id(n) in slots:
+            continue
+        if not ready and n.args:
+            todo.append((n, True))
+            todo.extend((a, False) for a in n.args)
+            continue
+        args = [slots[id(a)] for a in n.args]
+        if n.is_Symbol:
+            if n.name != "t":
+                return None
+            step = ("t", args, None)
+        elif n.is_Number or n.is_NumberSymbol:
+            step = ("const", args, np.float64(_constant(n)))  # numpy's: 0/0 is NaN, not an exception
+        elif n.is_Add or n.is_Mul or n.is_Pow:
+            step = ("add" if n.is_Add else "mul" if n.is_Mul else "pow", args, None)
+        elif type(n) is sp.atan2 or (type(n) is sp.log and len(args) == 2):
+            step = (type(n).__name__, args, None)
+        elif type(n) in _RULES and len(args) == 1:
+            step = ("fn", args, _RULES[type(n)])
+        else:
+            return None
+        slots[id(n)] = len(prog)
+        prog.append(step)
+    return prog
+
+
+def numeric(expr: sp.Expr):
+    """``expr`` as a vectorised float function ``f(t) -> (value, d value / dt)`` (arrays of t's
+    shape), evaluated node by node with numpy in forward mode: no sympy simplification, no code
+    compiled. A value outside the reals (sqrt of a negative, log of 0) is NaN or infinite."""
+    prog = _program(expr)
+    if prog is None:  # a sympy expression from the caller's own code with other functions
+        return _symbolic(expr)
+
+    def f(t):
+        t = np.asarray(t, dtype=float)
+        val: list = []
+        der: list = []
+        with np.errstate(all="ignore"):
+            for kind, args, payload in prog:
+                a = [val[k] for k in args]
+                da = [der[k] for k in args]
+                if kind == "t":
+                    v, d = t, np.ones_like(t)
+                elif kind == "const":
+                    v, d = payload, _ZERO
+                elif kind == "add":
+                    v, d = sum(a), sum(da)
+                elif kind == "mul":
+                    v, d = a[0], da[0]
+                    for x, dx in zip(a[1:], da[1:]):
+                        v, d = v * x, d * x + v * dx
+                elif kind == "pow":
+                    (b, e), (db, de) = a, da
+                    v = np.power(b, e)
+                    # a constant exponent: e b^(e-1) b' (defined for b <= 0 too); otherwise b^e (e' ln b + e b'/b)
+                    if np.all(de == 0):
+                        d = _ZERO if np.all(db == 0) else e * np.power(b, e - 1) * db
+                    else:
+                        d = v * (de * np.log(b) + e * db / b)
+                elif kind == "atan2":
+                    v, d = _d_atan2(a[0], da[0], a[1], da[1])
+                elif kind == "log":
+                    v, d = _d_log2(a[0], da[0], a[1], da[1])
+                else:
+                    v, dfu = payload(a[0])
+                    d = dfu * da[0] if np.any(da[0] != 0) else _ZERO
+                val.append(v)
+                der.append(d)
+        return (np.broadcast_to(np.asarray(val[-1], dtype=float), t.shape),
+                np.broadcast_to(np.asarray(der[-1], dtype=float), t.shape))
+
+    f.size = len(prog)
+    return f
+
+
+def _symbolic(expr: sp.Expr):
+    """``numeric`` by sympy's differentiation and lambdify, for expressions of other functions."""
+    try:
+        pair = (_numeric(_inexact(expr)), _numeric(_inexact(sp.diff(expr, _T))))
+    except RecursionError:
+        raise MotionError("the curve's expressions are nested too deeply to differentiate") from None
+
+    def f(t):
+        return pair[0](t), pair[1](t)
+
+    f.size = 3 * sum(1 for _ in sp.preorder_traversal(expr))
+    return f
+
+
+def _inexact(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with its integers beyond 2**53 as floats, not re-evaluated: numpy makes an object of a
+    larger integer, which its functions refuse (numpy.cos(10**300))."""
+    big = {n: sp.Float(n) for n in expr.atoms(sp.Integer) if abs(n) > 2**53}
+    if not big:
+        return expr
+    with sp.evaluate(False):
+        return expr.xreplace(big)
 
 
 def _numeric(expr: sp.Expr):

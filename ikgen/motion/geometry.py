@@ -28,7 +28,7 @@ import sympy as sp
 
 from ..errors import MotionError
 # parse_expression and FUNCTIONS stay importable from here, where path code has always found them
-from .expressions import _T, FUNCTIONS, _numeric, _short, parse_expression  # noqa: F401
+from .expressions import _T, FUNCTIONS, _short, numeric, parse_expression  # noqa: F401
 
 ACCURACY = 1e-9        # metres: the largest arc-length error a curve may have
 CURVE_TOL = 1e-12      # metres: the adaptive quadrature's target for the whole curve
@@ -217,16 +217,6 @@ class Arc:
                 f"{self.length:.9g} m")
 
 
-def _inexact(expr: sp.Expr) -> sp.Expr:
-    """``expr`` with its integers beyond 2**53 as floats, not re-evaluated: numpy makes an object of a
-    larger integer, which its functions refuse (numpy.cos(10**300))."""
-    big = {n: sp.Float(n) for n in expr.atoms(sp.Integer) if abs(n) > 2**53}
-    if not big:
-        return expr
-    with sp.evaluate(False):
-        return expr.xreplace(big)
-
-
 class Curve:
     """The curve ``(x(t), y(t), z(t)) + offset`` for t in ``t_range``, by arc length.
 
@@ -237,16 +227,21 @@ class Curve:
 
     def __init__(self, x, y, z, t_range, offset=(0.0, 0.0, 0.0), scale: float = 1.0, tol: float = CURVE_TOL,
                  names=("x", "y", "z")) -> None:
-        exprs = []
+        exprs, texts = [], []
         for e, nm in zip((x, y, z), names):
             if isinstance(e, sp.Expr):
-                e = e.subs({s: _T for s in e.free_symbols if s.name == "t"})
+                other = {s for s in e.free_symbols if s.name == "t" and s != _T}
+                if other:
+                    with sp.evaluate(False):
+                        e = e.xreplace({s: _T for s in other})
                 if e.free_symbols - {_T}:
                     raise MotionError(f"{nm}: unknown symbols {e.free_symbols - {_T}}")
+                texts.append(_short(str(e)))
             else:
+                texts.append(_short(str(e).strip()))
                 e = parse_expression(e, nm)
             exprs.append(e)
-        self.exprs = tuple(exprs)
+        self.exprs, self.texts = tuple(exprs), tuple(texts)
         try:
             t0, t1 = (float(v) for v in t_range)
         except (TypeError, ValueError):
@@ -256,31 +251,26 @@ class Curve:
         self.t0, self.t1 = t0, t1
         self.offset = _vec(offset, "the curve's offset")
         self.scale = float(scale)
-        try:
-            derivs = [sp.diff(e, _T) for e in exprs]
-            self._f, self._df = [_numeric(_inexact(e)) for e in exprs], [_numeric(_inexact(d)) for d in derivs]
-        except RecursionError:  # a sympy expression given directly, nested too deeply for sympy
-            raise MotionError("the curve's expressions are nested too deeply to differentiate") from None
+        self._fns = [numeric(e) for e in exprs]
         grid = np.linspace(t0, t1, 1025)
-        for nm, e, f, df in zip(names, exprs, self._f, self._df):
-            for what, g in (("", f), ("the derivative of ", df)):
-                vals = g(grid)
+        for nm, text, f in zip(names, self.texts, self._fns):
+            for what, vals in zip(("", "the derivative of "), f(grid)):
                 bad = ~np.isfinite(vals)
                 if np.any(bad):
-                    raise MotionError(f"{nm}: {what}{_short(str(e))} is not a finite real number at t = "
+                    raise MotionError(f"{nm}: {what}{text} is not a finite real number at t = "
                                       f"{grid[np.argmax(bad)]:.6g} (t in [{t0:g}, {t1:g}])")
         # the work of one speed evaluation, in expression nodes: the panel budget's unit
-        cost = 64 * sum(1 + sum(1 for _ in sp.preorder_traversal(d)) for d in derivs)
+        cost = 64 * sum(1 + 3 * f.size for f in self._fns)
         self._integrate(tol, max(128, min(MAX_PANELS, MAX_WORK // cost)))
 
     # position and speed in the parameter t
     def at(self, t) -> np.ndarray:
         """Positions (..., 3) at parameter values t."""
-        return self.offset + self.scale * np.stack([f(t) for f in self._f], -1)
+        return self.offset + self.scale * np.stack([f(t)[0] for f in self._fns], -1)
 
     def speed(self, t) -> np.ndarray:
         """|dp/dt| at parameter values t (metres per unit of t)."""
-        d = np.stack([f(t) for f in self._df], -1)
+        d = np.stack([f(t)[1] for f in self._fns], -1)
         return self.scale * np.linalg.norm(d, axis=-1)
 
     def _quad(self, a, b) -> np.ndarray:
@@ -369,7 +359,7 @@ class Curve:
         return self.at(self.param(s))
 
     def describe(self) -> str:
-        return (f"curve ({', '.join(map(str, self.exprs))}), t in [{self.t0:g}, {self.t1:g}], "
+        return (f"curve ({', '.join(self.texts)}), t in [{self.t0:g}, {self.t1:g}], "
                 f"{self.length:.9g} m (±{max(self.length_error, 1e-16):.1g} m)")
 
 
