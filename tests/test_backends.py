@@ -194,6 +194,7 @@ def test_unknown_language_and_runtime_name_the_choices():
 
 def test_the_templates_take_the_tolerances_from_one_module(monkeypatch):
     program = build_program(ikgen.load("ur5"))
+    before = render_mod.render(program, "c")["ur5_ik.c"]
     monkeypatch.setattr(tolerances, "LIMIT_SLACK", 3e-12)
     monkeypatch.setattr(tolerances, "ORTHO_TOL", 2e-6)
     monkeypatch.setattr(tolerances, "ROW_TOL", 4e-9)
@@ -201,7 +202,8 @@ def test_the_templates_take_the_tolerances_from_one_module(monkeypatch):
     c = render_mod.render(program, "c")
     assert "_LIMIT_SLACK = 3e-12\n" in py and "_ORTHO_TOL = 2e-6\n" in py and "_ROW_TOL = 4e-9\n" in py
     assert "max |R^T R - I| > 2e-6" in py and "by more than 4e-9" in py
-    assert c["ur5_ik.c"].count("3e-12") == 6 and "1e-12" not in c["ur5_ik.c"]
+    # the six uses of the slack change with it (other 1e-12 in the code are the solver's own)
+    assert c["ur5_ik.c"].count("3e-12") == 6 and before.count("1e-12") - c["ur5_ik.c"].count("1e-12") == 6
     assert "max |R^T R - I| > 2e-6" in c["ur5_ik.h"] and "by more than 4e-9" in c["ur5_ik.h"]
 
 

@@ -142,11 +142,11 @@ def _solve(pose, hint, out):
     Cc3 = min(0.5, max(-0.5, wz))
     sq3 = math.sqrt(max(0.0, 0.25 - Cc3*Cc3))
     one3 = 1.0 if (sq3 <= 5e-08) else 0.0
-    sqd3 = sq3 if (one3 == 0.0) else 0.0
+    nb1 = n
     for sg1 in (1.0, -1.0):  # the two roots of 3
-        if (one3 == 1.0) and (sg1 < 0.0):  # a single root
+        if (one3 == 1.0) and (n > nb1) and (sg1 < 0.0):  # a single root
             continue
-        x3 = -0.5*sg1*sqd3
+        x3 = -0.5*sg1*sq3
         y3 = 0.5*Cc3
         a3 = _atan2(y3, x3)
         c3 = 4.0*x3
@@ -164,13 +164,13 @@ def _solve(pose, hint, out):
         deg1 = 0.0 if (rho1 > 1.25e-10) else 1.0
         Cc1 = min(rho1, max(C1, -rho1))
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
-        one1 = 1.0 if (deg1 == 1.0) or (sq1 <= 1e-07*rho1) else 0.0
-        sqd1 = sq1 if (one1 == 0.0) else 0.0
+        one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+        nb2 = n
         for sg2 in (1.0, -1.0):  # the two roots of 1
-            if (one1 == 1.0) and (sg2 < 0.0):  # a single root
+            if ((one1 == 1.0) and (n > nb2) or (deg1 == 1.0)) and (sg2 < 0.0):  # a single root
                 continue
-            x1 = Cc1*wx - sg2*sqd1*wy if (deg1 == 0.0) else hc1
-            y1 = Cc1*wy + sg2*sqd1*wx if (deg1 == 0.0) else hs1
+            x1 = Cc1*wx - sg2*sq1*wy if (deg1 == 0.0) else hc1
+            y1 = Cc1*wy + sg2*sq1*wx if (deg1 == 0.0) else hs1
             i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
             a1 = _atan2(y1, x1)
             c1 = i1*x1

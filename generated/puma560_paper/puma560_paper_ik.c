@@ -116,13 +116,13 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
     const double deg1 = (rho1 > 1.03393e-10) ? 0.0 : 1.0;
     const double Cc1 = fmin(rho1, fmax(0.15003, -rho1));
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
-    const double one1 = (deg1 == 1.0 || sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
-    const double sqd1 = (one1 == 0.0) ? sq1 : 0.0;
+    const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const int nb1 = n;
     for (int b1 = 0; b1 < 2; ++b1) { /* the two roots of 1 */
         const double sg1 = b1 ? -1.0 : 1.0;
-        if (one1 == 1.0 && sg1 < 0.0) continue; /* a single root */
-        const double x1 = (deg1 == 0.0) ? A1*Cc1 - px*sg1*sqd1 : hc1;
-        const double y1 = (deg1 == 0.0) ? A1*sg1*sqd1 + Cc1*px : hs1;
+        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 < 0.0) continue; /* a single root */
+        const double x1 = (deg1 == 0.0) ? A1*Cc1 - px*sg1*sq1 : hc1;
+        const double y1 = (deg1 == 0.0) ? A1*sg1*sq1 + Cc1*px : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
         const double a1 = puma560_paper_atan2_(y1, x1);
         const double c1 = i1*x1;
@@ -143,13 +143,13 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
         const double deg2 = (rho2 > 1.03393e-10) ? 0.0 : 1.0;
         const double Cc2 = fmin(rho2, fmax(C2, -rho2));
         const double sq2 = sqrt(fmax(0.0, -Cc2*Cc2 + rr2));
-        const double one2 = (deg2 == 1.0 || sq2 <= 1e-07*rho2) ? 1.0 : 0.0;
-        const double sqd2 = (one2 == 0.0) ? sq2 : 0.0;
+        const double one2 = (sq2 <= 1e-07*rho2) ? 1.0 : 0.0;
+        const int nb2 = n;
         for (int b2 = 0; b2 < 2; ++b2) { /* the two roots of 2 */
             const double sg2 = b2 ? -1.0 : 1.0;
-            if (one2 == 1.0 && sg2 < 0.0) continue; /* a single root */
-            const double x2 = (deg2 == 0.0) ? Cc2*wx_1 - pz*sg2*sqd2 : hc2;
-            const double y2 = (deg2 == 0.0) ? Cc2*pz + sg2*sqd2*wx_1 : hs2;
+            if ((deg2 == 1.0 || (one2 == 1.0 && n > nb2)) && sg2 < 0.0) continue; /* a single root */
+            const double x2 = (deg2 == 0.0) ? Cc2*wx_1 - pz*sg2*sq2 : hc2;
+            const double y2 = (deg2 == 0.0) ? Cc2*pz + sg2*sq2*wx_1 : hs2;
             const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;
             const double a2 = puma560_paper_atan2_(y2, x2);
             const double c2 = i2*x2;

@@ -111,13 +111,13 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     const double deg1 = (rho1 > 8.289999999999999e-11) ? 0.0 : 1.0;
     const double Cc1 = fmin(rho1, fmax(0.154, -rho1));
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
-    const double one1 = (deg1 == 1.0 || sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
-    const double sqd1 = (one1 == 0.0) ? sq1 : 0.0;
+    const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const int nb1 = n;
     for (int b1 = 0; b1 < 2; ++b1) { /* the two roots of 1 */
         const double sg1 = b1 ? -1.0 : 1.0;
-        if (one1 == 1.0 && sg1 < 0.0) continue; /* a single root */
-        const double x1 = (deg1 == 0.0) ? -B1*sg1*sqd1 + Cc1*wy : hc1;
-        const double y1 = (deg1 == 0.0) ? B1*Cc1 + sg1*sqd1*wy : hs1;
+        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 < 0.0) continue; /* a single root */
+        const double x1 = (deg1 == 0.0) ? -B1*sg1*sq1 + Cc1*wy : hc1;
+        const double y1 = (deg1 == 0.0) ? B1*Cc1 + sg1*sq1*wy : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
         const double a1 = stanford_atan2_(y1, x1);
         const double c1 = i1*x1;

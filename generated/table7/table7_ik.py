@@ -154,13 +154,13 @@ def _solve(pose, hint, out):
     deg1 = 0.0 if (rho1 > 9e-11) else 1.0
     Cc1 = min(rho1, max(C1, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
-    one1 = 1.0 if (deg1 == 1.0) or (sq1 <= 6.666666666666666e-07*rho1) or (-Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) else 0.0
-    sqd1 = sq1 if (one1 == 0.0) else 0.0
+    one1 = 1.0 if (sq1 <= 6.666666666666666e-07*rho1) or (-Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) else 0.0
+    nb1 = n
     for sg1 in (1.0, -1.0):  # the two roots of 1
-        if (one1 == 1.0) and (sg1 < 0.0):  # a single root
+        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 < 0.0):  # a single root
             continue
-        x1 = Cc1*qx1 - qy1*sg1*sqd1 if (deg1 == 0.0) else hc1
-        y1 = Cc1*qy1 + qx1*sg1*sqd1 if (deg1 == 0.0) else hs1
+        x1 = Cc1*qx1 - qy1*sg1*sq1 if (deg1 == 0.0) else hc1
+        y1 = Cc1*qy1 + qx1*sg1*sq1 if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         a1 = _atan2(y1, x1)
         c1 = i1*x1

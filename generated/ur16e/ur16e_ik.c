@@ -118,13 +118,13 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
     const double deg1 = (rho1 > 1.4296499999999998e-10) ? 0.0 : 1.0;
     const double Cc1 = fmin(rho1, fmax(0.17415, -rho1));
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
-    const double one1 = (deg1 == 1.0 || sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
-    const double sqd1 = (one1 == 0.0) ? sq1 : 0.0;
+    const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const int nb1 = n;
     for (int b1 = 0; b1 < 2; ++b1) { /* the two roots of 1 */
         const double sg1 = b1 ? -1.0 : 1.0;
-        if (one1 == 1.0 && sg1 < 0.0) continue; /* a single root */
-        const double x1 = (deg1 == 0.0) ? A1*Cc1 - sg1*sqd1*wx : hc1;
-        const double y1 = (deg1 == 0.0) ? A1*sg1*sqd1 + Cc1*wx : hs1;
+        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 < 0.0) continue; /* a single root */
+        const double x1 = (deg1 == 0.0) ? A1*Cc1 - sg1*sq1*wx : hc1;
+        const double y1 = (deg1 == 0.0) ? A1*sg1*sq1 + Cc1*wx : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
         const double a1 = ur16e_atan2_(y1, x1);
         const double c1 = i1*x1;
@@ -155,8 +155,8 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
         const double bw234 = sqrt(fmax(0.0, brr234 - buc234*buc234));
         const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
         /* the hint when it is in the band */
-        const double bx234 = (buc234 == bu234 || brr234 <= 4.177523622956267e-24) ? bhc234 : bB234*buc234 - bC234*bws234;
-        const double by234 = (buc234 == bu234 || brr234 <= 4.177523622956267e-24) ? bhs234 : bB234*bws234 + bC234*buc234;
+        const double bx234 = (brr234 <= 4.177523622956267e-24 || buc234 == bu234) ? bhc234 : bB234*buc234 - bC234*bws234;
+        const double by234 = (brr234 <= 4.177523622956267e-24 || buc234 == bu234) ? bhs234 : bB234*bws234 + bC234*buc234;
         /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
         const double u234px = -r13_1;
         const double u234py = -r33;
@@ -188,10 +188,26 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
             const double a234 = (sg2 > 0.0) ? a234p : a234f;
             const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
             const double a6 = (sg2 > 0.0) ? a6p : a6f;
+            /* near the singular wrist: Φ1 into the planar step's reach if the pose allows it */
+            const double nA234 = px_1*px_1 + py_1*py_1 + 0.0135839025*s5*s5 + 0.0143640225;
+            const double nB234 = 0.2331*px_1*s5 + 0.2397*py_1;
+            const double nC234 = -0.2397*px_1 + 0.2331*py_1*s5;
+            const double nu234 = c234*nB234 + nC234*s234;
+            const double nv234 = -c234*nC234 + nB234*s234;
+            const double nuc234 = fmin(0.7029145600000001 - nA234, fmax(nu234, 0.014018560000000001 - nA234));
+            const double nrr234 = nB234*nB234 + nC234*nC234;
+            const double nw234 = (nuc234 == nu234) ? 0.0 : sqrt(fmax(0.0, nrr234 - nuc234*nuc234));
+            const double nws234 = (nv234 >= 0.0) ? nw234 : -nw234;
+            /* it stays unless the pose lets it into the band */
+            const double nk234 = (nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*fabs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
+            const double c234n = (nk234 == 1.0) ? c234 : (nB234*nuc234 - nC234*nws234)/nrr234;
+            const double s234n = (nk234 == 1.0) ? s234 : (nB234*nws234 + nC234*nuc234)/nrr234;
+            const double a234n = (nk234 == 1.0) ? a234 : ur16e_atan2_(s234n, c234n);
+            const double a6n = (nk234 == 1.0) ? a6 : ur16e_atan2_(c234n*r31 - r11_1*s234n, c234n*r11_1*r33_1 + r31*r33_1*s234n + r31_1*s5);
             /* θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2 */
             const double t4 = 0.11655*s5;
-            const double qx2 = c234*t4 + px_1 - 0.11985*s234;
-            const double qy2 = 0.11985*c234 + py_1 + s234*t4;
+            const double qx2 = c234n*t4 + px_1 - 0.11985*s234n;
+            const double qy2 = 0.11985*c234n + py_1 + s234n*t4;
             /* θ2: law of cosines (Equation 35) */
             const double t5 = qx2*qx2;
             const double t6 = qy2*qy2;
@@ -202,13 +218,13 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
             const double deg2 = (rho2 > 1.4296499999999998e-10) ? 0.0 : 1.0;
             const double Cc2 = fmin(rho2, fmax(C2, -rho2));
             const double sq2 = sqrt(fmax(0.0, -Cc2*Cc2 + rr2));
-            const double one2 = (deg2 == 1.0 || sq2 <= 4.2938931297709925e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.6253238754870834e-13*rho2) ? 1.0 : 0.0;
-            const double sqd2 = (one2 == 0.0) ? sq2 : 0.0;
+            const double one2 = (sq2 <= 4.2938931297709925e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.6253238754870834e-13*rho2) ? 1.0 : 0.0;
+            const int nb3 = n;
             for (int b3 = 0; b3 < 2; ++b3) { /* the two roots of 2 */
                 const double sg3 = b3 ? -1.0 : 1.0;
-                if (one2 == 1.0 && sg3 < 0.0) continue; /* a single root */
-                const double x2 = (deg2 == 0.0) ? Cc2*qx2 - qy2*sg3*sqd2 : hc2;
-                const double y2 = (deg2 == 0.0) ? Cc2*qy2 + qx2*sg3*sqd2 : hs2;
+                if ((deg2 == 1.0 || (one2 == 1.0 && n > nb3)) && sg3 < 0.0) continue; /* a single root */
+                const double x2 = (deg2 == 0.0) ? Cc2*qx2 - qy2*sg3*sq2 : hc2;
+                const double y2 = (deg2 == 0.0) ? Cc2*qy2 + qx2*sg3*sq2 : hs2;
                 const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;
                 const double a2 = ur16e_atan2_(y2, x2);
                 const double c2 = i2*x2;
@@ -224,9 +240,9 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
                 sol[n][0] = a1;
                 sol[n][1] = a2;
                 sol[n][2] = ur16e_wrap_(-a2 + a23);
-                sol[n][3] = ur16e_wrap_(-a23 + a234);
+                sol[n][3] = ur16e_wrap_(-a23 + a234n);
                 sol[n][4] = a5;
-                sol[n][5] = a6;
+                sol[n][5] = a6n;
                 ++n;
             }
         }

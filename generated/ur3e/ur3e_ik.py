@@ -146,13 +146,13 @@ def _solve(pose, hint, out):
     deg1 = 0.0 if (rho1 > 9.171000000000001e-11) else 1.0
     Cc1 = min(rho1, max(0.13105, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
-    one1 = 1.0 if (deg1 == 1.0) or (sq1 <= 1e-07*rho1) else 0.0
-    sqd1 = sq1 if (one1 == 0.0) else 0.0
+    one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+    nb1 = n
     for sg1 in (1.0, -1.0):  # the two roots of 1
-        if (one1 == 1.0) and (sg1 < 0.0):  # a single root
+        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 < 0.0):  # a single root
             continue
-        x1 = A1*Cc1 - sg1*sqd1*wx if (deg1 == 0.0) else hc1
-        y1 = A1*sg1*sqd1 + Cc1*wx if (deg1 == 0.0) else hs1
+        x1 = A1*Cc1 - sg1*sq1*wx if (deg1 == 0.0) else hc1
+        y1 = A1*sg1*sq1 + Cc1*wx if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         a1 = _atan2(y1, x1)
         c1 = i1*x1
@@ -216,10 +216,26 @@ def _solve(pose, hint, out):
             a234 = a234p if (sg2 > 0.0) else a234f
             a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
             a6 = a6p if (sg2 > 0.0) else a6f
+            # near the singular wrist: Φ1 into the planar step's reach if the pose allows it
+            nA234 = px_1*px_1 + py_1*py_1 + 0.008482410000000001*s5*s5 + 0.007284622499999999
+            nB234 = 0.1842*px_1*s5 + 0.1707*py_1
+            nC234 = -0.1707*px_1 + 0.1842*py_1*s5
+            nu234 = c234*nB234 + nC234*s234
+            nv234 = -c234*nC234 + nB234*s234
+            nuc234 = min(0.2086205625 - nA234, max(nu234, 0.0009211224999999993 - nA234))
+            nrr234 = nB234*nB234 + nC234*nC234
+            nw234 = 0.0 if (nuc234 == nu234) else math.sqrt(max(0.0, nrr234 - nuc234*nuc234))
+            nws234 = nw234 if (nv234 >= 0.0) else -nw234
+            # it stays unless the pose lets it into the band
+            nk234 = 1.0 if (nuc234 == nu234) or (sq5*abs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) or (nu234*nuc234 + nv234*nws234 <= 0.0) else 0.0
+            c234n = c234 if (nk234 == 1.0) else (nB234*nuc234 - nC234*nws234)/nrr234
+            s234n = s234 if (nk234 == 1.0) else (nB234*nws234 + nC234*nuc234)/nrr234
+            a234n = a234 if (nk234 == 1.0) else _atan2(s234n, c234n)
+            a6n = a6 if (nk234 == 1.0) else _atan2(c234n*r31 - r11_1*s234n, c234n*r11_1*r33_1 + r31*r33_1*s234n + r31_1*s5)
             # θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2
             t4 = 0.0921*s5
-            qx2 = c234*t4 + px_1 - 0.08535*s234
-            qy2 = 0.08535*c234 + py_1 + s234*t4
+            qx2 = c234n*t4 + px_1 - 0.08535*s234n
+            qy2 = 0.08535*c234n + py_1 + s234n*t4
             # θ2: law of cosines (Equation 35)
             t5 = qx2*qx2
             t6 = qy2*qy2
@@ -231,13 +247,13 @@ def _solve(pose, hint, out):
             deg2 = 0.0 if (rho2 > 9.171000000000001e-11) else 1.0
             Cc2 = min(rho2, max(C2, -rho2))
             sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
-            one2 = 1.0 if (deg2 == 1.0) or (sq2 <= 4.6677613574165306e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.0426219887449406e-13*rho2) else 0.0
-            sqd2 = sq2 if (one2 == 0.0) else 0.0
+            one2 = 1.0 if (sq2 <= 4.6677613574165306e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.0426219887449406e-13*rho2) else 0.0
+            nb3 = n
             for sg3 in (1.0, -1.0):  # the two roots of 2
-                if (one2 == 1.0) and (sg3 < 0.0):  # a single root
+                if ((one2 == 1.0) and (n > nb3) or (deg2 == 1.0)) and (sg3 < 0.0):  # a single root
                     continue
-                x2 = Cc2*qx2 - qy2*sg3*sqd2 if (deg2 == 0.0) else hc2
-                y2 = Cc2*qy2 + qx2*sg3*sqd2 if (deg2 == 0.0) else hs2
+                x2 = Cc2*qx2 - qy2*sg3*sq2 if (deg2 == 0.0) else hc2
+                y2 = Cc2*qy2 + qx2*sg3*sq2 if (deg2 == 0.0) else hs2
                 i2 = 1.0/rr2 if (deg2 == 0.0) else 1.0
                 a2 = _atan2(y2, x2)
                 c2 = i2*x2
@@ -253,9 +269,9 @@ def _solve(pose, hint, out):
                 out[n, 0] = a1
                 out[n, 1] = a2
                 out[n, 2] = _wrap(-a2 + a23)
-                out[n, 3] = _wrap(-a23 + a234)
+                out[n, 3] = _wrap(-a23 + a234n)
                 out[n, 4] = a5
-                out[n, 5] = a6
+                out[n, 5] = a6n
                 n += 1
     return n
 

@@ -88,6 +88,7 @@ class Branch(Node):
     opens: ClassVar[bool] = True
     sign: sp.Symbol = _defines()
     comment: str = ""
+    count: str = ""  # if set, the name of the solution count as it was before the loop
 
 
 @dataclass

@@ -84,6 +84,36 @@ def lin_cs(expr, c, s, what: str):
     return A, B, K
 
 
+NUDGE_MAX = 1e-4  # radians: the largest turn ``Lowerer.nudge_into`` takes
+_SOLUTIONS = sp.Symbol("n")  # the generated code's count of solutions stored so far
+
+
+def reduce_trig(expr, pairs=(), signs=()):
+    """``expr`` expanded with c² + s² = 1 for each (c, s) in ``pairs`` (s² turned into 1 − c²) and
+    x² = 1 for each x in ``signs`` (a cosine known to be ±1)."""
+    e = sp.expand(expr)
+    for c, s in pairs:
+        e = sp.expand(e.replace(lambda x, s=s: x.is_Pow and x.base == s and x.exp.is_Integer and x.exp > 1,
+                                lambda x, c=c, s=s: s ** (x.exp % 2) * (1 - c**2) ** (x.exp // 2)))
+    for x in signs:
+        e = sp.expand(e.replace(lambda y, x=x: y.is_Pow and y.base == x and y.exp.is_Integer and y.exp > 1,
+                                lambda y, x=x: x ** (y.exp % 2)))
+    return e
+
+
+def circle_form(qx, qy, c, s, what: str, pairs=(), signs=()):
+    """q = K + c U + s W with W = U turned by 90° (after ``reduce_trig``), so that
+    |q|² = |K|² + |U|² + 2 c K·U + 2 s K·W: (K, U, W) as pairs, or None if q has another form."""
+    try:
+        (ux, wx, kx), (uy, wy, ky) = lin_cs(qx, c, s, what), lin_cs(qy, c, s, what)
+    except LoweringError:
+        return None
+    red = lambda e: reduce_trig(e, pairs, signs)  # noqa: E731
+    if red(ux * ux + uy * uy - wx * wx - wy * wy) != 0 or red(ux * wx + uy * wy) != 0:
+        return None
+    return (kx, ky), (ux, uy), (wx, wy)
+
+
 class Lowerer:
     """The lowering's state and its shared machinery; each step's equations are its problem's
     ``lower(lw, step)`` (``ikgen.method.problems``)."""
@@ -170,11 +200,13 @@ class Lowerer:
     def comment(self, text: str) -> None:
         self.nodes.append(Comment(text))
 
-    def branch(self, comment: str) -> sp.Symbol:
+    def branch(self, comment: str, count: bool = False) -> sp.Symbol | tuple[sp.Symbol, sp.Symbol]:
+        """Open a loop over sg = +1, -1; with ``count``, also (sg, the solution count before it)."""
         self.nbranch += 1
         sg = sp.Symbol(f"sg{self.nbranch}")
-        self.nodes.append(Branch(sg, comment))
-        return sg
+        nb = f"nb{self.nbranch}" if count else ""
+        self.nodes.append(Branch(sg, comment, nb))
+        return (sg, sp.Symbol(nb)) if count else sg
 
     def solve2(self, name: str, A, B, C, comment: str, hint, spread: float | None = None
                ) -> tuple[sp.Symbol, sp.Symbol]:
@@ -202,8 +234,7 @@ class Lowerer:
         self.nodes.append(Select(deg, rho > eps, sp.Integer(0), sp.Integer(1)))
         cc = self.assign(f"Cc{name}", sp.Min(sp.Max(C, -rho, evaluate=False), rho, evaluate=False))
         disc = self.assign(f"sq{name}", sp.sqrt(sp.Max(rho2 - cc**2, 0, evaluate=False)))
-        # a double root: round-off of order √ε·ρ in the discriminant would split it in two; keep
-        # one branch, at the clamped (exact) double root
+        # a double root: round-off of order √ε·ρ in the discriminant would split it in two
         one = sp.Symbol(f"one{name}")
         dup = DUP_EPS if spread is None else max(DUP_EPS, DUP_SAME / spread)
         double = disc <= sp.Float(dup) * rho
@@ -211,13 +242,13 @@ class Lowerer:
             # and within round-off: A, B, C carry errors of order ε times the robot's size (not
             # ρ), which put ρ² − C² at up to DUP_NOISE·size·ρ where the root is exactly double
             double = sp.Or(double, rho2 - cc**2 <= sp.Float(DUP_NOISE * self.scale) * rho)
-        self.nodes.append(Select(one, sp.Or(sp.Eq(deg, 1), double), sp.Integer(1),
-                                 sp.Integer(0)))
-        disc1 = sp.Symbol(f"sqd{name}")
-        self.nodes.append(Select(disc1, sp.Eq(one, 0), disc, sp.Integer(0)))
-        disc = disc1
-        sg = self.branch(f"the two roots of {name}")
-        self.nodes.append(Reject(sp.And(sg < 0, sp.Eq(one, 1)), "a single root"))
+        self.nodes.append(Select(one, double, sp.Integer(1), sp.Integer(0)))
+        sg, before = self.branch(f"the two roots of {name}", count=True)
+        # a double root is one configuration: θ0 + β, and θ0 − β only if the first gave no solution
+        # (a root merged by round-off is off the pose's by up to β, which can put a later step at
+        # the edge of its reach just outside it on one side)
+        self.nodes.append(Reject(sp.And(sg < 0, sp.Or(sp.Eq(deg, 1), sp.And(sp.Eq(one, 1), _SOLUTIONS > before))),
+                                 "a single root"))
         xs, ys = sp.Symbol(f"x{name}"), sp.Symbol(f"y{name}")
         self.nodes.append(Select(xs, sp.Eq(deg, 0), A * cc - sg * B * disc, hint[0]))
         self.nodes.append(Select(ys, sp.Eq(deg, 0), B * cc + sg * A * disc, hint[1]))
@@ -253,6 +284,67 @@ class Lowerer:
         self.nodes.append(Select(x, keep, hc, B * uc - C * ws, "the hint when it is in the band"))
         self.nodes.append(Select(y, keep, hs, C * uc + B * ws))
         return x, y
+
+    def into_band(self, name: str, cs, A, B, C, lo: float, hi: float, weight, limit: float, comment: str = "",
+                  curvature=0):
+        """An angle φ = cs moved to the nearest value with lo ≤ A + B cos φ + C sin φ ≤ hi when it is
+        outside by a turn δ with |sin δ|·weight + sin²δ·curvature/2 ≤ limit (how far the turn moves
+        what fixed φ: where the pose fixes φ only that well); returns (keep, (cos, sin)), keep = 1
+        where φ stays, the angle registered for the output.
+
+        With (u, v) = R (cos, sin) of φ less the band's centre (``nearest_in_band``), the nearest
+        value is (uc, ±w) and sin δ = (w u − uc v) / R²; the square root, the new pair and its
+        atan2 are worked out only where φ is outside the band, so a pose inside pays for the test."""
+        c, s = cs
+        A = self.assign(f"nA{name}", A, comment)
+        B = self.assign(f"nB{name}", B)
+        C = self.assign(f"nC{name}", C)
+        u = self.assign(f"nu{name}", B * c + C * s)
+        v = self.assign(f"nv{name}", B * s - C * c)
+        uc = self.assign(f"nuc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
+                                              evaluate=False))
+        rr = self.assign(f"nrr{name}", B**2 + C**2)
+        w, ws = sp.Symbol(f"nw{name}"), sp.Symbol(f"nws{name}")
+        self.nodes.append(Select(w, sp.Eq(uc, u), sp.Integer(0), sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))))
+        self.nodes.append(Select(ws, v >= 0, w, -w))
+        keep = sp.Symbol(f"nk{name}")
+        x = ws * u - uc * v  # R² sin δ
+        moved = sp.Abs(x) * weight + (curvature * x**2 / (2 * rr) if curvature else 0)
+        # (a turn of more than 90° is never a small one, whatever its sine)
+        self.nodes.append(Select(keep, sp.Or(sp.Eq(uc, u), u * uc + v * ws <= 0, moved >= sp.Float(limit) * rr),
+                                 sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it into the band"))
+        c1, s1, a1 = sp.Symbol(f"c{name}n"), sp.Symbol(f"s{name}n"), sp.Symbol(f"a{name}n")
+        self.nodes.append(Select(c1, sp.Eq(keep, 1), c, (B * uc - C * ws) / rr))
+        self.nodes.append(Select(s1, sp.Eq(keep, 1), s, (C * uc + B * ws) / rr))
+        self.nodes.append(Select(a1, sp.Eq(keep, 1), self.angle[c], sp.atan2(s1, c1)))
+        self.angle[c1] = a1
+        return keep, (c1, s1)
+
+    def nudge_into(self, name: str, cs, f, df, lo: float, hi: float, weight, curvature, limit: float,
+                   comment: str = ""):
+        """An angle φ = cs turned by one Newton step δ = (clamp(f) − f) / f′ when f(φ) (its value and
+        derivative ``f``, ``df``, expressions in cs) is outside [lo, hi] and the turn moves what
+        fixed φ by |δ|·weight + δ²·curvature/2 ≤ limit (where the pose fixes φ only that well):
+        returns (cos, sin), the angle registered for the output. A pose inside pays for the test;
+        the turn, its cos and sin and the atan2 are worked out only where φ moves."""
+        c, s = cs
+        fv = self.assign(f"nf{name}", f, comment)
+        fc = self.assign(f"nfc{name}", sp.Min(sp.Max(fv, sp.Float(lo), evaluate=False), sp.Float(hi), evaluate=False))
+        dfv = sp.Symbol(f"ndf{name}")
+        self.nodes.append(Select(dfv, sp.Eq(fc, fv), sp.Integer(0), df))
+        d = sp.Symbol(f"nd{name}")
+        self.nodes.append(Select(d, sp.Eq(dfv, 0), sp.Integer(0), (fc - fv) / dfv, "the turn that brings it inside"))
+        keep = sp.Symbol(f"nk{name}")
+        # (one Newton step is only good for a small turn: a larger one, where f′ is nearly 0, is not taken)
+        self.nodes.append(Select(keep, sp.Or(sp.Eq(d, 0), sp.Abs(d) > sp.Float(NUDGE_MAX),
+                                             sp.Abs(d) * weight + curvature * d**2 / 2 > sp.Float(limit)),
+                                 sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it in"))
+        c1, s1, a1 = sp.Symbol(f"c{name}n"), sp.Symbol(f"s{name}n"), sp.Symbol(f"a{name}n")
+        self.nodes.append(Select(c1, sp.Eq(keep, 1), c, c * sp.cos(d) - s * sp.sin(d)))
+        self.nodes.append(Select(s1, sp.Eq(keep, 1), s, s * sp.cos(d) + c * sp.sin(d)))
+        self.nodes.append(Select(a1, sp.Eq(keep, 1), self.angle[c], sp.atan2(s1, c1)))
+        self.angle[c1] = a1
+        return c1, s1
 
     # -- the target at each stage --------------------------------------------------------------
     def prism(self, k: int) -> bool:

@@ -83,6 +83,13 @@ class CPrinter(_Literals, C99CodePrinter):
         super().__init__()
         self.prefix = prefix
 
+    def _print_Or(self, expr):
+        # && inside || in parentheses, as -Wparentheses (in -Wall) asks
+        from sympy.printing.precedence import precedence
+
+        return " || ".join(f"({self._print(a)})" if isinstance(a, sp.And) else self.parenthesize(a, precedence(expr))
+                           for a in expr.args)
+
     def _element(self, array: str, index: list[int], shape) -> str:
         # C arrays here are flat: row-major offset of a multi-dimensional subscript
         flat = 0

@@ -88,10 +88,70 @@ class Projected(SubChainProblem):
             raise LoweringError(f"{step.problem}: the projected equation does not involve θ{chain[0] + 1}")
         lw.comment(f"θ{chain[0] + 1} by {step.problem}: translation along axis {lw.chains[x][0] + 1}")
         lhs_s = lw.assign(f"h{name}", lhs - K0)
-        cs = lw.solve2(name, A, B, lhs_s, f"A cos φ + B sin φ = C for φ = {lw.sumtext(chain, 0)}",
-                       lw.hint([(chain[0], 1)]))
+        label = f"θ{chain[0] + 1}"
+        later = _later_planar(lw, k)
+        hint = lw.hint([(chain[0], 1)])
+        if later is not None:
+            K, U, W, lo, hi = later
+            KUW = [lw.assign(f"p{v}{name}", e, "the planar step's target as K + c U + s W in this angle" * (v == "Kx"))
+                   for v, e in zip(("Kx", "Ky", "Ux", "Uy", "Wx", "Wy"), (*K, *U, *W))]
+            K, U, W = sp.Matrix(KUW[:2]), sp.Matrix(KUW[2:4]), sp.Matrix(KUW[4:])
+            # |q|² = A + B c + C s where U and W are a turn of 90° apart, as on the singular set
+            x, y = lw.nearest_in_band(name, K.dot(K) + (U.dot(U) + W.dot(W)) / 2, 2 * K.dot(U), 2 * K.dot(W), lo,
+                                      hi, hint, f"singular: {label} nearest its hint among the values the planar "
+                                      "step can reach")
+            n = lw.assign(f"bn{name}", 1 / sp.sqrt(x**2 + y**2))
+            hint = x * n, y * n
+        cs = lw.solve2(name, A, B, lhs_s, f"A cos φ + B sin φ = C for φ = {lw.sumtext(chain, 0)}", hint)
+        if later is not None:
+            # near the singular set, or near a double root, the equation fixes the angle only to
+            # round-off / its slope √(ρ² − C²) (curvature ρ): let the planar step reach if a turn
+            # that moves the equation by at most NEAR_SINGULAR_SHIFT does it
+            c, s = cs
+            q = K + c * U + s * W
+            slope, rho = sp.Symbol(f"sq{name}"), sp.Symbol(f"rho{name}")  # solve2's
+            cs = lw.nudge_into(name, cs, q.dot(q), 2 * q.dot(c * W - s * U), lo, hi, slope, rho,
+                               NEAR_SINGULAR_SHIFT * lw.scale,
+                               f"near the singular set: {label} into the planar step's reach if the pose allows it")
         lw.phi[(k, 0)] = cs
         lw.finish_chain(k)
+
+
+# How far (times the robot's size) a near-singular projected equation may move when its angle is
+# turned into the planar step's reach: there the pose fixes the angle only to round-off / ρ.
+NEAR_SINGULAR_SHIFT = 1e-12
+
+
+def _later_planar(lw: "Lowerer", k: int):
+    """A planar two-link step (3.4.2) on another sub-chain that follows, as a function of this
+    step's angle φ = (c, s): its target q = K + c U + s W and reach lo ≤ |q|² ≤ hi, as (K, U, W, lo,
+    hi). None for any other plan."""
+    import sympy as sp
+
+    from ...codegen.lower import LoweringError, lin_cs
+    from .planar import reach_band
+
+    later = [st for st in lw.plan.steps if st.problem == "3.4.2" and list(st.data.chain) != lw.chains[k]
+             and (lw.chains.index(list(st.data.chain)), 0) not in lw.phi]
+    if not later:
+        return None
+    c, s = sp.Symbol("_cfree"), sp.Symbol("_sfree")
+    saved = dict(lw.phi)
+    lw.phi[(k, 0)] = (c, s)
+    try:
+        band = reach_band(lw, list(later[0].data.chain))
+    finally:
+        lw.phi = saved
+    if band is None:
+        return None
+    qx, qy, lo, hi = band
+    try:
+        (ux, wx, kx), (uy, wy, ky) = lin_cs(qx, c, s, "q_x"), lin_cs(qy, c, s, "q_y")
+    except LoweringError:
+        return None
+    if any(x.name.startswith("_") for e in (ux, wx, kx, uy, wy, ky) for x in e.free_symbols):
+        return None
+    return (kx, ky), (ux, uy), (wx, wy), lo, hi
 
 
 # remaining unknowns -> (sub-chain solved, sub-chain projected on)

@@ -94,7 +94,7 @@ class Rotation(RotationProblem):
             # The solution with sin Φ2 >= 0 first; the other is (Φ1 + π, −Φ2, Φ3 + π), the same
             # rotation, so its angles need no atan2 of their own.
             ap2 = lw.assign(f"a{names[1]}p", sp.atan2(sq, cb))
-            free = _free_sum(lw, step, names[0], (cb, sq), T)
+            free = _free_sum(lw, step, names[0], (cb, sq), T, Rm)
             what = "keeps its hint value" if free is None else "is the value above"
             cs1 = lw.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], free or lw.hint_chain(0),
                           f"Φ1 (singular when sin Φ2 = 0: Φ1 {what}, Φ3 takes the rest)", eps=SING_EPS)
@@ -105,54 +105,142 @@ class Rotation(RotationProblem):
             lw.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(SING_EPS)), "singular wrist: one solution"))
             sb = lw.assign(f"s{names[1]}", sg * sq)
             lw.angle[cb] = lw.assign(f"a{names[1]}", sg * ap2)
-            _set_sum(lw, 0, _mirror(lw, names[0], cs1, sg))
+            m1, m3 = _mirror(lw, names[0], cs1, sg), _mirror(lw, names[2], cs3, sg)
+            if free is not None:
+                m1, m3 = _into_band(lw, step, names, (m1, m3), (cb, sb), sq, E, Rm, T)
+            _set_sum(lw, 0, m1)
             _set_sum(lw, 1, (cb, sb))
-            _set_sum(lw, 2, _mirror(lw, names[2], cs3, sg))
+            _set_sum(lw, 2, m3)
         lw.setup_subchains(T)
 
 
-def _free_sum(lw: "Lowerer", step: Step, name: str, cs2, T):
-    """Φ1's value where the wrist is singular, when a planar two-link step (3.4.2) on the first
-    sub-chain follows: the value nearest its hint for which that step has a solution.
+# How far the orientation of a solution may move when a near-singular wrist's Φ1 is turned into the
+# planar step's reach (radians): there the pose fixes Φ1 only to about round-off / sin Φ2.
+NEAR_SINGULAR_TURN = 1e-12
 
-    The step's target q is the position less the later sub-chains' d-terms, which turn with Φ1:
-    with Φ2 = cs2 (its sin Φ2 ≥ 0 branch, the only one where the wrist is singular) and Φ1 a
-    symbol pair (c, s), q = K + c U + s W with W = U turned by 90°, so |q|² = A + B c + C s
-    (A = |K|² + |U|², B = 2 K·U, C = 2 K·W), derived from the very expressions the planar step
-    will read, and the two links' reach is a band of it (``Lowerer.nearest_in_band``). None for
-    any other plan, or if q does not have that form (Φ1 then keeps its hint)."""
+
+def _into_band(lw: "Lowerer", step: Step, names, sums, cs2, sq, E, Rm, T):
+    """This branch's Φ1 and Φ3, with Φ1 turned into the values the planar step can reach when it
+    is outside them by no more than the pose fixes it: near the singular wrist (sin Φ2 small, not
+    zero) the rotation fixes Φ1 only to about round-off / sin Φ2, and a planar step at the edge of
+    its reach (the elbow stretched or folded) can fall just outside. Φ1 moves to the nearest
+    value in the band when that turns the solution's rotation by at most NEAR_SINGULAR_TURN
+    (|sin δ| sin Φ2, δ the turn of Φ1), and Φ3 is what is left again; otherwise nothing moves and
+    the step's own reach check decides. Regular poses pay for the band's test only."""
     import sympy as sp
 
-    from ...codegen.lower import LoweringError, lin_cs
+    from ...codegen.ir import Select
+    from ...robot.symbolic import rotz
+
+    (c, s), (c3, s3) = sums
+    band = _band(lw, step, cs2, T, Rm)
+    if band is None:
+        return sums
+    A, B, C, lo, hi = band
+    keep, (c1, s1) = lw.into_band(names[0], (c, s), A, B, C, lo, hi, sq, NEAR_SINGULAR_TURN,
+                                  "near the singular wrist: Φ1 into the planar step's reach if the pose allows it")
+    M = (rotz(c1, s1) * E[0] * rotz(*cs2) * E[1]).T * Rm  # Φ3 = what is left, from the new Φ1
+    x3, y3 = sp.expand(M[0, 0]), sp.expand(M[1, 0])
+    m = names[2]
+    c3n, s3n, a3 = sp.Symbol(f"c{m}n"), sp.Symbol(f"s{m}n"), sp.Symbol(f"a{m}n")
+    lw.nodes.append(Select(c3n, sp.Eq(keep, 1), c3, x3 / sp.sqrt(x3**2 + y3**2)))
+    lw.nodes.append(Select(s3n, sp.Eq(keep, 1), s3, y3 / sp.sqrt(x3**2 + y3**2)))
+    lw.nodes.append(Select(a3, sp.Eq(keep, 1), lw.angle[c3], sp.atan2(y3, x3)))
+    lw.angle[c3n] = a3
+    return (c1, s1), (c3n, s3n)
+
+
+def _band(lw: "Lowerer", step: Step, cs2, T, Rm, singular: bool = False):
+    """The planar two-link step (3.4.2) that follows, as a band of Φ1: (A, B, C, lo, hi) with the
+    step solvable exactly when lo ≤ A + B cos Φ1 + C sin Φ1 ≤ hi, for Φ2 = cs2.
+
+    On the first sub-chain, the step's target q is the position less the later sub-chains'
+    d-terms, which turn with Φ1: with Φ1 a symbol pair (c, s), q = K + c U + s W with W = U turned
+    by 90°, so |q|² = A + B c + C s (A = |K|² + |U|², B = 2 K·U, C = 2 K·W), derived from the very
+    expressions the planar step will read, and the two links' reach is a band of it.
+
+    With ``singular`` (sin Φ2 = 0, where Φ1 is free), also the step on the last sub-chain when the
+    first sub-chain's first joint is solved in between by projection (3.4.3-3.4.6) and is free
+    there too: Φ3 is then what the rotation leaves of Φ1, q = K(Φ1) + c1 U + s1 W in that joint's
+    angle, |U| = a fixed, so some value of it reaches when |K| is within a of the reach's annulus:
+    a band of |K(Φ1)|², which has the first case's form. None for any other plan."""
+    import sympy as sp
+
+    from ...codegen.lower import circle_form, reduce_trig
+    from ...robot.symbolic import rotz
     from .planar import reach_band
 
-    chain = lw.chains[0]
-    if not any(st.problem == "3.4.2" and list(st.data.chain) == chain for st in lw.plan.steps):
+    planar = [st for st in lw.plan.steps if st.problem == "3.4.2"]
+    if not planar:
         return None
+    pchain = list(planar[0].data.chain)
     c, s = sp.Symbol("_cfree"), sp.Symbol("_sfree")
-    free3 = sp.Symbol("_cfree3"), sp.Symbol("_sfree3")  # Φ3: the band must not depend on it
     saved = dict(lw.phi)
     lw.p_base = sp.Matrix(T[:3, 3])
     lw.E = [lw.chain_end(ch)[0] for ch in lw.chains]
-    for k, cs in enumerate(((c, s), cs2, free3)):
-        lw.phi[(k, len(lw.chains[k]) - 1)] = cs
+    last = [(k, len(ch) - 1) for k, ch in enumerate(lw.chains)]
+    first = lw.chains[0]
     try:
-        band = reach_band(lw, chain)
+        if pchain == first:
+            lw.phi[last[0]], lw.phi[last[1]] = (c, s), cs2
+            lw.phi[last[2]] = sp.Symbol("_cfree3"), sp.Symbol("_sfree3")  # Φ3: the band must not depend on it
+            band = reach_band(lw, first)
+            if band is None:
+                return None
+            qx, qy, lo, hi = band
+            form = circle_form(qx, qy, c, s, "q")
+            if form is None:
+                return None
+            K, U, W = form
+        elif singular and pchain == lw.chains[-1] and len(first) == 2 and any(
+                st.problem in ("3.4.3", "3.4.4", "3.4.5", "3.4.6") and list(st.data.chain) == first
+                for st in lw.plan.steps):
+            cb = cs2[0]
+            c1, s1 = sp.Symbol("_cfree1"), sp.Symbol("_sfree1")
+            E = lw.E
+            M = (rotz(c, s) * E[0] * rotz(cb, 0) * E[1]).T * Rm
+            lw.phi[(0, 0)], lw.phi[last[0]], lw.phi[last[1]] = (c1, s1), (c, s), (cb, 0)
+            lw.phi[last[2]] = sp.expand(M[0, 0]), sp.expand(M[1, 0])
+            band = reach_band(lw, pchain)
+            if band is None:
+                return None
+            qx, qy, lo, hi = band
+            pairs, signs = ((c, s), (c1, s1)), (cb,)
+            form = circle_form(qx, qy, c1, s1, "q", pairs, signs)
+            if form is None:
+                return None
+            K1, U1, _ = form
+            a2 = reduce_trig(U1[0] ** 2 + U1[1] ** 2, pairs, signs)
+            if not a2.is_number:
+                return None
+            a = float(sp.sqrt(a2))
+            form = circle_form(reduce_trig(K1[0], pairs, signs), reduce_trig(K1[1], pairs, signs), c, s, "K",
+                               pairs, signs)
+            if form is None:
+                return None
+            K, U, W = form
+            rlo, rhi = lo ** 0.5, hi ** 0.5
+            lo, hi = max(0.0, rlo - a, a - rhi) ** 2, (rhi + a) ** 2
+        else:
+            return None
     finally:
         lw.phi = saved
+    K, U, W = sp.Matrix(K), sp.Matrix(U), sp.Matrix(W)
+    if any(x.name.startswith("_") for e in (*U, *W, *K) for x in e.free_symbols):
+        return None
+    return sp.expand(K.dot(K) + U.dot(U)), sp.expand(2 * K.dot(U)), sp.expand(2 * K.dot(W)), lo, hi
+
+
+def _free_sum(lw: "Lowerer", step: Step, name: str, cs2, T, Rm):
+    """Φ1's value where the wrist is singular, when a planar two-link step (3.4.2) on the first
+    sub-chain follows: the value nearest its hint for which that step has a solution (``_band``
+    with Φ2 = cs2, its sin Φ2 ≥ 0 branch, the only one where the wrist is singular;
+    ``Lowerer.nearest_in_band``). None for any other plan (Φ1 then keeps its hint)."""
+    band = _band(lw, step, cs2, T, Rm, singular=True)
     if band is None:
         return None
-    qx, qy, lo, hi = band
-    try:
-        (ux, wx, kx), (uy, wy, ky) = lin_cs(qx, c, s, "q_x"), lin_cs(qy, c, s, "q_y")
-    except LoweringError:
-        return None
-    U, W, K = sp.Matrix([ux, uy]), sp.Matrix([wx, wy]), sp.Matrix([kx, ky])
-    if (any(x.name.startswith("_") for e in (*U, *W, *K) for x in e.free_symbols)
-            or sp.expand(U.dot(U) - W.dot(W)) != 0 or sp.expand(U.dot(W)) != 0):
-        return None
-    return lw.nearest_in_band(name, sp.expand(K.dot(K) + U.dot(U)), sp.expand(2 * K.dot(U)),
-                              sp.expand(2 * K.dot(W)), lo, hi, lw.hint_chain(0),
+    A, B, C, lo, hi = band
+    return lw.nearest_in_band(name, A, B, C, lo, hi, lw.hint_chain(0),
                               "singular wrist: Φ1 nearest its hint among the values the planar step can reach")
 
 
