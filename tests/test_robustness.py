@@ -255,7 +255,7 @@ def test_the_elbow_at_its_double_root_comes_back_once(name):
     l1, l2, stretched, wrist_after = ELBOW[name](robot.joints)
     s = solver(robot, "c")
     rng = np.random.default_rng(87)
-    for folded in (False,) if name == "puma560" else (False, True):  # folded: below
+    for folded in (False, True):
         tol = elbow_tolerance(robot, l1, l2, folded)
         for dl in (0.0, 1e-12, 1e-9, 1e-7, 1e-5):
             for sign in (1.0, -1.0):
@@ -279,10 +279,10 @@ def test_the_elbow_at_its_double_root_comes_back_once(name):
                     f"{counts[worst]} solutions (allowed {tol:.3g})")
 
 
-# The Puma560's elbow is 3.2.2's law of cosines, which merges its two roots only below the fixed
-# DUP_EPS: folded (rho = 4.8e-4 m of 1.7 m) round-off splits the double root by up to 1e-5 rad, and
-# the configuration can come back twice.
-@pytest.mark.xfail(strict=True, reason="the Puma560 folded can come back as two solutions within 1e-6 rad")
+# The Puma560's elbow is 3.2.2's law of cosines: folded (rho = 4.8e-4 m of 1.7 m) round-off splits
+# the double root by up to 1e-5 rad, so it merges its two roots by their spread and round-off as the
+# planar two-link does (its second link, the forearm, has a fixed length), and the configuration
+# comes back once.
 def test_the_puma560_folded_comes_back_once():
     robot = ikgen.load("puma560")
     l1, l2, stretched, _ = ELBOW["puma560"](robot.joints)

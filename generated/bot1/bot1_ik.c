@@ -116,9 +116,10 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
     const double sq3 = sqrt(fmax(0.0, 0.25 - Cc3*Cc3));
     const double one3 = (sq3 <= 5e-08) ? 1.0 : 0.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 2; ++b1) { /* the two roots of 3 */
-        const double sg1 = b1 ? -1.0 : 1.0;
-        if (one3 == 1.0 && n > nb1 && sg1 < 0.0) continue; /* a single root */
+    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 3 */
+        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
+        if (one3 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
+        if (one3 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* one root */
         const double x3 = -0.5*sg1*sq3;
         const double y3 = 0.5*Cc3;
         const double a3 = bot1_atan2_(y3, x3);
@@ -138,9 +139,10 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
         const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
         const int nb2 = n;
-        for (int b2 = 0; b2 < 2; ++b2) { /* the two roots of 1 */
-            const double sg2 = b2 ? -1.0 : 1.0;
-            if ((deg1 == 1.0 || (one1 == 1.0 && n > nb2)) && sg2 < 0.0) continue; /* a single root */
+        for (int b2 = 0; b2 < 3; ++b2) { /* the two roots of 1 */
+            const double sg2 = b2 == 0 ? 0.0 : (b2 == 1 ? 1.0 : -1.0);
+            if (deg1 == 0.0 && one1 == 0.0 && sg2 == 0.0) continue; /* two roots: no middle one */
+            if ((deg1 == 1.0 || (one1 == 1.0 && n > nb2)) && sg2 != 0.0) continue; /* one root */
             const double x1 = (deg1 == 0.0) ? Cc1*wx - sg2*sq1*wy : hc1;
             const double y1 = (deg1 == 0.0) ? Cc1*wy + sg2*sq1*wx : hs1;
             const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;

@@ -144,8 +144,10 @@ def _solve(pose, hint, out):
     sq3 = math.sqrt(max(0.0, 0.25 - Cc3*Cc3))
     one3 = 1.0 if (sq3 <= 5e-08) else 0.0
     nb1 = n
-    for sg1 in (1.0, -1.0):  # the two roots of 3
-        if (one3 == 1.0) and (n > nb1) and (sg1 < 0.0):  # a single root
+    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 3
+        if (one3 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+            continue
+        if (one3 == 1.0) and (n > nb1) and (sg1 != 0.0):  # one root
             continue
         x3 = -0.5*sg1*sq3
         y3 = 0.5*Cc3
@@ -167,8 +169,10 @@ def _solve(pose, hint, out):
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
         one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
         nb2 = n
-        for sg2 in (1.0, -1.0):  # the two roots of 1
-            if ((one1 == 1.0) and (n > nb2) or (deg1 == 1.0)) and (sg2 < 0.0):  # a single root
+        for sg2 in (0.0, 1.0, -1.0):  # the two roots of 1
+            if (deg1 == 0.0) and (one1 == 0.0) and (sg2 == 0.0):  # two roots: no middle one
+                continue
+            if ((one1 == 1.0) and (n > nb2) or (deg1 == 1.0)) and (sg2 != 0.0):  # one root
                 continue
             x1 = Cc1*wx - sg2*sq1*wy if (deg1 == 0.0) else hc1
             y1 = Cc1*wy + sg2*sq1*wx if (deg1 == 0.0) else hs1

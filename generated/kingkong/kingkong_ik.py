@@ -148,8 +148,10 @@ def _solve(pose, hint, out):
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
     nb1 = n
-    for sg1 in (1.0, -1.0):  # the two roots of 1
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 < 0.0):  # a single root
+    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
+        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+            continue
+        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
             continue
         x1 = A1*Cc1 - sg1*sq1*wx if (deg1 == 0.0) else hc1
         y1 = A1*sg1*sq1 + Cc1*wx if (deg1 == 0.0) else hs1
@@ -166,25 +168,25 @@ def _solve(pose, hint, out):
         # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
         # Φ2 from the third column (Equation 30)
         sq5 = math.sqrt(r13_1*r13_1 + r33*r33)
+        a5p = _atan2(sq5, r33_1)
+        # singular wrist: Φ1 nearest its hint among the values the planar step can reach
+        bA234 = px_1*px_1 + py_1*py_1 + 0.0032319224999999997*sq5*sq5 + 0.01216609 if (sq5 <= 1e-10) else 0.0
         t0 = hc2*hs3
         t1 = hc3*hs2
         t2 = hs2*hs3
-        a5p = _atan2(sq5, r33_1)
-        # singular wrist: Φ1 nearest its hint among the values the planar step can reach
-        bA234 = px_1*px_1 + py_1*py_1 + 0.0032319224999999997*sq5*sq5 + 0.01216609
         bhc234 = hc2*hc3*hc4 - hc4*t2 - hs4*t0 - hs4*t1
         bhs234 = hc2*hc3*hs4 + hc4*t0 + hc4*t1 - hs4*t2
-        bB234 = 0.1137*px_1*sq5 + 0.2206*py_1
-        bC234 = -0.2206*px_1 + 0.1137*py_1*sq5
-        bu234 = bB234*bhc234 + bC234*bhs234
-        bv234 = bB234*bhs234 - bC234*bhc234
-        buc234 = min(0.6398720064 - bA234, max(bu234, 0.002510009999999998 - bA234))
-        brr234 = bB234*bB234 + bC234*bC234
-        bw234 = math.sqrt(max(0.0, brr234 - buc234*buc234))
+        bB234 = 0.1137*px_1*sq5 + 0.2206*py_1 if (sq5 <= 1e-10) else 0.0
+        bC234 = -0.2206*px_1 + 0.1137*py_1*sq5 if (sq5 <= 1e-10) else 0.0
+        bu234 = bB234*bhc234 + bC234*bhs234 if (sq5 <= 1e-10) else 0.0
+        bv234 = bB234*bhs234 - bC234*bhc234 if (sq5 <= 1e-10) else 0.0
+        buc234 = min(0.6398720064 - bA234, max(bu234, 0.002510009999999998 - bA234)) if (sq5 <= 1e-10) else 0.0
+        brr234 = bB234*bB234 + bC234*bC234 if (sq5 <= 1e-10) else 0.0
+        bw234 = math.sqrt(max(0.0, brr234 - buc234*buc234)) if (sq5 <= 1e-10) else 0.0
         bws234 = bw234 if (bv234 >= 0.0) else -bw234
         # the hint when it is in the band
-        bx234 = bhc234 if (buc234 == bu234) or (brr234 <= 1.8955057923747985e-24) else bB234*buc234 - bC234*bws234
-        by234 = bhs234 if (buc234 == bu234) or (brr234 <= 1.8955057923747985e-24) else bB234*bws234 + bC234*buc234
+        bx234 = bhc234 if (buc234 == bu234) or (brr234 <= 1.8955057923747985e-24) or (sq5 > 1e-10) else bB234*buc234 - bC234*bws234
+        by234 = bhs234 if (buc234 == bu234) or (brr234 <= 1.8955057923747985e-24) or (sq5 > 1e-10) else bB234*bws234 + bC234*buc234
         # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
         u234px = -r13_1
         u234py = -r33
@@ -217,17 +219,17 @@ def _solve(pose, hint, out):
             a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
             a6 = a6p if (sg2 > 0.0) else a6f
             # near the singular wrist: Φ1 into the planar step's reach if the pose allows it
-            nA234 = px_1*px_1 + py_1*py_1 + 0.0032319224999999997*s5*s5 + 0.01216609
-            nB234 = 0.1137*px_1*s5 + 0.2206*py_1
-            nC234 = -0.2206*px_1 + 0.1137*py_1*s5
-            nu234 = c234*nB234 + nC234*s234
-            nv234 = -c234*nC234 + nB234*s234
-            nuc234 = min(0.6398720064 - nA234, max(nu234, 0.002510009999999998 - nA234))
-            nrr234 = nB234*nB234 + nC234*nC234
-            nw234 = 0.0 if (nuc234 == nu234) else math.sqrt(max(0.0, nrr234 - nuc234*nuc234))
+            nA234 = px_1*px_1 + py_1*py_1 + 0.0032319224999999997*s5*s5 + 0.01216609 if (sq5 <= 0.0001) else 0.0
+            nB234 = 0.1137*px_1*s5 + 0.2206*py_1 if (sq5 <= 0.0001) else 0.0
+            nC234 = -0.2206*px_1 + 0.1137*py_1*s5 if (sq5 <= 0.0001) else 0.0
+            nu234 = c234*nB234 + nC234*s234 if (sq5 <= 0.0001) else 0.0
+            nv234 = -c234*nC234 + nB234*s234 if (sq5 <= 0.0001) else 0.0
+            nuc234 = min(0.6398720064 - nA234, max(nu234, 0.002510009999999998 - nA234)) if (sq5 <= 0.0001) else 0.0
+            nrr234 = nB234*nB234 + nC234*nC234 if (sq5 <= 0.0001) else 0.0
+            nw234 = 0.0 if (nuc234 == nu234) or (sq5 > 0.0001) else math.sqrt(max(0.0, nrr234 - nuc234*nuc234))
             nws234 = nw234 if (nv234 >= 0.0) else -nw234
             # it stays unless the pose lets it into the band
-            nk234 = 1.0 if (nuc234 == nu234) or (sq5*abs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) or (nu234*nuc234 + nv234*nws234 <= 0.0) else 0.0
+            nk234 = 1.0 if (nuc234 == nu234) or (sq5*abs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) or (nu234*nuc234 + nv234*nws234 <= 0.0) or (sq5 > 0.0001) else 0.0
             c234n = c234 if (nk234 == 1.0) else (nB234*nuc234 - nC234*nws234)/nrr234
             s234n = s234 if (nk234 == 1.0) else (nB234*nws234 + nC234*nuc234)/nrr234
             a234n = a234 if (nk234 == 1.0) else _atan2(s234n, c234n)
@@ -249,8 +251,10 @@ def _solve(pose, hint, out):
             sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
             one2 = 1.0 if (sq2 <= 4.686843684368437e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.333955879090354e-13*rho2) else 0.0
             nb3 = n
-            for sg3 in (1.0, -1.0):  # the two roots of 2
-                if ((one2 == 1.0) and (n > nb3) or (deg2 == 1.0)) and (sg3 < 0.0):  # a single root
+            for sg3 in (0.0, 1.0, -1.0):  # the two roots of 2
+                if (deg2 == 0.0) and (one2 == 0.0) and (sg3 == 0.0):  # two roots: no middle one
+                    continue
+                if ((one2 == 1.0) and (n > nb3) or (deg2 == 1.0)) and (sg3 != 0.0):  # one root
                     continue
                 x2 = Cc2*qx2 - qy2*sg3*sq2 if (deg2 == 0.0) else hc2
                 y2 = Cc2*qy2 + qx2*sg3*sq2 if (deg2 == 0.0) else hs2

@@ -118,9 +118,10 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 2; ++b1) { /* the two roots of 1 */
-        const double sg1 = b1 ? -1.0 : 1.0;
-        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 < 0.0) continue; /* a single root */
+    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 1 */
+        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
+        if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
+        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
         const double x1 = (deg1 == 0.0) ? A1*Cc1 - px*sg1*sq1 : hc1;
         const double y1 = (deg1 == 0.0) ? A1*sg1*sq1 + Cc1*px : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
@@ -144,11 +145,12 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
         const double deg2 = (rho2 > 1.70578e-10) ? 0.0 : 1.0;
         const double Cc2 = fmin(rho2, fmax(C2, -rho2));
         const double sq2 = sqrt(fmax(0.0, -Cc2*Cc2 + rr2));
-        const double one2 = (sq2 <= 1e-07*rho2) ? 1.0 : 0.0;
+        const double one2 = (sq2 <= 5.002759670788737e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.939247340487782e-13*rho2) ? 1.0 : 0.0;
         const int nb2 = n;
-        for (int b2 = 0; b2 < 2; ++b2) { /* the two roots of 2 */
-            const double sg2 = b2 ? -1.0 : 1.0;
-            if ((deg2 == 1.0 || (one2 == 1.0 && n > nb2)) && sg2 < 0.0) continue; /* a single root */
+        for (int b2 = 0; b2 < 3; ++b2) { /* the two roots of 2 */
+            const double sg2 = b2 == 0 ? 0.0 : (b2 == 1 ? 1.0 : -1.0);
+            if (deg2 == 0.0 && one2 == 0.0 && sg2 == 0.0) continue; /* two roots: no middle one */
+            if ((deg2 == 1.0 || (one2 == 1.0 && n > nb2)) && sg2 != 0.0) continue; /* one root */
             const double x2 = (deg2 == 0.0) ? Cc2*wx_1 - sg2*sq2*wy_1 : hc2;
             const double y2 = (deg2 == 0.0) ? Cc2*wy_1 + sg2*sq2*wx_1 : hs2;
             const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;

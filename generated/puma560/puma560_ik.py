@@ -146,8 +146,10 @@ def _solve(pose, hint, out):
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
     nb1 = n
-    for sg1 in (1.0, -1.0):  # the two roots of 1
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 < 0.0):  # a single root
+    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
+        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+            continue
+        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
             continue
         x1 = A1*Cc1 - px*sg1*sq1 if (deg1 == 0.0) else hc1
         y1 = A1*sg1*sq1 + Cc1*px if (deg1 == 0.0) else hs1
@@ -173,10 +175,12 @@ def _solve(pose, hint, out):
         deg2 = 0.0 if (rho2 > 1.70578e-10) else 1.0
         Cc2 = min(rho2, max(C2, -rho2))
         sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
-        one2 = 1.0 if (sq2 <= 1e-07*rho2) else 0.0
+        one2 = 1.0 if (sq2 <= 5.002759670788737e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.939247340487782e-13*rho2) else 0.0
         nb2 = n
-        for sg2 in (1.0, -1.0):  # the two roots of 2
-            if ((one2 == 1.0) and (n > nb2) or (deg2 == 1.0)) and (sg2 < 0.0):  # a single root
+        for sg2 in (0.0, 1.0, -1.0):  # the two roots of 2
+            if (deg2 == 0.0) and (one2 == 0.0) and (sg2 == 0.0):  # two roots: no middle one
+                continue
+            if ((one2 == 1.0) and (n > nb2) or (deg2 == 1.0)) and (sg2 != 0.0):  # one root
                 continue
             x2 = Cc2*wx_1 - sg2*sq2*wy_1 if (deg2 == 0.0) else hc2
             y2 = Cc2*wy_1 + sg2*sq2*wx_1 if (deg2 == 0.0) else hs2

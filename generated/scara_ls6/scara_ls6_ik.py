@@ -157,8 +157,10 @@ def _solve(pose, hint, out):
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 4.583333333333333e-07*rho1) or (-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) else 0.0
     nb1 = n
-    for sg1 in (1.0, -1.0):  # the two roots of 1
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 < 0.0):  # a single root
+    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
+        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+            continue
+        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
             continue
         x1 = Cc1*px - py*sg1*sq1 if (deg1 == 0.0) else hc1
         y1 = Cc1*py + px*sg1*sq1 if (deg1 == 0.0) else hs1

@@ -148,8 +148,10 @@ def _solve(pose, hint, out):
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
     nb1 = n
-    for sg1 in (1.0, -1.0):  # the two roots of 1
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 < 0.0):  # a single root
+    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
+        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+            continue
+        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
             continue
         x1 = -B1*sg1*sq1 + Cc1*wy if (deg1 == 0.0) else hc1
         y1 = B1*Cc1 + sg1*sq1*wy if (deg1 == 0.0) else hs1

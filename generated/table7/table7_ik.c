@@ -128,9 +128,10 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 6.666666666666666e-07*rho1 || -Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) ? 1.0 : 0.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 2; ++b1) { /* the two roots of 1 */
-        const double sg1 = b1 ? -1.0 : 1.0;
-        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 < 0.0) continue; /* a single root */
+    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 1 */
+        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
+        if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
+        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
         const double x1 = (deg1 == 0.0) ? Cc1*qx1 - qy1*sg1*sq1 : hc1;
         const double y1 = (deg1 == 0.0) ? Cc1*qy1 + qx1*sg1*sq1 : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;

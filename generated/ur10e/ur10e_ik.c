@@ -120,9 +120,10 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 2; ++b1) { /* the two roots of 1 */
-        const double sg1 = b1 ? -1.0 : 1.0;
-        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 < 0.0) continue; /* a single root */
+    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 1 */
+        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
+        if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
+        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
         const double x1 = (deg1 == 0.0) ? A1*Cc1 - sg1*sq1*wx : hc1;
         const double y1 = (deg1 == 0.0) ? A1*sg1*sq1 + Cc1*wx : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
@@ -138,25 +139,25 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
         /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
         /* Φ2 from the third column (Equation 30) */
         const double sq5 = sqrt(r13_1*r13_1 + r33*r33);
+        const double a5p = ur10e_atan2_(sq5, r33_1);
+        /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
+        const double bA234 = (sq5 <= 1e-10) ? px_1*px_1 + py_1*py_1 + 0.0135839025*sq5*sq5 + 0.0143640225 : 0.0;
         const double t0 = hc2*hs3;
         const double t1 = hc3*hs2;
         const double t2 = hs2*hs3;
-        const double a5p = ur10e_atan2_(sq5, r33_1);
-        /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
-        const double bA234 = px_1*px_1 + py_1*py_1 + 0.0135839025*sq5*sq5 + 0.0143640225;
         const double bhc234 = hc2*hc3*hc4 - hc4*t2 - hs4*t0 - hs4*t1;
         const double bhs234 = hc2*hc3*hs4 + hc4*t0 + hc4*t1 - hs4*t2;
-        const double bB234 = 0.2331*px_1*sq5 + 0.2397*py_1;
-        const double bC234 = -0.2397*px_1 + 0.2331*py_1*sq5;
-        const double bu234 = bB234*bhc234 + bC234*bhs234;
-        const double bv234 = bB234*bhs234 - bC234*bhc234;
-        const double buc234 = fmin(1.4024480625 - bA234, fmax(bu234, 0.0016933225000000016 - bA234));
-        const double brr234 = bB234*bB234 + bC234*bC234;
-        const double bw234 = sqrt(fmax(0.0, brr234 - buc234*buc234));
+        const double bB234 = (sq5 <= 1e-10) ? 0.2331*px_1*sq5 + 0.2397*py_1 : 0.0;
+        const double bC234 = (sq5 <= 1e-10) ? -0.2397*px_1 + 0.2331*py_1*sq5 : 0.0;
+        const double bu234 = (sq5 <= 1e-10) ? bB234*bhc234 + bC234*bhs234 : 0.0;
+        const double bv234 = (sq5 <= 1e-10) ? bB234*bhs234 - bC234*bhc234 : 0.0;
+        const double buc234 = (sq5 <= 1e-10) ? fmin(1.4024480625 - bA234, fmax(bu234, 0.0016933225000000016 - bA234)) : 0.0;
+        const double brr234 = (sq5 <= 1e-10) ? bB234*bB234 + bC234*bC234 : 0.0;
+        const double bw234 = (sq5 <= 1e-10) ? sqrt(fmax(0.0, brr234 - buc234*buc234)) : 0.0;
         const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
         /* the hint when it is in the band */
-        const double bx234 = (brr234 <= 9.93762733620006e-24 || buc234 == bu234) ? bhc234 : bB234*buc234 - bC234*bws234;
-        const double by234 = (brr234 <= 9.93762733620006e-24 || buc234 == bu234) ? bhs234 : bB234*bws234 + bC234*buc234;
+        const double bx234 = (brr234 <= 9.93762733620006e-24 || sq5 > 1e-10 || buc234 == bu234) ? bhc234 : bB234*buc234 - bC234*bws234;
+        const double by234 = (brr234 <= 9.93762733620006e-24 || sq5 > 1e-10 || buc234 == bu234) ? bhs234 : bB234*bws234 + bC234*buc234;
         /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
         const double u234px = -r13_1;
         const double u234py = -r33;
@@ -189,17 +190,17 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
             const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
             const double a6 = (sg2 > 0.0) ? a6p : a6f;
             /* near the singular wrist: Φ1 into the planar step's reach if the pose allows it */
-            const double nA234 = px_1*px_1 + py_1*py_1 + 0.0135839025*s5*s5 + 0.0143640225;
-            const double nB234 = 0.2331*px_1*s5 + 0.2397*py_1;
-            const double nC234 = -0.2397*px_1 + 0.2331*py_1*s5;
-            const double nu234 = c234*nB234 + nC234*s234;
-            const double nv234 = -c234*nC234 + nB234*s234;
-            const double nuc234 = fmin(1.4024480625 - nA234, fmax(nu234, 0.0016933225000000016 - nA234));
-            const double nrr234 = nB234*nB234 + nC234*nC234;
-            const double nw234 = (nuc234 == nu234) ? 0.0 : sqrt(fmax(0.0, nrr234 - nuc234*nuc234));
+            const double nA234 = (sq5 <= 0.0001) ? px_1*px_1 + py_1*py_1 + 0.0135839025*s5*s5 + 0.0143640225 : 0.0;
+            const double nB234 = (sq5 <= 0.0001) ? 0.2331*px_1*s5 + 0.2397*py_1 : 0.0;
+            const double nC234 = (sq5 <= 0.0001) ? -0.2397*px_1 + 0.2331*py_1*s5 : 0.0;
+            const double nu234 = (sq5 <= 0.0001) ? c234*nB234 + nC234*s234 : 0.0;
+            const double nv234 = (sq5 <= 0.0001) ? -c234*nC234 + nB234*s234 : 0.0;
+            const double nuc234 = (sq5 <= 0.0001) ? fmin(1.4024480625 - nA234, fmax(nu234, 0.0016933225000000016 - nA234)) : 0.0;
+            const double nrr234 = (sq5 <= 0.0001) ? nB234*nB234 + nC234*nC234 : 0.0;
+            const double nw234 = (sq5 > 0.0001 || nuc234 == nu234) ? 0.0 : sqrt(fmax(0.0, nrr234 - nuc234*nuc234));
             const double nws234 = (nv234 >= 0.0) ? nw234 : -nw234;
             /* it stays unless the pose lets it into the band */
-            const double nk234 = (nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*fabs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
+            const double nk234 = (sq5 > 0.0001 || nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*fabs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
             const double c234n = (nk234 == 1.0) ? c234 : (nB234*nuc234 - nC234*nws234)/nrr234;
             const double s234n = (nk234 == 1.0) ? s234 : (nB234*nws234 + nC234*nuc234)/nrr234;
             const double a234n = (nk234 == 1.0) ? a234 : ur10e_atan2_(s234n, c234n);
@@ -220,9 +221,10 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
             const double sq2 = sqrt(fmax(0.0, -Cc2*Cc2 + rr2));
             const double one2 = (sq2 <= 4.826261346843993e-07*rho2 || -Cc2*Cc2 + rr2 <= 2.0185098037472924e-13*rho2) ? 1.0 : 0.0;
             const int nb3 = n;
-            for (int b3 = 0; b3 < 2; ++b3) { /* the two roots of 2 */
-                const double sg3 = b3 ? -1.0 : 1.0;
-                if ((deg2 == 1.0 || (one2 == 1.0 && n > nb3)) && sg3 < 0.0) continue; /* a single root */
+            for (int b3 = 0; b3 < 3; ++b3) { /* the two roots of 2 */
+                const double sg3 = b3 == 0 ? 0.0 : (b3 == 1 ? 1.0 : -1.0);
+                if (deg2 == 0.0 && one2 == 0.0 && sg3 == 0.0) continue; /* two roots: no middle one */
+                if ((deg2 == 1.0 || (one2 == 1.0 && n > nb3)) && sg3 != 0.0) continue; /* one root */
                 const double x2 = (deg2 == 0.0) ? Cc2*qx2 - qy2*sg3*sq2 : hc2;
                 const double y2 = (deg2 == 0.0) ? Cc2*qy2 + qx2*sg3*sq2 : hs2;
                 const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;

@@ -82,13 +82,15 @@ class Select(Node):
 
 @dataclass
 class Branch(Node):
-    """Open a loop over ``sign`` in (+1, -1) that lasts to the end of the program."""
+    """Open a loop over ``sign`` in ``values`` (+1, -1 by default) that lasts to the end of the
+    program."""
 
     kind: ClassVar[str] = "branch"
     opens: ClassVar[bool] = True
     sign: sp.Symbol = _defines()
     comment: str = ""
     count: str = ""  # if set, the name of the solution count as it was before the loop
+    values: tuple[float, ...] = (1.0, -1.0)
 
 
 @dataclass

@@ -85,6 +85,11 @@ def lin_cs(expr, c, s, what: str):
 
 
 NUDGE_MAX = 1e-4  # radians: the largest turn ``Lowerer.nudge_into`` takes
+# A loosely fixed angle is turned into a later step's reach (``into_band``, ``nudge_into``) only where
+# what fixes it is weaker than this (sin Φ2, or the slope of an equation, over the robot's size):
+# elsewhere round-off moves the angle by at most about 1e-15 / LOOSE = 1e-11 rad, which the later
+# step's own slack (1e-10 × the robot's size) absorbs.
+LOOSE = 1e-4
 _SOLUTIONS = sp.Symbol("n")  # the generated code's count of solutions stored so far
 
 
@@ -159,6 +164,15 @@ class Lowerer:
         self.nodes.append(Assign(sym, expr, comment))
         return sym
 
+    def assign_when(self, name: str, expr, when=None, comment: str = "") -> sp.Symbol:
+        """``assign``, or where ``when`` is given, the value only where it holds (0 elsewhere): work
+        that only some poses need is not done for the others."""
+        if when is None:
+            return self.assign(name, expr, comment)
+        sym = sp.Symbol(name)
+        self.nodes.append(Select(sym, when, expr, sp.Integer(0), comment))
+        return sym
+
     def hint(self, terms: list[tuple[int, int]]) -> tuple[sp.Expr, sp.Expr]:
         """(cos, sin) of Σ σ θ_k over the hint configuration (the caller's current one): the
         value an undetermined angle keeps in a singular configuration."""
@@ -200,12 +214,13 @@ class Lowerer:
     def comment(self, text: str) -> None:
         self.nodes.append(Comment(text))
 
-    def branch(self, comment: str, count: bool = False) -> sp.Symbol | tuple[sp.Symbol, sp.Symbol]:
-        """Open a loop over sg = +1, -1; with ``count``, also (sg, the solution count before it)."""
+    def branch(self, comment: str, count: bool = False, values: tuple[float, ...] = (1.0, -1.0)
+               ) -> sp.Symbol | tuple[sp.Symbol, sp.Symbol]:
+        """Open a loop over sg in ``values``; with ``count``, also (sg, the solution count before it)."""
         self.nbranch += 1
         sg = sp.Symbol(f"sg{self.nbranch}")
         nb = f"nb{self.nbranch}" if count else ""
-        self.nodes.append(Branch(sg, comment, nb))
+        self.nodes.append(Branch(sg, comment, nb, values))
         return (sg, sp.Symbol(nb)) if count else sg
 
     def solve2(self, name: str, A, B, C, comment: str, hint, spread: float | None = None
@@ -243,12 +258,14 @@ class Lowerer:
             # ρ), which put ρ² − C² at up to DUP_NOISE·size·ρ where the root is exactly double
             double = sp.Or(double, rho2 - cc**2 <= sp.Float(DUP_NOISE * self.scale) * rho)
         self.nodes.append(Select(one, double, sp.Integer(1), sp.Integer(0)))
-        sg, before = self.branch(f"the two roots of {name}", count=True)
-        # a double root is one configuration: θ0 + β, and θ0 − β only if the first gave no solution
-        # (a root merged by round-off is off the pose's by up to β, which can put a later step at
-        # the edge of its reach just outside it on one side)
-        self.nodes.append(Reject(sp.And(sg < 0, sp.Or(sp.Eq(deg, 1), sp.And(sp.Eq(one, 1), _SOLUTIONS > before))),
-                                 "a single root"))
+        # sg = 0 is the root θ0 where the two meet, sg = ±1 the roots θ0 ± β. Two roots: ±1. A free
+        # angle: 0 (its hint). A double root is one configuration: θ0, and θ0 ± β only if θ0 gave
+        # no solution (a root merged by round-off can be off the pose's own by up to β, which puts
+        # a later step at the edge of its reach, an elbow stretched, just outside it on one side)
+        sg, before = self.branch(f"the two roots of {name}", count=True, values=(0.0, 1.0, -1.0))
+        self.nodes.append(Reject(sp.And(sp.Eq(sg, 0), sp.Eq(one, 0), sp.Eq(deg, 0)), "two roots: no middle one"))
+        self.nodes.append(Reject(sp.And(sp.Ne(sg, 0), sp.Or(sp.Eq(deg, 1), sp.And(sp.Eq(one, 1), _SOLUTIONS > before))),
+                                 "one root"))
         xs, ys = sp.Symbol(f"x{name}"), sp.Symbol(f"y{name}")
         self.nodes.append(Select(xs, sp.Eq(deg, 0), A * cc - sg * B * disc, hint[0]))
         self.nodes.append(Select(ys, sp.Eq(deg, 0), B * cc + sg * A * disc, hint[1]))
@@ -256,7 +273,7 @@ class Lowerer:
         self.nodes.append(Select(inv, sp.Eq(deg, 0), 1 / rho2, sp.Integer(1)))
         return self._pair(name, xs, ys, inv)
 
-    def nearest_in_band(self, name: str, A, B, C, lo: float, hi: float, hint, comment: str = ""
+    def nearest_in_band(self, name: str, A, B, C, lo: float, hi: float, hint, comment: str = "", when=None
                         ) -> tuple[sp.Expr, sp.Expr]:
         """The angle φ nearest the hint with lo ≤ A + B cos φ + C sin φ ≤ hi, as an unnormalised
         (x, y) direction (for ``unit``'s on_zero, which normalises it).
@@ -266,27 +283,29 @@ class Lowerer:
         R sin(φ − φ0) keeps the sign of the hint's (B hs − C hc) and the magnitude that makes the
         pair length R, and (x, y) = R² (cos φ, sin φ) is that pair turned back by φ0. No atan2,
         one square root. The hint itself comes back, exactly, when it is inside the band (or when
-        R = 0: then φ moves nothing and no choice is better)."""
-        A = self.assign(f"bA{name}", A, comment)
+        R = 0: then φ moves nothing and no choice is better). With ``when``, worked out only where
+        it holds (the hint elsewhere)."""
+        put = self.assign_when
+        A = put(f"bA{name}", A, when, comment)
         hc, hs = self.assign(f"bhc{name}", hint[0]), self.assign(f"bhs{name}", hint[1])
-        B = self.assign(f"bB{name}", B)
-        C = self.assign(f"bC{name}", C)
-        u = self.assign(f"bu{name}", B * hc + C * hs)
-        v = self.assign(f"bv{name}", B * hs - C * hc)
-        uc = self.assign(f"buc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
-                                              evaluate=False))
-        rr = self.assign(f"brr{name}", B**2 + C**2)
-        w = self.assign(f"bw{name}", sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False)))
+        B = put(f"bB{name}", B, when)
+        C = put(f"bC{name}", C, when)
+        u = put(f"bu{name}", B * hc + C * hs, when)
+        v = put(f"bv{name}", B * hs - C * hc, when)
+        uc = put(f"buc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A, evaluate=False),
+                 when)
+        rr = put(f"brr{name}", B**2 + C**2, when)
+        w = put(f"bw{name}", sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False)), when)
         ws = sp.Symbol(f"bws{name}")
         self.nodes.append(Select(ws, v >= 0, w, -w))
-        keep = sp.Or(sp.Eq(uc, u), rr <= sp.Float((UNIT_EPS * self.scale**2) ** 2))
+        keep = sp.Or(sp.Eq(uc, u), rr <= sp.Float((UNIT_EPS * self.scale**2) ** 2), *([] if when is None else [~when]))
         x, y = sp.Symbol(f"bx{name}"), sp.Symbol(f"by{name}")
         self.nodes.append(Select(x, keep, hc, B * uc - C * ws, "the hint when it is in the band"))
         self.nodes.append(Select(y, keep, hs, C * uc + B * ws))
         return x, y
 
     def into_band(self, name: str, cs, A, B, C, lo: float, hi: float, weight, limit: float, comment: str = "",
-                  curvature=0):
+                  curvature=0, when=None):
         """An angle φ = cs moved to the nearest value with lo ≤ A + B cos φ + C sin φ ≤ hi when it is
         outside by a turn δ with |sin δ|·weight + sin²δ·curvature/2 ≤ limit (how far the turn moves
         what fixed φ: where the pose fixes φ only that well); returns (keep, (cos, sin)), keep = 1
@@ -294,24 +313,28 @@ class Lowerer:
 
         With (u, v) = R (cos, sin) of φ less the band's centre (``nearest_in_band``), the nearest
         value is (uc, ±w) and sin δ = (w u − uc v) / R²; the square root, the new pair and its
-        atan2 are worked out only where φ is outside the band, so a pose inside pays for the test."""
+        atan2 are worked out only where φ is outside the band, so a pose inside pays for the test;
+        with ``when``, the test only where it holds (φ stays elsewhere)."""
         c, s = cs
-        A = self.assign(f"nA{name}", A, comment)
-        B = self.assign(f"nB{name}", B)
-        C = self.assign(f"nC{name}", C)
-        u = self.assign(f"nu{name}", B * c + C * s)
-        v = self.assign(f"nv{name}", B * s - C * c)
-        uc = self.assign(f"nuc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
-                                              evaluate=False))
-        rr = self.assign(f"nrr{name}", B**2 + C**2)
+        put = self.assign_when
+        A = put(f"nA{name}", A, when, comment)
+        B = put(f"nB{name}", B, when)
+        C = put(f"nC{name}", C, when)
+        u = put(f"nu{name}", B * c + C * s, when)
+        v = put(f"nv{name}", B * s - C * c, when)
+        uc = put(f"nuc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A, evaluate=False),
+                 when)
+        rr = put(f"nrr{name}", B**2 + C**2, when)
         w, ws = sp.Symbol(f"nw{name}"), sp.Symbol(f"nws{name}")
-        self.nodes.append(Select(w, sp.Eq(uc, u), sp.Integer(0), sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))))
+        self.nodes.append(Select(w, sp.Or(sp.Eq(uc, u), *([] if when is None else [~when])), sp.Integer(0),
+                                 sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))))
         self.nodes.append(Select(ws, v >= 0, w, -w))
         keep = sp.Symbol(f"nk{name}")
         x = ws * u - uc * v  # R² sin δ
         moved = sp.Abs(x) * weight + (curvature * x**2 / (2 * rr) if curvature else 0)
         # (a turn of more than 90° is never a small one, whatever its sine)
-        self.nodes.append(Select(keep, sp.Or(sp.Eq(uc, u), u * uc + v * ws <= 0, moved >= sp.Float(limit) * rr),
+        self.nodes.append(Select(keep, sp.Or(*([] if when is None else [~when]), sp.Eq(uc, u), u * uc + v * ws <= 0,
+                                             moved >= sp.Float(limit) * rr),
                                  sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it into the band"))
         c1, s1, a1 = sp.Symbol(f"c{name}n"), sp.Symbol(f"s{name}n"), sp.Symbol(f"a{name}n")
         self.nodes.append(Select(c1, sp.Eq(keep, 1), c, (B * uc - C * ws) / rr))
@@ -321,17 +344,19 @@ class Lowerer:
         return keep, (c1, s1)
 
     def nudge_into(self, name: str, cs, f, df, lo: float, hi: float, weight, curvature, limit: float,
-                   comment: str = ""):
+                   comment: str = "", when=None):
         """An angle φ = cs turned by one Newton step δ = (clamp(f) − f) / f′ when f(φ) (its value and
         derivative ``f``, ``df``, expressions in cs) is outside [lo, hi] and the turn moves what
         fixed φ by |δ|·weight + δ²·curvature/2 ≤ limit (where the pose fixes φ only that well):
         returns (cos, sin), the angle registered for the output. A pose inside pays for the test;
-        the turn, its cos and sin and the atan2 are worked out only where φ moves."""
+        the turn, its cos and sin and the atan2 are worked out only where φ moves; with ``when``,
+        the test only where it holds (φ stays elsewhere)."""
         c, s = cs
-        fv = self.assign(f"nf{name}", f, comment)
-        fc = self.assign(f"nfc{name}", sp.Min(sp.Max(fv, sp.Float(lo), evaluate=False), sp.Float(hi), evaluate=False))
+        fv = self.assign_when(f"nf{name}", f, when, comment)
+        fc = self.assign_when(f"nfc{name}", sp.Min(sp.Max(fv, sp.Float(lo), evaluate=False), sp.Float(hi),
+                                                   evaluate=False), when)
         dfv = sp.Symbol(f"ndf{name}")
-        self.nodes.append(Select(dfv, sp.Eq(fc, fv), sp.Integer(0), df))
+        self.nodes.append(Select(dfv, sp.Or(sp.Eq(fc, fv), *([] if when is None else [~when])), sp.Integer(0), df))
         d = sp.Symbol(f"nd{name}")
         self.nodes.append(Select(d, sp.Eq(dfv, 0), sp.Integer(0), (fc - fv) / dfv, "the turn that brings it inside"))
         keep = sp.Symbol(f"nk{name}")

@@ -40,6 +40,8 @@ class _Literals:
             return f"{self._SQRT}({self._print(b)})"
         if e == -1:
             return f"1.0/{self.parenthesize(b, 100)}"
+        if e == -sp.S.Half:
+            return f"1.0/{self._SQRT}({self._print(b)})"
         return super()._print_Pow(expr, *args)
 
     def _print_Indexed(self, expr):

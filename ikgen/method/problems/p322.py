@@ -130,7 +130,11 @@ def _planar(lw: "Lowerer", s0: int, W) -> None:
     uy = lw.assign(f"uy{name}", U[1])
     a_ = num(a0)
     C = (W[0] ** 2 + W[1] ** 2 + a_**2 - ux**2 - uy**2) / (2 * a_)
-    c0, s0_ = lw.solve2(name, W[0], W[1], C, f"θ{s0 + 1}: law of cosines", lw.hint([(s0, 1)]))
+    # the second link's length |U|, when it is fixed: then the two roots' configurations are as far
+    # apart as in the planar two-link (3.4.2), spread 1 + |a / |U||, and a double root is merged the same way
+    u2 = sp.expand(U[0] ** 2 + U[1] ** 2)
+    spread = 1.0 + abs(float(a_)) / float(sp.sqrt(u2)) if u2.is_number and u2 > 0 else None
+    c0, s0_ = lw.solve2(name, W[0], W[1], C, f"θ{s0 + 1}: law of cosines", lw.hint([(s0, 1)]), spread=spread)
     vx = lw.assign(f"vx{name}", W[0] - a_ * c0)
     vy = lw.assign(f"vy{name}", W[1] - a_ * s0_)
     cpsi, spsi = lw.unit(f"{s0 + 1}{s0 + 2}", ux * vx + uy * vy, ux * vy - uy * vx,

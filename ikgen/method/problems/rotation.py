@@ -130,6 +130,7 @@ def _into_band(lw: "Lowerer", step: Step, names, sums, cs2, sq, E, Rm, T):
     import sympy as sp
 
     from ...codegen.ir import Select
+    from ...codegen.lower import LOOSE
     from ...robot.symbolic import rotz
 
     (c, s), (c3, s3) = sums
@@ -138,7 +139,8 @@ def _into_band(lw: "Lowerer", step: Step, names, sums, cs2, sq, E, Rm, T):
         return sums
     A, B, C, lo, hi = band
     keep, (c1, s1) = lw.into_band(names[0], (c, s), A, B, C, lo, hi, sq, NEAR_SINGULAR_TURN,
-                                  "near the singular wrist: Φ1 into the planar step's reach if the pose allows it")
+                                  "near the singular wrist: Φ1 into the planar step's reach if the pose allows it",
+                                  when=sq <= sp.Float(LOOSE))
     M = (rotz(c1, s1) * E[0] * rotz(*cs2) * E[1]).T * Rm  # Φ3 = what is left, from the new Φ1
     x3, y3 = sp.expand(M[0, 0]), sp.expand(M[1, 0])
     m = names[2]
@@ -236,12 +238,17 @@ def _free_sum(lw: "Lowerer", step: Step, name: str, cs2, T, Rm):
     sub-chain follows: the value nearest its hint for which that step has a solution (``_band``
     with Φ2 = cs2, its sin Φ2 ≥ 0 branch, the only one where the wrist is singular;
     ``Lowerer.nearest_in_band``). None for any other plan (Φ1 then keeps its hint)."""
+    import sympy as sp
+
+    from ...codegen.lower import SING_EPS
+
     band = _band(lw, step, cs2, T, Rm, singular=True)
     if band is None:
         return None
     A, B, C, lo, hi = band
     return lw.nearest_in_band(name, A, B, C, lo, hi, lw.hint_chain(0),
-                              "singular wrist: Φ1 nearest its hint among the values the planar step can reach")
+                              "singular wrist: Φ1 nearest its hint among the values the planar step can reach",
+                              when=cs2[1] <= sp.Float(SING_EPS))
 
 
 def _mirror(lw: "Lowerer", name: str, cs, sg):
