@@ -95,3 +95,43 @@ def test_the_wrist_near_singular_with_the_elbow_at_its_reach_always_has_a_soluti
             sols, counts = solver(robot, backend).ik_batch(poses)
             assert counts.min() >= 1, f"{label}: {np.sum(counts == 0)} of {len(qs)} poses got no solution"
             check_solutions(robot, poses, sols, counts, label=label, same=1e-9)
+
+
+def youbot() -> ikgen.Robot:
+    """The KUKA youBot arm (five joints): d1 0.147, a1 0.033, a2 0.155, a3 0.135, d5 0.2175,
+    α1 = α4 = 90°."""
+    from ikgen import Joint, Robot
+
+    half = np.pi / 2
+    return Robot("youbot", [Joint(0.147, 0.033, half), Joint(0.0, 0.155, 0.0), Joint(0.0, 0.135, 0.0),
+                            Joint(0.0, 0.0, half), Joint(0.2175, 0.0, 0.0)])
+
+
+# q from which θ2 + θ3 + θ4 = 2π to 4e-13 rad: every pose there once got no solution
+YOUBOT_LOST = (1.44627358242, 2.925613890295, 3.057489622599, 0.300081794286, 2.771504913922)
+
+
+@pytest.mark.numba(youbot())
+@pytest.mark.parametrize("total", [0.0, np.pi], ids=["sum 0", "sum pi"])
+def test_a_five_joint_arm_with_its_wrist_axes_parallel_always_has_a_solution(total):
+    """The youBot at θ2+θ3+θ4 = 0 or π (axes 1 and 5 parallel; not a singular configuration of
+    the arm, whose Jacobian's smallest singular value is 0.04 there): the rotation leaves θ1 free,
+    and the position fixes it (the target must lie in the arm's plane: two roots, one per wrist
+    branch); near it, the rotation fixes θ1 only to round-off / sin(θ2+θ3+θ4), and θ1 is turned
+    onto the arm's plane. Every pose gets a solution, exact, and its own configuration back but
+    at 1e-12 rad, where the pose is solved as singular (sin(θ2+θ3+θ4) below 1e-10), which moves
+    the elbow by up to about 1e-8 rad near its reach."""
+    robot = youbot()
+    rng = np.random.default_rng(33)
+    for distance in DISTANCES + (1e-3,):
+        qs = configs(robot, 300, int(rng.integers(1 << 30)))
+        qs[:, 3] = total - qs[:, 1] - qs[:, 2] + distance * rng.choice([-1.0, 1.0], len(qs))
+        qs = (qs + np.pi) % (2 * np.pi) - np.pi
+        if distance == 0.0 and total == 0.0:
+            qs[0] = YOUBOT_LOST
+        poses = robot.fk(qs)
+        for backend in BACKENDS:
+            label = f"youbot θ2+θ3+θ4 = {total:g} + {distance:g} ({backend})"
+            sols, counts = solver(robot, backend).ik_batch(poses)
+            assert counts.min() >= 1, f"{label}: {np.sum(counts == 0)} of {len(qs)} poses got no solution"
+            check_solutions(robot, poses, sols, counts, None if distance == 1e-12 else qs, label=label, same=1e-9)

@@ -167,7 +167,7 @@ class Lowerer:
     def assign_when(self, name: str, expr, when=None, comment: str = "") -> sp.Symbol:
         """``assign``, or where ``when`` is given, the value only where it holds (0 elsewhere): work
         that only some poses need is not done for the others."""
-        if when is None:
+        if when is None or sp.sympify(expr).is_Number:
             return self.assign(name, expr, comment)
         sym = sp.Symbol(name)
         self.nodes.append(Select(sym, when, expr, sp.Integer(0), comment))

@@ -101,17 +101,105 @@ class Rotation(RotationProblem):
             M = (rotz(*cs1) * E[0] * rotz(cb, sq) * E[1]).T * Rm
             cs3 = lw.unit(f"{names[2]}p", sp.expand(M[0, 0]), sp.expand(M[1, 0]), lw.hint_chain(2),
                           "Φ3 = what is left")
+            axial = _axial(lw, E, Rm, T) if free is None else None
             sg = lw.branch("the two wrist solutions (sin Φ2 >= 0, and its mirror)")
-            lw.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(SING_EPS)), "singular wrist: one solution"))
+            if axial is None:
+                lw.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(SING_EPS)), "singular wrist: one solution"))
             sb = lw.assign(f"s{names[1]}", sg * sq)
             lw.angle[cb] = lw.assign(f"a{names[1]}", sg * ap2)
             m1, m3 = _mirror(lw, names[0], cs1, sg), _mirror(lw, names[2], cs3, sg)
             if free is not None:
                 m1, m3 = _into_band(lw, step, names, (m1, m3), (cb, sb), sq, E, Rm, T)
+            if axial is not None:
+                m1, m3 = _onto_axial(lw, names, axial, (m1, m3), (cb, sb), sq, sg, E, Rm)
             _set_sum(lw, 0, m1)
             _set_sum(lw, 1, (cb, sb))
             _set_sum(lw, 2, m3)
         lw.setup_subchains(T)
+
+
+def _axial(lw: "Lowerer", E, Rm, T):
+    """For a planar two-link step (3.4.2) on the middle sub-chain after a first sub-chain of one
+    turning joint (arms of five joints: the youBot, SO-100): the component of that step's target
+    along its own axis, which must vanish, as g(c, s, cb, sb) of Φ1 = (c, s) and Φ2 = (cb, sb), with
+    Φ3 what the rotation leaves. The rotation fixes Φ1 only through sin Φ2, so at Φ2 = 0 or π (not a
+    singular configuration of such an arm) the position must fix it: g = 0 is then A cos Φ1 + B sin
+    Φ1 = C, two roots. (g, (c, s), (cb, sb)) with symbols for the pairs, or None for any other plan."""
+    import sympy as sp
+
+    from ...robot.symbolic import rotz
+
+    chains = lw.chains
+    if len(chains[0]) != 1 or lw.prism(chains[0][0]):
+        return None
+    if not any(st.problem == "3.4.2" and list(st.data.chain) == chains[1] for st in lw.plan.steps):
+        return None
+    c, s, cb, sb = (sp.Symbol(f"_{v}") for v in ("cax", "sax", "cbax", "sbax"))
+    last = [(k, len(ch) - 1) for k, ch in enumerate(chains)]
+    M = (rotz(c, s) * E[0] * rotz(cb, sb) * E[1]).T * Rm
+    saved = dict(lw.phi)
+    lw.p_base = sp.Matrix(T[:3, 3])
+    lw.E = [lw.chain_end(ch)[0] for ch in chains]
+    lw.phi[last[0]], lw.phi[last[1]], lw.phi[last[2]] = (c, s), (cb, sb), (sp.expand(M[0, 0]), sp.expand(M[1, 0]))
+    try:
+        q, unknown = lw.position_in(1)
+    finally:
+        lw.phi = saved
+    if any(k != 1 or sp.expand(v[2]) != 0 for k, _, v in unknown):
+        return None
+    g = sp.expand(q[2])
+    if not (g.has(c) or g.has(s)):
+        return None
+    return g, (c, s), (cb, sb)
+
+
+def _onto_axial(lw: "Lowerer", names, axial, sums, cs2, sq, sg, E, Rm):
+    """This branch's Φ1 and Φ3 where the rotation fixes Φ1 only loosely (``_axial``): at Φ2 = 0 or
+    π, the root of g = 0 that the branch's sign picks (both branches run there); near it (sin Φ2
+    below LOOSE), Φ1 turned by one Newton step onto g = 0 when that turns the rotation by at most
+    NEAR_SINGULAR_TURN. Φ3 is then what the rotation leaves."""
+    import sympy as sp
+
+    from ...codegen.ir import Select
+    from ...codegen.lower import LOOSE, SING_EPS, lin_cs, reduce_trig
+    from ...robot.symbolic import rotz
+
+    g, (c, s), (cb_, sb_) = axial
+    (c1, s1), (c3, s3) = sums
+    cb, sb = cs2
+    n = names[0]
+    sing = sq <= sp.Float(SING_EPS)
+    # at Φ2 = 0 or π: sin Φ2 = 0 and cos Φ2 = ±1
+    A, B, K = lin_cs(reduce_trig(g.subs(sb_, 0), pairs=((c, s),), signs=(cb_,)), c, s, "the axial equation")
+    A, B, K = (lw.assign_when(f"g{v}{n}", e.subs(cb_, cb), sing, "at sin Φ2 = 0: Φ1 from the position, "
+                              "A cos Φ1 + B sin Φ1 = C" * (v == "A")) for v, e in zip("ABK", (A, B, K)))
+    rr = lw.assign_when(f"grr{n}", A**2 + B**2, sing)
+    root = lw.assign_when(f"gq{n}", sp.sqrt(sp.Max(rr - K**2, 0, evaluate=False)), sing)
+    has = sp.And(sing, rr > sp.Float(1e-24 * lw.scale**2))
+    cr, sr = sp.Symbol(f"c{n}r"), sp.Symbol(f"s{n}r")
+    lw.nodes.append(Select(cr, has, (-A * K - sg * B * root) / rr, c1))
+    lw.nodes.append(Select(sr, has, (-B * K + sg * A * root) / rr, s1))
+    ar = sp.Symbol(f"a{n}r")
+    lw.nodes.append(Select(ar, has, sp.atan2(sr, cr), lw.angle[c1]))
+    lw.angle[cr] = ar
+    # near it: one Newton step on g(Φ1) = 0, with g′ = −s ∂g/∂c + c ∂g/∂s
+    gn = g.subs({cb_: cb, sb_: sb})
+    f = gn.subs({c: cr, s: sr})
+    df = (-sr * sp.diff(gn, c) + cr * sp.diff(gn, s)).subs({c: cr, s: sr})
+    c1n, s1n = lw.nudge_into(n, (cr, sr), f, df, 0.0, 0.0, sq, 0, NEAR_SINGULAR_TURN,
+                             "near sin Φ2 = 0: Φ1 onto the position's own equation if the pose allows it",
+                             when=sp.And(~sing, sq <= sp.Float(LOOSE)))
+    M = (rotz(c1n, s1n) * E[0] * rotz(cb, sb) * E[1]).T * Rm  # Φ3 = what is left, from the new Φ1
+    x3, y3 = sp.expand(M[0, 0]), sp.expand(M[1, 0])
+    m = names[2]
+    moved = sp.Symbol(f"gm{n}")
+    lw.nodes.append(Select(moved, sp.Or(has, sp.Ne(c1n, c1), sp.Ne(s1n, s1)), sp.Integer(1), sp.Integer(0)))
+    c3n, s3n, a3 = sp.Symbol(f"c{m}g"), sp.Symbol(f"s{m}g"), sp.Symbol(f"a{m}g")
+    lw.nodes.append(Select(c3n, sp.Eq(moved, 0), c3, x3 / sp.sqrt(x3**2 + y3**2)))
+    lw.nodes.append(Select(s3n, sp.Eq(moved, 0), s3, y3 / sp.sqrt(x3**2 + y3**2)))
+    lw.nodes.append(Select(a3, sp.Eq(moved, 0), lw.angle[c3], sp.atan2(y3, x3)))
+    lw.angle[c3n] = a3
+    return (c1n, s1n), (c3n, s3n)
 
 
 # How far the orientation of a solution may move when a near-singular wrist's Φ1 is turned into the
