@@ -67,6 +67,8 @@ UR_FAMILIES = {
     "elbow folded θ3 = π": [("dist", 2, 1, 3, "min")],
     "wrist + elbow stretched": [UR_WRIST, ("dist", 2, 1, 3, "max")],
     "wrist + elbow folded": [UR_WRIST, ("dist", 2, 1, 3, "min")],
+    "shoulder + elbow stretched": [("dist", 2, 1, 3, "max"), ("dist", 1, 0, 5, "min")],
+    "shoulder + elbow folded": [("dist", 2, 1, 3, "min"), ("dist", 1, 0, 5, "min")],
 }
 PUMA_FAMILIES = {
     "wrist θ5 = 0": [UR_WRIST],
@@ -75,6 +77,8 @@ PUMA_FAMILIES = {
     "elbow folded": [("dist", 2, 1, 4, "min")],
     "wrist + elbow stretched": [UR_WRIST, ("dist", 2, 1, 4, "max")],
     "wrist + elbow folded": [UR_WRIST, ("dist", 2, 1, 4, "min")],
+    "shoulder + elbow stretched": [("dist", 2, 1, 4, "max"), ("dist", 1, 0, 4, "min")],
+    "shoulder + elbow folded": [("dist", 2, 1, 4, "min"), ("dist", 1, 0, 4, "min")],
 }
 BOT1_FAMILIES = {
     "wrist θ5 = 0": [UR_WRIST],

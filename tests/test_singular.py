@@ -135,3 +135,43 @@ def test_a_five_joint_arm_with_its_wrist_axes_parallel_always_has_a_solution(tot
             sols, counts = solver(robot, backend).ik_batch(poses)
             assert counts.min() >= 1, f"{label}: {np.sum(counts == 0)} of {len(qs)} poses got no solution"
             check_solutions(robot, poses, sols, counts, None if distance == 1e-12 else qs, label=label, same=1e-9)
+
+
+def _bench_singular():
+    """benchmarks/singular.py, whose closed-form and bisection finders put configurations exactly
+    on a family's singular set."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent / "benchmarks"
+    sys.path.insert(0, str(root))
+    spec = importlib.util.spec_from_file_location("ikgen_bench_singular", root / "singular.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.numba("ur5", "kingkong")
+@pytest.mark.parametrize("name", ["ur5", "kingkong"])
+def test_the_shoulder_with_the_elbow_stretched_always_has_a_solution_to_1e9(name):
+    """θ2 bringing the point θ1 is solved from nearest axis 1 (θ1's two roots merge) and the elbow
+    stretched: θ1 is then fixed only to about √(round-off), and its merged root put the planar
+    step just out of reach for an eighth of the poses at 1e-9 rad; the solver tries the merged
+    root, then either side of it by what round-off could hide. Exactly there and up to 1e-9 rad
+    away, every pose gets an exact solution. (At 1e-7 rad, where the two roots are apart but
+    still only loosely fixed, about 4 % still get none: docs/performance.md.)"""
+    S = _bench_singular()
+    robot = ikgen.load(name)
+    conds = S.UR_FAMILIES["shoulder + elbow stretched"]
+    q_sing, joints = S.family_configs(robot, conds, 400, np.random.default_rng(34))
+    rng = np.random.default_rng(35)
+    for distance in (0.0, 1e-12, 1e-9):
+        qs = q_sing.copy()
+        qs[:, joints] += distance * rng.choice([-1.0, 1.0], (len(qs), len(joints)))
+        poses = robot.fk(qs)
+        for backend in BACKENDS:
+            label = f"{name} shoulder + elbow stretched + {distance:g} ({backend})"
+            sols, counts = solver(robot, backend).ik_batch(poses)
+            assert counts.min() >= 1, f"{label}: {np.sum(counts == 0)} of {len(qs)} poses got no solution"
+            check_solutions(robot, poses, sols, counts, label=label, same=1e-9)

@@ -119,8 +119,16 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
         const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
         if (one3 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
         if (one3 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* one root */
-        const double x3 = -0.5*sg1*sq3;
-        const double y3 = 0.5*Cc3;
+        const double dw3 = (one3 == 1.0 && sg1 != 0.0) ? fmax(2.6656007498500226e-07, sq3) : sq3;
+        const double rw3 = (one3 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, 0.25 - dw3*dw3)) : 0.0;
+        const double cw3 = (one3 == 1.0 && sg1 != 0.0) ? ((Cc3 >= 0.0) ? (
+   rw3
+)
+: (
+   -rw3
+)) : Cc3;
+        const double x3 = -0.5*dw3*sg1;
+        const double y3 = 0.5*cw3;
         const double a3 = bot1_changed_atan2_(y3, x3);
         const double c3 = 4.0*x3;
         const double s3 = 4.0*y3;
@@ -142,8 +150,16 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
             const double sg2 = b2 == 0 ? 0.0 : (b2 == 1 ? 1.0 : -1.0);
             if (deg1 == 0.0 && one1 == 0.0 && sg2 == 0.0) continue; /* two roots: no middle one */
             if ((deg1 == 1.0 || (one1 == 1.0 && n > nb2)) && sg2 != 0.0) continue; /* one root */
-            const double x1 = (deg1 == 0.0) ? Cc1*wx - sg2*sq1*wy : hc1;
-            const double y1 = (deg1 == 0.0) ? Cc1*wy + sg2*sq1*wx : hs1;
+            const double dw1 = (one1 == 1.0 && sg2 != 0.0) ? fmax(sq1, 3.769728732309794e-07*sqrt(rho1)) : sq1;
+            const double rw1 = (one1 == 1.0 && sg2 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
+            const double cw1 = (one1 == 1.0 && sg2 != 0.0) ? ((Cc1 >= 0.0) ? (
+   rw1
+)
+: (
+   -rw1
+)) : Cc1;
+            const double x1 = (deg1 == 0.0) ? cw1*wx - dw1*sg2*wy : hc1;
+            const double y1 = (deg1 == 0.0) ? cw1*wy + dw1*sg2*wx : hs1;
             const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
             const double a1 = bot1_changed_atan2_(y1, x1);
             const double c1 = i1*x1;

@@ -148,8 +148,11 @@ def _solve(pose, hint, out):
             continue
         if (one3 == 1.0) and (n > nb1) and (sg1 != 0.0):  # one root
             continue
-        x3 = -0.5*sg1*sq3
-        y3 = 0.5*Cc3
+        dw3 = max(2.6656007498500226e-07, sq3) if (one3 == 1.0) and (sg1 != 0.0) else sq3
+        rw3 = math.sqrt(max(0.0, 0.25 - dw3*dw3)) if (one3 == 1.0) and (sg1 != 0.0) else 0.0
+        cw3 = ((rw3) if (Cc3 >= 0.0) else (-rw3)) if (one3 == 1.0) and (sg1 != 0.0) else Cc3
+        x3 = -0.5*dw3*sg1
+        y3 = 0.5*cw3
         a3 = _atan2(y3, x3)
         c3 = 4.0*x3
         s3 = 4.0*y3
@@ -173,8 +176,11 @@ def _solve(pose, hint, out):
                 continue
             if ((one1 == 1.0) and (n > nb2) or (deg1 == 1.0)) and (sg2 != 0.0):  # one root
                 continue
-            x1 = Cc1*wx - sg2*sq1*wy if (deg1 == 0.0) else hc1
-            y1 = Cc1*wy + sg2*sq1*wx if (deg1 == 0.0) else hs1
+            dw1 = max(sq1, 3.769728732309794e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg2 != 0.0) else sq1
+            rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg2 != 0.0) else 0.0
+            cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg2 != 0.0) else Cc1
+            x1 = cw1*wx - dw1*sg2*wy if (deg1 == 0.0) else hc1
+            y1 = cw1*wy + dw1*sg2*wx if (deg1 == 0.0) else hs1
             i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
             a1 = _atan2(y1, x1)
             c1 = i1*x1

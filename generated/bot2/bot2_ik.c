@@ -210,8 +210,16 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double sg2 = b2 == 0 ? 0.0 : (b2 == 1 ? 1.0 : -1.0);
             if (deg1 == 0.0 && one1 == 0.0 && sg2 == 0.0) continue; /* two roots: no middle one */
             if ((deg1 == 1.0 || (one1 == 1.0 && n > nb2)) && sg2 != 0.0) continue; /* one root */
-            const double x1 = (deg1 == 0.0) ? A1*Cc1 - B1*sg2*sq1 : bhx1;
-            const double y1 = (deg1 == 0.0) ? A1*sg2*sq1 + B1*Cc1 : bhy1;
+            const double dw1 = (one1 == 1.0 && sg2 != 0.0) ? fmax(sq1, 4.88612688348751e-07*sqrt(rho1)) : sq1;
+            const double rw1 = (one1 == 1.0 && sg2 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
+            const double cw1 = (one1 == 1.0 && sg2 != 0.0) ? ((Cc1 >= 0.0) ? (
+   rw1
+)
+: (
+   -rw1
+)) : Cc1;
+            const double x1 = (deg1 == 0.0) ? A1*cw1 - B1*dw1*sg2 : bhx1;
+            const double y1 = (deg1 == 0.0) ? A1*dw1*sg2 + B1*cw1 : bhy1;
             const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
             const double a1 = bot2_atan2_(y1, x1);
             const double c1 = i1*x1;
@@ -250,8 +258,16 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 const double sg3 = b3 == 0 ? 0.0 : (b3 == 1 ? 1.0 : -1.0);
                 if (deg4 == 0.0 && one4 == 0.0 && sg3 == 0.0) continue; /* two roots: no middle one */
                 if ((deg4 == 1.0 || (one4 == 1.0 && n > nb3)) && sg3 != 0.0) continue; /* one root */
-                const double x4 = (deg4 == 0.0) ? Cc4*qx4 - qy4*sg3*sq4 : hc4;
-                const double y4 = (deg4 == 0.0) ? Cc4*qy4 + qx4*sg3*sq4 : hs4;
+                const double dw4 = (one4 == 1.0 && sg3 != 0.0) ? fmax(sq4, 4.88612688348751e-07*sqrt(rho4)) : sq4;
+                const double rw4 = (one4 == 1.0 && sg3 != 0.0) ? sqrt(fmax(0.0, -dw4*dw4 + rr4)) : 0.0;
+                const double cw4 = (one4 == 1.0 && sg3 != 0.0) ? ((Cc4 >= 0.0) ? (
+   rw4
+)
+: (
+   -rw4
+)) : Cc4;
+                const double x4 = (deg4 == 0.0) ? cw4*qx4 - dw4*qy4*sg3 : hc4;
+                const double y4 = (deg4 == 0.0) ? cw4*qy4 + dw4*qx4*sg3 : hs4;
                 const double i4 = (deg4 == 0.0) ? 1.0/rr4 : 1.0;
                 const double a4 = bot2_atan2_(y4, x4);
                 const double c4 = i4*x4;

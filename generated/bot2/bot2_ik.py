@@ -239,8 +239,11 @@ def _solve(pose, hint, out):
                 continue
             if ((one1 == 1.0) and (n > nb2) or (deg1 == 1.0)) and (sg2 != 0.0):  # one root
                 continue
-            x1 = A1*Cc1 - B1*sg2*sq1 if (deg1 == 0.0) else bhx1
-            y1 = A1*sg2*sq1 + B1*Cc1 if (deg1 == 0.0) else bhy1
+            dw1 = max(sq1, 4.88612688348751e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg2 != 0.0) else sq1
+            rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg2 != 0.0) else 0.0
+            cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg2 != 0.0) else Cc1
+            x1 = A1*cw1 - B1*dw1*sg2 if (deg1 == 0.0) else bhx1
+            y1 = A1*dw1*sg2 + B1*cw1 if (deg1 == 0.0) else bhy1
             i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
             a1 = _atan2(y1, x1)
             c1 = i1*x1
@@ -281,8 +284,11 @@ def _solve(pose, hint, out):
                     continue
                 if ((one4 == 1.0) and (n > nb3) or (deg4 == 1.0)) and (sg3 != 0.0):  # one root
                     continue
-                x4 = Cc4*qx4 - qy4*sg3*sq4 if (deg4 == 0.0) else hc4
-                y4 = Cc4*qy4 + qx4*sg3*sq4 if (deg4 == 0.0) else hs4
+                dw4 = max(sq4, 4.88612688348751e-07*math.sqrt(rho4)) if (one4 == 1.0) and (sg3 != 0.0) else sq4
+                rw4 = math.sqrt(max(0.0, -dw4*dw4 + rr4)) if (one4 == 1.0) and (sg3 != 0.0) else 0.0
+                cw4 = ((rw4) if (Cc4 >= 0.0) else (-rw4)) if (one4 == 1.0) and (sg3 != 0.0) else Cc4
+                x4 = cw4*qx4 - dw4*qy4*sg3 if (deg4 == 0.0) else hc4
+                y4 = cw4*qy4 + dw4*qx4*sg3 if (deg4 == 0.0) else hs4
                 i4 = 1.0/rr4 if (deg4 == 0.0) else 1.0
                 a4 = _atan2(y4, x4)
                 c4 = i4*x4

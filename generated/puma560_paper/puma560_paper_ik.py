@@ -151,8 +151,11 @@ def _solve(pose, hint, out):
             continue
         if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
             continue
-        x1 = A1*Cc1 - px*sg1*sq1 if (deg1 == 0.0) else hc1
-        y1 = A1*sg1*sq1 + Cc1*px if (deg1 == 0.0) else hs1
+        dw1 = max(sq1, 3.42847243135351e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg1 != 0.0) else sq1
+        rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg1 != 0.0) else 0.0
+        cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg1 != 0.0) else Cc1
+        x1 = A1*cw1 - dw1*px*sg1 if (deg1 == 0.0) else hc1
+        y1 = A1*dw1*sg1 + cw1*px if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         a1 = _atan2(y1, x1)
         c1 = i1*x1
@@ -181,8 +184,11 @@ def _solve(pose, hint, out):
                 continue
             if ((one2 == 1.0) and (n > nb2) or (deg2 == 1.0)) and (sg2 != 0.0):  # one root
                 continue
-            x2 = Cc2*wx_1 - pz*sg2*sq2 if (deg2 == 0.0) else hc2
-            y2 = Cc2*pz + sg2*sq2*wx_1 if (deg2 == 0.0) else hs2
+            dw2 = max(sq2, 3.42847243135351e-07*math.sqrt(rho2)) if (one2 == 1.0) and (sg2 != 0.0) else sq2
+            rw2 = math.sqrt(max(0.0, -dw2*dw2 + rr2)) if (one2 == 1.0) and (sg2 != 0.0) else 0.0
+            cw2 = ((rw2) if (Cc2 >= 0.0) else (-rw2)) if (one2 == 1.0) and (sg2 != 0.0) else Cc2
+            x2 = cw2*wx_1 - dw2*pz*sg2 if (deg2 == 0.0) else hc2
+            y2 = cw2*pz + dw2*sg2*wx_1 if (deg2 == 0.0) else hs2
             i2 = 1.0/rr2 if (deg2 == 0.0) else 1.0
             a2 = _atan2(y2, x2)
             c2 = i2*x2

@@ -133,8 +133,16 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
         if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
         if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
-        const double x1 = (deg1 == 0.0) ? Cc1*px - py*sg1*sq1 : hc1;
-        const double y1 = (deg1 == 0.0) ? Cc1*py + px*sg1*sq1 : hs1;
+        const double dw1 = (one1 == 1.0 && sg1 != 0.0) ? fmax(sq1, 3.1268303510198596e-07*sqrt(rho1)) : sq1;
+        const double rw1 = (one1 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
+        const double cw1 = (one1 == 1.0 && sg1 != 0.0) ? ((Cc1 >= 0.0) ? (
+   rw1
+)
+: (
+   -rw1
+)) : Cc1;
+        const double x1 = (deg1 == 0.0) ? cw1*px - dw1*py*sg1 : hc1;
+        const double y1 = (deg1 == 0.0) ? cw1*py + dw1*px*sg1 : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
         const double a1 = scara_ls6_atan2_(y1, x1);
         const double c1 = i1*x1;

@@ -153,8 +153,11 @@ def _solve(pose, hint, out):
             continue
         if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
             continue
-        x1 = -B1*sg1*sq1 + Cc1*wy if (deg1 == 0.0) else hc1
-        y1 = B1*Cc1 + sg1*sq1*wy if (deg1 == 0.0) else hs1
+        dw1 = max(sq1, 3.069957466663336e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg1 != 0.0) else sq1
+        rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg1 != 0.0) else 0.0
+        cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg1 != 0.0) else Cc1
+        x1 = -B1*dw1*sg1 + cw1*wy if (deg1 == 0.0) else hc1
+        y1 = B1*cw1 + dw1*sg1*wy if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         a1 = _atan2(y1, x1)
         c1 = i1*x1

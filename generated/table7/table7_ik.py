@@ -161,8 +161,11 @@ def _solve(pose, hint, out):
             continue
         if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
             continue
-        x1 = Cc1*qx1 - qy1*sg1*sq1 if (deg1 == 0.0) else hc1
-        y1 = Cc1*qy1 + qx1*sg1*sq1 if (deg1 == 0.0) else hs1
+        dw1 = max(sq1, 3.198720899820027e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg1 != 0.0) else sq1
+        rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg1 != 0.0) else 0.0
+        cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg1 != 0.0) else Cc1
+        x1 = cw1*qx1 - dw1*qy1*sg1 if (deg1 == 0.0) else hc1
+        y1 = cw1*qy1 + dw1*qx1*sg1 if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         a1 = _atan2(y1, x1)
         c1 = i1*x1

@@ -124,8 +124,16 @@ static int ur3e_solve_(const double pose[16], const double hint[2 * UR3E_IK_DOF]
         const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
         if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
         if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
-        const double x1 = (deg1 == 0.0) ? A1*Cc1 - sg1*sq1*wx : hc1;
-        const double y1 = (deg1 == 0.0) ? A1*sg1*sq1 + Cc1*wx : hs1;
+        const double dw1 = (one1 == 1.0 && sg1 != 0.0) ? fmax(sq1, 3.228965761269296e-07*sqrt(rho1)) : sq1;
+        const double rw1 = (one1 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
+        const double cw1 = (one1 == 1.0 && sg1 != 0.0) ? ((Cc1 >= 0.0) ? (
+   rw1
+)
+: (
+   -rw1
+)) : Cc1;
+        const double x1 = (deg1 == 0.0) ? A1*cw1 - dw1*sg1*wx : hc1;
+        const double y1 = (deg1 == 0.0) ? A1*dw1*sg1 + cw1*wx : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
         const double a1 = ur3e_atan2_(y1, x1);
         const double c1 = i1*x1;
@@ -225,8 +233,16 @@ static int ur3e_solve_(const double pose[16], const double hint[2 * UR3E_IK_DOF]
                 const double sg3 = b3 == 0 ? 0.0 : (b3 == 1 ? 1.0 : -1.0);
                 if (deg2 == 0.0 && one2 == 0.0 && sg3 == 0.0) continue; /* two roots: no middle one */
                 if ((deg2 == 1.0 || (one2 == 1.0 && n > nb3)) && sg3 != 0.0) continue; /* one root */
-                const double x2 = (deg2 == 0.0) ? Cc2*qx2 - qy2*sg3*sq2 : hc2;
-                const double y2 = (deg2 == 0.0) ? Cc2*qy2 + qx2*sg3*sq2 : hs2;
+                const double dw2 = (one2 == 1.0 && sg3 != 0.0) ? fmax(sq2, 3.228965761269296e-07*sqrt(rho2)) : sq2;
+                const double rw2 = (one2 == 1.0 && sg3 != 0.0) ? sqrt(fmax(0.0, -dw2*dw2 + rr2)) : 0.0;
+                const double cw2 = (one2 == 1.0 && sg3 != 0.0) ? ((Cc2 >= 0.0) ? (
+   rw2
+)
+: (
+   -rw2
+)) : Cc2;
+                const double x2 = (deg2 == 0.0) ? cw2*qx2 - dw2*qy2*sg3 : hc2;
+                const double y2 = (deg2 == 0.0) ? cw2*qy2 + dw2*qx2*sg3 : hs2;
                 const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;
                 const double a2 = ur3e_atan2_(y2, x2);
                 const double c2 = i2*x2;

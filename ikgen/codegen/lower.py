@@ -266,9 +266,19 @@ class Lowerer:
         self.nodes.append(Reject(sp.And(sp.Eq(sg, 0), sp.Eq(one, 0), sp.Eq(deg, 0)), "two roots: no middle one"))
         self.nodes.append(Reject(sp.And(sp.Ne(sg, 0), sp.Or(sp.Eq(deg, 1), sp.And(sp.Eq(one, 1), _SOLUTIONS > before))),
                                  "one root"))
+        # the sides of a merged root are θ0 ± β with sin β at least what round-off alone could hide,
+        # √(DUP_NOISE·size·ρ)/ρ: any angle that close to θ0 solves the equation to DUP_NOISE·size/2,
+        # and where θ0 leaves a later step just out of its reach one side brings it in
+        cw, dw = sp.Symbol(f"cw{name}"), sp.Symbol(f"dw{name}")
+        side = sp.And(sp.Eq(one, 1), sp.Ne(sg, 0))
+        self.nodes.append(Select(dw, side, sp.Max(disc, sp.sqrt(sp.Float(DUP_NOISE * self.scale) * rho),
+                                                  evaluate=False), disc))
+        rw = sp.Symbol(f"rw{name}")
+        self.nodes.append(Select(rw, side, sp.sqrt(sp.Max(rho2 - dw**2, 0, evaluate=False)), sp.Integer(0)))
+        self.nodes.append(Select(cw, side, sp.Piecewise((rw, cc >= 0), (-rw, True)), cc))
         xs, ys = sp.Symbol(f"x{name}"), sp.Symbol(f"y{name}")
-        self.nodes.append(Select(xs, sp.Eq(deg, 0), A * cc - sg * B * disc, hint[0]))
-        self.nodes.append(Select(ys, sp.Eq(deg, 0), B * cc + sg * A * disc, hint[1]))
+        self.nodes.append(Select(xs, sp.Eq(deg, 0), A * cw - sg * B * dw, hint[0]))
+        self.nodes.append(Select(ys, sp.Eq(deg, 0), B * cw + sg * A * dw, hint[1]))
         inv = sp.Symbol(f"i{name}")
         self.nodes.append(Select(inv, sp.Eq(deg, 0), 1 / rho2, sp.Integer(1)))
         return self._pair(name, xs, ys, inv)
