@@ -125,6 +125,15 @@ FAKE_NODES = '''{% macro ind(d) %}{{ "  " * d }}{% endmacro %}
 {% macro put(l) %}
 {{ ind(l.depth) }}{{ l.target }} := {{ l.expr }}
 {% endmacro %}
+{% macro guard(l) %}
+{{ ind(l.depth) }}when {{ l.cond }} may set {{ l.outputs | join(", ") }} (else {{ l.defaults | join(", ") }})
+{% endmacro %}
+{% macro endguard(l) %}
+{{ ind(l.depth) }}end when
+{% endmacro %}
+{% macro update(l) %}
+{{ ind(l.depth) }}{{ l.var }} := {{ l.expr }}
+{% endmacro %}
 {% macro trace(l) %}
 {{ ind(l.depth) }}trace {{ l.expr }}
 {% endmacro %}

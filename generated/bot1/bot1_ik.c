@@ -105,34 +105,32 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
     const double hs4 = hint[7];
     const double hc6 = hint[10];
     const double hs6 = hint[11];
-    /* wrist point */
-    const double wx = px - 0.1*r11 - 0.1*r13;
-    const double wy = py - 0.1*r21 - 0.1*r23;
     const double wz = pz - 0.1*r31 - 0.1*r33;
     /* θ3 by 3.2.2 (translation along axis 1) */
     const double C3 = wz - 0.2;
     if (fabs(C3) > 0.500000000175) return n; /* out of reach */
+    /* wrist point */
+    const double wx = px - 0.1*r11 - 0.1*r13;
+    const double wy = py - 0.1*r21 - 0.1*r23;
     const double Cc3 = fmin(0.5, fmax(-0.5, C3));
     const double sq3 = sqrt(fmax(0.0, 0.25 - Cc3*Cc3));
     const double one3 = (sq3 <= 5e-08) ? 1.0 : 0.0;
+    const double nt3 = one3 + 2.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 3 */
-        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
-        if (one3 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
-        if (one3 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* one root */
-        const double dw3 = (one3 == 1.0 && sg1 != 0.0) ? fmax(3.153981341200579e-07, sq3) : sq3;
-        const double rw3 = (one3 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, 0.25 - dw3*dw3)) : 0.0;
-        const double cw3 = (one3 == 1.0 && sg1 != 0.0) ? ((Cc3 >= 0.0) ? (
-   rw3
-)
-: (
-   -rw3
-)) : Cc3;
+    for (int k1 = 0; k1 < (int)(nt3); ++k1) { /* the roots of 3 */
+        const double sg1 = ((nt3 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        if (one3 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        double cw3 = Cc3;
+        double dw3 = sq3;
+        if (one3 == 1.0 && sg1 != 0.0) {
+            const double dwm3 = fmax(3.153981341200579e-07, sq3);
+            const double rw3 = sqrt(fmax(0.0, 0.25 - dwm3*dwm3));
+            dw3 = dwm3;
+            const double cw3v = (Cc3 >= 0.0) ? rw3 : -rw3;
+            cw3 = cw3v;
+        }
         const double x3 = -0.5*dw3*sg1;
-        const double y3 = 0.5*cw3;
-        const double a3 = bot1_atan2_(y3, x3);
         const double c3 = 4.0*x3;
-        const double s3 = 4.0*y3;
         /* θ1, θ2 by 3.2.2: planar two-link */
         const double ux1 = 0.5*c3 + 0.3;
         /* θ1: law of cosines */
@@ -142,23 +140,27 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
         const double rr1 = t0 + t1;
         const double rho1 = sqrt(rr1);
         if (fabs(C1) > rho1 + 1.7500000000000002e-10) continue; /* out of reach */
+        const double y3 = 0.5*cw3;
+        const double a3 = bot1_atan2_(y3, x3);
+        const double s3 = 4.0*y3;
         const double deg1 = (rho1 > 1.7500000000000002e-10) ? 0.0 : 1.0;
         const double Cc1 = fmin(rho1, fmax(C1, -rho1));
         const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+        const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
-        for (int b2 = 0; b2 < 3; ++b2) { /* the two roots of 1 */
-            const double sg2 = b2 == 0 ? 0.0 : (b2 == 1 ? 1.0 : -1.0);
-            if (deg1 == 0.0 && one1 == 0.0 && sg2 == 0.0) continue; /* two roots: no middle one */
-            if ((deg1 == 1.0 || (one1 == 1.0 && n > nb2)) && sg2 != 0.0) continue; /* one root */
-            const double dw1 = (one1 == 1.0 && sg2 != 0.0) ? fmax(sq1, 4.460403188197543e-07*sqrt(rho1)) : sq1;
-            const double rw1 = (one1 == 1.0 && sg2 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
-            const double cw1 = (one1 == 1.0 && sg2 != 0.0) ? ((Cc1 >= 0.0) ? (
-   rw1
-)
-: (
-   -rw1
-)) : Cc1;
+        for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
+            const double sg2 = ((nt1 == 2.0) ? (1.0 - 2.0*k2) : (0.5)*k2*(5.0 - 3.0*k2));
+            if (one1 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
+            double cw1 = Cc1;
+            double dw1 = sq1;
+            if (one1 == 1.0 && sg2 != 0.0) {
+                const double dwm1 = fmax(sq1, 4.460403188197543e-07*sqrt(rho1));
+                const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+                dw1 = dwm1;
+                const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
+                cw1 = cw1v;
+            }
             const double x1 = (deg1 == 0.0) ? cw1*wx - dw1*sg2*wy : hc1;
             const double y1 = (deg1 == 0.0) ? cw1*wy + dw1*sg2*wx : hs1;
             const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;

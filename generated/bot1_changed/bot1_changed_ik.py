@@ -132,30 +132,32 @@ def _solve(pose, hint, out):
     hs4 = hint[7]
     hc6 = hint[10]
     hs6 = hint[11]
-    # wrist point
-    wx = px - 0.1*r11
-    wy = py - 0.1*r21
     wz = pz - 0.1*r31
     # θ3 by 3.2.2 (translation along axis 1)
     if (abs(wz) > 0.500000000125):  # out of reach
         return n
+    # wrist point
+    wx = px - 0.1*r11
+    wy = py - 0.1*r21
     Cc3 = min(0.5, max(-0.5, wz))
     sq3 = math.sqrt(max(0.0, 0.25 - Cc3*Cc3))
     one3 = 1.0 if (sq3 <= 5e-08) else 0.0
+    nt3 = one3 + 2.0
     nb1 = n
-    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 3
-        if (one3 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+    for k1 in range(int(nt3)):  # the roots of 3
+        sg1 = ((1.0 - 2.0*k1) if (nt3 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        if (one3 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
-        if (one3 == 1.0) and (n > nb1) and (sg1 != 0.0):  # one root
-            continue
-        dw3 = max(2.6656007498500226e-07, sq3) if (one3 == 1.0) and (sg1 != 0.0) else sq3
-        rw3 = math.sqrt(max(0.0, 0.25 - dw3*dw3)) if (one3 == 1.0) and (sg1 != 0.0) else 0.0
-        cw3 = ((rw3) if (Cc3 >= 0.0) else (-rw3)) if (one3 == 1.0) and (sg1 != 0.0) else Cc3
+        cw3 = Cc3
+        dw3 = sq3
+        if (one3 == 1.0) and (sg1 != 0.0):
+            dwm3 = max(2.6656007498500226e-07, sq3)
+            rw3 = math.sqrt(max(0.0, 0.25 - dwm3*dwm3))
+            dw3 = dwm3
+            cw3v = rw3 if (Cc3 >= 0.0) else -rw3
+            cw3 = cw3v
         x3 = -0.5*dw3*sg1
-        y3 = 0.5*cw3
-        a3 = _atan2(y3, x3)
         c3 = 4.0*x3
-        s3 = 4.0*y3
         # θ1, θ2 by 3.2.2: planar two-link
         ux1 = 0.3 - 0.5*c3
         # θ1: law of cosines
@@ -166,19 +168,27 @@ def _solve(pose, hint, out):
         rho1 = math.sqrt(rr1)
         if (abs(C1) > rho1 + 1.25e-10):  # out of reach
             continue
+        y3 = 0.5*cw3
+        a3 = _atan2(y3, x3)
+        s3 = 4.0*y3
         deg1 = 0.0 if (rho1 > 1.25e-10) else 1.0
         Cc1 = min(rho1, max(C1, -rho1))
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
         one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+        nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
         nb2 = n
-        for sg2 in (0.0, 1.0, -1.0):  # the two roots of 1
-            if (deg1 == 0.0) and (one1 == 0.0) and (sg2 == 0.0):  # two roots: no middle one
+        for k2 in range(int(nt1)):  # the roots of 1
+            sg2 = ((1.0 - 2.0*k2) if (nt1 == 2.0) else ((0.5)*k2*(5.0 - 3.0*k2)))
+            if (one1 == 1.0) and (n > nb2) and (sg2 != 0.0):  # θ0 gave a solution
                 continue
-            if ((one1 == 1.0) and (n > nb2) or (deg1 == 1.0)) and (sg2 != 0.0):  # one root
-                continue
-            dw1 = max(sq1, 3.769728732309794e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg2 != 0.0) else sq1
-            rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg2 != 0.0) else 0.0
-            cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg2 != 0.0) else Cc1
+            cw1 = Cc1
+            dw1 = sq1
+            if (one1 == 1.0) and (sg2 != 0.0):
+                dwm1 = max(sq1, 3.769728732309794e-07*math.sqrt(rho1))
+                rw1 = math.sqrt(max(0.0, -dwm1*dwm1 + rr1))
+                dw1 = dwm1
+                cw1v = rw1 if (Cc1 >= 0.0) else -rw1
+                cw1 = cw1v
             x1 = cw1*wx - dw1*sg2*wy if (deg1 == 0.0) else hc1
             y1 = cw1*wy + dw1*sg2*wx if (deg1 == 0.0) else hs1
             i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0

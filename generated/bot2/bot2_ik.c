@@ -114,21 +114,33 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     /* Φ2 from the third column (Equation 30) */
     const double sq3 = sqrt(r13*r13 + r23*r23);
     const double a3p = bot2_atan2_(sq3, r33);
-    /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
-    const double bA12 = (sq3 <= 1e-10) ? px*px*r33*r33 - 0.2*px*r11*r33*r33 + py*py - 0.2*py*r21 + 0.010000000000000002*r11*r11*r33*r33 + 0.010000000000000002*r21*r21 + 0.09*r33*r33 + 0.18*r33 + 0.1 : 0.0;
     const double bhc12 = hc1*hc2 - hs1*hs2;
     const double bhs12 = hc1*hs2 + hc2*hs1;
-    const double bB12 = (sq3 <= 1e-10) ? -0.6*px*r33*r33 - 0.6*px*r33 - 0.2*py + 0.06*r11*r33*r33 + 0.06*r11*r33 + 0.020000000000000004*r21 : 0.0;
-    const double bC12 = (sq3 <= 1e-10) ? 0.2*px - 0.6*py*r33*r33 - 0.6*py*r33 - 0.020000000000000004*r11 + 0.06*r21*r33*r33 + 0.06*r21*r33 : 0.0;
-    const double bu12 = (sq3 <= 1e-10) ? bB12*bhc12 + bC12*bhs12 : 0.0;
-    const double bv12 = (sq3 <= 1e-10) ? bB12*bhs12 - bC12*bhc12 : 0.0;
-    const double buc12 = (sq3 <= 1e-10) ? fmin(0.6400000000000001 - bA12, fmax(bu12, -bA12)) : 0.0;
-    const double brr12 = (sq3 <= 1e-10) ? bB12*bB12 + bC12*bC12 : 0.0;
-    const double bw12 = (sq3 <= 1e-10) ? sqrt(fmax(0.0, brr12 - buc12*buc12)) : 0.0;
-    const double bws12 = (bv12 >= 0.0) ? bw12 : -bw12;
-    /* the hint when it is in the band */
-    const double bx12 = (brr12 <= 1.94481e-23 || sq3 > 1e-10 || buc12 == bu12) ? bhc12 : bB12*buc12 - bC12*bws12;
-    const double by12 = (brr12 <= 1.94481e-23 || sq3 > 1e-10 || buc12 == bu12) ? bhs12 : bB12*bws12 + bC12*buc12;
+    /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
+    double bx12 = bhc12;
+    double by12 = bhs12;
+    if (sq3 <= 1e-10) {
+        const double t0 = r33*r33;
+        const double t1 = 0.2*py;
+        const double t2 = 0.2*px;
+        const double t3 = 0.6*px;
+        const double t4 = 0.06*r21;
+        const double t5 = 0.6*py;
+        const double bA12 = px*px*t0 + py*py + 0.010000000000000002*r11*r11*t0 - r11*t0*t2 + 0.010000000000000002*r21*r21 - r21*t1 + 0.18*r33 + 0.09*t0 + 0.1;
+        const double bB12 = 0.06*r11*r33 + 0.06*r11*t0 + 0.020000000000000004*r21 - r33*t3 - t0*t3 - t1;
+        const double bC12 = -0.020000000000000004*r11 + r33*t4 - r33*t5 + t0*t4 - t0*t5 + t2;
+        const double bu12 = bB12*bhc12 + bC12*bhs12;
+        const double bv12 = bB12*bhs12 - bC12*bhc12;
+        const double buc12 = fmin(0.6400000000000001 - bA12, fmax(bu12, -bA12));
+        const double brr12 = bB12*bB12 + bC12*bC12;
+        const double bw12 = sqrt(fmax(0.0, brr12 - buc12*buc12));
+        const double bws12 = (bv12 >= 0.0) ? bw12 : -bw12;
+        /* the hint when it is in the band */
+        const double bx12v = (brr12 <= 1.94481e-23 || buc12 == bu12) ? bhc12 : (bB12*buc12 - bC12*bws12)/brr12;
+        bx12 = bx12v;
+        const double by12v = (brr12 <= 1.94481e-23 || buc12 == bu12) ? bhs12 : (bB12*bws12 + bC12*buc12)/brr12;
+        by12 = by12v;
+    }
     /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
     const double u12pn2 = r13*r13 + r23*r23;
     /* singular: the angle keeps its hint value */
@@ -136,9 +148,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     const double u12pys = (u12pn2 > 1.0000000000000001e-20) ? r23 : by12;
     const double u12pn = sqrt(u12pxs*u12pxs + u12pys*u12pys);
     const double a12p = bot2_atan2_(u12pys, u12pxs);
-    const double t0 = 1.0/u12pn;
-    const double c12p = t0*u12pxs;
-    const double s12p = t0*u12pys;
+    const double t6 = 1.0/u12pn;
+    const double c12p = t6*u12pxs;
+    const double s12p = t6*u12pys;
     /* Φ3 = what is left */
     const double u456px = c12p*r11*r33 + r21*r33*s12p - r31*sq3;
     const double u456py = c12p*r21 - r11*s12p;
@@ -148,9 +160,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     const double u456pys = (u456pn2 > 1e-24) ? u456py : hc4*hc5*hs6 + hc4*hc6*hs5 + hc5*hc6*hs4 - hs4*hs5*hs6;
     const double u456pn = sqrt(u456pxs*u456pxs + u456pys*u456pys);
     const double a456p = bot2_atan2_(u456pys, u456pxs);
-    const double t1 = 1.0/u456pn;
-    const double c456p = t1*u456pxs;
-    const double s456p = t1*u456pys;
+    const double t7 = 1.0/u456pn;
+    const double c456p = t7*u456pxs;
+    const double s456p = t7*u456pys;
     for (int b1 = 0; b1 < 2; ++b1) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
         const double sg1 = b1 ? -1.0 : 1.0;
         if (sq3 <= 1e-10 && sg1 < 0.0) continue; /* singular wrist: one solution */
@@ -165,39 +177,52 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double a456f = (a456p >= 0.0) ? a456p - 3.141592653589793 : a456p + 3.141592653589793;
         const double a456 = (sg1 > 0.0) ? a456p : a456f;
         /* θ1 by 3.4.6: translation along axis 4 */
-        const double t2 = c12*c12;
-        const double t3 = 0.3*s3;
-        const double t4 = s12*s12;
-        const double t5 = 0.12249999999999998*s3*s3;
-        const double h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t2*t3 - t3*t4 - 0.30000000000000004;
-        const double lrr1 = t2*t5 + t4*t5;
-        /* the planar step's target as K + c U + s W in this angle */
-        const double pKx1 = (-h1*h1 + lrr1 <= 4.4100000000000004e-08) ? -0.3*c12*c12*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - 0.3*r33*s12*s12 - 0.3*s3*s3 + 0.2*s3 : 0.0;
-        const double pKy1 = (-h1*h1 + lrr1 <= 4.4100000000000004e-08) ? c12*py - px*s12 - 0.1*s456 - 0.1 : 0.0;
-        const double pUx1 = (-h1*h1 + lrr1 <= 4.4100000000000004e-08) ? -0.35*c12*r33 : 0.0;
-        const double pUy1 = (-h1*h1 + lrr1 <= 4.4100000000000004e-08) ? 0.35*s12 : 0.0;
-        const double pWx1 = (-h1*h1 + lrr1 <= 4.4100000000000004e-08) ? -0.35*r33*s12 : 0.0;
-        const double pWy1 = (-h1*h1 + lrr1 <= 4.4100000000000004e-08) ? -0.35*c12 : 0.0;
+        const double t8 = c12*c12;
+        const double t9 = 0.3*s3;
+        const double t10 = s12*s12;
+        const double t11 = 0.12249999999999998*s3*s3;
+        const double h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t10*t9 - t8*t9 - 0.30000000000000004;
+        const double lrr1 = t10*t11 + t11*t8;
+        /* where the equation is weak: the planar step's target as K + c U + s W in this angle */
+        double pKx1 = 0.0;
+        double pKy1 = 0.0;
+        double pUx1 = 0.0;
+        double pUy1 = 0.0;
+        double pWx1 = 0.0;
+        double pWy1 = 0.0;
+        if (fabs(h1*h1 - lrr1) <= 4.4100000000000004e-08) {
+            pKx1 = -0.3*c12*c12*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - 0.3*r33*s12*s12 - 0.3*s3*s3 + 0.2*s3;
+            pKy1 = c12*py - px*s12 - 0.1*s456 - 0.1;
+            pUx1 = -0.35*c12*r33;
+            pUy1 = 0.35*s12;
+            pWx1 = -0.35*r33*s12;
+            pWy1 = -0.35*c12;
+        }
         /* singular: θ1 nearest its hint among the values the planar step can reach */
-        const double bA1 = (lrr1 <= 4.410000000000001e-20) ? pKx1*pKx1 + pKy1*pKy1 + (0.5)*pUx1*pUx1 + (0.5)*pUy1*pUy1 + (0.5)*pWx1*pWx1 + (0.5)*pWy1*pWy1 : 0.0;
-        const double bB1 = (lrr1 <= 4.410000000000001e-20) ? 2.0*pKx1*pUx1 + 2.0*pKy1*pUy1 : 0.0;
-        const double bC1 = (lrr1 <= 4.410000000000001e-20) ? 2.0*pKx1*pWx1 + 2.0*pKy1*pWy1 : 0.0;
-        const double bu1 = (lrr1 <= 4.410000000000001e-20) ? bB1*hc1 + bC1*hs1 : 0.0;
-        const double bv1 = (lrr1 <= 4.410000000000001e-20) ? bB1*hs1 - bC1*hc1 : 0.0;
-        const double buc1 = (lrr1 <= 4.410000000000001e-20) ? fmin(0.2025 - bA1, fmax(bu1, 0.0024999999999999988 - bA1)) : 0.0;
-        const double brr1 = (lrr1 <= 4.410000000000001e-20) ? bB1*bB1 + bC1*bC1 : 0.0;
-        const double bw1 = (lrr1 <= 4.410000000000001e-20) ? sqrt(fmax(0.0, brr1 - buc1*buc1)) : 0.0;
-        const double bws1 = (bv1 >= 0.0) ? bw1 : -bw1;
-        /* the hint when it is in the band */
-        const double bx1 = (brr1 <= 1.94481e-23 || lrr1 > 4.410000000000001e-20 || buc1 == bu1) ? hc1 : bB1*buc1 - bC1*bws1;
-        const double by1 = (brr1 <= 1.94481e-23 || lrr1 > 4.410000000000001e-20 || buc1 == bu1) ? hs1 : bB1*bws1 + bC1*buc1;
-        const double bn1 = (lrr1 <= 4.410000000000001e-20) ? 1.0/sqrt(bx1*bx1 + by1*by1) : 0.0;
-        const double bhx1 = (lrr1 <= 4.410000000000001e-20) ? bn1*bx1 : bx1;
-        const double bhy1 = (lrr1 <= 4.410000000000001e-20) ? bn1*by1 : by1;
+        double bx1 = hc1;
+        double by1 = hs1;
+        if (lrr1 <= 4.410000000000001e-20) {
+            const double t12 = 2.0*pKx1;
+            const double t13 = 2.0*pKy1;
+            const double bA1 = pKx1*pKx1 + pKy1*pKy1 + (0.5)*pUx1*pUx1 + (0.5)*pUy1*pUy1 + (0.5)*pWx1*pWx1 + (0.5)*pWy1*pWy1;
+            const double bB1 = pUx1*t12 + pUy1*t13;
+            const double bC1 = pWx1*t12 + pWy1*t13;
+            const double bu1 = bB1*hc1 + bC1*hs1;
+            const double bv1 = bB1*hs1 - bC1*hc1;
+            const double buc1 = fmin(0.2025 - bA1, fmax(bu1, 0.0024999999999999988 - bA1));
+            const double brr1 = bB1*bB1 + bC1*bC1;
+            const double bw1 = sqrt(fmax(0.0, brr1 - buc1*buc1));
+            const double bws1 = (bv1 >= 0.0) ? bw1 : -bw1;
+            /* the hint when it is in the band */
+            const double bx1v = (brr1 <= 1.94481e-23 || buc1 == bu1) ? hc1 : (bB1*buc1 - bC1*bws1)/brr1;
+            bx1 = bx1v;
+            const double by1v = (brr1 <= 1.94481e-23 || buc1 == bu1) ? hs1 : (bB1*bws1 + bC1*buc1)/brr1;
+            by1 = by1v;
+        }
         /* A cos φ + B sin φ = C for φ = θ1 */
-        const double t6 = 0.35*s3;
-        const double A1 = c12*t6;
-        const double B1 = s12*t6;
+        const double t14 = 0.35*s3;
+        const double A1 = c12*t14;
+        const double B1 = s12*t14;
         const double rr1 = A1*A1 + B1*B1;
         const double rho1 = sqrt(rr1);
         if (fabs(h1) > rho1 + 2.1000000000000002e-10) continue; /* out of reach */
@@ -205,71 +230,80 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double Cc1 = fmin(rho1, fmax(h1, -rho1));
         const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+        const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
-        for (int b2 = 0; b2 < 3; ++b2) { /* the two roots of 1 */
-            const double sg2 = b2 == 0 ? 0.0 : (b2 == 1 ? 1.0 : -1.0);
-            if (deg1 == 0.0 && one1 == 0.0 && sg2 == 0.0) continue; /* two roots: no middle one */
-            if ((deg1 == 1.0 || (one1 == 1.0 && n > nb2)) && sg2 != 0.0) continue; /* one root */
-            const double dw1 = (one1 == 1.0 && sg2 != 0.0) ? fmax(sq1, 4.88612688348751e-07*sqrt(rho1)) : sq1;
-            const double rw1 = (one1 == 1.0 && sg2 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
-            const double cw1 = (one1 == 1.0 && sg2 != 0.0) ? ((Cc1 >= 0.0) ? (
-   rw1
-)
-: (
-   -rw1
-)) : Cc1;
-            const double x1 = (deg1 == 0.0) ? A1*cw1 - B1*dw1*sg2 : bhx1;
-            const double y1 = (deg1 == 0.0) ? A1*dw1*sg2 + B1*cw1 : bhy1;
+        for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
+            const double sg2 = ((nt1 == 2.0) ? (1.0 - 2.0*k2) : (0.5)*k2*(5.0 - 3.0*k2));
+            if (one1 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
+            double cw1 = Cc1;
+            double dw1 = sq1;
+            if (one1 == 1.0 && sg2 != 0.0) {
+                const double dwm1 = fmax(sq1, 4.88612688348751e-07*sqrt(rho1));
+                const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+                dw1 = dwm1;
+                const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
+                cw1 = cw1v;
+            }
+            const double x1 = (deg1 == 0.0) ? A1*cw1 - B1*dw1*sg2 : bx1;
+            const double y1 = (deg1 == 0.0) ? A1*dw1*sg2 + B1*cw1 : by1;
             const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
             const double a1 = bot2_atan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;
             /* near the singular set: θ1 into the planar step's reach if the pose allows it */
-            const double nf1 = (-h1*h1 + lrr1 <= 4.4100000000000004e-08) ? (c1*pUx1 + pKx1 + pWx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + (c1*pUy1 + pKy1 + pWy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1) : 0.0;
-            const double nfc1 = (-h1*h1 + lrr1 <= 4.4100000000000004e-08) ? fmin(0.2025, fmax(0.0024999999999999988, nf1)) : 0.0;
-            const double ndf1 = (nfc1 == nf1 || -h1*h1 + lrr1 > 4.4100000000000004e-08) ? 0.0 : 2.0*(c1*pWx1 - pUx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + 2.0*(c1*pWy1 - pUy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
-            /* the turn that brings it inside */
-            const double nd1 = (ndf1 == 0.0) ? 0.0 : (-nf1 + nfc1)/ndf1;
-            /* it stays unless the pose lets it in */
-            const double nk1 = (nd1 == 0.0 || fabs(nd1) > 0.0001 || (0.5)*nd1*nd1*rho1 + sq1*fabs(nd1) > 2.1e-12) ? 1.0 : 0.0;
-            const double c1n = (nk1 == 1.0) ? c1 : c1*cos(nd1) - s1*sin(nd1);
-            const double s1n = (nk1 == 1.0) ? s1 : c1*sin(nd1) + s1*cos(nd1);
-            const double a1n = (nk1 == 1.0) ? a1 : bot2_atan2_(s1n, c1n);
-            const double c2 = c12*c1n + s12*s1n;
-            const double s2 = -c12*s1n + c1n*s12;
+            double c1n = c1;
+            double s1n = s1;
+            double m1n = 0.0;
+            if (fabs(h1*h1 - lrr1) <= 4.4100000000000004e-08) {
+                const double nf1 = (c1*pUx1 + pKx1 + pWx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + (c1*pUy1 + pKy1 + pWy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
+                const double nfc1 = fmin(0.2025, fmax(0.0024999999999999988, nf1));
+                const double ndf1 = (nfc1 == nf1) ? 0.0 : 2.0*(c1*pWx1 - pUx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + 2.0*(c1*pWy1 - pUy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
+                /* the turn that brings it inside */
+                const double nd1 = (ndf1 == 0.0) ? 0.0 : (-nf1 + nfc1)/ndf1;
+                /* it stays unless the pose lets it in */
+                const double nk1 = (nd1 == 0.0 || fabs(nd1) > 0.0001 || (0.5)*nd1*nd1*rho1 + sq1*fabs(nd1) > 2.1e-12) ? 1.0 : 0.0;
+                const double c1t = (nk1 == 1.0) ? c1 : c1*cos(nd1) - s1*sin(nd1);
+                const double s1t = (nk1 == 1.0) ? s1 : c1*sin(nd1) + s1*cos(nd1);
+                c1n = c1t;
+                s1n = s1t;
+                m1n = 1.0 - nk1;
+            }
             /* θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4 */
-            const double t7 = 0.3*r33;
-            const double t8 = 0.35*s1n;
-            const double qx4 = -c12*c12*t7 - 0.35*c12*c1n*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t8 - s12*s12*t7 - 0.3*s3*s3 + 0.2*s3;
-            const double qy4 = c12*py - c12*t8 + 0.35*c1n*s12 - px*s12 - 0.1*s456 - 0.1;
+            const double t15 = 0.3*r33;
+            const double t16 = 0.35*s1n;
+            const double qx4 = -c12*c12*t15 - 0.35*c12*c1n*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3;
+            const double qy4 = c12*py - c12*t16 + 0.35*c1n*s12 - px*s12 - 0.1*s456 - 0.1;
             /* θ4: law of cosines (Equation 35) */
-            const double t9 = qx4*qx4;
-            const double t10 = qy4*qy4;
-            const double C4 = 2.0*t10 + 2.0*t9 + 0.044999999999999984;
-            const double rr4 = t10 + t9;
+            const double t17 = qx4*qx4;
+            const double t18 = qy4*qy4;
+            const double C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984;
+            const double rr4 = t17 + t18;
             const double rho4 = sqrt(rr4);
             if (fabs(C4) > rho4 + 2.1000000000000002e-10) continue; /* out of reach */
+            const double a1n = (m1n == 1.0) ? bot2_atan2_(s1n, c1n) : a1;
+            const double c2 = c12*c1n + s12*s1n;
+            const double s2 = -c12*s1n + c1n*s12;
             const double deg4 = (rho4 > 2.1000000000000002e-10) ? 0.0 : 1.0;
             const double Cc4 = fmin(rho4, fmax(C4, -rho4));
             const double sq4 = sqrt(fmax(0.0, -Cc4*Cc4 + rr4));
             const double one4 = (sq4 <= 4.4444444444444444e-07*rho4 || -Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) ? 1.0 : 0.0;
+            const double nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0;
             const int nb3 = n;
-            for (int b3 = 0; b3 < 3; ++b3) { /* the two roots of 4 */
-                const double sg3 = b3 == 0 ? 0.0 : (b3 == 1 ? 1.0 : -1.0);
-                if (deg4 == 0.0 && one4 == 0.0 && sg3 == 0.0) continue; /* two roots: no middle one */
-                if ((deg4 == 1.0 || (one4 == 1.0 && n > nb3)) && sg3 != 0.0) continue; /* one root */
-                const double dw4 = (one4 == 1.0 && sg3 != 0.0) ? fmax(sq4, 4.88612688348751e-07*sqrt(rho4)) : sq4;
-                const double rw4 = (one4 == 1.0 && sg3 != 0.0) ? sqrt(fmax(0.0, -dw4*dw4 + rr4)) : 0.0;
-                const double cw4 = (one4 == 1.0 && sg3 != 0.0) ? ((Cc4 >= 0.0) ? (
-   rw4
-)
-: (
-   -rw4
-)) : Cc4;
+            for (int k3 = 0; k3 < (int)(nt4); ++k3) { /* the roots of 4 */
+                const double sg3 = ((nt4 == 2.0) ? (1.0 - 2.0*k3) : (0.5)*k3*(5.0 - 3.0*k3));
+                if (one4 == 1.0 && n > nb3 && sg3 != 0.0) continue; /* θ0 gave a solution */
+                double cw4 = Cc4;
+                double dw4 = sq4;
+                if (one4 == 1.0 && sg3 != 0.0) {
+                    const double dwm4 = fmax(sq4, 4.88612688348751e-07*sqrt(rho4));
+                    const double rw4 = sqrt(fmax(0.0, -dwm4*dwm4 + rr4));
+                    dw4 = dwm4;
+                    const double cw4v = (Cc4 >= 0.0) ? rw4 : -rw4;
+                    cw4 = cw4v;
+                }
                 const double x4 = (deg4 == 0.0) ? cw4*qx4 - dw4*qy4*sg3 : hc4;
                 const double y4 = (deg4 == 0.0) ? cw4*qy4 + dw4*qx4*sg3 : hs4;
                 const double i4 = (deg4 == 0.0) ? 1.0/rr4 : 1.0;
-                const double a4 = bot2_atan2_(y4, x4);
                 const double c4 = i4*x4;
                 const double s4 = i4*y4;
                 /* θ4 + θ5 (Equation 14) */
@@ -280,10 +314,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 const double u45xs = (u45n2 > 4.41e-24) ? u45x : hc4*hc5 - hs4*hs5;
                 const double u45ys = (u45n2 > 4.41e-24) ? u45y : hc4*hs5 + hc5*hs4;
                 const double u45n = sqrt(u45xs*u45xs + u45ys*u45ys);
-                const double a45 = bot2_atan2_(u45ys, u45xs);
-                const double t11 = 1.0/u45n;
-                const double c45 = t11*u45xs;
-                const double s45 = t11*u45ys;
+                const double t19 = 1.0/u45n;
+                const double c45 = t19*u45xs;
+                const double s45 = t19*u45ys;
                 const double c5 = c4*c45 + s4*s45;
                 const double s5 = c4*s45 - c45*s4;
                 const double c6 = c45*c456 + s45*s456;
@@ -292,61 +325,63 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 const double f1_12 = -s1n;
                 const double f1_14 = 0.35*c1n;
                 const double f1_24 = 0.35*s1n;
-                const double t12 = c1n*c2;
-                const double t13 = f1_12*s2;
-                const double t14 = c1n*s2;
-                const double t15 = c2*s1n;
-                const double f2_11 = t12 + t13;
-                const double f2_13 = c2*f1_12 - t14;
-                const double f2_14 = f1_14 + 0.3*t12 + 0.3*t13;
-                const double f2_21 = t14 + t15;
-                const double f2_23 = -s1n*s2 + t12;
-                const double f2_24 = f1_24 + 0.3*t14 + 0.3*t15;
-                const double t16 = f2_11*r33;
-                const double t17 = f2_21*r33;
+                const double t20 = c1n*c2;
+                const double t21 = f1_12*s2;
+                const double t22 = c1n*s2;
+                const double t23 = c2*s1n;
+                const double f2_11 = t20 + t21;
+                const double f2_13 = c2*f1_12 - t22;
+                const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                const double f2_21 = t22 + t23;
+                const double f2_23 = -s1n*s2 + t20;
+                const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                const double t24 = f2_11*r33;
+                const double t25 = f2_21*r33;
                 const double f3_13 = f2_11*s3;
-                const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t16;
+                const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
                 const double f3_23 = f2_21*s3;
-                const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t17;
+                const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
                 const double f3_31 = -s3;
                 const double f3_34 = 0.2 - 0.3*s3;
-                const double t18 = c4*t16;
-                const double t19 = f2_13*s4;
-                const double t20 = c4*t17;
-                const double t21 = f2_23*s4;
-                const double t22 = c4*f3_31;
-                const double f4_11 = t18 + t19;
-                const double f4_12 = c4*f2_13 - s4*t16;
-                const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t18 + 0.25*t19;
-                const double f4_21 = t20 + t21;
-                const double f4_22 = c4*f2_23 - s4*t17;
-                const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t20 + 0.25*t21;
+                const double t26 = c4*t24;
+                const double t27 = f2_13*s4;
+                const double t28 = c4*t25;
+                const double t29 = f2_23*s4;
+                const double t30 = c4*f3_31;
+                const double f4_11 = t26 + t27;
+                const double f4_12 = c4*f2_13 - s4*t24;
+                const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                const double f4_21 = t28 + t29;
+                const double f4_22 = c4*f2_23 - s4*t25;
+                const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
                 const double f4_32 = -f3_31*s4;
-                const double f4_34 = f3_34 + 0.1*r33 + 0.25*t22;
-                const double t23 = c5*f4_11;
-                const double t24 = f4_12*s5;
-                const double t25 = c5*f4_21;
-                const double t26 = f4_22*s5;
-                const double t27 = c5*t22;
-                const double t28 = f4_32*s5;
-                const double f5_11 = t23 + t24;
+                const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                const double t31 = c5*f4_11;
+                const double t32 = f4_12*s5;
+                const double t33 = c5*f4_21;
+                const double t34 = f4_22*s5;
+                const double t35 = c5*t30;
+                const double t36 = f4_32*s5;
+                const double f5_11 = t31 + t32;
                 const double f5_12 = c5*f4_12 - f4_11*s5;
-                const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t23 + 0.2*t24;
-                const double f5_21 = t25 + t26;
+                const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                const double f5_21 = t33 + t34;
                 const double f5_22 = c5*f4_22 - f4_21*s5;
-                const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t25 + 0.2*t26;
-                const double f5_31 = t27 + t28;
-                const double f5_32 = c5*f4_32 - s5*t22;
-                const double f5_34 = f4_34 + 0.1*r33 + 0.2*t27 + 0.2*t28;
-                const double t29 = c6*f5_11;
-                const double t30 = f5_12*s6;
-                const double t31 = c6*f5_21;
-                const double t32 = f5_22*s6;
-                const double t33 = c6*f5_31;
-                const double t34 = f5_32*s6;
-                const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t29 + t30)*(-r11 + t29 + t30) + (-r21 + t31 + t32)*(-r21 + t31 + t32) + (-r31 + t33 + t34)*(-r31 + t33 + t34) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
-                const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t29 + 0.1*t30)*(0.1*f3_13 + f5_14 - px + 0.1*t29 + 0.1*t30) + (0.1*f3_23 + f5_24 - py + 0.1*t31 + 0.1*t32)*(0.1*f3_23 + f5_24 - py + 0.1*t31 + 0.1*t32) + (f5_34 - pz + 0.1*r33 + 0.1*t33 + 0.1*t34)*(f5_34 - pz + 0.1*r33 + 0.1*t33 + 0.1*t34);
+                const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                const double f5_31 = t35 + t36;
+                const double f5_32 = c5*f4_32 - s5*t30;
+                const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                const double t37 = c6*f5_11;
+                const double t38 = f5_12*s6;
+                const double t39 = c6*f5_21;
+                const double t40 = f5_22*s6;
+                const double t41 = c6*f5_31;
+                const double t42 = f5_32*s6;
+                const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                 if (err_p > 4.410000000000001e-16 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
+                const double a4 = bot2_atan2_(y4, x4);
+                const double a45 = bot2_atan2_(u45ys, u45xs);
                 sol[n][0] = a1n;
                 sol[n][1] = bot2_wrap_(a12 - a1n);
                 sol[n][2] = a3;

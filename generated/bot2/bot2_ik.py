@@ -141,21 +141,32 @@ def _solve(pose, hint, out):
     # Φ2 from the third column (Equation 30)
     sq3 = math.sqrt(r13*r13 + r23*r23)
     a3p = _atan2(sq3, r33)
-    # singular wrist: Φ1 nearest its hint among the values the planar step can reach
-    bA12 = px*px*r33*r33 - 0.2*px*r11*r33*r33 + py*py - 0.2*py*r21 + 0.010000000000000002*r11*r11*r33*r33 + 0.010000000000000002*r21*r21 + 0.09*r33*r33 + 0.18*r33 + 0.1 if (sq3 <= 1e-10) else 0.0
     bhc12 = hc1*hc2 - hs1*hs2
     bhs12 = hc1*hs2 + hc2*hs1
-    bB12 = -0.6*px*r33*r33 - 0.6*px*r33 - 0.2*py + 0.06*r11*r33*r33 + 0.06*r11*r33 + 0.020000000000000004*r21 if (sq3 <= 1e-10) else 0.0
-    bC12 = 0.2*px - 0.6*py*r33*r33 - 0.6*py*r33 - 0.020000000000000004*r11 + 0.06*r21*r33*r33 + 0.06*r21*r33 if (sq3 <= 1e-10) else 0.0
-    bu12 = bB12*bhc12 + bC12*bhs12 if (sq3 <= 1e-10) else 0.0
-    bv12 = bB12*bhs12 - bC12*bhc12 if (sq3 <= 1e-10) else 0.0
-    buc12 = min(0.6400000000000001 - bA12, max(bu12, -bA12)) if (sq3 <= 1e-10) else 0.0
-    brr12 = bB12*bB12 + bC12*bC12 if (sq3 <= 1e-10) else 0.0
-    bw12 = math.sqrt(max(0.0, brr12 - buc12*buc12)) if (sq3 <= 1e-10) else 0.0
-    bws12 = bw12 if (bv12 >= 0.0) else -bw12
-    # the hint when it is in the band
-    bx12 = bhc12 if (buc12 == bu12) or (brr12 <= 1.94481e-23) or (sq3 > 1e-10) else bB12*buc12 - bC12*bws12
-    by12 = bhs12 if (buc12 == bu12) or (brr12 <= 1.94481e-23) or (sq3 > 1e-10) else bB12*bws12 + bC12*buc12
+    # singular wrist: Φ1 nearest its hint among the values the planar step can reach
+    bx12 = bhc12
+    by12 = bhs12
+    if (sq3 <= 1e-10):
+        t0 = r33*r33
+        t1 = 0.2*py
+        t2 = 0.2*px
+        t3 = 0.6*px
+        t4 = 0.06*r21
+        t5 = 0.6*py
+        bA12 = px*px*t0 + py*py + 0.010000000000000002*r11*r11*t0 - r11*t0*t2 + 0.010000000000000002*r21*r21 - r21*t1 + 0.18*r33 + 0.09*t0 + 0.1
+        bB12 = 0.06*r11*r33 + 0.06*r11*t0 + 0.020000000000000004*r21 - r33*t3 - t0*t3 - t1
+        bC12 = -0.020000000000000004*r11 + r33*t4 - r33*t5 + t0*t4 - t0*t5 + t2
+        bu12 = bB12*bhc12 + bC12*bhs12
+        bv12 = bB12*bhs12 - bC12*bhc12
+        buc12 = min(0.6400000000000001 - bA12, max(bu12, -bA12))
+        brr12 = bB12*bB12 + bC12*bC12
+        bw12 = math.sqrt(max(0.0, brr12 - buc12*buc12))
+        bws12 = bw12 if (bv12 >= 0.0) else -bw12
+        # the hint when it is in the band
+        bx12v = bhc12 if (buc12 == bu12) or (brr12 <= 1.94481e-23) else (bB12*buc12 - bC12*bws12)/brr12
+        bx12 = bx12v
+        by12v = bhs12 if (buc12 == bu12) or (brr12 <= 1.94481e-23) else (bB12*bws12 + bC12*buc12)/brr12
+        by12 = by12v
     # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
     u12pn2 = r13*r13 + r23*r23
     # singular: the angle keeps its hint value
@@ -163,9 +174,9 @@ def _solve(pose, hint, out):
     u12pys = r23 if (u12pn2 > 1.0000000000000001e-20) else by12
     u12pn = math.sqrt(u12pxs*u12pxs + u12pys*u12pys)
     a12p = _atan2(u12pys, u12pxs)
-    t0 = 1.0/u12pn
-    c12p = t0*u12pxs
-    s12p = t0*u12pys
+    t6 = 1.0/u12pn
+    c12p = t6*u12pxs
+    s12p = t6*u12pys
     # Φ3 = what is left
     u456px = c12p*r11*r33 + r21*r33*s12p - r31*sq3
     u456py = c12p*r21 - r11*s12p
@@ -175,9 +186,9 @@ def _solve(pose, hint, out):
     u456pys = u456py if (u456pn2 > 1e-24) else hc4*hc5*hs6 + hc4*hc6*hs5 + hc5*hc6*hs4 - hs4*hs5*hs6
     u456pn = math.sqrt(u456pxs*u456pxs + u456pys*u456pys)
     a456p = _atan2(u456pys, u456pxs)
-    t1 = 1.0/u456pn
-    c456p = t1*u456pxs
-    s456p = t1*u456pys
+    t7 = 1.0/u456pn
+    c456p = t7*u456pxs
+    s456p = t7*u456pys
     for sg1 in (1.0, -1.0):  # the two wrist solutions (sin Φ2 >= 0, and its mirror)
         if (sq3 <= 1e-10) and (sg1 < 0.0):  # singular wrist: one solution
             continue
@@ -192,39 +203,50 @@ def _solve(pose, hint, out):
         a456f = a456p - math.pi if (a456p >= 0.0) else a456p + math.pi
         a456 = a456p if (sg1 > 0.0) else a456f
         # θ1 by 3.4.6: translation along axis 4
-        t2 = c12*c12
-        t3 = 0.3*s3
-        t4 = s12*s12
-        t5 = 0.12249999999999998*s3*s3
-        h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t2*t3 - t3*t4 - 0.30000000000000004
-        lrr1 = t2*t5 + t4*t5
-        # the planar step's target as K + c U + s W in this angle
-        pKx1 = -0.3*c12*c12*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - 0.3*r33*s12*s12 - 0.3*s3*s3 + 0.2*s3 if (-h1*h1 + lrr1 <= 4.4100000000000004e-08) else 0.0
-        pKy1 = c12*py - px*s12 - 0.1*s456 - 0.1 if (-h1*h1 + lrr1 <= 4.4100000000000004e-08) else 0.0
-        pUx1 = -0.35*c12*r33 if (-h1*h1 + lrr1 <= 4.4100000000000004e-08) else 0.0
-        pUy1 = 0.35*s12 if (-h1*h1 + lrr1 <= 4.4100000000000004e-08) else 0.0
-        pWx1 = -0.35*r33*s12 if (-h1*h1 + lrr1 <= 4.4100000000000004e-08) else 0.0
-        pWy1 = -0.35*c12 if (-h1*h1 + lrr1 <= 4.4100000000000004e-08) else 0.0
+        t8 = c12*c12
+        t9 = 0.3*s3
+        t10 = s12*s12
+        t11 = 0.12249999999999998*s3*s3
+        h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t10*t9 - t8*t9 - 0.30000000000000004
+        lrr1 = t10*t11 + t11*t8
+        # where the equation is weak: the planar step's target as K + c U + s W in this angle
+        pKx1 = 0.0
+        pKy1 = 0.0
+        pUx1 = 0.0
+        pUy1 = 0.0
+        pWx1 = 0.0
+        pWy1 = 0.0
+        if (abs(h1*h1 - lrr1) <= 4.4100000000000004e-08):
+            pKx1 = -0.3*c12*c12*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - 0.3*r33*s12*s12 - 0.3*s3*s3 + 0.2*s3
+            pKy1 = c12*py - px*s12 - 0.1*s456 - 0.1
+            pUx1 = -0.35*c12*r33
+            pUy1 = 0.35*s12
+            pWx1 = -0.35*r33*s12
+            pWy1 = -0.35*c12
         # singular: θ1 nearest its hint among the values the planar step can reach
-        bA1 = pKx1*pKx1 + pKy1*pKy1 + (0.5)*pUx1*pUx1 + (0.5)*pUy1*pUy1 + (0.5)*pWx1*pWx1 + (0.5)*pWy1*pWy1 if (lrr1 <= 4.410000000000001e-20) else 0.0
-        bB1 = 2.0*pKx1*pUx1 + 2.0*pKy1*pUy1 if (lrr1 <= 4.410000000000001e-20) else 0.0
-        bC1 = 2.0*pKx1*pWx1 + 2.0*pKy1*pWy1 if (lrr1 <= 4.410000000000001e-20) else 0.0
-        bu1 = bB1*hc1 + bC1*hs1 if (lrr1 <= 4.410000000000001e-20) else 0.0
-        bv1 = bB1*hs1 - bC1*hc1 if (lrr1 <= 4.410000000000001e-20) else 0.0
-        buc1 = min(0.2025 - bA1, max(bu1, 0.0024999999999999988 - bA1)) if (lrr1 <= 4.410000000000001e-20) else 0.0
-        brr1 = bB1*bB1 + bC1*bC1 if (lrr1 <= 4.410000000000001e-20) else 0.0
-        bw1 = math.sqrt(max(0.0, brr1 - buc1*buc1)) if (lrr1 <= 4.410000000000001e-20) else 0.0
-        bws1 = bw1 if (bv1 >= 0.0) else -bw1
-        # the hint when it is in the band
-        bx1 = hc1 if (buc1 == bu1) or (brr1 <= 1.94481e-23) or (lrr1 > 4.410000000000001e-20) else bB1*buc1 - bC1*bws1
-        by1 = hs1 if (buc1 == bu1) or (brr1 <= 1.94481e-23) or (lrr1 > 4.410000000000001e-20) else bB1*bws1 + bC1*buc1
-        bn1 = 1.0/math.sqrt(bx1*bx1 + by1*by1) if (lrr1 <= 4.410000000000001e-20) else 0.0
-        bhx1 = bn1*bx1 if (lrr1 <= 4.410000000000001e-20) else bx1
-        bhy1 = bn1*by1 if (lrr1 <= 4.410000000000001e-20) else by1
+        bx1 = hc1
+        by1 = hs1
+        if (lrr1 <= 4.410000000000001e-20):
+            t12 = 2.0*pKx1
+            t13 = 2.0*pKy1
+            bA1 = pKx1*pKx1 + pKy1*pKy1 + (0.5)*pUx1*pUx1 + (0.5)*pUy1*pUy1 + (0.5)*pWx1*pWx1 + (0.5)*pWy1*pWy1
+            bB1 = pUx1*t12 + pUy1*t13
+            bC1 = pWx1*t12 + pWy1*t13
+            bu1 = bB1*hc1 + bC1*hs1
+            bv1 = bB1*hs1 - bC1*hc1
+            buc1 = min(0.2025 - bA1, max(bu1, 0.0024999999999999988 - bA1))
+            brr1 = bB1*bB1 + bC1*bC1
+            bw1 = math.sqrt(max(0.0, brr1 - buc1*buc1))
+            bws1 = bw1 if (bv1 >= 0.0) else -bw1
+            # the hint when it is in the band
+            bx1v = hc1 if (buc1 == bu1) or (brr1 <= 1.94481e-23) else (bB1*buc1 - bC1*bws1)/brr1
+            bx1 = bx1v
+            by1v = hs1 if (buc1 == bu1) or (brr1 <= 1.94481e-23) else (bB1*bws1 + bC1*buc1)/brr1
+            by1 = by1v
         # A cos φ + B sin φ = C for φ = θ1
-        t6 = 0.35*s3
-        A1 = c12*t6
-        B1 = s12*t6
+        t14 = 0.35*s3
+        A1 = c12*t14
+        B1 = s12*t14
         rr1 = A1*A1 + B1*B1
         rho1 = math.sqrt(rr1)
         if (abs(h1) > rho1 + 2.1000000000000002e-10):  # out of reach
@@ -233,64 +255,80 @@ def _solve(pose, hint, out):
         Cc1 = min(rho1, max(h1, -rho1))
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
         one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+        nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
         nb2 = n
-        for sg2 in (0.0, 1.0, -1.0):  # the two roots of 1
-            if (deg1 == 0.0) and (one1 == 0.0) and (sg2 == 0.0):  # two roots: no middle one
+        for k2 in range(int(nt1)):  # the roots of 1
+            sg2 = ((1.0 - 2.0*k2) if (nt1 == 2.0) else ((0.5)*k2*(5.0 - 3.0*k2)))
+            if (one1 == 1.0) and (n > nb2) and (sg2 != 0.0):  # θ0 gave a solution
                 continue
-            if ((one1 == 1.0) and (n > nb2) or (deg1 == 1.0)) and (sg2 != 0.0):  # one root
-                continue
-            dw1 = max(sq1, 4.88612688348751e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg2 != 0.0) else sq1
-            rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg2 != 0.0) else 0.0
-            cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg2 != 0.0) else Cc1
-            x1 = A1*cw1 - B1*dw1*sg2 if (deg1 == 0.0) else bhx1
-            y1 = A1*dw1*sg2 + B1*cw1 if (deg1 == 0.0) else bhy1
+            cw1 = Cc1
+            dw1 = sq1
+            if (one1 == 1.0) and (sg2 != 0.0):
+                dwm1 = max(sq1, 4.88612688348751e-07*math.sqrt(rho1))
+                rw1 = math.sqrt(max(0.0, -dwm1*dwm1 + rr1))
+                dw1 = dwm1
+                cw1v = rw1 if (Cc1 >= 0.0) else -rw1
+                cw1 = cw1v
+            x1 = A1*cw1 - B1*dw1*sg2 if (deg1 == 0.0) else bx1
+            y1 = A1*dw1*sg2 + B1*cw1 if (deg1 == 0.0) else by1
             i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
             a1 = _atan2(y1, x1)
             c1 = i1*x1
             s1 = i1*y1
             # near the singular set: θ1 into the planar step's reach if the pose allows it
-            nf1 = (c1*pUx1 + pKx1 + pWx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + (c1*pUy1 + pKy1 + pWy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1) if (-h1*h1 + lrr1 <= 4.4100000000000004e-08) else 0.0
-            nfc1 = min(0.2025, max(0.0024999999999999988, nf1)) if (-h1*h1 + lrr1 <= 4.4100000000000004e-08) else 0.0
-            ndf1 = 0.0 if (nfc1 == nf1) or (-h1*h1 + lrr1 > 4.4100000000000004e-08) else 2.0*(c1*pWx1 - pUx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + 2.0*(c1*pWy1 - pUy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1)
-            # the turn that brings it inside
-            nd1 = 0.0 if (ndf1 == 0.0) else (-nf1 + nfc1)/ndf1
-            # it stays unless the pose lets it in
-            nk1 = 1.0 if (nd1 == 0.0) or ((0.5)*nd1*nd1*rho1 + sq1*abs(nd1) > 2.1e-12) or (abs(nd1) > 0.0001) else 0.0
-            c1n = c1 if (nk1 == 1.0) else c1*math.cos(nd1) - s1*math.sin(nd1)
-            s1n = s1 if (nk1 == 1.0) else c1*math.sin(nd1) + s1*math.cos(nd1)
-            a1n = a1 if (nk1 == 1.0) else _atan2(s1n, c1n)
-            c2 = c12*c1n + s12*s1n
-            s2 = -c12*s1n + c1n*s12
+            c1n = c1
+            s1n = s1
+            m1n = 0.0
+            if (abs(h1*h1 - lrr1) <= 4.4100000000000004e-08):
+                nf1 = (c1*pUx1 + pKx1 + pWx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + (c1*pUy1 + pKy1 + pWy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1)
+                nfc1 = min(0.2025, max(0.0024999999999999988, nf1))
+                ndf1 = 0.0 if (nfc1 == nf1) else 2.0*(c1*pWx1 - pUx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + 2.0*(c1*pWy1 - pUy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1)
+                # the turn that brings it inside
+                nd1 = 0.0 if (ndf1 == 0.0) else (-nf1 + nfc1)/ndf1
+                # it stays unless the pose lets it in
+                nk1 = 1.0 if (nd1 == 0.0) or ((0.5)*nd1*nd1*rho1 + sq1*abs(nd1) > 2.1e-12) or (abs(nd1) > 0.0001) else 0.0
+                c1t = c1 if (nk1 == 1.0) else c1*math.cos(nd1) - s1*math.sin(nd1)
+                s1t = s1 if (nk1 == 1.0) else c1*math.sin(nd1) + s1*math.cos(nd1)
+                c1n = c1t
+                s1n = s1t
+                m1n = 1.0 - nk1
             # θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4
-            t7 = 0.3*r33
-            t8 = 0.35*s1n
-            qx4 = -c12*c12*t7 - 0.35*c12*c1n*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t8 - s12*s12*t7 - 0.3*s3*s3 + 0.2*s3
-            qy4 = c12*py - c12*t8 + 0.35*c1n*s12 - px*s12 - 0.1*s456 - 0.1
+            t15 = 0.3*r33
+            t16 = 0.35*s1n
+            qx4 = -c12*c12*t15 - 0.35*c12*c1n*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3
+            qy4 = c12*py - c12*t16 + 0.35*c1n*s12 - px*s12 - 0.1*s456 - 0.1
             # θ4: law of cosines (Equation 35)
-            t9 = qx4*qx4
-            t10 = qy4*qy4
-            C4 = 2.0*t10 + 2.0*t9 + 0.044999999999999984
-            rr4 = t10 + t9
+            t17 = qx4*qx4
+            t18 = qy4*qy4
+            C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984
+            rr4 = t17 + t18
             rho4 = math.sqrt(rr4)
             if (abs(C4) > rho4 + 2.1000000000000002e-10):  # out of reach
                 continue
+            a1n = _atan2(s1n, c1n) if (m1n == 1.0) else a1
+            c2 = c12*c1n + s12*s1n
+            s2 = -c12*s1n + c1n*s12
             deg4 = 0.0 if (rho4 > 2.1000000000000002e-10) else 1.0
             Cc4 = min(rho4, max(C4, -rho4))
             sq4 = math.sqrt(max(0.0, -Cc4*Cc4 + rr4))
             one4 = 1.0 if (sq4 <= 4.4444444444444444e-07*rho4) or (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) else 0.0
+            nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0
             nb3 = n
-            for sg3 in (0.0, 1.0, -1.0):  # the two roots of 4
-                if (deg4 == 0.0) and (one4 == 0.0) and (sg3 == 0.0):  # two roots: no middle one
+            for k3 in range(int(nt4)):  # the roots of 4
+                sg3 = ((1.0 - 2.0*k3) if (nt4 == 2.0) else ((0.5)*k3*(5.0 - 3.0*k3)))
+                if (one4 == 1.0) and (n > nb3) and (sg3 != 0.0):  # θ0 gave a solution
                     continue
-                if ((one4 == 1.0) and (n > nb3) or (deg4 == 1.0)) and (sg3 != 0.0):  # one root
-                    continue
-                dw4 = max(sq4, 4.88612688348751e-07*math.sqrt(rho4)) if (one4 == 1.0) and (sg3 != 0.0) else sq4
-                rw4 = math.sqrt(max(0.0, -dw4*dw4 + rr4)) if (one4 == 1.0) and (sg3 != 0.0) else 0.0
-                cw4 = ((rw4) if (Cc4 >= 0.0) else (-rw4)) if (one4 == 1.0) and (sg3 != 0.0) else Cc4
+                cw4 = Cc4
+                dw4 = sq4
+                if (one4 == 1.0) and (sg3 != 0.0):
+                    dwm4 = max(sq4, 4.88612688348751e-07*math.sqrt(rho4))
+                    rw4 = math.sqrt(max(0.0, -dwm4*dwm4 + rr4))
+                    dw4 = dwm4
+                    cw4v = rw4 if (Cc4 >= 0.0) else -rw4
+                    cw4 = cw4v
                 x4 = cw4*qx4 - dw4*qy4*sg3 if (deg4 == 0.0) else hc4
                 y4 = cw4*qy4 + dw4*qx4*sg3 if (deg4 == 0.0) else hs4
                 i4 = 1.0/rr4 if (deg4 == 0.0) else 1.0
-                a4 = _atan2(y4, x4)
                 c4 = i4*x4
                 s4 = i4*y4
                 # θ4 + θ5 (Equation 14)
@@ -301,10 +339,9 @@ def _solve(pose, hint, out):
                 u45xs = u45x if (u45n2 > 4.41e-24) else hc4*hc5 - hs4*hs5
                 u45ys = u45y if (u45n2 > 4.41e-24) else hc4*hs5 + hc5*hs4
                 u45n = math.sqrt(u45xs*u45xs + u45ys*u45ys)
-                a45 = _atan2(u45ys, u45xs)
-                t11 = 1.0/u45n
-                c45 = t11*u45xs
-                s45 = t11*u45ys
+                t19 = 1.0/u45n
+                c45 = t19*u45xs
+                s45 = t19*u45ys
                 c5 = c4*c45 + s4*s45
                 s5 = c4*s45 - c45*s4
                 c6 = c45*c456 + s45*s456
@@ -313,62 +350,64 @@ def _solve(pose, hint, out):
                 f1_12 = -s1n
                 f1_14 = 0.35*c1n
                 f1_24 = 0.35*s1n
-                t12 = c1n*c2
-                t13 = f1_12*s2
-                t14 = c1n*s2
-                t15 = c2*s1n
-                f2_11 = t12 + t13
-                f2_13 = c2*f1_12 - t14
-                f2_14 = f1_14 + 0.3*t12 + 0.3*t13
-                f2_21 = t14 + t15
-                f2_23 = -s1n*s2 + t12
-                f2_24 = f1_24 + 0.3*t14 + 0.3*t15
-                t16 = f2_11*r33
-                t17 = f2_21*r33
+                t20 = c1n*c2
+                t21 = f1_12*s2
+                t22 = c1n*s2
+                t23 = c2*s1n
+                f2_11 = t20 + t21
+                f2_13 = c2*f1_12 - t22
+                f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+                f2_21 = t22 + t23
+                f2_23 = -s1n*s2 + t20
+                f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+                t24 = f2_11*r33
+                t25 = f2_21*r33
                 f3_13 = f2_11*s3
-                f3_14 = 0.1*f2_13 + f2_14 + 0.3*t16
+                f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
                 f3_23 = f2_21*s3
-                f3_24 = 0.1*f2_23 + f2_24 + 0.3*t17
+                f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
                 f3_31 = -s3
                 f3_34 = 0.2 - 0.3*s3
-                t18 = c4*t16
-                t19 = f2_13*s4
-                t20 = c4*t17
-                t21 = f2_23*s4
-                t22 = c4*f3_31
-                f4_11 = t18 + t19
-                f4_12 = c4*f2_13 - s4*t16
-                f4_14 = 0.1*f3_13 + f3_14 + 0.25*t18 + 0.25*t19
-                f4_21 = t20 + t21
-                f4_22 = c4*f2_23 - s4*t17
-                f4_24 = 0.1*f3_23 + f3_24 + 0.25*t20 + 0.25*t21
+                t26 = c4*t24
+                t27 = f2_13*s4
+                t28 = c4*t25
+                t29 = f2_23*s4
+                t30 = c4*f3_31
+                f4_11 = t26 + t27
+                f4_12 = c4*f2_13 - s4*t24
+                f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+                f4_21 = t28 + t29
+                f4_22 = c4*f2_23 - s4*t25
+                f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
                 f4_32 = -f3_31*s4
-                f4_34 = f3_34 + 0.1*r33 + 0.25*t22
-                t23 = c5*f4_11
-                t24 = f4_12*s5
-                t25 = c5*f4_21
-                t26 = f4_22*s5
-                t27 = c5*t22
-                t28 = f4_32*s5
-                f5_11 = t23 + t24
+                f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+                t31 = c5*f4_11
+                t32 = f4_12*s5
+                t33 = c5*f4_21
+                t34 = f4_22*s5
+                t35 = c5*t30
+                t36 = f4_32*s5
+                f5_11 = t31 + t32
                 f5_12 = c5*f4_12 - f4_11*s5
-                f5_14 = 0.1*f3_13 + f4_14 + 0.2*t23 + 0.2*t24
-                f5_21 = t25 + t26
+                f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+                f5_21 = t33 + t34
                 f5_22 = c5*f4_22 - f4_21*s5
-                f5_24 = 0.1*f3_23 + f4_24 + 0.2*t25 + 0.2*t26
-                f5_31 = t27 + t28
-                f5_32 = c5*f4_32 - s5*t22
-                f5_34 = f4_34 + 0.1*r33 + 0.2*t27 + 0.2*t28
-                t29 = c6*f5_11
-                t30 = f5_12*s6
-                t31 = c6*f5_21
-                t32 = f5_22*s6
-                t33 = c6*f5_31
-                t34 = f5_32*s6
-                err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t29 + t30)*(-r11 + t29 + t30) + (-r21 + t31 + t32)*(-r21 + t31 + t32) + (-r31 + t33 + t34)*(-r31 + t33 + t34) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
-                err_p = (0.1*f3_13 + f5_14 - px + 0.1*t29 + 0.1*t30)*(0.1*f3_13 + f5_14 - px + 0.1*t29 + 0.1*t30) + (0.1*f3_23 + f5_24 - py + 0.1*t31 + 0.1*t32)*(0.1*f3_23 + f5_24 - py + 0.1*t31 + 0.1*t32) + (f5_34 - pz + 0.1*r33 + 0.1*t33 + 0.1*t34)*(f5_34 - pz + 0.1*r33 + 0.1*t33 + 0.1*t34)
+                f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+                f5_31 = t35 + t36
+                f5_32 = c5*f4_32 - s5*t30
+                f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+                t37 = c6*f5_11
+                t38 = f5_12*s6
+                t39 = c6*f5_21
+                t40 = f5_22*s6
+                t41 = c6*f5_31
+                t42 = f5_32*s6
+                err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+                err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
                 if (err_p > 4.410000000000001e-16) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
                     continue
+                a4 = _atan2(y4, x4)
+                a45 = _atan2(u45ys, u45xs)
                 out[n, 0] = a1n
                 out[n, 1] = _wrap(a12 - a1n)
                 out[n, 2] = a3

@@ -117,29 +117,25 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
     const double Cc1 = fmin(rho1, fmax(0.15003, -rho1));
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 1 */
-        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
-        if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
-        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
-        const double dw1 = (one1 == 1.0 && sg1 != 0.0) ? fmax(sq1, 3.42847243135351e-07*sqrt(rho1)) : sq1;
-        const double rw1 = (one1 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
-        const double cw1 = (one1 == 1.0 && sg1 != 0.0) ? ((Cc1 >= 0.0) ? (
-   rw1
-)
-: (
-   -rw1
-)) : Cc1;
+    for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
+        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        double cw1 = Cc1;
+        double dw1 = sq1;
+        if (one1 == 1.0 && sg1 != 0.0) {
+            const double dwm1 = fmax(sq1, 3.42847243135351e-07*sqrt(rho1));
+            const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+            dw1 = dwm1;
+            const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
+            cw1 = cw1v;
+        }
         const double x1 = (deg1 == 0.0) ? A1*cw1 - dw1*px*sg1 : hc1;
         const double y1 = (deg1 == 0.0) ? A1*dw1*sg1 + cw1*px : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
-        const double a1 = puma560_paper_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
-        const double r11_1 = c1*r11 + r21*s1;
-        const double r13_1 = c1*r13 + r23*s1;
-        const double r31_1 = -c1*r21 + r11*s1;
-        const double r33_1 = -c1*r23 + r13*s1;
         const double wx_1 = c1*px + py*s1;
         /* θ2, θ3 by 3.2.2: planar two-link */
         /* θ2: law of cosines */
@@ -149,23 +145,29 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
         const double rr2 = t0 + t1;
         const double rho2 = sqrt(rr2);
         if (fabs(C2) > rho2 + 1.03393e-10) continue; /* out of reach */
+        const double a1 = puma560_paper_atan2_(y1, x1);
+        const double r11_1 = c1*r11 + r21*s1;
+        const double r13_1 = c1*r13 + r23*s1;
+        const double r31_1 = -c1*r21 + r11*s1;
+        const double r33_1 = -c1*r23 + r13*s1;
         const double deg2 = (rho2 > 1.03393e-10) ? 0.0 : 1.0;
         const double Cc2 = fmin(rho2, fmax(C2, -rho2));
         const double sq2 = sqrt(fmax(0.0, -Cc2*Cc2 + rr2));
         const double one2 = (sq2 <= 5.002759670788737e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2) ? 1.0 : 0.0;
+        const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
         const int nb2 = n;
-        for (int b2 = 0; b2 < 3; ++b2) { /* the two roots of 2 */
-            const double sg2 = b2 == 0 ? 0.0 : (b2 == 1 ? 1.0 : -1.0);
-            if (deg2 == 0.0 && one2 == 0.0 && sg2 == 0.0) continue; /* two roots: no middle one */
-            if ((deg2 == 1.0 || (one2 == 1.0 && n > nb2)) && sg2 != 0.0) continue; /* one root */
-            const double dw2 = (one2 == 1.0 && sg2 != 0.0) ? fmax(sq2, 3.42847243135351e-07*sqrt(rho2)) : sq2;
-            const double rw2 = (one2 == 1.0 && sg2 != 0.0) ? sqrt(fmax(0.0, -dw2*dw2 + rr2)) : 0.0;
-            const double cw2 = (one2 == 1.0 && sg2 != 0.0) ? ((Cc2 >= 0.0) ? (
-   rw2
-)
-: (
-   -rw2
-)) : Cc2;
+        for (int k2 = 0; k2 < (int)(nt2); ++k2) { /* the roots of 2 */
+            const double sg2 = ((nt2 == 2.0) ? (1.0 - 2.0*k2) : (0.5)*k2*(5.0 - 3.0*k2));
+            if (one2 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
+            double cw2 = Cc2;
+            double dw2 = sq2;
+            if (one2 == 1.0 && sg2 != 0.0) {
+                const double dwm2 = fmax(sq2, 3.42847243135351e-07*sqrt(rho2));
+                const double rw2 = sqrt(fmax(0.0, -dwm2*dwm2 + rr2));
+                dw2 = dwm2;
+                const double cw2v = (Cc2 >= 0.0) ? rw2 : -rw2;
+                cw2 = cw2v;
+            }
             const double x2 = (deg2 == 0.0) ? cw2*wx_1 - dw2*pz*sg2 : hc2;
             const double y2 = (deg2 == 0.0) ? cw2*pz + dw2*sg2*wx_1 : hs2;
             const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;

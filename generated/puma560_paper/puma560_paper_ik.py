@@ -145,25 +145,25 @@ def _solve(pose, hint, out):
     Cc1 = min(rho1, max(0.15003, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+    nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
-    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
-        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+    for k1 in range(int(nt1)):  # the roots of 1
+        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        if (one1 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
-            continue
-        dw1 = max(sq1, 3.42847243135351e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg1 != 0.0) else sq1
-        rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg1 != 0.0) else 0.0
-        cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg1 != 0.0) else Cc1
+        cw1 = Cc1
+        dw1 = sq1
+        if (one1 == 1.0) and (sg1 != 0.0):
+            dwm1 = max(sq1, 3.42847243135351e-07*math.sqrt(rho1))
+            rw1 = math.sqrt(max(0.0, -dwm1*dwm1 + rr1))
+            dw1 = dwm1
+            cw1v = rw1 if (Cc1 >= 0.0) else -rw1
+            cw1 = cw1v
         x1 = A1*cw1 - dw1*px*sg1 if (deg1 == 0.0) else hc1
         y1 = A1*dw1*sg1 + cw1*px if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
-        a1 = _atan2(y1, x1)
         c1 = i1*x1
         s1 = i1*y1
-        r11_1 = c1*r11 + r21*s1
-        r13_1 = c1*r13 + r23*s1
-        r31_1 = -c1*r21 + r11*s1
-        r33_1 = -c1*r23 + r13*s1
         wx_1 = c1*px + py*s1
         # θ2, θ3 by 3.2.2: planar two-link
         # θ2: law of cosines
@@ -174,19 +174,29 @@ def _solve(pose, hint, out):
         rho2 = math.sqrt(rr2)
         if (abs(C2) > rho2 + 1.03393e-10):  # out of reach
             continue
+        a1 = _atan2(y1, x1)
+        r11_1 = c1*r11 + r21*s1
+        r13_1 = c1*r13 + r23*s1
+        r31_1 = -c1*r21 + r11*s1
+        r33_1 = -c1*r23 + r13*s1
         deg2 = 0.0 if (rho2 > 1.03393e-10) else 1.0
         Cc2 = min(rho2, max(C2, -rho2))
         sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
         one2 = 1.0 if (sq2 <= 5.002759670788737e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2) else 0.0
+        nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0
         nb2 = n
-        for sg2 in (0.0, 1.0, -1.0):  # the two roots of 2
-            if (deg2 == 0.0) and (one2 == 0.0) and (sg2 == 0.0):  # two roots: no middle one
+        for k2 in range(int(nt2)):  # the roots of 2
+            sg2 = ((1.0 - 2.0*k2) if (nt2 == 2.0) else ((0.5)*k2*(5.0 - 3.0*k2)))
+            if (one2 == 1.0) and (n > nb2) and (sg2 != 0.0):  # θ0 gave a solution
                 continue
-            if ((one2 == 1.0) and (n > nb2) or (deg2 == 1.0)) and (sg2 != 0.0):  # one root
-                continue
-            dw2 = max(sq2, 3.42847243135351e-07*math.sqrt(rho2)) if (one2 == 1.0) and (sg2 != 0.0) else sq2
-            rw2 = math.sqrt(max(0.0, -dw2*dw2 + rr2)) if (one2 == 1.0) and (sg2 != 0.0) else 0.0
-            cw2 = ((rw2) if (Cc2 >= 0.0) else (-rw2)) if (one2 == 1.0) and (sg2 != 0.0) else Cc2
+            cw2 = Cc2
+            dw2 = sq2
+            if (one2 == 1.0) and (sg2 != 0.0):
+                dwm2 = max(sq2, 3.42847243135351e-07*math.sqrt(rho2))
+                rw2 = math.sqrt(max(0.0, -dwm2*dwm2 + rr2))
+                dw2 = dwm2
+                cw2v = rw2 if (Cc2 >= 0.0) else -rw2
+                cw2 = cw2v
             x2 = cw2*wx_1 - dw2*pz*sg2 if (deg2 == 0.0) else hc2
             y2 = cw2*pz + dw2*sg2*wx_1 if (deg2 == 0.0) else hs2
             i2 = 1.0/rr2 if (deg2 == 0.0) else 1.0

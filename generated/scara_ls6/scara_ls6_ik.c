@@ -107,6 +107,14 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     const double hs4 = hint[7];
     /* rotation step (3.3.2): R = Π Rotz(Φk) Rotx(αk) */
     /* Φ1 from R = Rotz(Φ1) */
+    /* θ1, θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 1 */
+    /* θ1: law of cosines (Equation 35) */
+    const double t1 = px*px;
+    const double t2 = py*py;
+    const double C1 = 1.5384615384615383*t1 + 1.5384615384615383*t2 + 0.04615384615384615;
+    const double rr1 = t1 + t2;
+    const double rho1 = sqrt(rr1);
+    if (fabs(C1) > rho1 + 8.600000000000001e-11) return n; /* out of reach */
     const double u1234n2 = r11*r11 + r21*r21;
     /* singular: the angle keeps its hint value */
     const double u1234xs = (u1234n2 > 1e-24) ? r11 : hc1*hc2*hc4 + hc1*hs2*hs4 + hc2*hs1*hs4 - hc4*hs1*hs2;
@@ -116,35 +124,27 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     const double t0 = 1.0/u1234n;
     const double c1234 = t0*u1234xs;
     const double s1234 = t0*u1234ys;
-    /* θ1, θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 1 */
-    /* θ1: law of cosines (Equation 35) */
-    const double t1 = px*px;
-    const double t2 = py*py;
-    const double C1 = 1.5384615384615383*t1 + 1.5384615384615383*t2 + 0.04615384615384615;
-    const double rr1 = t1 + t2;
-    const double rho1 = sqrt(rr1);
-    if (fabs(C1) > rho1 + 8.600000000000001e-11) return n; /* out of reach */
     const double deg1 = (rho1 > 8.600000000000001e-11) ? 0.0 : 1.0;
     const double Cc1 = fmin(rho1, fmax(C1, -rho1));
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 4.583333333333333e-07*rho1 || -Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) ? 1.0 : 0.0;
+    const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 1 */
-        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
-        if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
-        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
-        const double dw1 = (one1 == 1.0 && sg1 != 0.0) ? fmax(sq1, 3.1268303510198596e-07*sqrt(rho1)) : sq1;
-        const double rw1 = (one1 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
-        const double cw1 = (one1 == 1.0 && sg1 != 0.0) ? ((Cc1 >= 0.0) ? (
-   rw1
-)
-: (
-   -rw1
-)) : Cc1;
+    for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
+        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        double cw1 = Cc1;
+        double dw1 = sq1;
+        if (one1 == 1.0 && sg1 != 0.0) {
+            const double dwm1 = fmax(sq1, 3.1268303510198596e-07*sqrt(rho1));
+            const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+            dw1 = dwm1;
+            const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
+            cw1 = cw1v;
+        }
         const double x1 = (deg1 == 0.0) ? cw1*px - dw1*py*sg1 : hc1;
         const double y1 = (deg1 == 0.0) ? cw1*py + dw1*px*sg1 : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
-        const double a1 = scara_ls6_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
         /* θ1 + θ2 (Equation 14) */
@@ -155,7 +155,6 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         const double u12xs = (u12n2 > 7.396000000000001e-25) ? u12x : hc1*hc2 - hs1*hs2;
         const double u12ys = (u12n2 > 7.396000000000001e-25) ? u12y : hc1*hs2 + hc2*hs1;
         const double u12n = sqrt(u12xs*u12xs + u12ys*u12ys);
-        const double a12 = scara_ls6_atan2_(u12ys, u12xs);
         const double t3 = 1.0/u12n;
         const double c12 = t3*u12xs;
         const double s12 = t3*u12ys;
@@ -183,6 +182,8 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (-r33 - 1.0)*(-r33 - 1.0) + (c4*f2_11 + f2_12*s4 - r11)*(c4*f2_11 + f2_12*s4 - r11) + (c4*f2_12 - f2_11*s4 - r12)*(c4*f2_12 - f2_11*s4 - r12) + (c4*f2_21 + f2_22*s4 - r21)*(c4*f2_21 + f2_22*s4 - r21) + (c4*f2_22 - f2_21*s4 - r22)*(c4*f2_22 - f2_21*s4 - r22);
         const double err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06);
         if (err_p > 7.396000000000001e-17 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
+        const double a1 = scara_ls6_atan2_(y1, x1);
+        const double a12 = scara_ls6_atan2_(u12ys, u12xs);
         sol[n][0] = a1;
         sol[n][1] = scara_ls6_wrap_(-a1 + a12);
         sol[n][2] = q3;

@@ -134,15 +134,6 @@ def _solve(pose, hint, out):
     hs4 = hint[7]
     # rotation step (3.3.2): R = Π Rotz(Φk) Rotx(αk)
     # Φ1 from R = Rotz(Φ1)
-    u1234n2 = r11*r11 + r21*r21
-    # singular: the angle keeps its hint value
-    u1234xs = r11 if (u1234n2 > 1e-24) else hc1*hc2*hc4 + hc1*hs2*hs4 + hc2*hs1*hs4 - hc4*hs1*hs2
-    u1234ys = r21 if (u1234n2 > 1e-24) else -hc1*hc2*hs4 + hc1*hc4*hs2 + hc2*hc4*hs1 + hs1*hs2*hs4
-    u1234n = math.sqrt(u1234xs*u1234xs + u1234ys*u1234ys)
-    a1234 = _atan2(u1234ys, u1234xs)
-    t0 = 1.0/u1234n
-    c1234 = t0*u1234xs
-    s1234 = t0*u1234ys
     # θ1, θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 1
     # θ1: law of cosines (Equation 35)
     t1 = px*px
@@ -152,23 +143,36 @@ def _solve(pose, hint, out):
     rho1 = math.sqrt(rr1)
     if (abs(C1) > rho1 + 8.600000000000001e-11):  # out of reach
         return n
+    u1234n2 = r11*r11 + r21*r21
+    # singular: the angle keeps its hint value
+    u1234xs = r11 if (u1234n2 > 1e-24) else hc1*hc2*hc4 + hc1*hs2*hs4 + hc2*hs1*hs4 - hc4*hs1*hs2
+    u1234ys = r21 if (u1234n2 > 1e-24) else -hc1*hc2*hs4 + hc1*hc4*hs2 + hc2*hc4*hs1 + hs1*hs2*hs4
+    u1234n = math.sqrt(u1234xs*u1234xs + u1234ys*u1234ys)
+    a1234 = _atan2(u1234ys, u1234xs)
+    t0 = 1.0/u1234n
+    c1234 = t0*u1234xs
+    s1234 = t0*u1234ys
     deg1 = 0.0 if (rho1 > 8.600000000000001e-11) else 1.0
     Cc1 = min(rho1, max(C1, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 4.583333333333333e-07*rho1) or (-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) else 0.0
+    nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
-    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
-        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+    for k1 in range(int(nt1)):  # the roots of 1
+        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        if (one1 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
-            continue
-        dw1 = max(sq1, 3.1268303510198596e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg1 != 0.0) else sq1
-        rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg1 != 0.0) else 0.0
-        cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg1 != 0.0) else Cc1
+        cw1 = Cc1
+        dw1 = sq1
+        if (one1 == 1.0) and (sg1 != 0.0):
+            dwm1 = max(sq1, 3.1268303510198596e-07*math.sqrt(rho1))
+            rw1 = math.sqrt(max(0.0, -dwm1*dwm1 + rr1))
+            dw1 = dwm1
+            cw1v = rw1 if (Cc1 >= 0.0) else -rw1
+            cw1 = cw1v
         x1 = cw1*px - dw1*py*sg1 if (deg1 == 0.0) else hc1
         y1 = cw1*py + dw1*px*sg1 if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
-        a1 = _atan2(y1, x1)
         c1 = i1*x1
         s1 = i1*y1
         # θ1 + θ2 (Equation 14)
@@ -179,7 +183,6 @@ def _solve(pose, hint, out):
         u12xs = u12x if (u12n2 > 7.396000000000001e-25) else hc1*hc2 - hs1*hs2
         u12ys = u12y if (u12n2 > 7.396000000000001e-25) else hc1*hs2 + hc2*hs1
         u12n = math.sqrt(u12xs*u12xs + u12ys*u12ys)
-        a12 = _atan2(u12ys, u12xs)
         t3 = 1.0/u12n
         c12 = t3*u12xs
         s12 = t3*u12ys
@@ -208,6 +211,8 @@ def _solve(pose, hint, out):
         err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06)
         if (err_p > 7.396000000000001e-17) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
             continue
+        a1 = _atan2(y1, x1)
+        a12 = _atan2(u12ys, u12xs)
         out[n, 0] = a1
         out[n, 1] = _wrap(-a1 + a12)
         out[n, 2] = q3

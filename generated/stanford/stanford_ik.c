@@ -102,47 +102,48 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     /* wrist point */
     const double wx = px - 0.263*r13;
     const double wy = py - 0.263*r23;
-    const double wz = pz - 0.263*r33;
     /* θ1 by 3.2.1: A cos θ + B sin θ = C */
     const double B1 = -wx;
     const double rr1 = B1*B1 + wy*wy;
     const double rho1 = sqrt(rr1);
     if (0.154 > rho1 + 8.289999999999999e-11) return n; /* out of reach */
+    const double wz = pz - 0.263*r33;
     const double deg1 = (rho1 > 8.289999999999999e-11) ? 0.0 : 1.0;
     const double Cc1 = fmin(rho1, fmax(0.154, -rho1));
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 1 */
-        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
-        if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
-        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
-        const double dw1 = (one1 == 1.0 && sg1 != 0.0) ? fmax(sq1, 3.069957466663336e-07*sqrt(rho1)) : sq1;
-        const double rw1 = (one1 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
-        const double cw1 = (one1 == 1.0 && sg1 != 0.0) ? ((Cc1 >= 0.0) ? (
-   rw1
-)
-: (
-   -rw1
-)) : Cc1;
+    for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
+        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        double cw1 = Cc1;
+        double dw1 = sq1;
+        if (one1 == 1.0 && sg1 != 0.0) {
+            const double dwm1 = fmax(sq1, 3.069957466663336e-07*sqrt(rho1));
+            const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+            dw1 = dwm1;
+            const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
+            cw1 = cw1v;
+        }
         const double x1 = (deg1 == 0.0) ? -B1*dw1*sg1 + cw1*wy : hc1;
         const double y1 = (deg1 == 0.0) ? B1*cw1 + dw1*sg1*wy : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
-        const double a1 = stanford_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
-        const double r11_1 = c1*r11 + r21*s1;
-        const double r13_1 = c1*r13 + r23*s1;
-        const double r21_1 = -r31;
-        const double r23_1 = -r33;
-        const double r31_1 = c1*r21 - r11*s1;
-        const double r33_1 = c1*r23 - r13*s1;
         const double wx_1 = c1*wx + s1*wy;
         const double wy_1 = 0.412 - wz;
         /* θ2, d3 by P.2: |F_xy(q)| = |point_xy|, a quadratic in q */
         const double R2_3 = wx_1*wx_1 + wy_1*wy_1;
         const double disc3 = 4.0*R2_3;
         if (disc3 < -2.7489639999999994e-10) continue; /* out of reach */
+        const double a1 = stanford_atan2_(y1, x1);
+        const double r11_1 = c1*r11 + r21*s1;
+        const double r13_1 = c1*r13 + r23*s1;
+        const double r21_1 = -r31;
+        const double r23_1 = -r33;
+        const double r31_1 = c1*r21 - r11*s1;
+        const double r33_1 = c1*r23 - r13*s1;
         const double sq3 = sqrt(fmax(0.0, disc3));
         for (int b2 = 0; b2 < 2; ++b2) { /* the two roots of the slide 3 */
             const double sg2 = b2 ? -1.0 : 1.0;

@@ -136,38 +136,36 @@ def _solve(pose, hint, out):
     # wrist point
     wx = px - 0.263*r13
     wy = py - 0.263*r23
-    wz = pz - 0.263*r33
     # θ1 by 3.2.1: A cos θ + B sin θ = C
     B1 = -wx
     rr1 = B1*B1 + wy*wy
     rho1 = math.sqrt(rr1)
     if (0.154 > rho1 + 8.289999999999999e-11):  # out of reach
         return n
+    wz = pz - 0.263*r33
     deg1 = 0.0 if (rho1 > 8.289999999999999e-11) else 1.0
     Cc1 = min(rho1, max(0.154, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+    nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
-    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
-        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+    for k1 in range(int(nt1)):  # the roots of 1
+        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        if (one1 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
-            continue
-        dw1 = max(sq1, 3.069957466663336e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg1 != 0.0) else sq1
-        rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg1 != 0.0) else 0.0
-        cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg1 != 0.0) else Cc1
+        cw1 = Cc1
+        dw1 = sq1
+        if (one1 == 1.0) and (sg1 != 0.0):
+            dwm1 = max(sq1, 3.069957466663336e-07*math.sqrt(rho1))
+            rw1 = math.sqrt(max(0.0, -dwm1*dwm1 + rr1))
+            dw1 = dwm1
+            cw1v = rw1 if (Cc1 >= 0.0) else -rw1
+            cw1 = cw1v
         x1 = -B1*dw1*sg1 + cw1*wy if (deg1 == 0.0) else hc1
         y1 = B1*cw1 + dw1*sg1*wy if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
-        a1 = _atan2(y1, x1)
         c1 = i1*x1
         s1 = i1*y1
-        r11_1 = c1*r11 + r21*s1
-        r13_1 = c1*r13 + r23*s1
-        r21_1 = -r31
-        r23_1 = -r33
-        r31_1 = c1*r21 - r11*s1
-        r33_1 = c1*r23 - r13*s1
         wx_1 = c1*wx + s1*wy
         wy_1 = 0.412 - wz
         # θ2, d3 by P.2: |F_xy(q)| = |point_xy|, a quadratic in q
@@ -175,6 +173,13 @@ def _solve(pose, hint, out):
         disc3 = 4.0*R2_3
         if (disc3 < -2.7489639999999994e-10):  # out of reach
             continue
+        a1 = _atan2(y1, x1)
+        r11_1 = c1*r11 + r21*s1
+        r13_1 = c1*r13 + r23*s1
+        r21_1 = -r31
+        r23_1 = -r33
+        r31_1 = c1*r21 - r11*s1
+        r33_1 = c1*r23 - r13*s1
         sq3 = math.sqrt(max(0.0, disc3))
         for sg2 in (1.0, -1.0):  # the two roots of the slide 3
             if (sq3 <= 8.29e-08) and (sg2 < 0.0):  # a single root

@@ -109,7 +109,6 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double u123xs = (u123n2 > 1e-24) ? r11 : hc1*hc2*hc3 - hc1*hs2*hs3 - hc2*hs1*hs3 - hc3*hs1*hs2;
     const double u123ys = (u123n2 > 1e-24) ? r21 : hc1*hc2*hs3 + hc1*hc3*hs2 + hc2*hc3*hs1 - hs1*hs2*hs3;
     const double u123n = sqrt(u123xs*u123xs + u123ys*u123ys);
-    const double a123 = table7_atan2_(u123ys, u123xs);
     const double t0 = 1.0/u123n;
     const double c123 = t0*u123xs;
     const double s123 = t0*u123ys;
@@ -123,27 +122,28 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double rr1 = t1 + t2;
     const double rho1 = sqrt(rr1);
     if (fabs(C1) > rho1 + 9e-11) return n; /* out of reach */
+    const double a123 = table7_atan2_(u123ys, u123xs);
     const double deg1 = (rho1 > 9e-11) ? 0.0 : 1.0;
     const double Cc1 = fmin(rho1, fmax(C1, -rho1));
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 6.666666666666666e-07*rho1 || -Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) ? 1.0 : 0.0;
+    const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 1 */
-        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
-        if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
-        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
-        const double dw1 = (one1 == 1.0 && sg1 != 0.0) ? fmax(sq1, 3.198720899820027e-07*sqrt(rho1)) : sq1;
-        const double rw1 = (one1 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
-        const double cw1 = (one1 == 1.0 && sg1 != 0.0) ? ((Cc1 >= 0.0) ? (
-   rw1
-)
-: (
-   -rw1
-)) : Cc1;
+    for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
+        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        double cw1 = Cc1;
+        double dw1 = sq1;
+        if (one1 == 1.0 && sg1 != 0.0) {
+            const double dwm1 = fmax(sq1, 3.198720899820027e-07*sqrt(rho1));
+            const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+            dw1 = dwm1;
+            const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
+            cw1 = cw1v;
+        }
         const double x1 = (deg1 == 0.0) ? cw1*qx1 - dw1*qy1*sg1 : hc1;
         const double y1 = (deg1 == 0.0) ? cw1*qy1 + dw1*qx1*sg1 : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
-        const double a1 = table7_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
         /* θ1 + θ2 (Equation 14) */
@@ -154,7 +154,6 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
         const double u12xs = (u12n2 > 8.1e-25) ? u12x : hc1*hc2 - hs1*hs2;
         const double u12ys = (u12n2 > 8.1e-25) ? u12y : hc1*hs2 + hc2*hs1;
         const double u12n = sqrt(u12xs*u12xs + u12ys*u12ys);
-        const double a12 = table7_atan2_(u12ys, u12xs);
         const double t3 = 1.0/u12n;
         const double c12 = t3*u12xs;
         const double s12 = t3*u12ys;
@@ -183,6 +182,8 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
         const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (1.0 - r33)*(1.0 - r33) + (-r11 + t8 + t9)*(-r11 + t8 + t9) + (-r21 + t10 + t11)*(-r21 + t10 + t11) + (c3*f2_12 - f2_11*s3 - r12)*(c3*f2_12 - f2_11*s3 - r12) + (c3*f2_22 - f2_21*s3 - r22)*(c3*f2_22 - f2_21*s3 - r22);
         const double err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11);
         if (err_p > 8.100000000000002e-17 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
+        const double a1 = table7_atan2_(y1, x1);
+        const double a12 = table7_atan2_(u12ys, u12xs);
         sol[n][0] = a1;
         sol[n][1] = table7_wrap_(-a1 + a12);
         sol[n][2] = table7_wrap_(-a12 + a123);

@@ -136,7 +136,6 @@ def _solve(pose, hint, out):
     u123xs = r11 if (u123n2 > 1e-24) else hc1*hc2*hc3 - hc1*hs2*hs3 - hc2*hs1*hs3 - hc3*hs1*hs2
     u123ys = r21 if (u123n2 > 1e-24) else hc1*hc2*hs3 + hc1*hc3*hs2 + hc2*hc3*hs1 - hs1*hs2*hs3
     u123n = math.sqrt(u123xs*u123xs + u123ys*u123ys)
-    a123 = _atan2(u123ys, u123xs)
     t0 = 1.0/u123n
     c123 = t0*u123xs
     s123 = t0*u123ys
@@ -151,23 +150,28 @@ def _solve(pose, hint, out):
     rho1 = math.sqrt(rr1)
     if (abs(C1) > rho1 + 9e-11):  # out of reach
         return n
+    a123 = _atan2(u123ys, u123xs)
     deg1 = 0.0 if (rho1 > 9e-11) else 1.0
     Cc1 = min(rho1, max(C1, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 6.666666666666666e-07*rho1) or (-Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) else 0.0
+    nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
-    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
-        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+    for k1 in range(int(nt1)):  # the roots of 1
+        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        if (one1 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
-            continue
-        dw1 = max(sq1, 3.198720899820027e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg1 != 0.0) else sq1
-        rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg1 != 0.0) else 0.0
-        cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg1 != 0.0) else Cc1
+        cw1 = Cc1
+        dw1 = sq1
+        if (one1 == 1.0) and (sg1 != 0.0):
+            dwm1 = max(sq1, 3.198720899820027e-07*math.sqrt(rho1))
+            rw1 = math.sqrt(max(0.0, -dwm1*dwm1 + rr1))
+            dw1 = dwm1
+            cw1v = rw1 if (Cc1 >= 0.0) else -rw1
+            cw1 = cw1v
         x1 = cw1*qx1 - dw1*qy1*sg1 if (deg1 == 0.0) else hc1
         y1 = cw1*qy1 + dw1*qx1*sg1 if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
-        a1 = _atan2(y1, x1)
         c1 = i1*x1
         s1 = i1*y1
         # θ1 + θ2 (Equation 14)
@@ -178,7 +182,6 @@ def _solve(pose, hint, out):
         u12xs = u12x if (u12n2 > 8.1e-25) else hc1*hc2 - hs1*hs2
         u12ys = u12y if (u12n2 > 8.1e-25) else hc1*hs2 + hc2*hs1
         u12n = math.sqrt(u12xs*u12xs + u12ys*u12ys)
-        a12 = _atan2(u12ys, u12xs)
         t3 = 1.0/u12n
         c12 = t3*u12xs
         s12 = t3*u12ys
@@ -208,6 +211,8 @@ def _solve(pose, hint, out):
         err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11)
         if (err_p > 8.100000000000002e-17) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
             continue
+        a1 = _atan2(y1, x1)
+        a12 = _atan2(u12ys, u12xs)
         out[n, 0] = a1
         out[n, 1] = _wrap(-a1 + a12)
         out[n, 2] = _wrap(-a12 + a123)

@@ -119,19 +119,20 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
     const double Cc1 = fmin(rho1, fmax(0.17415, -rho1));
     const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
-    for (int b1 = 0; b1 < 3; ++b1) { /* the two roots of 1 */
-        const double sg1 = b1 == 0 ? 0.0 : (b1 == 1 ? 1.0 : -1.0);
-        if (deg1 == 0.0 && one1 == 0.0 && sg1 == 0.0) continue; /* two roots: no middle one */
-        if ((deg1 == 1.0 || (one1 == 1.0 && n > nb1)) && sg1 != 0.0) continue; /* one root */
-        const double dw1 = (one1 == 1.0 && sg1 != 0.0) ? fmax(sq1, 4.031530572235666e-07*sqrt(rho1)) : sq1;
-        const double rw1 = (one1 == 1.0 && sg1 != 0.0) ? sqrt(fmax(0.0, -dw1*dw1 + rr1)) : 0.0;
-        const double cw1 = (one1 == 1.0 && sg1 != 0.0) ? ((Cc1 >= 0.0) ? (
-   rw1
-)
-: (
-   -rw1
-)) : Cc1;
+    for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
+        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        double cw1 = Cc1;
+        double dw1 = sq1;
+        if (one1 == 1.0 && sg1 != 0.0) {
+            const double dwm1 = fmax(sq1, 4.031530572235666e-07*sqrt(rho1));
+            const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+            dw1 = dwm1;
+            const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
+            cw1 = cw1v;
+        }
         const double x1 = (deg1 == 0.0) ? A1*cw1 - dw1*sg1*wx : hc1;
         const double y1 = (deg1 == 0.0) ? A1*dw1*sg1 + cw1*wx : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
@@ -147,25 +148,31 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
         /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
         /* Φ2 from the third column (Equation 30) */
         const double sq5 = sqrt(r13_1*r13_1 + r33*r33);
-        const double a5p = ur16e_atan2_(sq5, r33_1);
-        /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
-        const double bA234 = (sq5 <= 1e-10) ? px_1*px_1 + py_1*py_1 + 0.0135839025*sq5*sq5 + 0.0143640225 : 0.0;
         const double t0 = hc2*hs3;
         const double t1 = hc3*hs2;
         const double t2 = hs2*hs3;
+        const double a5p = ur16e_atan2_(sq5, r33_1);
         const double bhc234 = hc2*hc3*hc4 - hc4*t2 - hs4*t0 - hs4*t1;
         const double bhs234 = hc2*hc3*hs4 + hc4*t0 + hc4*t1 - hs4*t2;
-        const double bB234 = (sq5 <= 1e-10) ? 0.2331*px_1*sq5 + 0.2397*py_1 : 0.0;
-        const double bC234 = (sq5 <= 1e-10) ? -0.2397*px_1 + 0.2331*py_1*sq5 : 0.0;
-        const double bu234 = (sq5 <= 1e-10) ? bB234*bhc234 + bC234*bhs234 : 0.0;
-        const double bv234 = (sq5 <= 1e-10) ? bB234*bhs234 - bC234*bhc234 : 0.0;
-        const double buc234 = (sq5 <= 1e-10) ? fmin(0.7029145600000001 - bA234, fmax(bu234, 0.014018560000000001 - bA234)) : 0.0;
-        const double brr234 = (sq5 <= 1e-10) ? bB234*bB234 + bC234*bC234 : 0.0;
-        const double bw234 = (sq5 <= 1e-10) ? sqrt(fmax(0.0, brr234 - buc234*buc234)) : 0.0;
-        const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
-        /* the hint when it is in the band */
-        const double bx234 = (brr234 <= 4.177523622956267e-24 || sq5 > 1e-10 || buc234 == bu234) ? bhc234 : bB234*buc234 - bC234*bws234;
-        const double by234 = (brr234 <= 4.177523622956267e-24 || sq5 > 1e-10 || buc234 == bu234) ? bhs234 : bB234*bws234 + bC234*buc234;
+        /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
+        double bx234 = bhc234;
+        double by234 = bhs234;
+        if (sq5 <= 1e-10) {
+            const double bA234 = px_1*px_1 + py_1*py_1 + 0.0135839025*sq5*sq5 + 0.0143640225;
+            const double bB234 = 0.2331*px_1*sq5 + 0.2397*py_1;
+            const double bC234 = -0.2397*px_1 + 0.2331*py_1*sq5;
+            const double bu234 = bB234*bhc234 + bC234*bhs234;
+            const double bv234 = bB234*bhs234 - bC234*bhc234;
+            const double buc234 = fmin(0.7029145600000001 - bA234, fmax(bu234, 0.014018560000000001 - bA234));
+            const double brr234 = bB234*bB234 + bC234*bC234;
+            const double bw234 = sqrt(fmax(0.0, brr234 - buc234*buc234));
+            const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
+            /* the hint when it is in the band */
+            const double bx234v = (brr234 <= 4.177523622956267e-24 || buc234 == bu234) ? bhc234 : (bB234*buc234 - bC234*bws234)/brr234;
+            bx234 = bx234v;
+            const double by234v = (brr234 <= 4.177523622956267e-24 || buc234 == bu234) ? bhs234 : (bB234*bws234 + bC234*buc234)/brr234;
+            by234 = by234v;
+        }
         /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
         const double u234px = -r13_1;
         const double u234py = -r33;
@@ -185,7 +192,11 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
         /* singular: the angle keeps its hint value */
         const double u6pxs = (u6pn2 > 1e-24) ? u6px : hc6;
         const double u6pys = (u6pn2 > 1e-24) ? u6py : hs6;
+        const double u6pn = sqrt(u6pxs*u6pxs + u6pys*u6pys);
         const double a6p = ur16e_atan2_(u6pys, u6pxs);
+        const double t4 = 1.0/u6pn;
+        const double c6p = t4*u6pxs;
+        const double s6p = t4*u6pys;
         for (int b2 = 0; b2 < 2; ++b2) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
             const double sg2 = b2 ? -1.0 : 1.0;
             if (sq5 <= 1e-10 && sg2 < 0.0) continue; /* singular wrist: one solution */
@@ -195,52 +206,73 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
             const double s234 = s234p*sg2;
             const double a234f = (a234p >= 0.0) ? a234p - 3.141592653589793 : a234p + 3.141592653589793;
             const double a234 = (sg2 > 0.0) ? a234p : a234f;
+            const double c6 = c6p*sg2;
+            const double s6 = s6p*sg2;
             const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
             const double a6 = (sg2 > 0.0) ? a6p : a6f;
             /* near the singular wrist: Φ1 into the planar step's reach if the pose allows it */
-            const double nA234 = (sq5 <= 0.0001) ? px_1*px_1 + py_1*py_1 + 0.0135839025*s5*s5 + 0.0143640225 : 0.0;
-            const double nB234 = (sq5 <= 0.0001) ? 0.2331*px_1*s5 + 0.2397*py_1 : 0.0;
-            const double nC234 = (sq5 <= 0.0001) ? -0.2397*px_1 + 0.2331*py_1*s5 : 0.0;
-            const double nu234 = (sq5 <= 0.0001) ? c234*nB234 + nC234*s234 : 0.0;
-            const double nv234 = (sq5 <= 0.0001) ? -c234*nC234 + nB234*s234 : 0.0;
-            const double nuc234 = (sq5 <= 0.0001) ? fmin(0.7029145600000001 - nA234, fmax(nu234, 0.014018560000000001 - nA234)) : 0.0;
-            const double nrr234 = (sq5 <= 0.0001) ? nB234*nB234 + nC234*nC234 : 0.0;
-            const double nw234 = (sq5 > 0.0001 || nuc234 == nu234) ? 0.0 : sqrt(fmax(0.0, nrr234 - nuc234*nuc234));
-            const double nws234 = (nv234 >= 0.0) ? nw234 : -nw234;
-            /* it stays unless the pose lets it into the band */
-            const double nk234 = (sq5 > 0.0001 || nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*fabs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
-            const double c234n = (nk234 == 1.0) ? c234 : (nB234*nuc234 - nC234*nws234)/nrr234;
-            const double s234n = (nk234 == 1.0) ? s234 : (nB234*nws234 + nC234*nuc234)/nrr234;
-            const double a234n = (nk234 == 1.0) ? a234 : ur16e_atan2_(s234n, c234n);
-            const double a6n = (nk234 == 1.0) ? a6 : ur16e_atan2_(c234n*r31 - r11_1*s234n, c234n*r11_1*r33_1 + r31*r33_1*s234n + r31_1*s5);
+            double c234n = c234;
+            double s234n = s234;
+            double m234n = 0.0;
+            if (sq5 <= 0.0001) {
+                const double nA234 = px_1*px_1 + py_1*py_1 + 0.0135839025*s5*s5 + 0.0143640225;
+                const double nB234 = 0.2331*px_1*s5 + 0.2397*py_1;
+                const double nC234 = -0.2397*px_1 + 0.2331*py_1*s5;
+                const double nu234 = c234*nB234 + nC234*s234;
+                const double nv234 = -c234*nC234 + nB234*s234;
+                const double nuc234 = fmin(0.7029145600000001 - nA234, fmax(nu234, 0.014018560000000001 - nA234));
+                const double nrr234 = nB234*nB234 + nC234*nC234;
+                const double nw234 = (nuc234 == nu234) ? 0.0 : sqrt(fmax(0.0, nrr234 - nuc234*nuc234));
+                const double nws234 = (nv234 >= 0.0) ? nw234 : -nw234;
+                /* it stays unless the pose lets it into the band */
+                const double nk234 = (nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*fabs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
+                const double c234t = (nk234 == 1.0) ? c234 : (nB234*nuc234 - nC234*nws234)/nrr234;
+                const double s234t = (nk234 == 1.0) ? s234 : (nB234*nws234 + nC234*nuc234)/nrr234;
+                c234n = c234t;
+                s234n = s234t;
+                m234n = 1.0 - nk234;
+            }
+            const double a234n = (m234n == 1.0) ? ur16e_atan2_(s234n, c234n) : a234;
+            /* Φ3 = what is left, from the new Φ1 */
+            double c6n = c6;
+            double s6n = s6;
+            if (m234n == 1.0) {
+                const double u6nx = c234n*r11_1*r33_1 + r31*r33_1*s234n + r31_1*s5;
+                const double u6ny = c234n*r31 - r11_1*s234n;
+                const double u6nr = 1.0/sqrt(u6nx*u6nx + u6ny*u6ny);
+                c6n = u6nr*u6nx;
+                s6n = u6nr*u6ny;
+            }
             /* θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2 */
-            const double t4 = 0.11655*s5;
-            const double qx2 = c234n*t4 + px_1 - 0.11985*s234n;
-            const double qy2 = 0.11985*c234n + py_1 + s234n*t4;
+            const double t5 = 0.11655*s5;
+            const double qx2 = c234n*t5 + px_1 - 0.11985*s234n;
+            const double qy2 = 0.11985*c234n + py_1 + s234n*t5;
             /* θ2: law of cosines (Equation 35) */
-            const double t5 = qx2*qx2;
-            const double t6 = qy2*qy2;
-            const double C2 = -1.0451505016722409*t5 - 1.0451505016722409*t6 - 0.10374849498327761;
-            const double rr2 = t5 + t6;
+            const double t6 = qx2*qx2;
+            const double t7 = qy2*qy2;
+            const double C2 = -1.0451505016722409*t6 - 1.0451505016722409*t7 - 0.10374849498327761;
+            const double rr2 = t6 + t7;
             const double rho2 = sqrt(rr2);
             if (fabs(C2) > rho2 + 1.4296499999999998e-10) continue; /* out of reach */
+            const double a6n = (m234n == 1.0) ? ur16e_atan2_(s6n, c6n) : a6;
             const double deg2 = (rho2 > 1.4296499999999998e-10) ? 0.0 : 1.0;
             const double Cc2 = fmin(rho2, fmax(C2, -rho2));
             const double sq2 = sqrt(fmax(0.0, -Cc2*Cc2 + rr2));
             const double one2 = (sq2 <= 4.2938931297709925e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.6253238754870834e-13*rho2) ? 1.0 : 0.0;
+            const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
             const int nb3 = n;
-            for (int b3 = 0; b3 < 3; ++b3) { /* the two roots of 2 */
-                const double sg3 = b3 == 0 ? 0.0 : (b3 == 1 ? 1.0 : -1.0);
-                if (deg2 == 0.0 && one2 == 0.0 && sg3 == 0.0) continue; /* two roots: no middle one */
-                if ((deg2 == 1.0 || (one2 == 1.0 && n > nb3)) && sg3 != 0.0) continue; /* one root */
-                const double dw2 = (one2 == 1.0 && sg3 != 0.0) ? fmax(sq2, 4.031530572235666e-07*sqrt(rho2)) : sq2;
-                const double rw2 = (one2 == 1.0 && sg3 != 0.0) ? sqrt(fmax(0.0, -dw2*dw2 + rr2)) : 0.0;
-                const double cw2 = (one2 == 1.0 && sg3 != 0.0) ? ((Cc2 >= 0.0) ? (
-   rw2
-)
-: (
-   -rw2
-)) : Cc2;
+            for (int k3 = 0; k3 < (int)(nt2); ++k3) { /* the roots of 2 */
+                const double sg3 = ((nt2 == 2.0) ? (1.0 - 2.0*k3) : (0.5)*k3*(5.0 - 3.0*k3));
+                if (one2 == 1.0 && n > nb3 && sg3 != 0.0) continue; /* θ0 gave a solution */
+                double cw2 = Cc2;
+                double dw2 = sq2;
+                if (one2 == 1.0 && sg3 != 0.0) {
+                    const double dwm2 = fmax(sq2, 4.031530572235666e-07*sqrt(rho2));
+                    const double rw2 = sqrt(fmax(0.0, -dwm2*dwm2 + rr2));
+                    dw2 = dwm2;
+                    const double cw2v = (Cc2 >= 0.0) ? rw2 : -rw2;
+                    cw2 = cw2v;
+                }
                 const double x2 = (deg2 == 0.0) ? cw2*qx2 - dw2*qy2*sg3 : hc2;
                 const double y2 = (deg2 == 0.0) ? cw2*qy2 + dw2*qx2*sg3 : hs2;
                 const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;

@@ -147,15 +147,20 @@ def _solve(pose, hint, out):
     Cc1 = min(rho1, max(0.13105, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+    nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
-    for sg1 in (0.0, 1.0, -1.0):  # the two roots of 1
-        if (deg1 == 0.0) and (one1 == 0.0) and (sg1 == 0.0):  # two roots: no middle one
+    for k1 in range(int(nt1)):  # the roots of 1
+        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        if (one1 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
-        if ((one1 == 1.0) and (n > nb1) or (deg1 == 1.0)) and (sg1 != 0.0):  # one root
-            continue
-        dw1 = max(sq1, 3.228965761269296e-07*math.sqrt(rho1)) if (one1 == 1.0) and (sg1 != 0.0) else sq1
-        rw1 = math.sqrt(max(0.0, -dw1*dw1 + rr1)) if (one1 == 1.0) and (sg1 != 0.0) else 0.0
-        cw1 = ((rw1) if (Cc1 >= 0.0) else (-rw1)) if (one1 == 1.0) and (sg1 != 0.0) else Cc1
+        cw1 = Cc1
+        dw1 = sq1
+        if (one1 == 1.0) and (sg1 != 0.0):
+            dwm1 = max(sq1, 3.228965761269296e-07*math.sqrt(rho1))
+            rw1 = math.sqrt(max(0.0, -dwm1*dwm1 + rr1))
+            dw1 = dwm1
+            cw1v = rw1 if (Cc1 >= 0.0) else -rw1
+            cw1 = cw1v
         x1 = A1*cw1 - dw1*sg1*wx if (deg1 == 0.0) else hc1
         y1 = A1*dw1*sg1 + cw1*wx if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
@@ -171,25 +176,30 @@ def _solve(pose, hint, out):
         # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
         # Φ2 from the third column (Equation 30)
         sq5 = math.sqrt(r13_1*r13_1 + r33*r33)
-        a5p = _atan2(sq5, r33_1)
-        # singular wrist: Φ1 nearest its hint among the values the planar step can reach
-        bA234 = px_1*px_1 + py_1*py_1 + 0.008482410000000001*sq5*sq5 + 0.007284622499999999 if (sq5 <= 1e-10) else 0.0
         t0 = hc2*hs3
         t1 = hc3*hs2
         t2 = hs2*hs3
+        a5p = _atan2(sq5, r33_1)
         bhc234 = hc2*hc3*hc4 - hc4*t2 - hs4*t0 - hs4*t1
         bhs234 = hc2*hc3*hs4 + hc4*t0 + hc4*t1 - hs4*t2
-        bB234 = 0.1842*px_1*sq5 + 0.1707*py_1 if (sq5 <= 1e-10) else 0.0
-        bC234 = -0.1707*px_1 + 0.1842*py_1*sq5 if (sq5 <= 1e-10) else 0.0
-        bu234 = bB234*bhc234 + bC234*bhs234 if (sq5 <= 1e-10) else 0.0
-        bv234 = bB234*bhs234 - bC234*bhc234 if (sq5 <= 1e-10) else 0.0
-        buc234 = min(0.2086205625 - bA234, max(bu234, 0.0009211224999999993 - bA234)) if (sq5 <= 1e-10) else 0.0
-        brr234 = bB234*bB234 + bC234*bC234 if (sq5 <= 1e-10) else 0.0
-        bw234 = math.sqrt(max(0.0, brr234 - buc234*buc234)) if (sq5 <= 1e-10) else 0.0
-        bws234 = bw234 if (bv234 >= 0.0) else -bw234
-        # the hint when it is in the band
-        bx234 = bhc234 if (buc234 == bu234) or (brr234 <= 7.0740279886320835e-25) or (sq5 > 1e-10) else bB234*buc234 - bC234*bws234
-        by234 = bhs234 if (buc234 == bu234) or (brr234 <= 7.0740279886320835e-25) or (sq5 > 1e-10) else bB234*bws234 + bC234*buc234
+        # singular wrist: Φ1 nearest its hint among the values the planar step can reach
+        bx234 = bhc234
+        by234 = bhs234
+        if (sq5 <= 1e-10):
+            bA234 = px_1*px_1 + py_1*py_1 + 0.008482410000000001*sq5*sq5 + 0.007284622499999999
+            bB234 = 0.1842*px_1*sq5 + 0.1707*py_1
+            bC234 = -0.1707*px_1 + 0.1842*py_1*sq5
+            bu234 = bB234*bhc234 + bC234*bhs234
+            bv234 = bB234*bhs234 - bC234*bhc234
+            buc234 = min(0.2086205625 - bA234, max(bu234, 0.0009211224999999993 - bA234))
+            brr234 = bB234*bB234 + bC234*bC234
+            bw234 = math.sqrt(max(0.0, brr234 - buc234*buc234))
+            bws234 = bw234 if (bv234 >= 0.0) else -bw234
+            # the hint when it is in the band
+            bx234v = bhc234 if (buc234 == bu234) or (brr234 <= 7.0740279886320835e-25) else (bB234*buc234 - bC234*bws234)/brr234
+            bx234 = bx234v
+            by234v = bhs234 if (buc234 == bu234) or (brr234 <= 7.0740279886320835e-25) else (bB234*bws234 + bC234*buc234)/brr234
+            by234 = by234v
         # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
         u234px = -r13_1
         u234py = -r33
@@ -209,7 +219,11 @@ def _solve(pose, hint, out):
         # singular: the angle keeps its hint value
         u6pxs = u6px if (u6pn2 > 1e-24) else hc6
         u6pys = u6py if (u6pn2 > 1e-24) else hs6
+        u6pn = math.sqrt(u6pxs*u6pxs + u6pys*u6pys)
         a6p = _atan2(u6pys, u6pxs)
+        t4 = 1.0/u6pn
+        c6p = t4*u6pxs
+        s6p = t4*u6pys
         for sg2 in (1.0, -1.0):  # the two wrist solutions (sin Φ2 >= 0, and its mirror)
             if (sq5 <= 1e-10) and (sg2 < 0.0):  # singular wrist: one solution
                 continue
@@ -219,49 +233,72 @@ def _solve(pose, hint, out):
             s234 = s234p*sg2
             a234f = a234p - math.pi if (a234p >= 0.0) else a234p + math.pi
             a234 = a234p if (sg2 > 0.0) else a234f
+            c6 = c6p*sg2
+            s6 = s6p*sg2
             a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
             a6 = a6p if (sg2 > 0.0) else a6f
             # near the singular wrist: Φ1 into the planar step's reach if the pose allows it
-            nA234 = px_1*px_1 + py_1*py_1 + 0.008482410000000001*s5*s5 + 0.007284622499999999 if (sq5 <= 0.0001) else 0.0
-            nB234 = 0.1842*px_1*s5 + 0.1707*py_1 if (sq5 <= 0.0001) else 0.0
-            nC234 = -0.1707*px_1 + 0.1842*py_1*s5 if (sq5 <= 0.0001) else 0.0
-            nu234 = c234*nB234 + nC234*s234 if (sq5 <= 0.0001) else 0.0
-            nv234 = -c234*nC234 + nB234*s234 if (sq5 <= 0.0001) else 0.0
-            nuc234 = min(0.2086205625 - nA234, max(nu234, 0.0009211224999999993 - nA234)) if (sq5 <= 0.0001) else 0.0
-            nrr234 = nB234*nB234 + nC234*nC234 if (sq5 <= 0.0001) else 0.0
-            nw234 = 0.0 if (nuc234 == nu234) or (sq5 > 0.0001) else math.sqrt(max(0.0, nrr234 - nuc234*nuc234))
-            nws234 = nw234 if (nv234 >= 0.0) else -nw234
-            # it stays unless the pose lets it into the band
-            nk234 = 1.0 if (nuc234 == nu234) or (sq5*abs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) or (nu234*nuc234 + nv234*nws234 <= 0.0) or (sq5 > 0.0001) else 0.0
-            c234n = c234 if (nk234 == 1.0) else (nB234*nuc234 - nC234*nws234)/nrr234
-            s234n = s234 if (nk234 == 1.0) else (nB234*nws234 + nC234*nuc234)/nrr234
-            a234n = a234 if (nk234 == 1.0) else _atan2(s234n, c234n)
-            a6n = a6 if (nk234 == 1.0) else _atan2(c234n*r31 - r11_1*s234n, c234n*r11_1*r33_1 + r31*r33_1*s234n + r31_1*s5)
+            c234n = c234
+            s234n = s234
+            m234n = 0.0
+            if (sq5 <= 0.0001):
+                nA234 = px_1*px_1 + py_1*py_1 + 0.008482410000000001*s5*s5 + 0.007284622499999999
+                nB234 = 0.1842*px_1*s5 + 0.1707*py_1
+                nC234 = -0.1707*px_1 + 0.1842*py_1*s5
+                nu234 = c234*nB234 + nC234*s234
+                nv234 = -c234*nC234 + nB234*s234
+                nuc234 = min(0.2086205625 - nA234, max(nu234, 0.0009211224999999993 - nA234))
+                nrr234 = nB234*nB234 + nC234*nC234
+                nw234 = 0.0 if (nuc234 == nu234) else math.sqrt(max(0.0, nrr234 - nuc234*nuc234))
+                nws234 = nw234 if (nv234 >= 0.0) else -nw234
+                # it stays unless the pose lets it into the band
+                nk234 = 1.0 if (nuc234 == nu234) or (sq5*abs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) or (nu234*nuc234 + nv234*nws234 <= 0.0) else 0.0
+                c234t = c234 if (nk234 == 1.0) else (nB234*nuc234 - nC234*nws234)/nrr234
+                s234t = s234 if (nk234 == 1.0) else (nB234*nws234 + nC234*nuc234)/nrr234
+                c234n = c234t
+                s234n = s234t
+                m234n = 1.0 - nk234
+            a234n = _atan2(s234n, c234n) if (m234n == 1.0) else a234
+            # Φ3 = what is left, from the new Φ1
+            c6n = c6
+            s6n = s6
+            if (m234n == 1.0):
+                u6nx = c234n*r11_1*r33_1 + r31*r33_1*s234n + r31_1*s5
+                u6ny = c234n*r31 - r11_1*s234n
+                u6nr = 1.0/math.sqrt(u6nx*u6nx + u6ny*u6ny)
+                c6n = u6nr*u6nx
+                s6n = u6nr*u6ny
             # θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2
-            t4 = 0.0921*s5
-            qx2 = c234n*t4 + px_1 - 0.08535*s234n
-            qy2 = 0.08535*c234n + py_1 + s234n*t4
+            t5 = 0.0921*s5
+            qx2 = c234n*t5 + px_1 - 0.08535*s234n
+            qy2 = 0.08535*c234n + py_1 + s234n*t5
             # θ2: law of cosines (Equation 35)
-            t5 = qx2*qx2
-            t6 = qy2*qy2
-            C2 = -2.0529665366454526*t5 - 2.0529665366454526*t6 - 0.02845896633134879
-            rr2 = t5 + t6
+            t6 = qx2*qx2
+            t7 = qy2*qy2
+            C2 = -2.0529665366454526*t6 - 2.0529665366454526*t7 - 0.02845896633134879
+            rr2 = t6 + t7
             rho2 = math.sqrt(rr2)
             if (abs(C2) > rho2 + 9.171000000000001e-11):  # out of reach
                 continue
+            a6n = _atan2(s6n, c6n) if (m234n == 1.0) else a6
             deg2 = 0.0 if (rho2 > 9.171000000000001e-11) else 1.0
             Cc2 = min(rho2, max(C2, -rho2))
             sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
             one2 = 1.0 if (sq2 <= 4.6677613574165306e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.0426219887449406e-13*rho2) else 0.0
+            nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0
             nb3 = n
-            for sg3 in (0.0, 1.0, -1.0):  # the two roots of 2
-                if (deg2 == 0.0) and (one2 == 0.0) and (sg3 == 0.0):  # two roots: no middle one
+            for k3 in range(int(nt2)):  # the roots of 2
+                sg3 = ((1.0 - 2.0*k3) if (nt2 == 2.0) else ((0.5)*k3*(5.0 - 3.0*k3)))
+                if (one2 == 1.0) and (n > nb3) and (sg3 != 0.0):  # θ0 gave a solution
                     continue
-                if ((one2 == 1.0) and (n > nb3) or (deg2 == 1.0)) and (sg3 != 0.0):  # one root
-                    continue
-                dw2 = max(sq2, 3.228965761269296e-07*math.sqrt(rho2)) if (one2 == 1.0) and (sg3 != 0.0) else sq2
-                rw2 = math.sqrt(max(0.0, -dw2*dw2 + rr2)) if (one2 == 1.0) and (sg3 != 0.0) else 0.0
-                cw2 = ((rw2) if (Cc2 >= 0.0) else (-rw2)) if (one2 == 1.0) and (sg3 != 0.0) else Cc2
+                cw2 = Cc2
+                dw2 = sq2
+                if (one2 == 1.0) and (sg3 != 0.0):
+                    dwm2 = max(sq2, 3.228965761269296e-07*math.sqrt(rho2))
+                    rw2 = math.sqrt(max(0.0, -dwm2*dwm2 + rr2))
+                    dw2 = dwm2
+                    cw2v = rw2 if (Cc2 >= 0.0) else -rw2
+                    cw2 = cw2v
                 x2 = cw2*qx2 - dw2*qy2*sg3 if (deg2 == 0.0) else hc2
                 y2 = cw2*qy2 + dw2*qx2*sg3 if (deg2 == 0.0) else hs2
                 i2 = 1.0/rr2 if (deg2 == 0.0) else 1.0

@@ -38,12 +38,14 @@ def _defines(**kw):
 class Node:
     """What every node says of itself, so that the passes and the emitters need no list of node
     types: ``kind`` names the macro that prints it (``templates/<lang>/_nodes.j2``); ``opens``:
-    it opens a scope lasting to the end of the program; ``pure``: its only effect is to define
+    it opens a scope (a ``Branch`` to the end of the program, a ``Guard`` to its ``EndGuard``,
+    which ``closes`` it); ``pure``: its only effect is to define
     its ``var``, so it is dropped when nothing reads that. The expressions a node reads are its
     sympy-valued fields (or lists of them) not marked ``_defines``."""
 
     kind: ClassVar[str]
     opens: ClassVar[bool] = False
+    closes: ClassVar[bool] = False  # it ends the block the last open ``Guard`` began
     pure: ClassVar[bool] = False
 
 
@@ -82,15 +84,51 @@ class Select(Node):
 
 @dataclass
 class Branch(Node):
-    """Open a loop over ``sign`` in ``values`` (+1, -1 by default) that lasts to the end of the
-    program."""
+    """Open a loop over ``sign`` in (+1, -1) that lasts to the end of the program; or, with
+    ``trips``, a loop of that many turns (an expression) whose ``index`` (a name) gives the sign
+    by ``sign_of``."""
 
     kind: ClassVar[str] = "branch"
     opens: ClassVar[bool] = True
     sign: sp.Symbol = _defines()
     comment: str = ""
     count: str = ""  # if set, the name of the solution count as it was before the loop
-    values: tuple[float, ...] = (1.0, -1.0)
+    trips: sp.Expr | None = None
+    index: str = ""
+    sign_of: sp.Expr | None = None
+
+
+@dataclass
+class Guard(Node):
+    """Run the nodes up to the matching ``EndGuard`` only where ``cond`` holds: work that only rare
+    poses need (singular and near-singular ones), behind one well-predicted test. ``outputs`` are
+    defined before it with their ``defaults``; the block may change them (``Update``); all else it
+    defines stays inside it."""
+
+    kind: ClassVar[str] = "guard"
+    opens: ClassVar[bool] = True
+    cond: sp.Basic
+    outputs: list[sp.Symbol] = _defines()
+    defaults: list[sp.Expr] = field(default_factory=list)
+    comment: str = ""
+
+
+@dataclass
+class EndGuard(Node):
+    """The end of the last open ``Guard``'s block."""
+
+    kind: ClassVar[str] = "endguard"
+    closes: ClassVar[bool] = True
+
+
+@dataclass
+class Update(Node):
+    """``var = expr`` inside a ``Guard``, for one of its outputs."""
+
+    kind: ClassVar[str] = "update"
+    pure: ClassVar[bool] = True
+    var: sp.Symbol = _defines()
+    expr: sp.Expr
 
 
 @dataclass
@@ -171,12 +209,24 @@ def _uses(nd) -> set:
 
 
 def prune(nodes: list) -> list:
-    """Drop assignments whose value nothing downstream uses."""
+    """Drop assignments whose value nothing downstream uses, and guards left with nothing inside
+    or whose outputs nothing uses."""
     live: set = set()
     kept = []
     for nd in reversed(nodes):
         if nd.pure and nd.var not in live:
             continue
+        if isinstance(nd, Guard):
+            used = [i for i, o in enumerate(nd.outputs) if o in live]
+            nd = replace(nd, outputs=[nd.outputs[i] for i in used], defaults=[nd.defaults[i] for i in used])
+            if isinstance(kept[-1], EndGuard) or not used:
+                depth = 0  # drop the block: everything up to its EndGuard
+                while kept:
+                    x = kept.pop()
+                    depth += x.opens - x.closes
+                    if isinstance(x, EndGuard) and depth == -1:
+                        break
+                continue
         live |= _uses(nd)
         kept.append(nd)
     return kept[::-1]
@@ -246,9 +296,29 @@ def inline_trivial(nodes: list) -> list:
     return out
 
 
+def sink(nodes: list) -> list:
+    """Move each value that a rejection can make unneeded below the rejections before its first
+    use (not into or out of a loop or a guarded block): a candidate that is rejected then never
+    computes it (an atan2 of a joint only the stored solution reads)."""
+    out = list(nodes)
+    for i in range(len(out) - 1, -1, -1):
+        nd = out[i]
+        if not nd.pure or isinstance(nd, Update):
+            continue
+        j, rejects = i + 1, False
+        while j < len(out) and not (out[j].opens or out[j].closes) and nd.var not in _uses(out[j]):
+            rejects |= isinstance(out[j], Reject)
+            j += 1
+        if rejects:
+            k = max(m for m in range(i + 1, j) if isinstance(out[m], Reject))  # just below the last one
+            out.insert(k, out.pop(i))
+    return out
+
+
 def optimize(program: Program) -> Program:
-    """Prune, share subexpressions, prune again (cse can make a named value dead)."""
+    """Prune, share subexpressions, prune again (cse can make a named value dead), then sink
+    values below the rejections that can make them unneeded."""
     nodes = prune(inline_trivial(program.nodes))
     nodes = prune(inline_trivial(cse_blocks(nodes)))
-    program.nodes = nodes
+    program.nodes = sink(nodes)
     return program

@@ -23,6 +23,7 @@ of the program, ``Reject`` abandons the current branch (or returns, outside any 
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 
 import numpy as np
 import sympy as sp
@@ -30,7 +31,7 @@ import sympy as sp
 from ..method.classify import Plan
 from ..method.problems import PROBLEMS
 from ..errors import IkgenError
-from .ir import Assign, Branch, Comment, Program, Reject, Select, Store, Wrap
+from .ir import Assign, Branch, Comment, EndGuard, Guard, Program, Reject, Select, Store, Update, Wrap
 from ..robot.model import Robot
 from ..robot.symbolic import dh as _dh, dh_inv as _dh_inv, exact_matrix, exact_trig as _exact_trig, num as _num
 from ..robot.symbolic import rigid_inverse, rotx as _rotx_exact, rotz as _rotz
@@ -129,6 +130,7 @@ class Lowerer:
         self.sh = shapes(robot, plan.tolerance)
         self.n = robot.dof
         self.nodes: list = []
+        self._guarded: list[bool] = []  # the blocks open (``block``): a guard or none
         self.scale = robot.scale
         self.nbranch = 0
         self.cs: dict[int, tuple[sp.Expr, sp.Expr]] = {}  # 0-based joint -> (cos, sin) of theta
@@ -163,6 +165,29 @@ class Lowerer:
         sym = sp.Symbol(name)
         self.nodes.append(Assign(sym, expr, comment))
         return sym
+
+    @contextmanager
+    def block(self, when, outputs: dict, comment: str = ""):
+        """Nodes emitted inside run only where ``when`` holds (a ``Guard``; always if ``when`` is
+        None); ``outputs`` maps what they may set (``set_output``) to its value elsewhere."""
+        self._guarded.append(when is not None)
+        if when is not None:
+            self.nodes.append(Guard(when, list(outputs), list(outputs.values()), comment))
+        try:
+            yield
+        finally:
+            self._guarded.pop()
+            if when is not None:
+                self.nodes.append(EndGuard())
+
+    def set_output(self, var: sp.Symbol, expr, cond=None, other=None) -> None:
+        """Give one of the open ``block``'s outputs its value (``expr``, or with ``cond``, ``expr``
+        where it holds and ``other`` elsewhere)."""
+        if cond is not None:
+            tmp = sp.Symbol(f"{var}v")
+            self.nodes.append(Select(tmp, cond, expr, other))
+            expr = tmp
+        self.nodes.append(Update(var, expr) if self._guarded and self._guarded[-1] else Assign(var, expr))
 
     def assign_when(self, name: str, expr, when=None, comment: str = "") -> sp.Symbol:
         """``assign``, or where ``when`` is given, the value only where it holds (0 elsewhere): work
@@ -214,13 +239,16 @@ class Lowerer:
     def comment(self, text: str) -> None:
         self.nodes.append(Comment(text))
 
-    def branch(self, comment: str, count: bool = False, values: tuple[float, ...] = (1.0, -1.0)
+    def branch(self, comment: str, count: bool = False, trips=None, sign_of=None
                ) -> sp.Symbol | tuple[sp.Symbol, sp.Symbol]:
-        """Open a loop over sg in ``values``; with ``count``, also (sg, the solution count before it)."""
+        """Open a loop over sg = +1, -1, or with ``trips`` (an expression) a loop of that many turns
+        whose sign is ``sign_of(index)``; with ``count``, also (sg, the solution count before it)."""
         self.nbranch += 1
         sg = sp.Symbol(f"sg{self.nbranch}")
         nb = f"nb{self.nbranch}" if count else ""
-        self.nodes.append(Branch(sg, comment, nb, values))
+        index = sp.Symbol(f"k{self.nbranch}")
+        self.nodes.append(Branch(sg, comment, nb, trips, str(index) if trips is not None else "",
+                                 sign_of(index) if trips is not None else None))
         return (sg, sp.Symbol(nb)) if count else sg
 
     def solve2(self, name: str, A, B, C, comment: str, hint, spread: float | None = None
@@ -262,20 +290,22 @@ class Lowerer:
         # angle: 0 (its hint). A double root is one configuration: θ0, and θ0 ± β only if θ0 gave
         # no solution (a root merged by round-off can be off the pose's own by up to β, which puts
         # a later step at the edge of its reach, an elbow stretched, just outside it on one side)
-        sg, before = self.branch(f"the two roots of {name}", count=True, values=(0.0, 1.0, -1.0))
-        self.nodes.append(Reject(sp.And(sp.Eq(sg, 0), sp.Eq(one, 0), sp.Eq(deg, 0)), "two roots: no middle one"))
-        self.nodes.append(Reject(sp.And(sp.Ne(sg, 0), sp.Or(sp.Eq(deg, 1), sp.And(sp.Eq(one, 1), _SOLUTIONS > before))),
-                                 "one root"))
+        # turns: 1 for a free angle (sg = 0), 2 for two roots (sg = +1, -1), 3 for a double one
+        # (sg = 0, +1, -1); θ0 ± β only while θ0 gave no solution
+        trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
+        sg, before = self.branch(f"the roots of {name}", count=True, trips=trips,
+                                 sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (k * (5 - 3 * k) / 2, True)))
+        self.nodes.append(Reject(sp.And(sp.Eq(one, 1), sp.Ne(sg, 0), _SOLUTIONS > before),
+                                 "θ0 gave a solution"))
         # the sides of a merged root are θ0 ± β with sin β at least what round-off alone could hide,
         # √(DUP_NOISE·size·ρ)/ρ: any angle that close to θ0 solves the equation to DUP_NOISE·size/2,
         # and where θ0 leaves a later step just out of its reach one side brings it in
         cw, dw = sp.Symbol(f"cw{name}"), sp.Symbol(f"dw{name}")
-        side = sp.And(sp.Eq(one, 1), sp.Ne(sg, 0))
-        self.nodes.append(Select(dw, side, sp.Max(disc, sp.sqrt(sp.Float(DUP_NOISE * self.scale) * rho),
-                                                  evaluate=False), disc))
-        rw = sp.Symbol(f"rw{name}")
-        self.nodes.append(Select(rw, side, sp.sqrt(sp.Max(rho2 - dw**2, 0, evaluate=False)), sp.Integer(0)))
-        self.nodes.append(Select(cw, side, sp.Piecewise((rw, cc >= 0), (-rw, True)), cc))
+        with self.block(sp.And(sp.Eq(one, 1), sp.Ne(sg, 0)), {cw: cc, dw: disc}):
+            d = self.assign(f"dwm{name}", sp.Max(disc, sp.sqrt(sp.Float(DUP_NOISE * self.scale) * rho), evaluate=False))
+            rw = self.assign(f"rw{name}", sp.sqrt(sp.Max(rho2 - d**2, 0, evaluate=False)))
+            self.set_output(dw, d)
+            self.set_output(cw, rw, cc >= 0, -rw)
         xs, ys = sp.Symbol(f"x{name}"), sp.Symbol(f"y{name}")
         self.nodes.append(Select(xs, sp.Eq(deg, 0), A * cw - sg * B * dw, hint[0]))
         self.nodes.append(Select(ys, sp.Eq(deg, 0), B * cw + sg * A * dw, hint[1]))
@@ -285,101 +315,108 @@ class Lowerer:
 
     def nearest_in_band(self, name: str, A, B, C, lo: float, hi: float, hint, comment: str = "", when=None
                         ) -> tuple[sp.Expr, sp.Expr]:
-        """The angle φ nearest the hint with lo ≤ A + B cos φ + C sin φ ≤ hi, as an unnormalised
-        (x, y) direction (for ``unit``'s on_zero, which normalises it).
+        """The angle φ nearest the hint with lo ≤ A + B cos φ + C sin φ ≤ hi, as (cos φ, sin φ).
 
         With B cos φ + C sin φ = R cos(φ − φ0), R = √(B² + C²), the band is an interval of
         cos(φ − φ0): the hint's R cos(φh − φ0) = B hc + C hs is clamped into [lo − A, hi − A],
         R sin(φ − φ0) keeps the sign of the hint's (B hs − C hc) and the magnitude that makes the
-        pair length R, and (x, y) = R² (cos φ, sin φ) is that pair turned back by φ0. No atan2,
-        one square root. The hint itself comes back, exactly, when it is inside the band (or when
-        R = 0: then φ moves nothing and no choice is better). With ``when``, worked out only where
-        it holds (the hint elsewhere)."""
-        put = self.assign_when
-        A = put(f"bA{name}", A, when, comment)
+        pair length R, and the pair turned back by φ0 is R² (cos φ, sin φ). No atan2, one square
+        root. The hint itself comes back, exactly, when it is inside the band (or when R = 0: then
+        φ moves nothing and no choice is better). With ``when``, worked out only where it holds
+        (a ``Guard``; the hint elsewhere)."""
         hc, hs = self.assign(f"bhc{name}", hint[0]), self.assign(f"bhs{name}", hint[1])
-        B = put(f"bB{name}", B, when)
-        C = put(f"bC{name}", C, when)
-        u = put(f"bu{name}", B * hc + C * hs, when)
-        v = put(f"bv{name}", B * hs - C * hc, when)
-        uc = put(f"buc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A, evaluate=False),
-                 when)
-        rr = put(f"brr{name}", B**2 + C**2, when)
-        w = put(f"bw{name}", sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False)), when)
-        ws = sp.Symbol(f"bws{name}")
-        self.nodes.append(Select(ws, v >= 0, w, -w))
-        keep = sp.Or(sp.Eq(uc, u), rr <= sp.Float((UNIT_EPS * self.scale**2) ** 2), *([] if when is None else [~when]))
         x, y = sp.Symbol(f"bx{name}"), sp.Symbol(f"by{name}")
-        self.nodes.append(Select(x, keep, hc, B * uc - C * ws, "the hint when it is in the band"))
-        self.nodes.append(Select(y, keep, hs, C * uc + B * ws))
+        with self.block(when, {x: hc, y: hs}, comment if when is not None else ""):
+            A = self.assign(f"bA{name}", A, comment if when is None else "")
+            B = self.assign(f"bB{name}", B)
+            C = self.assign(f"bC{name}", C)
+            u = self.assign(f"bu{name}", B * hc + C * hs)
+            v = self.assign(f"bv{name}", B * hs - C * hc)
+            uc = self.assign(f"buc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
+                                                  evaluate=False))
+            rr = self.assign(f"brr{name}", B**2 + C**2)
+            w = self.assign(f"bw{name}", sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False)))
+            ws = sp.Symbol(f"bws{name}")
+            self.nodes.append(Select(ws, v >= 0, w, -w))
+            keep = sp.Or(sp.Eq(uc, u), rr <= sp.Float((UNIT_EPS * self.scale**2) ** 2))
+            self.nodes.append(Comment("the hint when it is in the band"))
+            self.set_output(x, hc, keep, (B * uc - C * ws) / rr)
+            self.set_output(y, hs, keep, (C * uc + B * ws) / rr)
         return x, y
 
     def into_band(self, name: str, cs, A, B, C, lo: float, hi: float, weight, limit: float, comment: str = "",
                   curvature=0, when=None):
         """An angle φ = cs moved to the nearest value with lo ≤ A + B cos φ + C sin φ ≤ hi when it is
         outside by a turn δ with |sin δ|·weight + sin²δ·curvature/2 ≤ limit (how far the turn moves
-        what fixed φ: where the pose fixes φ only that well); returns (keep, (cos, sin)), keep = 1
-        where φ stays, the angle registered for the output.
+        what fixed φ: where the pose fixes φ only that well); returns (moved, (cos, sin)), moved =
+        1 where φ turned, the angle registered for the output.
 
         With (u, v) = R (cos, sin) of φ less the band's centre (``nearest_in_band``), the nearest
-        value is (uc, ±w) and sin δ = (w u − uc v) / R²; the square root, the new pair and its
-        atan2 are worked out only where φ is outside the band, so a pose inside pays for the test;
-        with ``when``, the test only where it holds (φ stays elsewhere)."""
+        value is (uc, ±w) and sin δ = (w u − uc v) / R². With ``when``, all of it is worked out only
+        where that holds (a ``Guard``: a pose elsewhere pays one test)."""
         c, s = cs
-        put = self.assign_when
-        A = put(f"nA{name}", A, when, comment)
-        B = put(f"nB{name}", B, when)
-        C = put(f"nC{name}", C, when)
-        u = put(f"nu{name}", B * c + C * s, when)
-        v = put(f"nv{name}", B * s - C * c, when)
-        uc = put(f"nuc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A, evaluate=False),
-                 when)
-        rr = put(f"nrr{name}", B**2 + C**2, when)
-        w, ws = sp.Symbol(f"nw{name}"), sp.Symbol(f"nws{name}")
-        self.nodes.append(Select(w, sp.Or(sp.Eq(uc, u), *([] if when is None else [~when])), sp.Integer(0),
-                                 sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))))
-        self.nodes.append(Select(ws, v >= 0, w, -w))
-        keep = sp.Symbol(f"nk{name}")
-        x = ws * u - uc * v  # R² sin δ
-        moved = sp.Abs(x) * weight + (curvature * x**2 / (2 * rr) if curvature else 0)
-        # (a turn of more than 90° is never a small one, whatever its sine)
-        self.nodes.append(Select(keep, sp.Or(*([] if when is None else [~when]), sp.Eq(uc, u), u * uc + v * ws <= 0,
-                                             moved >= sp.Float(limit) * rr),
-                                 sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it into the band"))
-        c1, s1, a1 = sp.Symbol(f"c{name}n"), sp.Symbol(f"s{name}n"), sp.Symbol(f"a{name}n")
-        self.nodes.append(Select(c1, sp.Eq(keep, 1), c, (B * uc - C * ws) / rr))
-        self.nodes.append(Select(s1, sp.Eq(keep, 1), s, (C * uc + B * ws) / rr))
-        self.nodes.append(Select(a1, sp.Eq(keep, 1), self.angle[c], sp.atan2(s1, c1)))
+        c1, s1, moved = (sp.Symbol(f"{v}{name}n") for v in ("c", "s", "m"))
+        with self.block(when, {c1: c, s1: s, moved: sp.Integer(0)}, comment):
+            A = self.assign(f"nA{name}", A, comment if when is None else "")
+            B = self.assign(f"nB{name}", B)
+            C = self.assign(f"nC{name}", C)
+            u = self.assign(f"nu{name}", B * c + C * s)
+            v = self.assign(f"nv{name}", B * s - C * c)
+            uc = self.assign(f"nuc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
+                                                  evaluate=False))
+            rr = self.assign(f"nrr{name}", B**2 + C**2)
+            w, ws = sp.Symbol(f"nw{name}"), sp.Symbol(f"nws{name}")
+            self.nodes.append(Select(w, sp.Eq(uc, u), sp.Integer(0), sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))))
+            self.nodes.append(Select(ws, v >= 0, w, -w))
+            keep = sp.Symbol(f"nk{name}")
+            x = ws * u - uc * v  # R² sin δ
+            turn = sp.Abs(x) * weight + (curvature * x**2 / (2 * rr) if curvature else 0)
+            # (a turn of more than 90° is never a small one, whatever its sine)
+            self.nodes.append(Select(keep, sp.Or(sp.Eq(uc, u), u * uc + v * ws <= 0, turn >= sp.Float(limit) * rr),
+                                     sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it into the band"))
+            cn, sn = sp.Symbol(f"c{name}t"), sp.Symbol(f"s{name}t")
+            self.nodes.append(Select(cn, sp.Eq(keep, 1), c, (B * uc - C * ws) / rr))
+            self.nodes.append(Select(sn, sp.Eq(keep, 1), s, (C * uc + B * ws) / rr))
+            self.set_output(c1, cn)
+            self.set_output(s1, sn)
+            self.set_output(moved, 1 - keep)
+        a1 = sp.Symbol(f"a{name}n")
+        self.nodes.append(Select(a1, sp.Eq(moved, 1), sp.atan2(s1, c1), self.angle[c]))
         self.angle[c1] = a1
-        return keep, (c1, s1)
+        return moved, (c1, s1)
 
     def nudge_into(self, name: str, cs, f, df, lo: float, hi: float, weight, curvature, limit: float,
                    comment: str = "", when=None):
         """An angle φ = cs turned by one Newton step δ = (clamp(f) − f) / f′ when f(φ) (its value and
         derivative ``f``, ``df``, expressions in cs) is outside [lo, hi] and the turn moves what
-        fixed φ by |δ|·weight + δ²·curvature/2 ≤ limit (where the pose fixes φ only that well):
-        returns (cos, sin), the angle registered for the output. A pose inside pays for the test;
-        the turn, its cos and sin and the atan2 are worked out only where φ moves; with ``when``,
-        the test only where it holds (φ stays elsewhere)."""
+        fixed φ by |δ|·weight + δ²·curvature/2 ≤ limit (where the pose fixes φ only that well), and
+        by at most NUDGE_MAX: returns (moved, (cos, sin)), the angle registered for the output.
+        With ``when``, all of it is worked out only where that holds (a ``Guard``)."""
         c, s = cs
-        fv = self.assign_when(f"nf{name}", f, when, comment)
-        fc = self.assign_when(f"nfc{name}", sp.Min(sp.Max(fv, sp.Float(lo), evaluate=False), sp.Float(hi),
-                                                   evaluate=False), when)
-        dfv = sp.Symbol(f"ndf{name}")
-        self.nodes.append(Select(dfv, sp.Or(sp.Eq(fc, fv), *([] if when is None else [~when])), sp.Integer(0), df))
-        d = sp.Symbol(f"nd{name}")
-        self.nodes.append(Select(d, sp.Eq(dfv, 0), sp.Integer(0), (fc - fv) / dfv, "the turn that brings it inside"))
-        keep = sp.Symbol(f"nk{name}")
-        # (one Newton step is only good for a small turn: a larger one, where f′ is nearly 0, is not taken)
-        self.nodes.append(Select(keep, sp.Or(sp.Eq(d, 0), sp.Abs(d) > sp.Float(NUDGE_MAX),
-                                             sp.Abs(d) * weight + curvature * d**2 / 2 > sp.Float(limit)),
-                                 sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it in"))
-        c1, s1, a1 = sp.Symbol(f"c{name}n"), sp.Symbol(f"s{name}n"), sp.Symbol(f"a{name}n")
-        self.nodes.append(Select(c1, sp.Eq(keep, 1), c, c * sp.cos(d) - s * sp.sin(d)))
-        self.nodes.append(Select(s1, sp.Eq(keep, 1), s, s * sp.cos(d) + c * sp.sin(d)))
-        self.nodes.append(Select(a1, sp.Eq(keep, 1), self.angle[c], sp.atan2(s1, c1)))
+        c1, s1, moved = (sp.Symbol(f"{v}{name}n") for v in ("c", "s", "m"))
+        with self.block(when, {c1: c, s1: s, moved: sp.Integer(0)}, comment):
+            fv = self.assign(f"nf{name}", f, comment if when is None else "")
+            fc = self.assign(f"nfc{name}", sp.Min(sp.Max(fv, sp.Float(lo), evaluate=False), sp.Float(hi),
+                                                  evaluate=False))
+            dfv = sp.Symbol(f"ndf{name}")
+            self.nodes.append(Select(dfv, sp.Eq(fc, fv), sp.Integer(0), df))
+            d = sp.Symbol(f"nd{name}")
+            self.nodes.append(Select(d, sp.Eq(dfv, 0), sp.Integer(0), (fc - fv) / dfv, "the turn that brings it inside"))
+            keep = sp.Symbol(f"nk{name}")
+            # (one Newton step is only good for a small turn: a larger one, where f′ is nearly 0, is not taken)
+            self.nodes.append(Select(keep, sp.Or(sp.Eq(d, 0), sp.Abs(d) > sp.Float(NUDGE_MAX),
+                                                 sp.Abs(d) * weight + curvature * d**2 / 2 > sp.Float(limit)),
+                                     sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it in"))
+            cn, sn = sp.Symbol(f"c{name}t"), sp.Symbol(f"s{name}t")
+            self.nodes.append(Select(cn, sp.Eq(keep, 1), c, c * sp.cos(d) - s * sp.sin(d)))
+            self.nodes.append(Select(sn, sp.Eq(keep, 1), s, s * sp.cos(d) + c * sp.sin(d)))
+            self.set_output(c1, cn)
+            self.set_output(s1, sn)
+            self.set_output(moved, 1 - keep)
+        a1 = sp.Symbol(f"a{name}n")
+        self.nodes.append(Select(a1, sp.Eq(moved, 1), sp.atan2(s1, c1), self.angle[c]))
         self.angle[c1] = a1
-        return c1, s1
+        return moved, (c1, s1)
 
     # -- the target at each stage --------------------------------------------------------------
     def prism(self, k: int) -> bool:

@@ -85,6 +85,15 @@ class CPrinter(_Literals, C99CodePrinter):
         super().__init__()
         self.prefix = prefix
 
+    def _print_Piecewise(self, expr):
+        # one line: (c1) ? a : (c2) ? b : ... (sympy's own spreads it over several)
+        from sympy.printing.precedence import precedence
+
+        out = self._print(expr.args[-1].expr)
+        for e, c in reversed(expr.args[:-1]):
+            out = f"(({self._print(c)}) ? {self.parenthesize(e, precedence(expr))} : {out})"
+        return out
+
     def _print_Or(self, expr):
         # && inside || in parentheses, as -Wparentheses (in -Wall) asks
         from sympy.printing.precedence import precedence

@@ -71,13 +71,15 @@ def robot_hash(program: Program) -> str:
 def _lines(nodes: list, printer) -> list[SimpleNamespace]:
     """The nodes as records for the templates' node macros: ``kind``, nesting ``depth``, ``n``
     (the node's ordinal among those of its kind, from 1) and every field of the node, printed:
-    the names a node defines as names, expressions by ``printer``, text as it is. A last record
-    of kind ``end`` closes what is still open."""
+    the names a node defines as names, expressions by ``printer``, text as it is (a node that
+    closes a block is printed at the depth outside it). A last record of kind ``end`` closes the
+    loops still open."""
     out = []
     depth = 0
     seen: Counter = Counter()
     for nd in nodes:
         seen[nd.kind] += 1
+        depth -= nd.closes
         rec = dict(kind=nd.kind, depth=depth, n=seen[nd.kind])
         for f in fields(nd):
             v = getattr(nd, f.name)

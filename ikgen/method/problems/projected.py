@@ -63,7 +63,6 @@ class Projected(SubChainProblem):
         where x's own unknown a-terms vanish: A cos φ + B sin φ = C (Equation 16)."""
         import sympy as sp
 
-        from ...codegen.ir import Select
         from ...codegen.lower import LOOSE, REACH_EPS, LoweringError, lin_cs
 
         chain = list(step.data.chain)
@@ -97,20 +96,19 @@ class Projected(SubChainProblem):
             # needed only where the equation is weak, its slope √(ρ² − C²) small: the angle is
             # free (ρ = 0) or loosely fixed (near the singular set, or near a double root)
             rr = lw.assign(f"lrr{name}", A**2 + B**2)
-            loose = rr - lhs_s**2 <= sp.Float((LOOSE * lw.scale) ** 2)
-            KUW = [lw.assign_when(f"p{v}{name}", e, loose,
-                                  "the planar step's target as K + c U + s W in this angle" * (v == "Kx"))
-                   for v, e in zip(("Kx", "Ky", "Ux", "Uy", "Wx", "Wy"), (*K, *U, *W))]
+            loose = sp.Abs(rr - lhs_s**2) <= sp.Float((LOOSE * lw.scale) ** 2)  # (|C| > ρ: out of reach)
+            names = [f"p{v}{name}" for v in ("Kx", "Ky", "Ux", "Uy", "Wx", "Wy")]
+            KUW = [sp.Symbol(v) for v in names]
+            with lw.block(loose, dict.fromkeys(KUW, sp.Integer(0)),
+                          "where the equation is weak: the planar step's target as K + c U + s W in this angle"):
+                for v, e in zip(KUW, (*K, *U, *W)):
+                    lw.set_output(v, e)
             K, U, W = sp.Matrix(KUW[:2]), sp.Matrix(KUW[2:4]), sp.Matrix(KUW[4:])
             # |q|² = A + B c + C s where U and W are a turn of 90° apart, as on the singular set
             free = rr <= sp.Float((REACH_EPS * lw.scale) ** 2)
-            x, y = lw.nearest_in_band(name, K.dot(K) + (U.dot(U) + W.dot(W)) / 2, 2 * K.dot(U), 2 * K.dot(W), lo,
+            hint = lw.nearest_in_band(name, K.dot(K) + (U.dot(U) + W.dot(W)) / 2, 2 * K.dot(U), 2 * K.dot(W), lo,
                                       hi, hint, f"singular: {label} nearest its hint among the values the planar "
                                       "step can reach", when=free)
-            n = lw.assign_when(f"bn{name}", 1 / sp.sqrt(x**2 + y**2), free)
-            hint = sp.Symbol(f"bhx{name}"), sp.Symbol(f"bhy{name}")
-            lw.nodes.append(Select(hint[0], free, x * n, x))
-            lw.nodes.append(Select(hint[1], free, y * n, y))
         cs = lw.solve2(name, A, B, lhs_s, f"A cos φ + B sin φ = C for φ = {lw.sumtext(chain, 0)}", hint)
         if later is not None:
             # near the singular set, or near a double root, the equation fixes the angle only to
@@ -119,10 +117,10 @@ class Projected(SubChainProblem):
             c, s = cs
             q = K + c * U + s * W
             slope, rho = sp.Symbol(f"sq{name}"), sp.Symbol(f"rho{name}")  # solve2's
-            cs = lw.nudge_into(name, cs, q.dot(q), 2 * q.dot(c * W - s * U), lo, hi, slope, rho,
-                               NEAR_SINGULAR_SHIFT * lw.scale,
-                               f"near the singular set: {label} into the planar step's reach if the pose allows it",
-                               when=loose)
+            _, cs = lw.nudge_into(name, cs, q.dot(q), 2 * q.dot(c * W - s * U), lo, hi, slope, rho,
+                                  NEAR_SINGULAR_SHIFT * lw.scale,
+                                  f"near the singular set: {label} into the planar step's reach if the pose allows it",
+                                  when=loose)
         lw.phi[(k, 0)] = cs
         lw.finish_chain(k)
 

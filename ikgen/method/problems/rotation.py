@@ -162,7 +162,6 @@ def _onto_axial(lw: "Lowerer", names, axial, sums, cs2, sq, sg, E, Rm):
 
     from ...codegen.ir import Select
     from ...codegen.lower import LOOSE, SING_EPS, lin_cs, reduce_trig
-    from ...robot.symbolic import rotz
 
     g, (c, s), (cb_, sb_) = axial
     (c1, s1), (c3, s3) = sums
@@ -171,35 +170,29 @@ def _onto_axial(lw: "Lowerer", names, axial, sums, cs2, sq, sg, E, Rm):
     sing = sq <= sp.Float(SING_EPS)
     # at Φ2 = 0 or π: sin Φ2 = 0 and cos Φ2 = ±1
     A, B, K = lin_cs(reduce_trig(g.subs(sb_, 0), pairs=((c, s),), signs=(cb_,)), c, s, "the axial equation")
-    A, B, K = (lw.assign_when(f"g{v}{n}", e.subs(cb_, cb), sing, "at sin Φ2 = 0: Φ1 from the position, "
-                              "A cos Φ1 + B sin Φ1 = C" * (v == "A")) for v, e in zip("ABK", (A, B, K)))
-    rr = lw.assign_when(f"grr{n}", A**2 + B**2, sing)
-    root = lw.assign_when(f"gq{n}", sp.sqrt(sp.Max(rr - K**2, 0, evaluate=False)), sing)
-    has = sp.And(sing, rr > sp.Float(1e-24 * lw.scale**2))
-    cr, sr = sp.Symbol(f"c{n}r"), sp.Symbol(f"s{n}r")
-    lw.nodes.append(Select(cr, has, (-A * K - sg * B * root) / rr, c1))
-    lw.nodes.append(Select(sr, has, (-B * K + sg * A * root) / rr, s1))
+    cr, sr, root = sp.Symbol(f"c{n}r"), sp.Symbol(f"s{n}r"), sp.Symbol(f"g{n}")
+    with lw.block(sing, {cr: c1, sr: s1, root: sp.Integer(0)},
+                  "at sin Φ2 = 0: Φ1 from the position, A cos Φ1 + B sin Φ1 = C"):
+        A, B, K = (lw.assign(f"g{v}{n}", e.subs(cb_, cb)) for v, e in zip("ABK", (A, B, K)))
+        rr = lw.assign(f"grr{n}", A**2 + B**2)
+        w = lw.assign(f"gw{n}", sp.sqrt(sp.Max(rr - K**2, 0, evaluate=False)))
+        has = rr > sp.Float(1e-24 * lw.scale**2)
+        x, y = lw.assign(f"gx{n}", (-A * K - sg * B * w) / rr), lw.assign(f"gy{n}", (-B * K + sg * A * w) / rr)
+        lw.set_output(cr, x, has, c1)
+        lw.set_output(sr, y, has, s1)
+        lw.set_output(root, sp.Integer(1), has, sp.Integer(0))
     ar = sp.Symbol(f"a{n}r")
-    lw.nodes.append(Select(ar, has, sp.atan2(sr, cr), lw.angle[c1]))
+    lw.nodes.append(Select(ar, sp.Eq(root, 1), sp.atan2(sr, cr), lw.angle[c1]))
     lw.angle[cr] = ar
     # near it: one Newton step on g(Φ1) = 0, with g′ = −s ∂g/∂c + c ∂g/∂s
     gn = g.subs({cb_: cb, sb_: sb})
     f = gn.subs({c: cr, s: sr})
     df = (-sr * sp.diff(gn, c) + cr * sp.diff(gn, s)).subs({c: cr, s: sr})
-    c1n, s1n = lw.nudge_into(n, (cr, sr), f, df, 0.0, 0.0, sq, 0, NEAR_SINGULAR_TURN,
-                             "near sin Φ2 = 0: Φ1 onto the position's own equation if the pose allows it",
-                             when=sp.And(~sing, sq <= sp.Float(LOOSE)))
-    M = (rotz(c1n, s1n) * E[0] * rotz(cb, sb) * E[1]).T * Rm  # Φ3 = what is left, from the new Φ1
-    x3, y3 = sp.expand(M[0, 0]), sp.expand(M[1, 0])
-    m = names[2]
-    moved = sp.Symbol(f"gm{n}")
-    lw.nodes.append(Select(moved, sp.Or(has, sp.Ne(c1n, c1), sp.Ne(s1n, s1)), sp.Integer(1), sp.Integer(0)))
-    c3n, s3n, a3 = sp.Symbol(f"c{m}g"), sp.Symbol(f"s{m}g"), sp.Symbol(f"a{m}g")
-    lw.nodes.append(Select(c3n, sp.Eq(moved, 0), c3, x3 / sp.sqrt(x3**2 + y3**2)))
-    lw.nodes.append(Select(s3n, sp.Eq(moved, 0), s3, y3 / sp.sqrt(x3**2 + y3**2)))
-    lw.nodes.append(Select(a3, sp.Eq(moved, 0), lw.angle[c3], sp.atan2(y3, x3)))
-    lw.angle[c3n] = a3
-    return (c1n, s1n), (c3n, s3n)
+    moved, (c1n, s1n) = lw.nudge_into(n, (cr, sr), f, df, 0.0, 0.0, sq, 0, NEAR_SINGULAR_TURN,
+                                      "near sin Φ2 = 0: Φ1 onto the position's own equation if the pose allows it",
+                                      when=sp.And(~sing, sq <= sp.Float(LOOSE)))
+    changed = sp.Or(sp.Eq(root, 1), sp.Eq(moved, 1))
+    return (c1n, s1n), _what_is_left(lw, names[2], changed, (c1n, s1n), (c3, s3), cs2, E, Rm)
 
 
 # How far the orientation of a solution may move when a near-singular wrist's Φ1 is turned into the
@@ -217,27 +210,39 @@ def _into_band(lw: "Lowerer", step: Step, names, sums, cs2, sq, E, Rm, T):
     the step's own reach check decides. Regular poses pay for the band's test only."""
     import sympy as sp
 
-    from ...codegen.ir import Select
     from ...codegen.lower import LOOSE
-    from ...robot.symbolic import rotz
 
     (c, s), (c3, s3) = sums
     band = _band(lw, step, cs2, T, Rm)
     if band is None:
         return sums
     A, B, C, lo, hi = band
-    keep, (c1, s1) = lw.into_band(names[0], (c, s), A, B, C, lo, hi, sq, NEAR_SINGULAR_TURN,
-                                  "near the singular wrist: Φ1 into the planar step's reach if the pose allows it",
-                                  when=sq <= sp.Float(LOOSE))
-    M = (rotz(c1, s1) * E[0] * rotz(*cs2) * E[1]).T * Rm  # Φ3 = what is left, from the new Φ1
+    moved, (c1, s1) = lw.into_band(names[0], (c, s), A, B, C, lo, hi, sq, NEAR_SINGULAR_TURN,
+                                   "near the singular wrist: Φ1 into the planar step's reach if the pose allows it",
+                                   when=sq <= sp.Float(LOOSE))
+    return (c1, s1), _what_is_left(lw, names[2], sp.Eq(moved, 1), (c1, s1), (c3, s3), cs2, E, Rm)
+
+
+def _what_is_left(lw: "Lowerer", name: str, moved, cs1, cs3, cs2, E, Rm):
+    """Φ3 = what the rotation leaves once Φ1 = cs1 moved (where ``moved`` holds; cs3 elsewhere)."""
+    import sympy as sp
+
+    from ...codegen.ir import Select
+    from ...robot.symbolic import rotz
+
+    M = (rotz(*cs1) * E[0] * rotz(*cs2) * E[1]).T * Rm
     x3, y3 = sp.expand(M[0, 0]), sp.expand(M[1, 0])
-    m = names[2]
-    c3n, s3n, a3 = sp.Symbol(f"c{m}n"), sp.Symbol(f"s{m}n"), sp.Symbol(f"a{m}n")
-    lw.nodes.append(Select(c3n, sp.Eq(keep, 1), c3, x3 / sp.sqrt(x3**2 + y3**2)))
-    lw.nodes.append(Select(s3n, sp.Eq(keep, 1), s3, y3 / sp.sqrt(x3**2 + y3**2)))
-    lw.nodes.append(Select(a3, sp.Eq(keep, 1), lw.angle[c3], sp.atan2(y3, x3)))
+    c3, s3 = cs3
+    c3n, s3n = sp.Symbol(f"c{name}n"), sp.Symbol(f"s{name}n")
+    with lw.block(moved, {c3n: c3, s3n: s3}, "Φ3 = what is left, from the new Φ1"):
+        x, y = lw.assign(f"u{name}nx", x3), lw.assign(f"u{name}ny", y3)
+        r = lw.assign(f"u{name}nr", 1 / sp.sqrt(x**2 + y**2))
+        lw.set_output(c3n, x * r)
+        lw.set_output(s3n, y * r)
+    a3 = sp.Symbol(f"a{name}n")
+    lw.nodes.append(Select(a3, moved, sp.atan2(s3n, c3n), lw.angle[c3]))
     lw.angle[c3n] = a3
-    return (c1, s1), (c3n, s3n)
+    return c3n, s3n
 
 
 def _band(lw: "Lowerer", step: Step, cs2, T, Rm, singular: bool = False):
