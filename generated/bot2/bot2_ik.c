@@ -23,6 +23,8 @@
  *     at most 8 solutions
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "bot2_ik.h"
 
@@ -36,16 +38,38 @@ static const int bot2_sliding_[BOT2_IK_DOF] = { 0, 0, 0, 0, 0, 0 };
 static const double bot2_lower_[BOT2_IK_DOF] = { -1e300, -1e300, -1e300, -1e300, -1e300, -1e300 };
 static const double bot2_upper_[BOT2_IK_DOF] = { 1e300, 1e300, 1e300, 1e300, 1e300, 1e300 };
 
+/* the solver's small functions, inlined where the compiler allows it (a call would cost more
+   than their own work) */
+#if defined(__GNUC__)
+#define BOT2_INLINE_ static __inline__ __attribute__((always_inline))
+#else
+#define BOT2_INLINE_ static inline
+#endif
+/* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
+BOT2_INLINE_ double bot2_max_(double a, double b) { return a > b ? a : b; }
+BOT2_INLINE_ double bot2_min_(double a, double b) { return a < b ? a : b; }
+
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
  * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
  * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). The choices are blends with 0/1 factors,
- * exact for finite values, so random poses cost no branch mispredictions; error within 2 ulp.
- * Finite arguments only (the solver never passes others); atan2(0, 0) gives 0. libm's atan2
- * was three quarters of the solve time.
+ * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
+ * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
+ * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
+ * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
+ * 0. libm's atan2 was three quarters of the solve time.
  */
-static double bot2_atan2_(double y, double x)
+BOT2_INLINE_ double bot2_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+{
+    uint64_t ia, ib;
+    memcpy(&ia, &a, sizeof ia);
+    memcpy(&ib, &b, sizeof ib);
+    ia = (ia & m) | (ib & ~m);
+    memcpy(&a, &ia, sizeof a);
+    return a;
+}
+
+BOT2_INLINE_ double bot2_atan2_(double y, double x)
 {
     static const double aT[11] = {
         3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
@@ -53,21 +77,20 @@ static double bot2_atan2_(double y, double x)
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = fabs(x), ay = fabs(y);
-    const double sw = (double)(ay > ax); /* 1: take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = sw * ax + (1.0 - sw) * ay, den = sw * ay + (1.0 - sw) * ax;
-    const double k = (double)(num > 0.41421356237309503 * den); /* 1: reduce by pi/4 */
-    const double n2 = num - k * den, d2 = den + k * num;
-    const double t = n2 / (d2 + (double)(d2 == 0.0));
+    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
+    const double num = bot2_sel_(sw, ax, ay), den = bot2_sel_(sw, ay, ax);
+    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
+    const double n2 = bot2_sel_(k, num - den, num), d2 = bot2_sel_(k, den + num, den);
+    const double t = n2 / bot2_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double neg = (double)(x < 0.0);
-    double r = k * 7.85398163397448278999e-01 - ((t * (s1 + s2) - k * 3.06161699786838301793e-17) - t);
-    r = sw * ((1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17) + (1.0 - sw) * r;
-    r = neg * ((3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16) + (1.0 - neg) * r;
+    const double p = t * (s1 + s2);
+    double r = bot2_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
+    r = bot2_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
+    r = bot2_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
     return copysign(r, y);
 }
-
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double bot2_wrap_(double x)
 {
@@ -131,9 +154,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double bC12 = -0.020000000000000004*r11 + r33*t4 - r33*t5 + t0*t4 - t0*t5 + t2;
         const double bu12 = bB12*bhc12 + bC12*bhs12;
         const double bv12 = bB12*bhs12 - bC12*bhc12;
-        const double buc12 = fmin(0.6400000000000001 - bA12, fmax(bu12, -bA12));
+        const double buc12 = bot2_min_(0.6400000000000001 - bA12, bot2_max_(bu12, -bA12));
         const double brr12 = bB12*bB12 + bC12*bC12;
-        const double bw12 = sqrt(fmax(0.0, brr12 - buc12*buc12));
+        const double bw12 = sqrt(bot2_max_(0.0, brr12 - buc12*buc12));
         const double bws12 = (bv12 >= 0.0) ? bw12 : -bw12;
         /* the hint when it is in the band */
         const double bx12v = (brr12 <= 1.94481e-23 || buc12 == bu12) ? bhc12 : (bB12*buc12 - bC12*bws12)/brr12;
@@ -209,9 +232,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double bC1 = pWx1*t12 + pWy1*t13;
             const double bu1 = bB1*hc1 + bC1*hs1;
             const double bv1 = bB1*hs1 - bC1*hc1;
-            const double buc1 = fmin(0.2025 - bA1, fmax(bu1, 0.0024999999999999988 - bA1));
+            const double buc1 = bot2_min_(0.2025 - bA1, bot2_max_(bu1, 0.0024999999999999988 - bA1));
             const double brr1 = bB1*bB1 + bC1*bC1;
-            const double bw1 = sqrt(fmax(0.0, brr1 - buc1*buc1));
+            const double bw1 = sqrt(bot2_max_(0.0, brr1 - buc1*buc1));
             const double bws1 = (bv1 >= 0.0) ? bw1 : -bw1;
             /* the hint when it is in the band */
             const double bx1v = (brr1 <= 1.94481e-23 || buc1 == bu1) ? hc1 : (bB1*buc1 - bC1*bws1)/brr1;
@@ -227,8 +250,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double rho1 = sqrt(rr1);
         if (fabs(h1) > rho1 + 2.1000000000000002e-10) continue; /* out of reach */
         const double deg1 = (rho1 > 2.1000000000000002e-10) ? 0.0 : 1.0;
-        const double Cc1 = fmin(rho1, fmax(h1, -rho1));
-        const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
+        const double Cc1 = bot2_min_(rho1, bot2_max_(h1, -rho1));
+        const double sq1 = sqrt(bot2_max_(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
@@ -238,8 +261,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             double cw1 = Cc1;
             double dw1 = sq1;
             if (one1 == 1.0 && sg2 != 0.0) {
-                const double dwm1 = fmax(sq1, 4.88612688348751e-07*sqrt(rho1));
-                const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+                const double dwm1 = bot2_max_(sq1, 4.88612688348751e-07*sqrt(rho1));
+                const double rw1 = sqrt(bot2_max_(0.0, -dwm1*dwm1 + rr1));
                 dw1 = dwm1;
                 const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
                 cw1 = cw1v;
@@ -256,7 +279,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             double m1n = 0.0;
             if (fabs(h1*h1 - lrr1) <= 4.4100000000000004e-08) {
                 const double nf1 = (c1*pUx1 + pKx1 + pWx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + (c1*pUy1 + pKy1 + pWy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
-                const double nfc1 = fmin(0.2025, fmax(0.0024999999999999988, nf1));
+                const double nfc1 = bot2_min_(0.2025, bot2_max_(0.0024999999999999988, nf1));
                 const double ndf1 = (nfc1 == nf1) ? 0.0 : 2.0*(c1*pWx1 - pUx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + 2.0*(c1*pWy1 - pUy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
                 /* the turn that brings it inside */
                 const double nd1 = (ndf1 == 0.0) ? 0.0 : (-nf1 + nfc1)/ndf1;
@@ -284,8 +307,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double c2 = c12*c1n + s12*s1n;
             const double s2 = -c12*s1n + c1n*s12;
             const double deg4 = (rho4 > 2.1000000000000002e-10) ? 0.0 : 1.0;
-            const double Cc4 = fmin(rho4, fmax(C4, -rho4));
-            const double sq4 = sqrt(fmax(0.0, -Cc4*Cc4 + rr4));
+            const double Cc4 = bot2_min_(rho4, bot2_max_(C4, -rho4));
+            const double sq4 = sqrt(bot2_max_(0.0, -Cc4*Cc4 + rr4));
             const double one4 = (sq4 <= 4.4444444444444444e-07*rho4 || -Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) ? 1.0 : 0.0;
             const double nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0;
             const int nb3 = n;
@@ -295,8 +318,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 double cw4 = Cc4;
                 double dw4 = sq4;
                 if (one4 == 1.0 && sg3 != 0.0) {
-                    const double dwm4 = fmax(sq4, 4.88612688348751e-07*sqrt(rho4));
-                    const double rw4 = sqrt(fmax(0.0, -dwm4*dwm4 + rr4));
+                    const double dwm4 = bot2_max_(sq4, 4.88612688348751e-07*sqrt(rho4));
+                    const double rw4 = sqrt(bot2_max_(0.0, -dwm4*dwm4 + rr4));
                     dw4 = dwm4;
                     const double cw4v = (Cc4 >= 0.0) ? rw4 : -rw4;
                     cw4 = cw4v;

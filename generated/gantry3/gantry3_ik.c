@@ -19,6 +19,8 @@
  *     at most 1 solution
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "gantry3_ik.h"
 
@@ -31,6 +33,17 @@ static const int gantry3_limited_[GANTRY3_IK_DOF] = { 1, 1, 1 };
 static const int gantry3_sliding_[GANTRY3_IK_DOF] = { 1, 1, 1 };
 static const double gantry3_lower_[GANTRY3_IK_DOF] = { 0.0, 0.0, 0.0 };
 static const double gantry3_upper_[GANTRY3_IK_DOF] = { 1.0, 1.0, 1.0 };
+
+/* the solver's small functions, inlined where the compiler allows it (a call would cost more
+   than their own work) */
+#if defined(__GNUC__)
+#define GANTRY3_INLINE_ static __inline__ __attribute__((always_inline))
+#else
+#define GANTRY3_INLINE_ static inline
+#endif
+/* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
+GANTRY3_INLINE_ double gantry3_max_(double a, double b) { return a > b ? a : b; }
+GANTRY3_INLINE_ double gantry3_min_(double a, double b) { return a < b ? a : b; }
 
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */

@@ -23,6 +23,8 @@
  *     at most 8 solutions
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "kingkong_ik.h"
 
@@ -36,16 +38,38 @@ static const int kingkong_sliding_[KINGKONG_IK_DOF] = { 0, 0, 0, 0, 0, 0 };
 static const double kingkong_lower_[KINGKONG_IK_DOF] = { -1e300, -1e300, -1e300, -1e300, -1e300, -1e300 };
 static const double kingkong_upper_[KINGKONG_IK_DOF] = { 1e300, 1e300, 1e300, 1e300, 1e300, 1e300 };
 
+/* the solver's small functions, inlined where the compiler allows it (a call would cost more
+   than their own work) */
+#if defined(__GNUC__)
+#define KINGKONG_INLINE_ static __inline__ __attribute__((always_inline))
+#else
+#define KINGKONG_INLINE_ static inline
+#endif
+/* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
+KINGKONG_INLINE_ double kingkong_max_(double a, double b) { return a > b ? a : b; }
+KINGKONG_INLINE_ double kingkong_min_(double a, double b) { return a < b ? a : b; }
+
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
  * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
  * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). The choices are blends with 0/1 factors,
- * exact for finite values, so random poses cost no branch mispredictions; error within 2 ulp.
- * Finite arguments only (the solver never passes others); atan2(0, 0) gives 0. libm's atan2
- * was three quarters of the solve time.
+ * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
+ * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
+ * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
+ * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
+ * 0. libm's atan2 was three quarters of the solve time.
  */
-static double kingkong_atan2_(double y, double x)
+KINGKONG_INLINE_ double kingkong_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+{
+    uint64_t ia, ib;
+    memcpy(&ia, &a, sizeof ia);
+    memcpy(&ib, &b, sizeof ib);
+    ia = (ia & m) | (ib & ~m);
+    memcpy(&a, &ia, sizeof a);
+    return a;
+}
+
+KINGKONG_INLINE_ double kingkong_atan2_(double y, double x)
 {
     static const double aT[11] = {
         3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
@@ -53,21 +77,20 @@ static double kingkong_atan2_(double y, double x)
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = fabs(x), ay = fabs(y);
-    const double sw = (double)(ay > ax); /* 1: take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = sw * ax + (1.0 - sw) * ay, den = sw * ay + (1.0 - sw) * ax;
-    const double k = (double)(num > 0.41421356237309503 * den); /* 1: reduce by pi/4 */
-    const double n2 = num - k * den, d2 = den + k * num;
-    const double t = n2 / (d2 + (double)(d2 == 0.0));
+    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
+    const double num = kingkong_sel_(sw, ax, ay), den = kingkong_sel_(sw, ay, ax);
+    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
+    const double n2 = kingkong_sel_(k, num - den, num), d2 = kingkong_sel_(k, den + num, den);
+    const double t = n2 / kingkong_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double neg = (double)(x < 0.0);
-    double r = k * 7.85398163397448278999e-01 - ((t * (s1 + s2) - k * 3.06161699786838301793e-17) - t);
-    r = sw * ((1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17) + (1.0 - sw) * r;
-    r = neg * ((3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16) + (1.0 - neg) * r;
+    const double p = t * (s1 + s2);
+    double r = kingkong_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
+    r = kingkong_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
+    r = kingkong_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
     return copysign(r, y);
 }
-
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double kingkong_wrap_(double x)
 {
@@ -116,8 +139,8 @@ static int kingkong_solve_(const double pose[16], const double hint[2 * KINGKONG
     const double rho1 = sqrt(rr1);
     if (0.0928 > rho1 + 1.1733600000000002e-10) return n; /* out of reach */
     const double deg1 = (rho1 > 1.1733600000000002e-10) ? 0.0 : 1.0;
-    const double Cc1 = fmin(rho1, fmax(0.0928, -rho1));
-    const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
+    const double Cc1 = kingkong_min_(rho1, kingkong_max_(0.0928, -rho1));
+    const double sq1 = sqrt(kingkong_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
@@ -127,8 +150,8 @@ static int kingkong_solve_(const double pose[16], const double hint[2 * KINGKONG
         double cw1 = Cc1;
         double dw1 = sq1;
         if (one1 == 1.0 && sg1 != 0.0) {
-            const double dwm1 = fmax(sq1, 3.65233607310493e-07*sqrt(rho1));
-            const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+            const double dwm1 = kingkong_max_(sq1, 3.65233607310493e-07*sqrt(rho1));
+            const double rw1 = sqrt(kingkong_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
@@ -163,9 +186,9 @@ static int kingkong_solve_(const double pose[16], const double hint[2 * KINGKONG
             const double bC234 = -0.2206*px_1 + 0.1137*py_1*sq5;
             const double bu234 = bB234*bhc234 + bC234*bhs234;
             const double bv234 = bB234*bhs234 - bC234*bhc234;
-            const double buc234 = fmin(0.6398720064 - bA234, fmax(bu234, 0.002510009999999998 - bA234));
+            const double buc234 = kingkong_min_(0.6398720064 - bA234, kingkong_max_(bu234, 0.002510009999999998 - bA234));
             const double brr234 = bB234*bB234 + bC234*bC234;
-            const double bw234 = sqrt(fmax(0.0, brr234 - buc234*buc234));
+            const double bw234 = sqrt(kingkong_max_(0.0, brr234 - buc234*buc234));
             const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
             /* the hint when it is in the band */
             const double bx234v = (brr234 <= 1.8955057923747985e-24 || buc234 == bu234) ? bhc234 : (bB234*buc234 - bC234*bws234)/brr234;
@@ -220,9 +243,9 @@ static int kingkong_solve_(const double pose[16], const double hint[2 * KINGKONG
                 const double nC234 = -0.2206*px_1 + 0.1137*py_1*s5;
                 const double nu234 = c234*nB234 + nC234*s234;
                 const double nv234 = -c234*nC234 + nB234*s234;
-                const double nuc234 = fmin(0.6398720064 - nA234, fmax(nu234, 0.002510009999999998 - nA234));
+                const double nuc234 = kingkong_min_(0.6398720064 - nA234, kingkong_max_(nu234, 0.002510009999999998 - nA234));
                 const double nrr234 = nB234*nB234 + nC234*nC234;
-                const double nw234 = (nuc234 == nu234) ? 0.0 : sqrt(fmax(0.0, nrr234 - nuc234*nuc234));
+                const double nw234 = (nuc234 == nu234) ? 0.0 : sqrt(kingkong_max_(0.0, nrr234 - nuc234*nuc234));
                 const double nws234 = (nv234 >= 0.0) ? nw234 : -nw234;
                 /* it stays unless the pose lets it into the band */
                 const double nk234 = (nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*fabs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
@@ -256,8 +279,8 @@ static int kingkong_solve_(const double pose[16], const double hint[2 * KINGKONG
             if (fabs(C2) > rho2 + 1.1733600000000002e-10) continue; /* out of reach */
             const double a6n = (m234n == 1.0) ? kingkong_atan2_(s6n, c6n) : a6;
             const double deg2 = (rho2 > 1.1733600000000002e-10) ? 0.0 : 1.0;
-            const double Cc2 = fmin(rho2, fmax(C2, -rho2));
-            const double sq2 = sqrt(fmax(0.0, -Cc2*Cc2 + rr2));
+            const double Cc2 = kingkong_min_(rho2, kingkong_max_(C2, -rho2));
+            const double sq2 = sqrt(kingkong_max_(0.0, -Cc2*Cc2 + rr2));
             const double one2 = (sq2 <= 4.686843684368437e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.333955879090354e-13*rho2) ? 1.0 : 0.0;
             const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
             const int nb3 = n;
@@ -267,8 +290,8 @@ static int kingkong_solve_(const double pose[16], const double hint[2 * KINGKONG
                 double cw2 = Cc2;
                 double dw2 = sq2;
                 if (one2 == 1.0 && sg3 != 0.0) {
-                    const double dwm2 = fmax(sq2, 3.65233607310493e-07*sqrt(rho2));
-                    const double rw2 = sqrt(fmax(0.0, -dwm2*dwm2 + rr2));
+                    const double dwm2 = kingkong_max_(sq2, 3.65233607310493e-07*sqrt(rho2));
+                    const double rw2 = sqrt(kingkong_max_(0.0, -dwm2*dwm2 + rr2));
                     dw2 = dwm2;
                     const double cw2v = (Cc2 >= 0.0) ? rw2 : -rw2;
                     cw2 = cw2v;

@@ -22,6 +22,8 @@
  *     at most 2 solutions
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "scara_ls6_ik.h"
 
@@ -35,16 +37,38 @@ static const int scara_ls6_sliding_[SCARA_LS6_IK_DOF] = { 0, 0, 1, 0 };
 static const double scara_ls6_lower_[SCARA_LS6_IK_DOF] = { -2.303834612632515, -2.6179938779914944, 0.0, -6.283185307179586 };
 static const double scara_ls6_upper_[SCARA_LS6_IK_DOF] = { 2.303834612632515, 2.6179938779914944, 0.2, 6.283185307179586 };
 
+/* the solver's small functions, inlined where the compiler allows it (a call would cost more
+   than their own work) */
+#if defined(__GNUC__)
+#define SCARA_LS6_INLINE_ static __inline__ __attribute__((always_inline))
+#else
+#define SCARA_LS6_INLINE_ static inline
+#endif
+/* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
+SCARA_LS6_INLINE_ double scara_ls6_max_(double a, double b) { return a > b ? a : b; }
+SCARA_LS6_INLINE_ double scara_ls6_min_(double a, double b) { return a < b ? a : b; }
+
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
  * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
  * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). The choices are blends with 0/1 factors,
- * exact for finite values, so random poses cost no branch mispredictions; error within 2 ulp.
- * Finite arguments only (the solver never passes others); atan2(0, 0) gives 0. libm's atan2
- * was three quarters of the solve time.
+ * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
+ * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
+ * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
+ * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
+ * 0. libm's atan2 was three quarters of the solve time.
  */
-static double scara_ls6_atan2_(double y, double x)
+SCARA_LS6_INLINE_ double scara_ls6_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+{
+    uint64_t ia, ib;
+    memcpy(&ia, &a, sizeof ia);
+    memcpy(&ib, &b, sizeof ib);
+    ia = (ia & m) | (ib & ~m);
+    memcpy(&a, &ia, sizeof a);
+    return a;
+}
+
+SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
 {
     static const double aT[11] = {
         3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
@@ -52,21 +76,20 @@ static double scara_ls6_atan2_(double y, double x)
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = fabs(x), ay = fabs(y);
-    const double sw = (double)(ay > ax); /* 1: take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = sw * ax + (1.0 - sw) * ay, den = sw * ay + (1.0 - sw) * ax;
-    const double k = (double)(num > 0.41421356237309503 * den); /* 1: reduce by pi/4 */
-    const double n2 = num - k * den, d2 = den + k * num;
-    const double t = n2 / (d2 + (double)(d2 == 0.0));
+    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
+    const double num = scara_ls6_sel_(sw, ax, ay), den = scara_ls6_sel_(sw, ay, ax);
+    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
+    const double n2 = scara_ls6_sel_(k, num - den, num), d2 = scara_ls6_sel_(k, den + num, den);
+    const double t = n2 / scara_ls6_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double neg = (double)(x < 0.0);
-    double r = k * 7.85398163397448278999e-01 - ((t * (s1 + s2) - k * 3.06161699786838301793e-17) - t);
-    r = sw * ((1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17) + (1.0 - sw) * r;
-    r = neg * ((3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16) + (1.0 - neg) * r;
+    const double p = t * (s1 + s2);
+    double r = scara_ls6_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
+    r = scara_ls6_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
+    r = scara_ls6_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
     return copysign(r, y);
 }
-
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double scara_ls6_wrap_(double x)
 {
@@ -125,8 +148,8 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     const double c1234 = t0*u1234xs;
     const double s1234 = t0*u1234ys;
     const double deg1 = (rho1 > 8.600000000000001e-11) ? 0.0 : 1.0;
-    const double Cc1 = fmin(rho1, fmax(C1, -rho1));
-    const double sq1 = sqrt(fmax(0.0, -Cc1*Cc1 + rr1));
+    const double Cc1 = scara_ls6_min_(rho1, scara_ls6_max_(C1, -rho1));
+    const double sq1 = sqrt(scara_ls6_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 4.583333333333333e-07*rho1 || -Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) ? 1.0 : 0.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
@@ -136,8 +159,8 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         double cw1 = Cc1;
         double dw1 = sq1;
         if (one1 == 1.0 && sg1 != 0.0) {
-            const double dwm1 = fmax(sq1, 3.1268303510198596e-07*sqrt(rho1));
-            const double rw1 = sqrt(fmax(0.0, -dwm1*dwm1 + rr1));
+            const double dwm1 = scara_ls6_max_(sq1, 3.1268303510198596e-07*sqrt(rho1));
+            const double rw1 = sqrt(scara_ls6_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;

@@ -128,15 +128,17 @@ class CPrinter(_Literals, C99CodePrinter):
         return "0"
 
     def _fold(self, fn: str, expr) -> str:
-        # C99's fmax/fmin take two arguments: nest them left to right
+        # two arguments each: nest them left to right
         args = [self._print(a) for a in expr.args]
         out = args[0]
         for a in args[1:]:
             out = f"{fn}({out}, {a})"
         return out
 
+    # the solver's own max/min (the template defines them): a comparison and a select, where
+    # C99's fmax/fmin are library calls unless -ffinite-math-only
     def _print_Max(self, expr):
-        return self._fold("fmax", expr)
+        return self._fold(f"{self.prefix}max_", expr)
 
     def _print_Min(self, expr):
-        return self._fold("fmin", expr)
+        return self._fold(f"{self.prefix}min_", expr)
