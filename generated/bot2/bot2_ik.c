@@ -310,6 +310,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double Cc4 = bot2_min_(rho4, bot2_max_(C4, -rho4));
             const double sq4 = sqrt(bot2_max_(0.0, -Cc4*Cc4 + rr4));
             const double one4 = (sq4 <= 4.4444444444444444e-07*rho4 || -Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) ? 1.0 : 0.0;
+            /* the second link's turn from the first at the first root (at the other, minus it) */
+            const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
             const double nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0;
             const int nb3 = n;
             for (int k3 = 0; k3 < (int)(nt4); ++k3) { /* the roots of 4 */
@@ -327,19 +329,30 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 const double x4 = (deg4 == 0.0) ? cw4*qx4 - dw4*qy4*sg3 : hc4;
                 const double y4 = (deg4 == 0.0) ? cw4*qy4 + dw4*qx4*sg3 : hs4;
                 const double i4 = (deg4 == 0.0) ? 1.0/rr4 : 1.0;
+                const double a4 = bot2_atan2_(y4, x4);
                 const double c4 = i4*x4;
                 const double s4 = i4*y4;
-                /* θ4 + θ5 (Equation 14) */
-                const double u45x = -0.25*c4 + qx4;
-                const double u45y = qy4 - 0.25*s4;
-                const double u45n2 = u45x*u45x + u45y*u45y;
-                /* singular: the angle keeps its hint value */
-                const double u45xs = (u45n2 > 4.41e-24) ? u45x : hc4*hc5 - hs4*hs5;
-                const double u45ys = (u45n2 > 4.41e-24) ? u45y : hc4*hs5 + hc5*hs4;
-                const double u45n = sqrt(u45xs*u45xs + u45ys*u45ys);
-                const double t19 = 1.0/u45n;
-                const double c45 = t19*u45xs;
-                const double s45 = t19*u45ys;
+                /* a free or double root: Equation 14 */
+                double c45 = c4*(5.0*Cc4 - 1.25) + 5.0*s4*sg3*sq4;
+                double s45 = -5.0*c4*sg3*sq4 + s4*(5.0*Cc4 - 1.25);
+                double a45 = bot2_wrap_(a4 + a45r*sg3);
+                if (deg4 == 1.0 || one4 == 1.0) {
+                    /* θ4 + θ5 (Equation 14) */
+                    const double u45ex = -0.25*c4 + qx4;
+                    const double u45ey = qy4 - 0.25*s4;
+                    const double u45en2 = u45ex*u45ex + u45ey*u45ey;
+                    /* singular: the angle keeps its hint value */
+                    const double u45exs = (u45en2 > 4.41e-24) ? u45ex : hc4*hc5 - hs4*hs5;
+                    const double u45eys = (u45en2 > 4.41e-24) ? u45ey : hc4*hs5 + hc5*hs4;
+                    const double u45en = sqrt(u45exs*u45exs + u45eys*u45eys);
+                    const double a45e = bot2_atan2_(u45eys, u45exs);
+                    const double t19 = 1.0/u45en;
+                    const double c45e = t19*u45exs;
+                    const double s45e = t19*u45eys;
+                    c45 = c45e;
+                    s45 = s45e;
+                    a45 = a45e;
+                }
                 const double c5 = c4*c45 + s4*s45;
                 const double s5 = c4*s45 - c45*s4;
                 const double c6 = c45*c456 + s45*s456;
@@ -403,8 +416,6 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
                 const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                 if (err_p > 4.410000000000001e-16 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
-                const double a4 = bot2_atan2_(y4, x4);
-                const double a45 = bot2_atan2_(u45ys, u45xs);
                 sol[n][0] = a1n;
                 sol[n][1] = bot2_wrap_(a12 - a1n);
                 sol[n][2] = a3;

@@ -312,6 +312,8 @@ def _solve(pose, hint, out):
             Cc4 = min(rho4, max(C4, -rho4))
             sq4 = math.sqrt(max(0.0, -Cc4*Cc4 + rr4))
             one4 = 1.0 if (sq4 <= 4.4444444444444444e-07*rho4) or (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) else 0.0
+            # the second link's turn from the first at the first root (at the other, minus it)
+            a45r = _atan2(-sq4, Cc4 - 0.25)
             nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0
             nb3 = n
             for k3 in range(int(nt4)):  # the roots of 4
@@ -329,19 +331,29 @@ def _solve(pose, hint, out):
                 x4 = cw4*qx4 - dw4*qy4*sg3 if (deg4 == 0.0) else hc4
                 y4 = cw4*qy4 + dw4*qx4*sg3 if (deg4 == 0.0) else hs4
                 i4 = 1.0/rr4 if (deg4 == 0.0) else 1.0
+                a4 = _atan2(y4, x4)
                 c4 = i4*x4
                 s4 = i4*y4
-                # θ4 + θ5 (Equation 14)
-                u45x = -0.25*c4 + qx4
-                u45y = qy4 - 0.25*s4
-                u45n2 = u45x*u45x + u45y*u45y
-                # singular: the angle keeps its hint value
-                u45xs = u45x if (u45n2 > 4.41e-24) else hc4*hc5 - hs4*hs5
-                u45ys = u45y if (u45n2 > 4.41e-24) else hc4*hs5 + hc5*hs4
-                u45n = math.sqrt(u45xs*u45xs + u45ys*u45ys)
-                t19 = 1.0/u45n
-                c45 = t19*u45xs
-                s45 = t19*u45ys
+                # a free or double root: Equation 14
+                c45 = c4*(5.0*Cc4 - 1.25) + 5.0*s4*sg3*sq4
+                s45 = -5.0*c4*sg3*sq4 + s4*(5.0*Cc4 - 1.25)
+                a45 = _wrap(a4 + a45r*sg3)
+                if (deg4 == 1.0) or (one4 == 1.0):
+                    # θ4 + θ5 (Equation 14)
+                    u45ex = -0.25*c4 + qx4
+                    u45ey = qy4 - 0.25*s4
+                    u45en2 = u45ex*u45ex + u45ey*u45ey
+                    # singular: the angle keeps its hint value
+                    u45exs = u45ex if (u45en2 > 4.41e-24) else hc4*hc5 - hs4*hs5
+                    u45eys = u45ey if (u45en2 > 4.41e-24) else hc4*hs5 + hc5*hs4
+                    u45en = math.sqrt(u45exs*u45exs + u45eys*u45eys)
+                    a45e = _atan2(u45eys, u45exs)
+                    t19 = 1.0/u45en
+                    c45e = t19*u45exs
+                    s45e = t19*u45eys
+                    c45 = c45e
+                    s45 = s45e
+                    a45 = a45e
                 c5 = c4*c45 + s4*s45
                 s5 = c4*s45 - c45*s4
                 c6 = c45*c456 + s45*s456
@@ -406,8 +418,6 @@ def _solve(pose, hint, out):
                 err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
                 if (err_p > 4.410000000000001e-16) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
                     continue
-                a4 = _atan2(y4, x4)
-                a45 = _atan2(u45ys, u45xs)
                 out[n, 0] = a1n
                 out[n, 1] = _wrap(a12 - a1n)
                 out[n, 2] = a3

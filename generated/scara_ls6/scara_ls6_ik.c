@@ -151,6 +151,8 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     const double Cc1 = scara_ls6_min_(rho1, scara_ls6_max_(C1, -rho1));
     const double sq1 = sqrt(scara_ls6_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 4.583333333333333e-07*rho1 || -Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) ? 1.0 : 0.0;
+    /* the second link's turn from the first at the first root (at the other, minus it) */
+    const double a12r = scara_ls6_atan2_(-sq1, Cc1 - 0.325);
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
@@ -168,19 +170,30 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         const double x1 = (deg1 == 0.0) ? cw1*px - dw1*py*sg1 : hc1;
         const double y1 = (deg1 == 0.0) ? cw1*py + dw1*px*sg1 : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+        const double a1 = scara_ls6_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
-        /* θ1 + θ2 (Equation 14) */
-        const double u12x = -0.325*c1 + px;
-        const double u12y = py - 0.325*s1;
-        const double u12n2 = u12x*u12x + u12y*u12y;
-        /* singular: the angle keeps its hint value */
-        const double u12xs = (u12n2 > 7.396000000000001e-25) ? u12x : hc1*hc2 - hs1*hs2;
-        const double u12ys = (u12n2 > 7.396000000000001e-25) ? u12y : hc1*hs2 + hc2*hs1;
-        const double u12n = sqrt(u12xs*u12xs + u12ys*u12ys);
-        const double t3 = 1.0/u12n;
-        const double c12 = t3*u12xs;
-        const double s12 = t3*u12ys;
+        /* a free or double root: Equation 14 */
+        double c12 = c1*(3.6363636363636362*Cc1 - 1.1818181818181819) + 3.6363636363636362*s1*sg1*sq1;
+        double s12 = -3.6363636363636362*c1*sg1*sq1 + s1*(3.6363636363636362*Cc1 - 1.1818181818181819);
+        double a12 = scara_ls6_wrap_(a1 + a12r*sg1);
+        if (deg1 == 1.0 || one1 == 1.0) {
+            /* θ1 + θ2 (Equation 14) */
+            const double u12ex = -0.325*c1 + px;
+            const double u12ey = py - 0.325*s1;
+            const double u12en2 = u12ex*u12ex + u12ey*u12ey;
+            /* singular: the angle keeps its hint value */
+            const double u12exs = (u12en2 > 7.396000000000001e-25) ? u12ex : hc1*hc2 - hs1*hs2;
+            const double u12eys = (u12en2 > 7.396000000000001e-25) ? u12ey : hc1*hs2 + hc2*hs1;
+            const double u12en = sqrt(u12exs*u12exs + u12eys*u12eys);
+            const double a12e = scara_ls6_atan2_(u12eys, u12exs);
+            const double t3 = 1.0/u12en;
+            const double c12e = t3*u12exs;
+            const double s12e = t3*u12eys;
+            c12 = c12e;
+            s12 = s12e;
+            a12 = a12e;
+        }
         const double c2 = c1*c12 + s1*s12;
         const double s2 = c1*s12 - c12*s1;
         const double c4 = c12*c1234 + s12*s1234;
@@ -205,8 +218,6 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (-r33 - 1.0)*(-r33 - 1.0) + (c4*f2_11 + f2_12*s4 - r11)*(c4*f2_11 + f2_12*s4 - r11) + (c4*f2_12 - f2_11*s4 - r12)*(c4*f2_12 - f2_11*s4 - r12) + (c4*f2_21 + f2_22*s4 - r21)*(c4*f2_21 + f2_22*s4 - r21) + (c4*f2_22 - f2_21*s4 - r22)*(c4*f2_22 - f2_21*s4 - r22);
         const double err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06);
         if (err_p > 7.396000000000001e-17 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
-        const double a1 = scara_ls6_atan2_(y1, x1);
-        const double a12 = scara_ls6_atan2_(u12ys, u12xs);
         sol[n][0] = a1;
         sol[n][1] = scara_ls6_wrap_(-a1 + a12);
         sol[n][2] = q3;

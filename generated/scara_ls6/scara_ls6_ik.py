@@ -156,6 +156,8 @@ def _solve(pose, hint, out):
     Cc1 = min(rho1, max(C1, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 4.583333333333333e-07*rho1) or (-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) else 0.0
+    # the second link's turn from the first at the first root (at the other, minus it)
+    a12r = _atan2(-sq1, Cc1 - 0.325)
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
     for k1 in range(int(nt1)):  # the roots of 1
@@ -173,19 +175,29 @@ def _solve(pose, hint, out):
         x1 = cw1*px - dw1*py*sg1 if (deg1 == 0.0) else hc1
         y1 = cw1*py + dw1*px*sg1 if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
+        a1 = _atan2(y1, x1)
         c1 = i1*x1
         s1 = i1*y1
-        # θ1 + θ2 (Equation 14)
-        u12x = -0.325*c1 + px
-        u12y = py - 0.325*s1
-        u12n2 = u12x*u12x + u12y*u12y
-        # singular: the angle keeps its hint value
-        u12xs = u12x if (u12n2 > 7.396000000000001e-25) else hc1*hc2 - hs1*hs2
-        u12ys = u12y if (u12n2 > 7.396000000000001e-25) else hc1*hs2 + hc2*hs1
-        u12n = math.sqrt(u12xs*u12xs + u12ys*u12ys)
-        t3 = 1.0/u12n
-        c12 = t3*u12xs
-        s12 = t3*u12ys
+        # a free or double root: Equation 14
+        c12 = c1*(3.6363636363636362*Cc1 - 1.1818181818181819) + 3.6363636363636362*s1*sg1*sq1
+        s12 = -3.6363636363636362*c1*sg1*sq1 + s1*(3.6363636363636362*Cc1 - 1.1818181818181819)
+        a12 = _wrap(a1 + a12r*sg1)
+        if (deg1 == 1.0) or (one1 == 1.0):
+            # θ1 + θ2 (Equation 14)
+            u12ex = -0.325*c1 + px
+            u12ey = py - 0.325*s1
+            u12en2 = u12ex*u12ex + u12ey*u12ey
+            # singular: the angle keeps its hint value
+            u12exs = u12ex if (u12en2 > 7.396000000000001e-25) else hc1*hc2 - hs1*hs2
+            u12eys = u12ey if (u12en2 > 7.396000000000001e-25) else hc1*hs2 + hc2*hs1
+            u12en = math.sqrt(u12exs*u12exs + u12eys*u12eys)
+            a12e = _atan2(u12eys, u12exs)
+            t3 = 1.0/u12en
+            c12e = t3*u12exs
+            s12e = t3*u12eys
+            c12 = c12e
+            s12 = s12e
+            a12 = a12e
         c2 = c1*c12 + s1*s12
         s2 = c1*s12 - c12*s1
         c4 = c12*c1234 + s12*s1234
@@ -211,8 +223,6 @@ def _solve(pose, hint, out):
         err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06)
         if (err_p > 7.396000000000001e-17) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
             continue
-        a1 = _atan2(y1, x1)
-        a12 = _atan2(u12ys, u12xs)
         out[n, 0] = a1
         out[n, 1] = _wrap(-a1 + a12)
         out[n, 2] = q3

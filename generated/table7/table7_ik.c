@@ -150,6 +150,8 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double Cc1 = table7_min_(rho1, table7_max_(C1, -rho1));
     const double sq1 = sqrt(table7_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 6.666666666666666e-07*rho1 || -Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) ? 1.0 : 0.0;
+    /* the second link's turn from the first at the first root (at the other, minus it) */
+    const double a12r = table7_atan2_(sq1, 0.1 - Cc1);
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
@@ -167,19 +169,30 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
         const double x1 = (deg1 == 0.0) ? cw1*qx1 - dw1*qy1*sg1 : hc1;
         const double y1 = (deg1 == 0.0) ? cw1*qy1 + dw1*qx1*sg1 : hs1;
         const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+        const double a1 = table7_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
-        /* θ1 + θ2 (Equation 14) */
-        const double u12x = 0.1*c1 - qx1;
-        const double u12y = -qy1 + 0.1*s1;
-        const double u12n2 = u12x*u12x + u12y*u12y;
-        /* singular: the angle keeps its hint value */
-        const double u12xs = (u12n2 > 8.1e-25) ? u12x : hc1*hc2 - hs1*hs2;
-        const double u12ys = (u12n2 > 8.1e-25) ? u12y : hc1*hs2 + hc2*hs1;
-        const double u12n = sqrt(u12xs*u12xs + u12ys*u12ys);
-        const double t3 = 1.0/u12n;
-        const double c12 = t3*u12xs;
-        const double s12 = t3*u12ys;
+        /* a free or double root: Equation 14 */
+        double c12 = c1*(0.5 - 5.0*Cc1) - 5.0*s1*sg1*sq1;
+        double s12 = 5.0*c1*sg1*sq1 + s1*(0.5 - 5.0*Cc1);
+        double a12 = table7_wrap_(a1 + a12r*sg1);
+        if (deg1 == 1.0 || one1 == 1.0) {
+            /* θ1 + θ2 (Equation 14) */
+            const double u12ex = 0.1*c1 - qx1;
+            const double u12ey = -qy1 + 0.1*s1;
+            const double u12en2 = u12ex*u12ex + u12ey*u12ey;
+            /* singular: the angle keeps its hint value */
+            const double u12exs = (u12en2 > 8.1e-25) ? u12ex : hc1*hc2 - hs1*hs2;
+            const double u12eys = (u12en2 > 8.1e-25) ? u12ey : hc1*hs2 + hc2*hs1;
+            const double u12en = sqrt(u12exs*u12exs + u12eys*u12eys);
+            const double a12e = table7_atan2_(u12eys, u12exs);
+            const double t3 = 1.0/u12en;
+            const double c12e = t3*u12exs;
+            const double s12e = t3*u12eys;
+            c12 = c12e;
+            s12 = s12e;
+            a12 = a12e;
+        }
         const double c2 = c1*c12 + s1*s12;
         const double s2 = c1*s12 - c12*s1;
         const double c3 = c12*c123 + s12*s123;
@@ -205,8 +218,6 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
         const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (1.0 - r33)*(1.0 - r33) + (-r11 + t8 + t9)*(-r11 + t8 + t9) + (-r21 + t10 + t11)*(-r21 + t10 + t11) + (c3*f2_12 - f2_11*s3 - r12)*(c3*f2_12 - f2_11*s3 - r12) + (c3*f2_22 - f2_21*s3 - r22)*(c3*f2_22 - f2_21*s3 - r22);
         const double err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11);
         if (err_p > 8.100000000000002e-17 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
-        const double a1 = table7_atan2_(y1, x1);
-        const double a12 = table7_atan2_(u12ys, u12xs);
         sol[n][0] = a1;
         sol[n][1] = table7_wrap_(-a1 + a12);
         sol[n][2] = table7_wrap_(-a12 + a123);

@@ -155,6 +155,8 @@ def _solve(pose, hint, out):
     Cc1 = min(rho1, max(C1, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 6.666666666666666e-07*rho1) or (-Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) else 0.0
+    # the second link's turn from the first at the first root (at the other, minus it)
+    a12r = _atan2(sq1, 0.1 - Cc1)
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
     for k1 in range(int(nt1)):  # the roots of 1
@@ -172,19 +174,29 @@ def _solve(pose, hint, out):
         x1 = cw1*qx1 - dw1*qy1*sg1 if (deg1 == 0.0) else hc1
         y1 = cw1*qy1 + dw1*qx1*sg1 if (deg1 == 0.0) else hs1
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
+        a1 = _atan2(y1, x1)
         c1 = i1*x1
         s1 = i1*y1
-        # θ1 + θ2 (Equation 14)
-        u12x = 0.1*c1 - qx1
-        u12y = -qy1 + 0.1*s1
-        u12n2 = u12x*u12x + u12y*u12y
-        # singular: the angle keeps its hint value
-        u12xs = u12x if (u12n2 > 8.1e-25) else hc1*hc2 - hs1*hs2
-        u12ys = u12y if (u12n2 > 8.1e-25) else hc1*hs2 + hc2*hs1
-        u12n = math.sqrt(u12xs*u12xs + u12ys*u12ys)
-        t3 = 1.0/u12n
-        c12 = t3*u12xs
-        s12 = t3*u12ys
+        # a free or double root: Equation 14
+        c12 = c1*(0.5 - 5.0*Cc1) - 5.0*s1*sg1*sq1
+        s12 = 5.0*c1*sg1*sq1 + s1*(0.5 - 5.0*Cc1)
+        a12 = _wrap(a1 + a12r*sg1)
+        if (deg1 == 1.0) or (one1 == 1.0):
+            # θ1 + θ2 (Equation 14)
+            u12ex = 0.1*c1 - qx1
+            u12ey = -qy1 + 0.1*s1
+            u12en2 = u12ex*u12ex + u12ey*u12ey
+            # singular: the angle keeps its hint value
+            u12exs = u12ex if (u12en2 > 8.1e-25) else hc1*hc2 - hs1*hs2
+            u12eys = u12ey if (u12en2 > 8.1e-25) else hc1*hs2 + hc2*hs1
+            u12en = math.sqrt(u12exs*u12exs + u12eys*u12eys)
+            a12e = _atan2(u12eys, u12exs)
+            t3 = 1.0/u12en
+            c12e = t3*u12exs
+            s12e = t3*u12eys
+            c12 = c12e
+            s12 = s12e
+            a12 = a12e
         c2 = c1*c12 + s1*s12
         s2 = c1*s12 - c12*s1
         c3 = c12*c123 + s12*s123
@@ -211,8 +223,6 @@ def _solve(pose, hint, out):
         err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11)
         if (err_p > 8.100000000000002e-17) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
             continue
-        a1 = _atan2(y1, x1)
-        a12 = _atan2(u12ys, u12xs)
         out[n, 0] = a1
         out[n, 1] = _wrap(-a1 + a12)
         out[n, 2] = _wrap(-a12 + a123)

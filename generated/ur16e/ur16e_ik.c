@@ -282,6 +282,8 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
             const double Cc2 = ur16e_min_(rho2, ur16e_max_(C2, -rho2));
             const double sq2 = sqrt(ur16e_max_(0.0, -Cc2*Cc2 + rr2));
             const double one2 = (sq2 <= 4.2938931297709925e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.6253238754870834e-13*rho2) ? 1.0 : 0.0;
+            /* the second link's turn from the first at the first root (at the other, minus it) */
+            const double a23r = ur16e_atan2_(sq2, -Cc2 - 0.4784);
             const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
             const int nb3 = n;
             for (int k3 = 0; k3 < (int)(nt2); ++k3) { /* the roots of 2 */
@@ -302,14 +304,19 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
                 const double a2 = ur16e_atan2_(y2, x2);
                 const double c2 = i2*x2;
                 const double s2 = i2*y2;
-                /* θ2 + θ3 (Equation 14) */
-                const double u23x = -0.4784*c2 - qx2;
-                const double u23y = -qy2 - 0.4784*s2;
-                const double u23n2 = u23x*u23x + u23y*u23y;
-                /* singular: the angle keeps its hint value */
-                const double u23xs = (u23n2 > 2.0438991224999996e-24) ? u23x : hc2*hc3 - hs2*hs3;
-                const double u23ys = (u23n2 > 2.0438991224999996e-24) ? u23y : hc2*hs3 + hc3*hs2;
-                const double a23 = ur16e_atan2_(u23ys, u23xs);
+                /* a free or double root: Equation 14 */
+                double a23 = ur16e_wrap_(a2 + a23r*sg3);
+                if (deg2 == 1.0 || one2 == 1.0) {
+                    /* θ2 + θ3 (Equation 14) */
+                    const double u23ex = -0.4784*c2 - qx2;
+                    const double u23ey = -qy2 - 0.4784*s2;
+                    const double u23en2 = u23ex*u23ex + u23ey*u23ey;
+                    /* singular: the angle keeps its hint value */
+                    const double u23exs = (u23en2 > 2.0438991224999996e-24) ? u23ex : hc2*hc3 - hs2*hs3;
+                    const double u23eys = (u23en2 > 2.0438991224999996e-24) ? u23ey : hc2*hs3 + hc3*hs2;
+                    const double a23e = ur16e_atan2_(u23eys, u23exs);
+                    a23 = a23e;
+                }
                 sol[n][0] = a1;
                 sol[n][1] = a2;
                 sol[n][2] = ur16e_wrap_(-a2 + a23);

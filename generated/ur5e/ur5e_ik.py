@@ -285,6 +285,8 @@ def _solve(pose, hint, out):
             Cc2 = min(rho2, max(C2, -rho2))
             sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
             one2 = 1.0 if (sq2 <= 4.799314733235438e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.491912371420767e-13*rho2) else 0.0
+            # the second link's turn from the first at the first root (at the other, minus it)
+            a23r = _atan2(sq2, -Cc2 - 0.425)
             nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0
             nb3 = n
             for k3 in range(int(nt2)):  # the roots of 2
@@ -305,14 +307,18 @@ def _solve(pose, hint, out):
                 a2 = _atan2(y2, x2)
                 c2 = i2*x2
                 s2 = i2*y2
-                # θ2 + θ3 (Equation 14)
-                u23x = -0.425*c2 - qx2
-                u23y = -qy2 - 0.425*s2
-                u23n2 = u23x*u23x + u23y*u23y
-                # singular: the angle keeps its hint value
-                u23xs = u23x if (u23n2 > 1.7221312899999994e-24) else hc2*hc3 - hs2*hs3
-                u23ys = u23y if (u23n2 > 1.7221312899999994e-24) else hc2*hs3 + hc3*hs2
-                a23 = _atan2(u23ys, u23xs)
+                # a free or double root: Equation 14
+                a23 = _wrap(a2 + a23r*sg3)
+                if (deg2 == 1.0) or (one2 == 1.0):
+                    # θ2 + θ3 (Equation 14)
+                    u23ex = -0.425*c2 - qx2
+                    u23ey = -qy2 - 0.425*s2
+                    u23en2 = u23ex*u23ex + u23ey*u23ey
+                    # singular: the angle keeps its hint value
+                    u23exs = u23ex if (u23en2 > 1.7221312899999994e-24) else hc2*hc3 - hs2*hs3
+                    u23eys = u23ey if (u23en2 > 1.7221312899999994e-24) else hc2*hs3 + hc3*hs2
+                    a23e = _atan2(u23eys, u23exs)
+                    a23 = a23e
                 out[n, 0] = a1
                 out[n, 1] = a2
                 out[n, 2] = _wrap(-a2 + a23)

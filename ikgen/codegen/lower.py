@@ -251,7 +251,7 @@ class Lowerer:
                                  sign_of(index) if trips is not None else None))
         return (sg, sp.Symbol(nb)) if count else sg
 
-    def solve2(self, name: str, A, B, C, comment: str, hint, spread: float | None = None
+    def solve2(self, name: str, A, B, C, comment: str, hint, spread: float | None = None, before_loop=None
                ) -> tuple[sp.Symbol, sp.Symbol]:
         """Equation 16, A cos θ + B sin θ = C, two branches; returns (cos θ, sin θ).
 
@@ -292,6 +292,8 @@ class Lowerer:
         # a later step at the edge of its reach, an elbow stretched, just outside it on one side)
         # turns: 1 for a free angle (sg = 0), 2 for two roots (sg = +1, -1), 3 for a double one
         # (sg = 0, +1, -1); θ0 ± β only while θ0 gave no solution
+        if before_loop is not None:  # what the caller works out once for both roots
+            before_loop(cc, disc, deg, one)
         trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
         sg, before = self.branch(f"the roots of {name}", count=True, trips=trips,
                                  sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (k * (5 - 3 * k) / 2, True)))

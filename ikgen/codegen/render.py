@@ -27,7 +27,7 @@ from . import escape
 from .backends import BACKENDS
 from .escape import Untrusted
 from .fk import fk_nodes
-from .ir import HINT, POSE, Assign, Program, Store, Wrap, _node_exprs, _uses
+from .ir import HINT, POSE, Assign, Program, Wrap, _node_exprs, _uses
 
 
 def templates_dir() -> Path:
@@ -135,7 +135,7 @@ def render(program: Program, lang: str) -> dict[str, str]:
         tool_is_identity=r.tool_ == identity,
         inputs=[str(s) for s in program.inputs],
         uses_atan2=any(any(e.has(sp.atan2) for e in _node_exprs(nd)) for nd in program.nodes),
-        uses_wrap=any(isinstance(nd, Store) and any(v.has(Wrap) for v in nd.values) for nd in program.nodes),
+        uses_wrap=any(any(e.has(Wrap) for e in _node_exprs(nd)) for nd in program.nodes),
         hint0=[repr(v) for j in r.joints for v in (math.cos(j.offset), math.sin(j.offset))],
         offsets=[repr(j.offset) for j in r.joints],
         limited=[("1" if j.limits else "0") for j in r.joints],

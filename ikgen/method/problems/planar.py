@@ -47,6 +47,9 @@ class Planar(SubChainProblem):
         """Chain k's unknown a-terms in its own plane: q_xy = Σ a_t e(φ_t), every other chain known;
         one unknown partial sum is the direction of q (Equation 34), two the law of cosines
         (Equation 35) and what is left (Equation 14)."""
+        import sympy as sp
+
+        from ...codegen.ir import Wrap
         from ...codegen.lower import LoweringError
         from ...robot.symbolic import num
 
@@ -75,16 +78,38 @@ class Planar(SubChainProblem):
             # move by β, ψ or β ± ψ, at most β (1 + |a1/a2|); between the two roots, by at least
             # 2β max(1, |a1/a2|), which is more than that
             spread = 1.0 + abs(float(a1) / float(a2))
-            cs1 = lw.solve2(lw.cname(chain, ts[0]), qx, qy, C,
-                            f"{lw.sumtext(chain, ts[0])}: law of cosines (Equation 35)", lw.hint_chain(k, ts[0]),
-                            spread=spread)
-            lw.phi[(k, ts[0])] = cs1
             sgn = 1 if a2 > 0 else -1
-            vx = sgn * (qx - A1 * cs1[0])
-            vy = sgn * (qy - A1 * cs1[1])
-            cs2 = lw.unit(lw.cname(chain, ts[1]), vx, vy, lw.hint_chain(k, ts[1]),
-                          f"{lw.sumtext(chain, ts[1])} (Equation 14)", scale=lw.scale)
-            lw.phi[(k, ts[1])] = cs2
+            n1, n2 = lw.cname(chain, ts[0]), lw.cname(chain, ts[1])
+            # For a root φ1 = atan2(B, A) ± β of Equation 35 (cc the clamped C, d = √(ρ² − cc²)),
+            # the second link turns by δ = φ2 − φ1 with A2 cos δ = cc − A1 and A2 sin δ = ∓d
+            # (q = A1 e(φ1) + A2 e(φ2)): the same angle for both roots but its sign, one atan2
+            # for the pair where Equation 14 takes one per root.
+            turn: dict = {}
+
+            def relative(cc, d, deg, one):
+                turn["a"] = lw.assign(f"a{n2}r", sp.atan2(-sgn * d, sgn * (cc - A1)),
+                                      "the second link's turn from the first at the first root (at the other, minus it)")
+                turn["c"], turn["d"], turn["odd"] = (cc - A1) / A2, d, sp.Or(sp.Eq(deg, 1), sp.Eq(one, 1))
+
+            cs1 = lw.solve2(n1, qx, qy, C, f"{lw.sumtext(chain, ts[0])}: law of cosines (Equation 35)",
+                            lw.hint_chain(k, ts[0]), spread=spread, before_loop=relative)
+            lw.phi[(k, ts[0])] = cs1
+            sg = sp.Symbol(f"sg{lw.nbranch}")  # the root's sign (solve2's loop)
+            c2, s2, a2s = sp.Symbol(f"c{n2}"), sp.Symbol(f"s{n2}"), sp.Symbol(f"a{n2}")
+            cr, sr = turn["c"], -sg * turn["d"] / A2
+            # a free or a double root: its angle is no exact root's, Equation 14 takes it from q
+            with lw.block(turn["odd"], {c2: cs1[0] * cr - cs1[1] * sr, s2: cs1[1] * cr + cs1[0] * sr,
+                                        a2s: Wrap(lw.angle[cs1[0]] + sg * turn["a"])},
+                          "a free or double root: Equation 14"):
+                vx = sgn * (qx - A1 * cs1[0])
+                vy = sgn * (qy - A1 * cs1[1])
+                c14, s14 = lw.unit(f"{n2}e", vx, vy, lw.hint_chain(k, ts[1]),
+                                   f"{lw.sumtext(chain, ts[1])} (Equation 14)", scale=lw.scale)
+                lw.set_output(c2, c14)
+                lw.set_output(s2, s14)
+                lw.set_output(a2s, lw.angle[c14])
+            lw.angle[c2] = a2s
+            lw.phi[(k, ts[1])] = (c2, s2)
         else:
             raise LoweringError(f"{step.problem}: {len(ts)} unknowns in one plane")
         lw.finish_chain(k)
