@@ -170,6 +170,9 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
         const double Cc1 = bot1_min_(rho1, bot1_max_(C1, -rho1));
         const double sq1 = sqrt(bot1_max_(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+        /* the second link's turn from the first at the first root (at the other, minus it) */
+        const double a1r = bot1_atan2_(-sq1, Cc1 - 0.35);
+        const double a1u = bot1_atan2_(-0.2, ux1);
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
@@ -190,22 +193,29 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
             const double a1 = bot1_atan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;
-            const double vx1 = -0.35*c1 + wx;
-            const double vy1 = -0.35*s1 + wy;
-            /* ψ = θ1 + θ2 (Equation 14) */
-            const double u12x = ux1*vx1 - 0.2*vy1;
-            const double u12y = ux1*vy1 + 0.2*vx1;
-            const double u12n2 = u12x*u12x + u12y*u12y;
-            /* singular: the angle keeps its hint value */
-            const double u12xs = (u12n2 > 9.37890625e-24) ? u12x : hc1*hc2 - hs1*hs2;
-            const double u12ys = (u12n2 > 9.37890625e-24) ? u12y : hc1*hs2 + hc2*hs1;
-            const double u12n = sqrt(u12xs*u12xs + u12ys*u12ys);
-            const double a12 = bot1_atan2_(u12ys, u12xs);
-            const double t2 = 1.0/u12n;
-            const double c12 = t2*u12xs;
-            const double s12 = t2*u12ys;
-            const double c2 = c1*c12 + s1*s12;
-            const double s2 = c1*s12 - c12*s1;
+            /* a free or double root: Equation 14 */
+            double c2 = (0.2*sg2*sq1 + ux1*(Cc1 - 0.35))/(ux1*ux1 + 0.04000000000000001);
+            double s2 = (0.2*Cc1 - sg2*sq1*ux1 - 0.06999999999999999)/(ux1*ux1 + 0.04000000000000001);
+            double a2 = bot1_wrap_(a1r*sg2 - a1u);
+            if (deg1 == 1.0 || one1 == 1.0) {
+                const double vx1 = -0.35*c1 + wx;
+                const double vy1 = -0.35*s1 + wy;
+                /* ψ = θ1 + θ2 (Equation 14) */
+                const double u12x = ux1*vx1 - 0.2*vy1;
+                const double u12y = ux1*vy1 + 0.2*vx1;
+                const double u12n2 = u12x*u12x + u12y*u12y;
+                /* singular: the angle keeps its hint value */
+                const double u12xs = (u12n2 > 9.37890625e-24) ? u12x : hc1*hc2 - hs1*hs2;
+                const double u12ys = (u12n2 > 9.37890625e-24) ? u12y : hc1*hs2 + hc2*hs1;
+                const double u12n = sqrt(u12xs*u12xs + u12ys*u12ys);
+                const double a12 = bot1_atan2_(u12ys, u12xs);
+                const double t2 = 1.0/u12n;
+                const double c12 = t2*u12xs;
+                const double s12 = t2*u12ys;
+                c2 = c1*c12 + s1*s12;
+                s2 = c1*s12 - c12*s1;
+                a2 = bot1_wrap_(-a1 + a12);
+            }
             const double t3 = c1*c2;
             const double t4 = c3*r11;
             const double t5 = c1*s2;
@@ -253,7 +263,7 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
                 const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
                 const double a6 = (sg3 > 0.0) ? a6p : a6f;
                 sol[n][0] = a1;
-                sol[n][1] = bot1_wrap_(-a1 + a12);
+                sol[n][1] = a2;
                 sol[n][2] = a3;
                 sol[n][3] = a4;
                 sol[n][4] = a5;

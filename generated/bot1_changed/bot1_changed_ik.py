@@ -175,6 +175,9 @@ def _solve(pose, hint, out):
         Cc1 = min(rho1, max(C1, -rho1))
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
         one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a1r = _atan2(-sq1, Cc1 + 0.35)
+        a1u = _atan2(0.0, ux1)
         nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
         nb2 = n
         for k2 in range(int(nt1)):  # the roots of 1
@@ -195,22 +198,28 @@ def _solve(pose, hint, out):
             a1 = _atan2(y1, x1)
             c1 = i1*x1
             s1 = i1*y1
-            vx1 = 0.35*c1 + wx
-            vy1 = 0.35*s1 + wy
-            # ψ = θ1 + θ2 (Equation 14)
-            u12x = ux1*vx1
-            u12y = ux1*vy1
-            u12n2 = u12x*u12x + u12y*u12y
-            # singular: the angle keeps its hint value
-            u12xs = u12x if (u12n2 > 2.4414062500000002e-24) else hc1*hc2 - hs1*hs2
-            u12ys = u12y if (u12n2 > 2.4414062500000002e-24) else hc1*hs2 + hc2*hs1
-            u12n = math.sqrt(u12xs*u12xs + u12ys*u12ys)
-            a12 = _atan2(u12ys, u12xs)
-            t2 = 1.0/u12n
-            c12 = t2*u12xs
-            s12 = t2*u12ys
-            c2 = c1*c12 + s1*s12
-            s2 = c1*s12 - c12*s1
+            # a free or double root: Equation 14
+            c2 = (Cc1 + 0.35)/ux1
+            s2 = -sg2*sq1/ux1
+            a2 = _wrap(a1r*sg2 - a1u)
+            if (deg1 == 1.0) or (one1 == 1.0):
+                vx1 = 0.35*c1 + wx
+                vy1 = 0.35*s1 + wy
+                # ψ = θ1 + θ2 (Equation 14)
+                u12x = ux1*vx1
+                u12y = ux1*vy1
+                u12n2 = u12x*u12x + u12y*u12y
+                # singular: the angle keeps its hint value
+                u12xs = u12x if (u12n2 > 2.4414062500000002e-24) else hc1*hc2 - hs1*hs2
+                u12ys = u12y if (u12n2 > 2.4414062500000002e-24) else hc1*hs2 + hc2*hs1
+                u12n = math.sqrt(u12xs*u12xs + u12ys*u12ys)
+                a12 = _atan2(u12ys, u12xs)
+                t2 = 1.0/u12n
+                c12 = t2*u12xs
+                s12 = t2*u12ys
+                c2 = c1*c12 + s1*s12
+                s2 = c1*s12 - c12*s1
+                a2 = _wrap(-a1 + a12)
             t3 = c1*c2
             t4 = c3*r11
             t5 = c1*s2
@@ -261,7 +270,7 @@ def _solve(pose, hint, out):
                 a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
                 a6 = a6p if (sg3 > 0.0) else a6f
                 out[n, 0] = a1
-                out[n, 1] = _wrap(-a1 + a12)
+                out[n, 1] = a2
                 out[n, 2] = a3
                 out[n, 3] = a4
                 out[n, 4] = a5

@@ -178,6 +178,8 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
         const double Cc2 = puma560_min_(rho2, puma560_max_(C2, -rho2));
         const double sq2 = sqrt(puma560_max_(0.0, -Cc2*Cc2 + rr2));
         const double one2 = (sq2 <= 5.002759670788737e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.939247340487782e-13*rho2) ? 1.0 : 0.0;
+        /* the second link's turn from the first at the first root (at the other, minus it) */
+        const double a2r = puma560_atan2_(-sq2, Cc2 - 0.4318);
         const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt2); ++k2) { /* the roots of 2 */
@@ -198,22 +200,29 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
             const double a2 = puma560_atan2_(y2, x2);
             const double c2 = i2*x2;
             const double s2 = i2*y2;
-            const double vx2 = -0.4318*c2 + wx_1;
-            const double vy2 = -0.4318*s2 + wy_1;
-            /* ψ = θ2 + θ3 (Equation 14) */
-            const double u23x = 0.0203*vx2 + 0.4318*vy2;
-            const double u23y = -0.4318*vx2 + 0.0203*vy2;
-            const double u23n2 = u23x*u23x + u23y*u23y;
-            /* singular: the angle keeps its hint value */
-            const double u23xs = (u23n2 > 8.466269175855876e-24) ? u23x : hc2*hc3 - hs2*hs3;
-            const double u23ys = (u23n2 > 8.466269175855876e-24) ? u23y : hc2*hs3 + hc3*hs2;
-            const double u23n = sqrt(u23xs*u23xs + u23ys*u23ys);
-            const double a23 = puma560_atan2_(u23ys, u23xs);
-            const double t2 = 1.0/u23n;
-            const double c23 = t2*u23xs;
-            const double s23 = t2*u23ys;
-            const double c3 = c2*c23 + s2*s23;
-            const double s3 = c2*s23 - c23*s2;
+            /* a free or double root: Equation 14 */
+            double c3 = 0.10863554663186188*Cc2 - 2.310779755450146*sg2*sq2 - 0.046908829035637964;
+            double s3 = -2.310779755450146*Cc2 - 0.10863554663186188*sg2*sq2 + 0.9977946984033731;
+            double a3 = puma560_wrap_(a2r*sg2 - 1.5238184104468135);
+            if (deg2 == 1.0 || one2 == 1.0) {
+                const double vx2 = -0.4318*c2 + wx_1;
+                const double vy2 = -0.4318*s2 + wy_1;
+                /* ψ = θ2 + θ3 (Equation 14) */
+                const double u23x = 0.0203*vx2 + 0.4318*vy2;
+                const double u23y = -0.4318*vx2 + 0.0203*vy2;
+                const double u23n2 = u23x*u23x + u23y*u23y;
+                /* singular: the angle keeps its hint value */
+                const double u23xs = (u23n2 > 8.466269175855876e-24) ? u23x : hc2*hc3 - hs2*hs3;
+                const double u23ys = (u23n2 > 8.466269175855876e-24) ? u23y : hc2*hs3 + hc3*hs2;
+                const double u23n = sqrt(u23xs*u23xs + u23ys*u23ys);
+                const double a23 = puma560_atan2_(u23ys, u23xs);
+                const double t2 = 1.0/u23n;
+                const double c23 = t2*u23xs;
+                const double s23 = t2*u23ys;
+                c3 = c2*c23 + s2*s23;
+                s3 = c2*s23 - c23*s2;
+                a3 = puma560_wrap_(-a2 + a23);
+            }
             const double t3 = c2*c3;
             const double t4 = c2*s3;
             const double t5 = c3*s2;
@@ -258,7 +267,7 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
                 const double a6 = (sg3 > 0.0) ? a6p : a6f;
                 sol[n][0] = a1;
                 sol[n][1] = a2;
-                sol[n][2] = puma560_wrap_(-a2 + a23);
+                sol[n][2] = a3;
                 sol[n][3] = a4;
                 sol[n][4] = a5;
                 sol[n][5] = a6;

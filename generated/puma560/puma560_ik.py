@@ -184,6 +184,8 @@ def _solve(pose, hint, out):
         Cc2 = min(rho2, max(C2, -rho2))
         sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
         one2 = 1.0 if (sq2 <= 5.002759670788737e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.939247340487782e-13*rho2) else 0.0
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a2r = _atan2(-sq2, Cc2 - 0.4318)
         nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0
         nb2 = n
         for k2 in range(int(nt2)):  # the roots of 2
@@ -204,22 +206,28 @@ def _solve(pose, hint, out):
             a2 = _atan2(y2, x2)
             c2 = i2*x2
             s2 = i2*y2
-            vx2 = -0.4318*c2 + wx_1
-            vy2 = -0.4318*s2 + wy_1
-            # ψ = θ2 + θ3 (Equation 14)
-            u23x = 0.0203*vx2 + 0.4318*vy2
-            u23y = -0.4318*vx2 + 0.0203*vy2
-            u23n2 = u23x*u23x + u23y*u23y
-            # singular: the angle keeps its hint value
-            u23xs = u23x if (u23n2 > 8.466269175855876e-24) else hc2*hc3 - hs2*hs3
-            u23ys = u23y if (u23n2 > 8.466269175855876e-24) else hc2*hs3 + hc3*hs2
-            u23n = math.sqrt(u23xs*u23xs + u23ys*u23ys)
-            a23 = _atan2(u23ys, u23xs)
-            t2 = 1.0/u23n
-            c23 = t2*u23xs
-            s23 = t2*u23ys
-            c3 = c2*c23 + s2*s23
-            s3 = c2*s23 - c23*s2
+            # a free or double root: Equation 14
+            c3 = 0.10863554663186188*Cc2 - 2.310779755450146*sg2*sq2 - 0.046908829035637964
+            s3 = -2.310779755450146*Cc2 - 0.10863554663186188*sg2*sq2 + 0.9977946984033731
+            a3 = _wrap(a2r*sg2 - 1.5238184104468135)
+            if (deg2 == 1.0) or (one2 == 1.0):
+                vx2 = -0.4318*c2 + wx_1
+                vy2 = -0.4318*s2 + wy_1
+                # ψ = θ2 + θ3 (Equation 14)
+                u23x = 0.0203*vx2 + 0.4318*vy2
+                u23y = -0.4318*vx2 + 0.0203*vy2
+                u23n2 = u23x*u23x + u23y*u23y
+                # singular: the angle keeps its hint value
+                u23xs = u23x if (u23n2 > 8.466269175855876e-24) else hc2*hc3 - hs2*hs3
+                u23ys = u23y if (u23n2 > 8.466269175855876e-24) else hc2*hs3 + hc3*hs2
+                u23n = math.sqrt(u23xs*u23xs + u23ys*u23ys)
+                a23 = _atan2(u23ys, u23xs)
+                t2 = 1.0/u23n
+                c23 = t2*u23xs
+                s23 = t2*u23ys
+                c3 = c2*c23 + s2*s23
+                s3 = c2*s23 - c23*s2
+                a3 = _wrap(-a2 + a23)
             t3 = c2*c3
             t4 = c2*s3
             t5 = c3*s2
@@ -264,7 +272,7 @@ def _solve(pose, hint, out):
                 a6 = a6p if (sg3 > 0.0) else a6f
                 out[n, 0] = a1
                 out[n, 1] = a2
-                out[n, 2] = _wrap(-a2 + a23)
+                out[n, 2] = a3
                 out[n, 3] = a4
                 out[n, 4] = a5
                 out[n, 5] = a6
