@@ -140,7 +140,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
     const double nt3 = one3 + 2.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt3); ++k1) { /* the roots of 3 */
-        const double sg1 = ((nt3 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        const double sg1 = ((nt3 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
         if (one3 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
         double cw3 = Cc3;
         double dw3 = sq3;
@@ -175,7 +175,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
-            const double sg2 = ((nt1 == 2.0) ? (1.0 - 2.0*k2) : (0.5)*k2*(5.0 - 3.0*k2));
+            const double sg2 = ((nt1 == 2.0) ? (1.0 - 2.0*k2) : ((k2 == 0.0) ? 0.0 : ((k2 == 1.0) ? 1.0 : -1.0)));
             if (one1 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
             double cw1 = Cc1;
             double dw1 = sq1;

@@ -145,7 +145,7 @@ def _solve(pose, hint, out):
     nt3 = one3 + 2.0
     nb1 = n
     for k1 in range(int(nt3)):  # the roots of 3
-        sg1 = ((1.0 - 2.0*k1) if (nt3 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        sg1 = ((1.0 - 2.0*k1) if (nt3 == 2.0) else (0.0) if (k1 == 0.0) else (1.0) if (k1 == 1.0) else (-1.0))
         if (one3 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
         cw3 = Cc3
@@ -181,7 +181,7 @@ def _solve(pose, hint, out):
         nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
         nb2 = n
         for k2 in range(int(nt1)):  # the roots of 1
-            sg2 = ((1.0 - 2.0*k2) if (nt1 == 2.0) else ((0.5)*k2*(5.0 - 3.0*k2)))
+            sg2 = ((1.0 - 2.0*k2) if (nt1 == 2.0) else (0.0) if (k2 == 0.0) else (1.0) if (k2 == 1.0) else (-1.0))
             if (one1 == 1.0) and (n > nb2) and (sg2 != 0.0):  # θ0 gave a solution
                 continue
             cw1 = Cc1

@@ -256,7 +256,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
-            const double sg2 = ((nt1 == 2.0) ? (1.0 - 2.0*k2) : (0.5)*k2*(5.0 - 3.0*k2));
+            const double sg2 = ((nt1 == 2.0) ? (1.0 - 2.0*k2) : ((k2 == 0.0) ? 0.0 : ((k2 == 1.0) ? 1.0 : -1.0)));
             if (one1 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
             double cw1 = Cc1;
             double dw1 = sq1;
@@ -315,7 +315,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0;
             const int nb3 = n;
             for (int k3 = 0; k3 < (int)(nt4); ++k3) { /* the roots of 4 */
-                const double sg3 = ((nt4 == 2.0) ? (1.0 - 2.0*k3) : (0.5)*k3*(5.0 - 3.0*k3));
+                const double sg3 = ((nt4 == 2.0) ? (1.0 - 2.0*k3) : ((k3 == 0.0) ? 0.0 : ((k3 == 1.0) ? 1.0 : -1.0)));
                 if (one4 == 1.0 && n > nb3 && sg3 != 0.0) continue; /* θ0 gave a solution */
                 double cw4 = Cc4;
                 double dw4 = sq4;

@@ -258,7 +258,7 @@ def _solve(pose, hint, out):
         nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
         nb2 = n
         for k2 in range(int(nt1)):  # the roots of 1
-            sg2 = ((1.0 - 2.0*k2) if (nt1 == 2.0) else ((0.5)*k2*(5.0 - 3.0*k2)))
+            sg2 = ((1.0 - 2.0*k2) if (nt1 == 2.0) else (0.0) if (k2 == 0.0) else (1.0) if (k2 == 1.0) else (-1.0))
             if (one1 == 1.0) and (n > nb2) and (sg2 != 0.0):  # θ0 gave a solution
                 continue
             cw1 = Cc1
@@ -317,7 +317,7 @@ def _solve(pose, hint, out):
             nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0
             nb3 = n
             for k3 in range(int(nt4)):  # the roots of 4
-                sg3 = ((1.0 - 2.0*k3) if (nt4 == 2.0) else ((0.5)*k3*(5.0 - 3.0*k3)))
+                sg3 = ((1.0 - 2.0*k3) if (nt4 == 2.0) else (0.0) if (k3 == 0.0) else (1.0) if (k3 == 1.0) else (-1.0))
                 if (one4 == 1.0) and (n > nb3) and (sg3 != 0.0):  # θ0 gave a solution
                     continue
                 cw4 = Cc4

@@ -150,7 +150,7 @@ def _solve(pose, hint, out):
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
     for k1 in range(int(nt1)):  # the roots of 1
-        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else (0.0) if (k1 == 0.0) else (1.0) if (k1 == 1.0) else (-1.0))
         if (one1 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
         cw1 = Cc1
@@ -290,7 +290,7 @@ def _solve(pose, hint, out):
             nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0
             nb3 = n
             for k3 in range(int(nt2)):  # the roots of 2
-                sg3 = ((1.0 - 2.0*k3) if (nt2 == 2.0) else ((0.5)*k3*(5.0 - 3.0*k3)))
+                sg3 = ((1.0 - 2.0*k3) if (nt2 == 2.0) else (0.0) if (k3 == 0.0) else (1.0) if (k3 == 1.0) else (-1.0))
                 if (one2 == 1.0) and (n > nb3) and (sg3 != 0.0):  # θ0 gave a solution
                     continue
                 cw2 = Cc2

@@ -145,7 +145,7 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
-        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
         if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
         double cw1 = Cc1;
         double dw1 = sq1;
@@ -287,7 +287,7 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
             const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
             const int nb3 = n;
             for (int k3 = 0; k3 < (int)(nt2); ++k3) { /* the roots of 2 */
-                const double sg3 = ((nt2 == 2.0) ? (1.0 - 2.0*k3) : (0.5)*k3*(5.0 - 3.0*k3));
+                const double sg3 = ((nt2 == 2.0) ? (1.0 - 2.0*k3) : ((k3 == 0.0) ? 0.0 : ((k3 == 1.0) ? 1.0 : -1.0)));
                 if (one2 == 1.0 && n > nb3 && sg3 != 0.0) continue; /* θ0 gave a solution */
                 double cw2 = Cc2;
                 double dw2 = sq2;

@@ -143,7 +143,7 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
-        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
         if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
         double cw1 = Cc1;
         double dw1 = sq1;
@@ -183,7 +183,7 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
         const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt2); ++k2) { /* the roots of 2 */
-            const double sg2 = ((nt2 == 2.0) ? (1.0 - 2.0*k2) : (0.5)*k2*(5.0 - 3.0*k2));
+            const double sg2 = ((nt2 == 2.0) ? (1.0 - 2.0*k2) : ((k2 == 0.0) ? 0.0 : ((k2 == 1.0) ? 1.0 : -1.0)));
             if (one2 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
             double cw2 = Cc2;
             double dw2 = sq2;

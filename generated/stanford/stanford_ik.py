@@ -150,7 +150,7 @@ def _solve(pose, hint, out):
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
     for k1 in range(int(nt1)):  # the roots of 1
-        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else ((0.5)*k1*(5.0 - 3.0*k1)))
+        sg1 = ((1.0 - 2.0*k1) if (nt1 == 2.0) else (0.0) if (k1 == 0.0) else (1.0) if (k1 == 1.0) else (-1.0))
         if (one1 == 1.0) and (n > nb1) and (sg1 != 0.0):  # θ0 gave a solution
             continue
         cw1 = Cc1

@@ -155,7 +155,7 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
-        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : (0.5)*k1*(5.0 - 3.0*k1));
+        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
         if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
         double cw1 = Cc1;
         double dw1 = sq1;

@@ -296,7 +296,8 @@ class Lowerer:
             before_loop(cc, disc, deg, one)
         trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
         sg, before = self.branch(f"the roots of {name}", count=True, trips=trips,
-                                 sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (k * (5 - 3 * k) / 2, True)))
+                                 sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (0, sp.Eq(k, 0)),
+                                                                (1, sp.Eq(k, 1)), (-1, True)))
         self.nodes.append(Reject(sp.And(sp.Eq(one, 1), sp.Ne(sg, 0), _SOLUTIONS > before),
                                  "θ0 gave a solution"))
         # the sides of a merged root are θ0 ± β with sin β at least what round-off alone could hide,
