@@ -189,15 +189,6 @@ class Lowerer:
             expr = tmp
         self.nodes.append(Update(var, expr) if self._guarded and self._guarded[-1] else Assign(var, expr))
 
-    def assign_when(self, name: str, expr, when=None, comment: str = "") -> sp.Symbol:
-        """``assign``, or where ``when`` is given, the value only where it holds (0 elsewhere): work
-        that only some poses need is not done for the others."""
-        if when is None or sp.sympify(expr).is_Number:
-            return self.assign(name, expr, comment)
-        sym = sp.Symbol(name)
-        self.nodes.append(Select(sym, when, expr, sp.Integer(0), comment))
-        return sym
-
     def hint(self, terms: list[tuple[int, int]]) -> tuple[sp.Expr, sp.Expr]:
         """(cos, sin) of Σ σ θ_k over the hint configuration (the caller's current one): the
         value an undetermined angle keeps in a singular configuration."""
@@ -286,12 +277,11 @@ class Lowerer:
             # ρ), which put ρ² − C² at up to DUP_NOISE·size·ρ where the root is exactly double
             double = sp.Or(double, rho2 - cc**2 <= sp.Float(DUP_NOISE * self.scale) * rho)
         self.nodes.append(Select(one, double, sp.Integer(1), sp.Integer(0)))
-        # sg = 0 is the root θ0 where the two meet, sg = ±1 the roots θ0 ± β. Two roots: ±1. A free
-        # angle: 0 (its hint). A double root is one configuration: θ0, and θ0 ± β only if θ0 gave
-        # no solution (a root merged by round-off can be off the pose's own by up to β, which puts
-        # a later step at the edge of its reach, an elbow stretched, just outside it on one side)
-        # turns: 1 for a free angle (sg = 0), 2 for two roots (sg = +1, -1), 3 for a double one
-        # (sg = 0, +1, -1); θ0 ± β only while θ0 gave no solution
+        # sg = 0 is the root θ0 where the two meet, sg = ±1 the roots θ0 ± β. The loop turns once
+        # for a free angle (sg = 0, its hint), twice for two roots (sg = +1, -1), three times for a
+        # double one (sg = 0, +1, -1): that is one configuration, θ0, and θ0 ± β only if θ0 gave no
+        # solution (a root merged by round-off can be off the pose's own by up to β, which puts a
+        # later step at the edge of its reach, an elbow stretched, just outside it on one side)
         if before_loop is not None:  # what the caller works out once for both roots
             before_loop(cc, disc, deg, one)
         trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
@@ -330,17 +320,8 @@ class Lowerer:
         hc, hs = self.assign(f"bhc{name}", hint[0]), self.assign(f"bhs{name}", hint[1])
         x, y = sp.Symbol(f"bx{name}"), sp.Symbol(f"by{name}")
         with self.block(when, {x: hc, y: hs}, comment if when is not None else ""):
-            A = self.assign(f"bA{name}", A, comment if when is None else "")
-            B = self.assign(f"bB{name}", B)
-            C = self.assign(f"bC{name}", C)
-            u = self.assign(f"bu{name}", B * hc + C * hs)
-            v = self.assign(f"bv{name}", B * hs - C * hc)
-            uc = self.assign(f"buc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
-                                                  evaluate=False))
-            rr = self.assign(f"brr{name}", B**2 + C**2)
-            w = self.assign(f"bw{name}", sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False)))
-            ws = sp.Symbol(f"bws{name}")
-            self.nodes.append(Select(ws, v >= 0, w, -w))
+            B, C, u, v, uc, rr, ws = self._band_point("b", name, (hc, hs), A, B, C, lo, hi,
+                                                      comment if when is None else "", lazy=False)
             keep = sp.Or(sp.Eq(uc, u), rr <= sp.Float((UNIT_EPS * self.scale**2) ** 2))
             self.nodes.append(Comment("the hint when it is in the band"))
             self.set_output(x, hc, keep, (B * uc - C * ws) / rr)
@@ -360,33 +341,16 @@ class Lowerer:
         c, s = cs
         c1, s1, moved = (sp.Symbol(f"{v}{name}n") for v in ("c", "s", "m"))
         with self.block(when, {c1: c, s1: s, moved: sp.Integer(0)}, comment):
-            A = self.assign(f"nA{name}", A, comment if when is None else "")
-            B = self.assign(f"nB{name}", B)
-            C = self.assign(f"nC{name}", C)
-            u = self.assign(f"nu{name}", B * c + C * s)
-            v = self.assign(f"nv{name}", B * s - C * c)
-            uc = self.assign(f"nuc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
-                                                  evaluate=False))
-            rr = self.assign(f"nrr{name}", B**2 + C**2)
-            w, ws = sp.Symbol(f"nw{name}"), sp.Symbol(f"nws{name}")
-            self.nodes.append(Select(w, sp.Eq(uc, u), sp.Integer(0), sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))))
-            self.nodes.append(Select(ws, v >= 0, w, -w))
+            B, C, u, v, uc, rr, ws = self._band_point("n", name, (c, s), A, B, C, lo, hi,
+                                                      comment if when is None else "", lazy=True)
             keep = sp.Symbol(f"nk{name}")
             x = ws * u - uc * v  # R² sin δ
             turn = sp.Abs(x) * weight + (curvature * x**2 / (2 * rr) if curvature else 0)
             # (a turn of more than 90° is never a small one, whatever its sine)
             self.nodes.append(Select(keep, sp.Or(sp.Eq(uc, u), u * uc + v * ws <= 0, turn >= sp.Float(limit) * rr),
                                      sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it into the band"))
-            cn, sn = sp.Symbol(f"c{name}t"), sp.Symbol(f"s{name}t")
-            self.nodes.append(Select(cn, sp.Eq(keep, 1), c, (B * uc - C * ws) / rr))
-            self.nodes.append(Select(sn, sp.Eq(keep, 1), s, (C * uc + B * ws) / rr))
-            self.set_output(c1, cn)
-            self.set_output(s1, sn)
-            self.set_output(moved, 1 - keep)
-        a1 = sp.Symbol(f"a{name}n")
-        self.nodes.append(Select(a1, sp.Eq(moved, 1), sp.atan2(s1, c1), self.angle[c]))
-        self.angle[c1] = a1
-        return moved, (c1, s1)
+            self._turned(name, cs, keep, ((B * uc - C * ws) / rr, (C * uc + B * ws) / rr), (c1, s1, moved))
+        return moved, self._turned_angle(name, cs, (c1, s1), moved)
 
     def nudge_into(self, name: str, cs, f, df, lo: float, hi: float, weight, curvature, limit: float,
                    comment: str = "", when=None):
@@ -410,16 +374,51 @@ class Lowerer:
             self.nodes.append(Select(keep, sp.Or(sp.Eq(d, 0), sp.Abs(d) > sp.Float(NUDGE_MAX),
                                                  sp.Abs(d) * weight + curvature * d**2 / 2 > sp.Float(limit)),
                                      sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it in"))
-            cn, sn = sp.Symbol(f"c{name}t"), sp.Symbol(f"s{name}t")
-            self.nodes.append(Select(cn, sp.Eq(keep, 1), c, c * sp.cos(d) - s * sp.sin(d)))
-            self.nodes.append(Select(sn, sp.Eq(keep, 1), s, s * sp.cos(d) + c * sp.sin(d)))
-            self.set_output(c1, cn)
-            self.set_output(s1, sn)
-            self.set_output(moved, 1 - keep)
+            self._turned(name, cs, keep, (c * sp.cos(d) - s * sp.sin(d), s * sp.cos(d) + c * sp.sin(d)),
+                         (c1, s1, moved))
+        return moved, self._turned_angle(name, cs, (c1, s1), moved)
+
+    def _band_point(self, p: str, name: str, cs, A, B, C, lo: float, hi: float, comment: str, lazy: bool):
+        """The band lo ≤ A + B cos φ + C sin φ ≤ hi seen from φ = cs (``nearest_in_band``): returns
+        (B, C, u, v, uc, R², ±w), with (u, v) = R (cos, sin) of φ less the band's centre, uc the
+        clamped u and (uc, ±w) the band's nearest value (w of the sign of v). With ``lazy``, w
+        is worked out only where u is outside the band (0 inside)."""
+        c, s = cs
+        A = self.assign(f"{p}A{name}", A, comment)
+        B = self.assign(f"{p}B{name}", B)
+        C = self.assign(f"{p}C{name}", C)
+        u = self.assign(f"{p}u{name}", B * c + C * s)
+        v = self.assign(f"{p}v{name}", B * s - C * c)
+        uc = self.assign(f"{p}uc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
+                                                evaluate=False))
+        rr = self.assign(f"{p}rr{name}", B**2 + C**2)
+        root = sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))
+        if lazy:
+            w = sp.Symbol(f"{p}w{name}")
+            self.nodes.append(Select(w, sp.Eq(uc, u), sp.Integer(0), root))
+        else:
+            w = self.assign(f"{p}w{name}", root)
+        ws = sp.Symbol(f"{p}ws{name}")
+        self.nodes.append(Select(ws, v >= 0, w, -w))
+        return B, C, u, v, uc, rr, ws
+
+    def _turned(self, name: str, cs, keep, turned, outputs) -> None:
+        """Inside a turn's block: the outputs (cos, sin, moved) of φ = cs, ``turned`` where keep = 0."""
+        c, s = cs
+        cn, sn = sp.Symbol(f"c{name}t"), sp.Symbol(f"s{name}t")
+        self.nodes.append(Select(cn, sp.Eq(keep, 1), c, turned[0]))
+        self.nodes.append(Select(sn, sp.Eq(keep, 1), s, turned[1]))
+        c1, s1, moved = outputs
+        self.set_output(c1, cn)
+        self.set_output(s1, sn)
+        self.set_output(moved, 1 - keep)
+
+    def _turned_angle(self, name: str, cs, cs1, moved):
+        """The turned angle after its block, its atan2 only where it moved; returns cs1, registered."""
         a1 = sp.Symbol(f"a{name}n")
-        self.nodes.append(Select(a1, sp.Eq(moved, 1), sp.atan2(s1, c1), self.angle[c]))
-        self.angle[c1] = a1
-        return moved, (c1, s1)
+        self.nodes.append(Select(a1, sp.Eq(moved, 1), sp.atan2(cs1[1], cs1[0]), self.angle[cs[0]]))
+        self.angle[cs1[0]] = a1
+        return cs1
 
     # -- the target at each stage --------------------------------------------------------------
     def prism(self, k: int) -> bool:
@@ -552,10 +551,25 @@ class Lowerer:
     # -- the sub-chains' positions (Equation 33) --------------------------------------------------
     def setup_subchains(self, T) -> None:
         """Positions of the sub-chains (Equation 33): p = Σ_k B_k (Σ_t a_t e(φ_kt) + D_k e_z)."""
-        self.p_base = sp.Matrix(T[:3, 3])
-        self.E = [self.chain_end(c)[0] for c in self.chains]
+        self.subchain_frames(T)
         for k in range(len(self.chains)):  # chains the rotation already fixed (a slide aside)
             self.finish_chain(k)
+
+    def subchain_frames(self, T) -> None:
+        """The target's position and the sub-chains' end rotations, for ``position_in``."""
+        self.p_base = sp.Matrix(T[:3, 3])
+        self.E = [self.chain_end(c)[0] for c in self.chains]
+
+    @contextmanager
+    def assuming(self, sums: dict):
+        """``position_in`` and the rest as if the partial sums ``sums`` ((chain, t) -> (cos, sin),
+        symbols or expressions) were known: a later step's target as a function of them."""
+        saved = dict(self.phi)
+        self.phi.update(sums)
+        try:
+            yield
+        finally:
+            self.phi = saved
 
     def rel(self, x: int, y: int) -> sp.Matrix:
         """Rotation taking chain y's base-frame coordinates to chain x's."""

@@ -144,12 +144,8 @@ def _later_planar(lw: "Lowerer", k: int):
     if not later:
         return None
     c, s = sp.Symbol("_cfree"), sp.Symbol("_sfree")
-    saved = dict(lw.phi)
-    lw.phi[(k, 0)] = (c, s)
-    try:
+    with lw.assuming({(k, 0): (c, s)}):
         band = reach_band(lw, list(later[0].data.chain))
-    finally:
-        lw.phi = saved
     if band is None:
         return None
     qx, qy, lo, hi = band

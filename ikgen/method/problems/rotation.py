@@ -98,9 +98,7 @@ class Rotation(RotationProblem):
             what = "keeps its hint value" if free is None else "is the value above"
             cs1 = lw.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], free or lw.hint_chain(0),
                           f"Φ1 (singular when sin Φ2 = 0: Φ1 {what}, Φ3 takes the rest)", eps=SING_EPS)
-            M = (rotz(*cs1) * E[0] * rotz(cb, sq) * E[1]).T * Rm
-            cs3 = lw.unit(f"{names[2]}p", sp.expand(M[0, 0]), sp.expand(M[1, 0]), lw.hint_chain(2),
-                          "Φ3 = what is left")
+            cs3 = lw.unit(f"{names[2]}p", *_left(cs1, (cb, sq), E, Rm), lw.hint_chain(2), "Φ3 = what is left")
             axial = _axial(lw, E, Rm, T) if free is None else None
             sg = lw.branch("the two wrist solutions (sin Φ2 >= 0, and its mirror)")
             if axial is None:
@@ -127,8 +125,6 @@ def _axial(lw: "Lowerer", E, Rm, T):
     Φ1 = C, two roots. (g, (c, s), (cb, sb)) with symbols for the pairs, or None for any other plan."""
     import sympy as sp
 
-    from ...robot.symbolic import rotz
-
     chains = lw.chains
     if len(chains[0]) != 1 or lw.prism(chains[0][0]):
         return None
@@ -136,15 +132,9 @@ def _axial(lw: "Lowerer", E, Rm, T):
         return None
     c, s, cb, sb = (sp.Symbol(f"_{v}") for v in ("cax", "sax", "cbax", "sbax"))
     last = [(k, len(ch) - 1) for k, ch in enumerate(chains)]
-    M = (rotz(c, s) * E[0] * rotz(cb, sb) * E[1]).T * Rm
-    saved = dict(lw.phi)
-    lw.p_base = sp.Matrix(T[:3, 3])
-    lw.E = [lw.chain_end(ch)[0] for ch in chains]
-    lw.phi[last[0]], lw.phi[last[1]], lw.phi[last[2]] = (c, s), (cb, sb), (sp.expand(M[0, 0]), sp.expand(M[1, 0]))
-    try:
+    lw.subchain_frames(T)
+    with lw.assuming({last[0]: (c, s), last[1]: (cb, sb), last[2]: _left((c, s), (cb, sb), E, Rm)}):
         q, unknown = lw.position_in(1)
-    finally:
-        lw.phi = saved
     if any(k != 1 or sp.expand(v[2]) != 0 for k, _, v in unknown):
         return None
     g = sp.expand(q[2])
@@ -228,10 +218,8 @@ def _what_is_left(lw: "Lowerer", name: str, moved, cs1, cs3, cs2, E, Rm):
     import sympy as sp
 
     from ...codegen.ir import Select
-    from ...robot.symbolic import rotz
 
-    M = (rotz(*cs1) * E[0] * rotz(*cs2) * E[1]).T * Rm
-    x3, y3 = sp.expand(M[0, 0]), sp.expand(M[1, 0])
+    x3, y3 = _left(cs1, cs2, E, Rm)
     c3, s3 = cs3
     c3n, s3n = sp.Symbol(f"c{name}n"), sp.Symbol(f"s{name}n")
     with lw.block(moved, {c3n: c3, s3n: s3}, "Φ3 = what is left, from the new Φ1"):
@@ -262,7 +250,6 @@ def _band(lw: "Lowerer", step: Step, cs2, T, Rm, singular: bool = False):
     import sympy as sp
 
     from ...codegen.lower import circle_form, reduce_trig
-    from ...robot.symbolic import rotz
     from .planar import reach_band
 
     planar = [st for st in lw.plan.steps if st.problem == "3.4.2"]
@@ -270,56 +257,49 @@ def _band(lw: "Lowerer", step: Step, cs2, T, Rm, singular: bool = False):
         return None
     pchain = list(planar[0].data.chain)
     c, s = sp.Symbol("_cfree"), sp.Symbol("_sfree")
-    saved = dict(lw.phi)
-    lw.p_base = sp.Matrix(T[:3, 3])
-    lw.E = [lw.chain_end(ch)[0] for ch in lw.chains]
+    lw.subchain_frames(T)
     last = [(k, len(ch) - 1) for k, ch in enumerate(lw.chains)]
     first = lw.chains[0]
-    try:
-        if pchain == first:
-            lw.phi[last[0]], lw.phi[last[1]] = (c, s), cs2
-            lw.phi[last[2]] = sp.Symbol("_cfree3"), sp.Symbol("_sfree3")  # Φ3: the band must not depend on it
+    if pchain == first:
+        # Φ3 as free symbols: the band must not depend on it
+        with lw.assuming({last[0]: (c, s), last[1]: cs2, last[2]: (sp.Symbol("_cfree3"), sp.Symbol("_sfree3"))}):
             band = reach_band(lw, first)
-            if band is None:
-                return None
-            qx, qy, lo, hi = band
-            form = circle_form(qx, qy, c, s, "q")
-            if form is None:
-                return None
-            K, U, W = form
-        elif singular and pchain == lw.chains[-1] and len(first) == 2 and any(
-                st.problem in ("3.4.3", "3.4.4", "3.4.5", "3.4.6") and list(st.data.chain) == first
-                for st in lw.plan.steps):
-            cb = cs2[0]
-            c1, s1 = sp.Symbol("_cfree1"), sp.Symbol("_sfree1")
-            E = lw.E
-            M = (rotz(c, s) * E[0] * rotz(cb, 0) * E[1]).T * Rm
-            lw.phi[(0, 0)], lw.phi[last[0]], lw.phi[last[1]] = (c1, s1), (c, s), (cb, 0)
-            lw.phi[last[2]] = sp.expand(M[0, 0]), sp.expand(M[1, 0])
-            band = reach_band(lw, pchain)
-            if band is None:
-                return None
-            qx, qy, lo, hi = band
-            pairs, signs = ((c, s), (c1, s1)), (cb,)
-            form = circle_form(qx, qy, c1, s1, "q", pairs, signs)
-            if form is None:
-                return None
-            K1, U1, _ = form
-            a2 = reduce_trig(U1[0] ** 2 + U1[1] ** 2, pairs, signs)
-            if not a2.is_number:
-                return None
-            a = float(sp.sqrt(a2))
-            form = circle_form(reduce_trig(K1[0], pairs, signs), reduce_trig(K1[1], pairs, signs), c, s, "K",
-                               pairs, signs)
-            if form is None:
-                return None
-            K, U, W = form
-            rlo, rhi = lo ** 0.5, hi ** 0.5
-            lo, hi = max(0.0, rlo - a, a - rhi) ** 2, (rhi + a) ** 2
-        else:
+        if band is None:
             return None
-    finally:
-        lw.phi = saved
+        qx, qy, lo, hi = band
+        form = circle_form(qx, qy, c, s, "q")
+        if form is None:
+            return None
+        K, U, W = form
+    elif singular and pchain == lw.chains[-1] and len(first) == 2 and any(
+            st.problem in ("3.4.3", "3.4.4", "3.4.5", "3.4.6") and list(st.data.chain) == first
+            for st in lw.plan.steps):
+        cb = cs2[0]
+        c1, s1 = sp.Symbol("_cfree1"), sp.Symbol("_sfree1")
+        with lw.assuming({(0, 0): (c1, s1), last[0]: (c, s), last[1]: (cb, 0),
+                          last[2]: _left((c, s), (cb, 0), lw.E, Rm)}):
+            band = reach_band(lw, pchain)
+        if band is None:
+            return None
+        qx, qy, lo, hi = band
+        pairs, signs = ((c, s), (c1, s1)), (cb,)
+        form = circle_form(qx, qy, c1, s1, "q", pairs, signs)
+        if form is None:
+            return None
+        K1, U1, _ = form
+        a2 = reduce_trig(U1[0] ** 2 + U1[1] ** 2, pairs, signs)
+        if not a2.is_number:
+            return None
+        a = float(sp.sqrt(a2))
+        form = circle_form(reduce_trig(K1[0], pairs, signs), reduce_trig(K1[1], pairs, signs), c, s, "K",
+                           pairs, signs)
+        if form is None:
+            return None
+        K, U, W = form
+        rlo, rhi = lo ** 0.5, hi ** 0.5
+        lo, hi = max(0.0, rlo - a, a - rhi) ** 2, (rhi + a) ** 2
+    else:
+        return None
     K, U, W = sp.Matrix(K), sp.Matrix(U), sp.Matrix(W)
     if any(x.name.startswith("_") for e in (*U, *W, *K) for x in e.free_symbols):
         return None
@@ -342,6 +322,17 @@ def _free_sum(lw: "Lowerer", step: Step, name: str, cs2, T, Rm):
     return lw.nearest_in_band(name, A, B, C, lo, hi, lw.hint_chain(0),
                               "singular wrist: Φ1 nearest its hint among the values the planar step can reach",
                               when=cs2[1] <= sp.Float(SING_EPS))
+
+
+def _left(cs1, cs2, E, Rm):
+    """(cos, sin) of Φ3, unnormalised: what R = Rotz(Φ1) X1 Rotz(Φ2) X2 Rotz(Φ3) leaves once Φ1 = cs1
+    and Φ2 = cs2 (pairs of symbols or expressions)."""
+    import sympy as sp
+
+    from ...robot.symbolic import rotz
+
+    M = (rotz(*cs1) * E[0] * rotz(*cs2) * E[1]).T * Rm
+    return sp.expand(M[0, 0]), sp.expand(M[1, 0])
 
 
 def _mirror(lw: "Lowerer", name: str, cs, sg):
