@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from contextlib import contextmanager
+from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
@@ -120,6 +121,27 @@ def circle_form(qx, qy, c, s, what: str, pairs=(), signs=()):
     return (kx, ky), (ux, uy), (wx, wy)
 
 
+@dataclass
+class Roots:
+    """What ``solve2`` worked out for one equation, for the steps that build on its roots: the
+    clamped C (``cc``), the discriminant √(ρ² − cc²) (``d``), ρ, the free-angle and double-root
+    flags (1.0 or 0.0 at run time), the loop's sign (``sg``: 0 for θ0, ±1 for θ0 ± β) and what
+    the caller's ``before_loop`` returned."""
+
+    cc: sp.Symbol
+    d: sp.Symbol
+    rho: sp.Symbol
+    deg: sp.Symbol
+    one: sp.Symbol
+    sg: sp.Symbol | None = None
+    before: object = None
+
+    @property
+    def odd(self) -> sp.Basic:
+        """Where the angle is free or the root double: no exact root of two, no formula of one."""
+        return sp.Or(sp.Eq(self.deg, 1), sp.Eq(self.one, 1))
+
+
 class Lowerer:
     """The lowering's state and its shared machinery; each step's equations are its problem's
     ``lower(lw, step)`` (``ikgen.method.problems``)."""
@@ -131,6 +153,7 @@ class Lowerer:
         self.n = robot.dof
         self.nodes: list = []
         self._guarded: list[bool] = []  # the blocks open (``block``): a guard or none
+        self.roots: dict[str, Roots] = {}  # solve2's equations, by name
         self.scale = robot.scale
         self.nbranch = 0
         self.cs: dict[int, tuple[sp.Expr, sp.Expr]] = {}  # 0-based joint -> (cos, sin) of theta
@@ -246,6 +269,8 @@ class Lowerer:
                ) -> tuple[sp.Symbol, sp.Symbol]:
         """Equation 16, A cos θ + B sin θ = C, two branches; returns (cos θ, sin θ).
 
+        Its parts are kept in ``roots[name]`` (``Roots``); ``before_loop(roots)``, if given, emits
+        what the caller needs once for both roots, before their loop.
         Solved without atan2: (cos, sin) = (A·C ∓ B·√(ρ²−C²), B·C ± A·√(ρ²−C²)) / ρ² with
         ρ² = A² + B², C clamped to [−ρ, ρ] so round-off at the workspace edge is not lost.
         Where ρ = 0 the angle is undetermined (a singular configuration): it keeps its hint value.
@@ -282,12 +307,14 @@ class Lowerer:
         # double one (sg = 0, +1, -1): that is one configuration, θ0, and θ0 ± β only if θ0 gave no
         # solution (a root merged by round-off can be off the pose's own by up to β, which puts a
         # later step at the edge of its reach, an elbow stretched, just outside it on one side)
+        roots = self.roots[name] = Roots(cc, disc, rho, deg, one)
         if before_loop is not None:  # what the caller works out once for both roots
-            before_loop(cc, disc, deg, one)
+            roots.before = before_loop(roots)
         trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
         sg, before = self.branch(f"the roots of {name}", count=True, trips=trips,
                                  sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (0, sp.Eq(k, 0)),
                                                                 (1, sp.Eq(k, 1)), (-1, True)))
+        roots.sg = sg
         self.nodes.append(Reject(sp.And(sp.Eq(one, 1), sp.Ne(sg, 0), _SOLUTIONS > before),
                                  "θ0 gave a solution"))
         # the sides of a merged root are θ0 ± β with sin β at least what round-off alone could hide,

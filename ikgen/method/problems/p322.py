@@ -135,25 +135,24 @@ def _planar(lw: "Lowerer", s0: int, W) -> None:
     # apart as in the planar two-link (3.4.2), spread 1 + |a / |U||, and a double root is merged the same way
     u2 = sp.expand(U[0] ** 2 + U[1] ** 2)
     spread = 1.0 + abs(float(a_)) / float(sp.sqrt(u2)) if u2.is_number and u2 > 0 else None
+
     # For a root θ = atan2(W_y, W_x) ± β (cc the clamped C, d = √(ρ² − cc²)), v = W − a e(θ) has
     # v·e(θ) = cc − a and e(θ) × v = ∓d: it turns from the first link by δ = atan2(∓d, cc − a),
     # the same angle for both roots but its sign, and ψ = θ + δ − angle(U) with no atan2 per
     # root; Equation 14 (U onto v) is kept for a free angle and a double root.
-    turn: dict = {}
-
-    def relative(cc, d, deg, one):
-        turn["a"] = lw.assign(f"a{name}r", sp.atan2(-d, cc - a_), "the second link's turn from the first at the "
-                              "first root (at the other, minus it)")
-        turn["u"] = lw.assign(f"a{name}u", sp.atan2(uy, ux))
-        turn["cc"], turn["d"], turn["odd"] = cc, d, sp.Or(sp.Eq(deg, 1), sp.Eq(one, 1))
+    def relative(r):
+        return (lw.assign(f"a{name}r", sp.atan2(-r.d, r.cc - a_), "the second link's turn from the first at the "
+                          "first root (at the other, minus it)"),
+                lw.assign(f"a{name}u", sp.atan2(uy, ux)))
 
     c0, s0_ = lw.solve2(name, W[0], W[1], C, f"θ{s0 + 1}: law of cosines", lw.hint([(s0, 1)]), spread=spread,
                         before_loop=relative)
-    sg = sp.Symbol(f"sg{lw.nbranch}")  # the root's sign (solve2's loop)
-    cr, sr, uu = turn["cc"] - a_, -sg * turn["d"], ux**2 + uy**2
+    r = lw.roots[name]
+    turn, angle_u = r.before
+    cr, sr, uu = r.cc - a_, -r.sg * r.d, ux**2 + uy**2
     c1, s1, th1 = sp.Symbol(f"c{s0 + 2}"), sp.Symbol(f"s{s0 + 2}"), sp.Symbol(f"a{s0 + 2}")
-    with lw.block(turn["odd"], {c1: (cr * ux + sr * uy) / uu, s1: sigma * (sr * ux - cr * uy) / uu,
-                                th1: Wrap(sigma * (sg * turn["a"] - turn["u"]))}, "a free or double root: Equation 14"):
+    with lw.block(r.odd, {c1: (cr * ux + sr * uy) / uu, s1: sigma * (sr * ux - cr * uy) / uu,
+                        th1: Wrap(sigma * (r.sg * turn - angle_u))}, "a free or double root: Equation 14"):
         vx = lw.assign(f"vx{name}", W[0] - a_ * c0)
         vy = lw.assign(f"vy{name}", W[1] - a_ * s0_)
         cpsi, spsi = lw.unit(f"{s0 + 1}{s0 + 2}", ux * vx + uy * vy, ux * vy - uy * vx,

@@ -80,26 +80,24 @@ class Planar(SubChainProblem):
             spread = 1.0 + abs(float(a1) / float(a2))
             sgn = 1 if a2 > 0 else -1
             n1, n2 = lw.cname(chain, ts[0]), lw.cname(chain, ts[1])
+
             # For a root φ1 = atan2(B, A) ± β of Equation 35 (cc the clamped C, d = √(ρ² − cc²)),
             # the second link turns by δ = φ2 − φ1 with A2 cos δ = cc − A1 and A2 sin δ = ∓d
             # (q = A1 e(φ1) + A2 e(φ2)): the same angle for both roots but its sign, one atan2
             # for the pair where Equation 14 takes one per root.
-            turn: dict = {}
-
-            def relative(cc, d, deg, one):
-                turn["a"] = lw.assign(f"a{n2}r", sp.atan2(-sgn * d, sgn * (cc - A1)),
-                                      "the second link's turn from the first at the first root (at the other, minus it)")
-                turn["c"], turn["d"], turn["odd"] = (cc - A1) / A2, d, sp.Or(sp.Eq(deg, 1), sp.Eq(one, 1))
+            def relative(r):
+                return lw.assign(f"a{n2}r", sp.atan2(-sgn * r.d, sgn * (r.cc - A1)),
+                                 "the second link's turn from the first at the first root (at the other, minus it)")
 
             cs1 = lw.solve2(n1, qx, qy, C, f"{lw.sumtext(chain, ts[0])}: law of cosines (Equation 35)",
                             lw.hint_chain(k, ts[0]), spread=spread, before_loop=relative)
             lw.phi[(k, ts[0])] = cs1
-            sg = sp.Symbol(f"sg{lw.nbranch}")  # the root's sign (solve2's loop)
+            r = lw.roots[n1]
             c2, s2, a2s = sp.Symbol(f"c{n2}"), sp.Symbol(f"s{n2}"), sp.Symbol(f"a{n2}")
-            cr, sr = turn["c"], -sg * turn["d"] / A2
+            cr, sr = (r.cc - A1) / A2, -r.sg * r.d / A2
             # a free or a double root: its angle is no exact root's, Equation 14 takes it from q
-            with lw.block(turn["odd"], {c2: cs1[0] * cr - cs1[1] * sr, s2: cs1[1] * cr + cs1[0] * sr,
-                                        a2s: Wrap(lw.angle[cs1[0]] + sg * turn["a"])},
+            with lw.block(r.odd, {c2: cs1[0] * cr - cs1[1] * sr, s2: cs1[1] * cr + cs1[0] * sr,
+                                a2s: Wrap(lw.angle[cs1[0]] + r.sg * r.before)},
                           "a free or double root: Equation 14"):
                 vx = sgn * (qx - A1 * cs1[0])
                 vy = sgn * (qy - A1 * cs1[1])

@@ -116,8 +116,8 @@ class Projected(SubChainProblem):
             # that moves the equation by at most NEAR_SINGULAR_SHIFT does it
             c, s = cs
             q = K + c * U + s * W
-            slope, rho = sp.Symbol(f"sq{name}"), sp.Symbol(f"rho{name}")  # solve2's
-            _, cs = lw.nudge_into(name, cs, q.dot(q), 2 * q.dot(c * W - s * U), lo, hi, slope, rho,
+            r = lw.roots[name]
+            _, cs = lw.nudge_into(name, cs, q.dot(q), 2 * q.dot(c * W - s * U), lo, hi, r.d, r.rho,
                                   NEAR_SINGULAR_SHIFT * lw.scale,
                                   f"near the singular set: {label} into the planar step's reach if the pose allows it",
                                   when=loose)
