@@ -154,24 +154,27 @@ def _bench_singular():
 
 @pytest.mark.numba("ur5", "kingkong")
 @pytest.mark.parametrize("name", ["ur5", "kingkong"])
-def test_the_shoulder_with_the_elbow_stretched_always_has_a_solution_to_1e9(name):
+@pytest.mark.parametrize("family", ["shoulder + elbow stretched", "shoulder + elbow folded"])
+def test_the_shoulder_with_the_elbow_at_its_reach_always_has_a_solution(name, family):
     """θ2 bringing the point θ1 is solved from nearest axis 1 (θ1's two roots merge) and the elbow
-    stretched: θ1 is then fixed only to about √(round-off), and its merged root put the planar
-    step just out of reach for an eighth of the poses at 1e-9 rad; the solver tries the merged
-    root, then either side of it by what round-off could hide. Exactly there and up to 1e-9 rad
-    away, every pose gets an exact solution. (At 1e-7 rad, where the two roots are apart but
-    still only loosely fixed, about 4 % still get none: docs/performance.md.)"""
+    at the edge of its reach: θ1 is then fixed only to about round-off over the slope of its
+    equation, and a root off by that put the planar step just out of reach (at the merged root
+    for an eighth of the poses; 1e-7 rad away, where the two roots are apart but still loosely
+    fixed, for 4 %). The solver tries the merged root, then either side of it by what round-off
+    could hide, and turns a loosely fixed θ1 into the planar step's reach (with θ5, θ6 and
+    θ2+θ3+θ4 following). Exactly there and up to 1e-5 rad away, every pose gets an exact
+    solution, none twice."""
     S = _bench_singular()
     robot = ikgen.load(name)
-    conds = S.UR_FAMILIES["shoulder + elbow stretched"]
+    conds = S.UR_FAMILIES[family]
     q_sing, joints = S.family_configs(robot, conds, 400, np.random.default_rng(34))
     rng = np.random.default_rng(35)
-    for distance in (0.0, 1e-12, 1e-9):
+    for distance in (0.0, 1e-12, 1e-9, 1e-7, 1e-5):
         qs = q_sing.copy()
         qs[:, joints] += distance * rng.choice([-1.0, 1.0], (len(qs), len(joints)))
         poses = robot.fk(qs)
         for backend in BACKENDS:
-            label = f"{name} shoulder + elbow stretched + {distance:g} ({backend})"
+            label = f"{name} {family} + {distance:g} ({backend})"
             sols, counts = solver(robot, backend).ik_batch(poses)
             assert counts.min() >= 1, f"{label}: {np.sum(counts == 0)} of {len(qs)} poses got no solution"
             check_solutions(robot, poses, sols, counts, label=label, same=1e-9)

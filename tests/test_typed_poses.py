@@ -406,3 +406,16 @@ def test_absurdly_far_poses_have_no_solution_and_no_nan(name, backend):
         pose = np.eye(4)
         pose[0, 3] = far * 0.999
         assert len(solver.ik(pose)) == 0
+
+
+@pytest.mark.compiles
+def test_a_robot_of_no_length_compiles_and_solves_its_own_poses():
+    """A single joint turning at the origin has reach 0: its solver still has a finite
+    out-of-reach bound, solves the rotations it can make and nothing else."""
+    robot = ikgen.Robot("spin", [ikgen.Joint(d=0.0, a=0.0, alpha=0.0)])
+    assert ikgen.runtime.tolerances.far(robot) == 2.0
+    solver = ikgen.compile(robot, "c")
+    for q in np.random.default_rng(7).uniform(-np.pi, np.pi, 20):
+        sols = solver.ik(robot.fk(np.array([q])))
+        assert len(sols) == 1 and abs(np.angle(np.exp(1j * (sols[0, 0] - q)))) < 1e-12
+    assert len(solver.ik(ikgen.transform([0.1, 0.0, 0.0], [0.0, 0.0, 0.0]))) == 0

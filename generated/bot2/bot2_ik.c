@@ -190,15 +190,10 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double sg1 = b1 ? -1.0 : 1.0;
         if (sq3 <= 1e-10 && sg1 < 0.0) continue; /* singular wrist: one solution */
         const double s3 = sg1*sq3;
-        const double a3 = a3p*sg1;
         const double c12 = c12p*sg1;
         const double s12 = s12p*sg1;
-        const double a12f = (a12p >= 0.0) ? a12p - 3.141592653589793 : a12p + 3.141592653589793;
-        const double a12 = (sg1 > 0.0) ? a12p : a12f;
         const double c456 = c456p*sg1;
         const double s456 = s456p*sg1;
-        const double a456f = (a456p >= 0.0) ? a456p - 3.141592653589793 : a456p + 3.141592653589793;
-        const double a456 = (sg1 > 0.0) ? a456p : a456f;
         /* θ1 by 3.4.6: translation along axis 4 */
         const double t8 = c12*c12;
         const double t9 = 0.3*s3;
@@ -249,6 +244,11 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double rr1 = A1*A1 + B1*B1;
         const double rho1 = sqrt(rr1);
         if (fabs(h1) > rho1 + 2.1000000000000002e-10) continue; /* out of reach */
+        const double a3 = a3p*sg1;
+        const double a12f = (a12p >= 0.0) ? a12p - 3.141592653589793 : a12p + 3.141592653589793;
+        const double a12 = (sg1 > 0.0) ? a12p : a12f;
+        const double a456f = (a456p >= 0.0) ? a456p - 3.141592653589793 : a456p + 3.141592653589793;
+        const double a456 = (sg1 > 0.0) ? a456p : a456f;
         const double deg1 = (rho1 > 2.1000000000000002e-10) ? 0.0 : 1.0;
         const double Cc1 = bot2_min_(rho1, bot2_max_(h1, -rho1));
         const double sq1 = sqrt(bot2_max_(0.0, -Cc1*Cc1 + rr1));
@@ -270,7 +270,6 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double x1 = (deg1 == 0.0) ? A1*cw1 - B1*dw1*sg2 : bx1;
             const double y1 = (deg1 == 0.0) ? A1*dw1*sg2 + B1*cw1 : by1;
             const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
-            const double a1 = bot2_atan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;
             /* near the singular set: θ1 into the planar step's reach if the pose allows it */
@@ -303,6 +302,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double rr4 = t17 + t18;
             const double rho4 = sqrt(rr4);
             if (fabs(C4) > rho4 + 2.1000000000000002e-10) continue; /* out of reach */
+            const double a1 = bot2_atan2_(y1, x1);
             const double a1n = (m1n == 1.0) ? bot2_atan2_(s1n, c1n) : a1;
             const double c2 = c12*c1n + s12*s1n;
             const double s2 = -c12*s1n + c1n*s12;

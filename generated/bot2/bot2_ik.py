@@ -193,15 +193,10 @@ def _solve(pose, hint, out):
         if (sq3 <= 1e-10) and (sg1 < 0.0):  # singular wrist: one solution
             continue
         s3 = sg1*sq3
-        a3 = a3p*sg1
         c12 = c12p*sg1
         s12 = s12p*sg1
-        a12f = a12p - math.pi if (a12p >= 0.0) else a12p + math.pi
-        a12 = a12p if (sg1 > 0.0) else a12f
         c456 = c456p*sg1
         s456 = s456p*sg1
-        a456f = a456p - math.pi if (a456p >= 0.0) else a456p + math.pi
-        a456 = a456p if (sg1 > 0.0) else a456f
         # θ1 by 3.4.6: translation along axis 4
         t8 = c12*c12
         t9 = 0.3*s3
@@ -251,6 +246,11 @@ def _solve(pose, hint, out):
         rho1 = math.sqrt(rr1)
         if (abs(h1) > rho1 + 2.1000000000000002e-10):  # out of reach
             continue
+        a3 = a3p*sg1
+        a12f = a12p - math.pi if (a12p >= 0.0) else a12p + math.pi
+        a12 = a12p if (sg1 > 0.0) else a12f
+        a456f = a456p - math.pi if (a456p >= 0.0) else a456p + math.pi
+        a456 = a456p if (sg1 > 0.0) else a456f
         deg1 = 0.0 if (rho1 > 2.1000000000000002e-10) else 1.0
         Cc1 = min(rho1, max(h1, -rho1))
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
@@ -272,7 +272,6 @@ def _solve(pose, hint, out):
             x1 = A1*cw1 - B1*dw1*sg2 if (deg1 == 0.0) else bx1
             y1 = A1*dw1*sg2 + B1*cw1 if (deg1 == 0.0) else by1
             i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
-            a1 = _atan2(y1, x1)
             c1 = i1*x1
             s1 = i1*y1
             # near the singular set: θ1 into the planar step's reach if the pose allows it
@@ -305,6 +304,7 @@ def _solve(pose, hint, out):
             rho4 = math.sqrt(rr4)
             if (abs(C4) > rho4 + 2.1000000000000002e-10):  # out of reach
                 continue
+            a1 = _atan2(y1, x1)
             a1n = _atan2(s1n, c1n) if (m1n == 1.0) else a1
             c2 = c12*c1n + s12*s1n
             s2 = -c12*s1n + c1n*s12

@@ -228,15 +228,12 @@ def _solve(pose, hint, out):
             if (sq5 <= 1e-10) and (sg2 < 0.0):  # singular wrist: one solution
                 continue
             s5 = sg2*sq5
-            a5 = a5p*sg2
             c234 = c234p*sg2
             s234 = s234p*sg2
             a234f = a234p - math.pi if (a234p >= 0.0) else a234p + math.pi
             a234 = a234p if (sg2 > 0.0) else a234f
             c6 = c6p*sg2
             s6 = s6p*sg2
-            a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
-            a6 = a6p if (sg2 > 0.0) else a6f
             # near the singular wrist: Φ1 into the planar step's reach if the pose allows it
             c234n = c234
             s234n = s234
@@ -278,13 +275,93 @@ def _solve(pose, hint, out):
             C2 = -1.1764429072257123*t6 - 1.1764429072257123*t7 - 0.0471471165384344
             rr2 = t6 + t7
             rho2 = math.sqrt(rr2)
-            if (abs(C2) > rho2 + 1.1733600000000002e-10):  # out of reach
+            # out of reach near a double root of an earlier equation: its angle turned into this step's reach if the pose allows it
+            tA2 = qx2
+            tB2 = qy2
+            tC2 = C2
+            trr2 = rr2
+            trho2 = rho2
+            tm2 = 0.0
+            td2 = 0.0
+            tdq1_2 = 0.0
+            tdq5_2 = 0.0
+            tdq6_2 = 0.0
+            ta2_02 = a234n
+            if (deg1 == 0.0) and (sq1 <= 0.00011733600000000003) and (sq5 > 0.0001) and (abs(C2) > rho2 + 1.1733600000000002e-10) and (m234n != 1.0):
+                tf2 = qx2*qx2 + qy2*qy2
+                r13_1_t1 = c1*r23 - r13*s1
+                u234pxs_t1 = -r13_1_t1 if (u234pn2 > 1.0000000000000001e-20) else 0.0
+                u234pn_t1 = u234pxs*u234pxs_t1/u234pn
+                c234p_t1 = u234pxs_t1/u234pn - u234pn_t1*u234pxs/(u234pn*u234pn)
+                c234_t1 = c234p_t1*sg2
+                px_1_t1 = c1*py - px*s1
+                s234p_t1 = -u234pn_t1*u234pys/(u234pn*u234pn)
+                s234_t1 = s234p_t1*sg2
+                sq5_t1 = r13_1*r13_1_t1/sq5
+                s5_t1 = sg2*sq5_t1
+                t8 = 0.05685*s5
+                t9 = 0.05685*s5_t1
+                qx2_t1 = c234_t1*t8 + c234n*t9 + px_1_t1 - 0.1103*s234_t1
+                qy2_t1 = 0.1103*c234_t1 + s234_t1*t8 + s234n*t9
+                tdf2 = 2.0*qx2*qx2_t1 + 2.0*qy2*qy2_t1
+                tfc2 = min(0.6398720064, max(0.002510009999999998, tf2))
+                # the turn that brings it inside
+                tn2 = 0.0 if (tdf2 == 0.0) else (-tf2 + tfc2)/tdf2
+                r33_1_t1 = c1*r13 + r23*s1
+                t10 = 1.0/(r33_1*r33_1 + sq5*sq5)
+                a5p_t1 = r33_1*sq5_t1*t10 - r33_1_t1*sq5*t10
+                a5_t1 = a5p_t1*sg2
+                r11_1_t1 = c1*r21 - r11*s1
+                r31_1_t1 = c1*r11 + r21*s1
+                u6px_t1 = c234p*r11_1_t1*r33_1 + c234p_t1*r11_1*r33_1 + r31*r33_1*s234p_t1 + r31_1*sq5_t1 + r31_1_t1*sq5 + r33_1_t1*(c234p*r11_1 + r31*s234p)
+                u6pxs_t1 = u6px_t1 if (u6pn2 > 1e-24) else 0.0
+                u6py_t1 = c234p_t1*r31 - r11_1*s234p_t1 - r11_1_t1*s234p
+                u6pys_t1 = u6py_t1 if (u6pn2 > 1e-24) else 0.0
+                u6pn_t1 = (0.5)*(2.0*u6pxs*u6pxs_t1 + 2.0*u6pys*u6pys_t1)/u6pn
+                c6p_t1 = u6pxs_t1/u6pn - u6pn_t1*u6pxs/(u6pn*u6pn)
+                c6_t1 = c6p_t1*sg2
+                s6p_t1 = u6pys_t1/u6pn - u6pn_t1*u6pys/(u6pn*u6pn)
+                t11 = 1.0/(u6pxs*u6pxs + u6pys*u6pys)
+                s6_t1 = s6p_t1*sg2
+                a6p_t1 = t11*u6pxs*u6pys_t1 - t11*u6pxs_t1*u6pys
+                a6n_t1 = -c6_t1*s6n/(c6n*c6n + s6n*s6n) + c6n*s6_t1/(c6n*c6n + s6n*s6n) if (m234n == 1.0) else a6p_t1
+                a234p_t1 = -u234pxs_t1*u234pys/(u234pxs*u234pxs + u234pys*u234pys)
+                a234n_t1 = -c234_t1*s234n/(c234n*c234n + s234n*s234n) + c234n*s234_t1/(c234n*c234n + s234n*s234n) if (m234n == 1.0) else a234p_t1
+                # it stays unless the pose lets it in
+                tk2 = 1.0 if (rho1*abs(tn2) <= (0.5)*sq1) and (abs(tn2)*max(1.0, abs(a234n_t1), abs(a5_t1), abs(a6n_t1), 0.8522533578782299*math.sqrt(qx2_t1*qx2_t1 + qy2_t1*qy2_t1)) <= 1e-05) and ((0.5)*rho1*tn2*tn2 + sq1*abs(tn2) <= 1.1733600000000002e-12) and (tn2 != 0.0) else 0.0
+                tt2 = tk2*tn2
+                tm2 = tk2
+                td2 = tt2
+                tqx2 = qx2 + qx2_t1*tt2
+                tqy2 = qy2 + qy2_t1*tt2
+                tqq2 = tqx2*tqx2 + tqy2*tqy2
+                tA2 = tqx2
+                tB2 = tqy2
+                tC2 = -1.1764429072257123*tqx2*tqx2 - 1.1764429072257123*tqy2*tqy2 - 0.0471471165384344
+                trr2 = tqq2
+                trho2 = math.sqrt(tqq2)
+                tdq1_2 = 1.0
+                tdq5_2 = a5_t1
+                tdq6_2 = a6n_t1
+                ta2_02 = _wrap(a234n + a234n_t1*tt2)
+            if (abs(tC2) > trho2 + 1.1733600000000002e-10):  # out of reach
                 continue
+            a5 = a5p*sg2
+            a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
+            a6 = a6p if (sg2 > 0.0) else a6f
             a6n = _atan2(s6n, c6n) if (m234n == 1.0) else a6
-            deg2 = 0.0 if (rho2 > 1.1733600000000002e-10) else 1.0
-            Cc2 = min(rho2, max(C2, -rho2))
-            sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
-            one2 = 1.0 if (sq2 <= 4.686843684368437e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.333955879090354e-13*rho2) else 0.0
+            deg2 = 0.0 if (trho2 > 1.1733600000000002e-10) else 1.0
+            Cc2 = min(trho2, max(tC2, -trho2))
+            sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + trr2))
+            one2 = 1.0 if (sq2 <= 4.686843684368437e-07*trho2) or (-Cc2*Cc2 + trr2 <= 1.333955879090354e-13*trho2) else 0.0
+            # the joints solved before the turn, turned with it
+            tdq1_2_q = a1
+            tdq5_2_q = a5
+            tdq6_2_q = a6n
+            if (tm2 == 1.0):
+                tdq1_2_q = _wrap(a1 + td2*tdq1_2)
+                tdq5_2_q = _wrap(a5 + td2*tdq5_2)
+                tdq6_2_q = _wrap(a6n + td2*tdq6_2)
             # the second link's turn from the first at the first root (at the other, minus it)
             a23r = _atan2(sq2, -Cc2 - 0.42501)
             nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0
@@ -296,14 +373,14 @@ def _solve(pose, hint, out):
                 cw2 = Cc2
                 dw2 = sq2
                 if (one2 == 1.0) and (sg3 != 0.0):
-                    dwm2 = max(sq2, 3.65233607310493e-07*math.sqrt(rho2))
-                    rw2 = math.sqrt(max(0.0, -dwm2*dwm2 + rr2))
+                    dwm2 = max(sq2, 3.65233607310493e-07*math.sqrt(trho2))
+                    rw2 = math.sqrt(max(0.0, -dwm2*dwm2 + trr2))
                     dw2 = dwm2
                     cw2v = rw2 if (Cc2 >= 0.0) else -rw2
                     cw2 = cw2v
-                x2 = cw2*qx2 - dw2*qy2*sg3 if (deg2 == 0.0) else hc2
-                y2 = cw2*qy2 + dw2*qx2*sg3 if (deg2 == 0.0) else hs2
-                i2 = 1.0/rr2 if (deg2 == 0.0) else 1.0
+                x2 = cw2*tA2 - dw2*sg3*tB2 if (deg2 == 0.0) else hc2
+                y2 = cw2*tB2 + dw2*sg3*tA2 if (deg2 == 0.0) else hs2
+                i2 = 1.0/trr2 if (deg2 == 0.0) else 1.0
                 a2 = _atan2(y2, x2)
                 c2 = i2*x2
                 s2 = i2*y2
@@ -311,20 +388,20 @@ def _solve(pose, hint, out):
                 a23 = _wrap(a2 + a23r*sg3)
                 if (deg2 == 1.0) or (one2 == 1.0):
                     # θ2 + θ3 (Equation 14)
-                    u23ex = -0.42501*c2 - qx2
-                    u23ey = -qy2 - 0.42501*s2
+                    u23ex = -0.42501*c2 - tA2
+                    u23ey = -0.42501*s2 - tB2
                     u23en2 = u23ex*u23ex + u23ey*u23ey
                     # singular: the angle keeps its hint value
                     u23exs = u23ex if (u23en2 > 1.3767736896000004e-24) else hc2*hc3 - hs2*hs3
                     u23eys = u23ey if (u23en2 > 1.3767736896000004e-24) else hc2*hs3 + hc3*hs2
                     a23e = _atan2(u23eys, u23exs)
                     a23 = a23e
-                out[n, 0] = a1
+                out[n, 0] = tdq1_2_q
                 out[n, 1] = a2
                 out[n, 2] = _wrap(-a2 + a23)
-                out[n, 3] = _wrap(-a23 + a234n)
-                out[n, 4] = a5
-                out[n, 5] = a6n
+                out[n, 3] = _wrap(-a23 + ta2_02)
+                out[n, 4] = tdq5_2_q
+                out[n, 5] = tdq6_2_q
                 n += 1
     return n
 

@@ -224,15 +224,12 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
             const double sg2 = b2 ? -1.0 : 1.0;
             if (sq5 <= 1e-10 && sg2 < 0.0) continue; /* singular wrist: one solution */
             const double s5 = sg2*sq5;
-            const double a5 = a5p*sg2;
             const double c234 = c234p*sg2;
             const double s234 = s234p*sg2;
             const double a234f = (a234p >= 0.0) ? a234p - 3.141592653589793 : a234p + 3.141592653589793;
             const double a234 = (sg2 > 0.0) ? a234p : a234f;
             const double c6 = c6p*sg2;
             const double s6 = s6p*sg2;
-            const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
-            const double a6 = (sg2 > 0.0) ? a6p : a6f;
             /* near the singular wrist: Φ1 into the planar step's reach if the pose allows it */
             double c234n = c234;
             double s234n = s234;
@@ -276,12 +273,94 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
             const double C2 = -0.8160600620205647*t6 - 0.8160600620205647*t7 - 0.03976814713562924;
             const double rr2 = t6 + t7;
             const double rho2 = sqrt(rr2);
-            if (fabs(C2) > rho2 + 1.7755e-10) continue; /* out of reach */
+            /* out of reach near a double root of an earlier equation: its angle turned into this step's reach if the pose allows it */
+            double tA2 = qx2;
+            double tB2 = qy2;
+            double tC2 = C2;
+            double trr2 = rr2;
+            double trho2 = rho2;
+            double tm2 = 0.0;
+            double td2 = 0.0;
+            double tdq1_2 = 0.0;
+            double tdq5_2 = 0.0;
+            double tdq6_2 = 0.0;
+            double ta2_02 = a234n;
+            if (deg1 == 0.0 && sq1 <= 0.00017755 && sq5 > 0.0001 && fabs(C2) > rho2 + 1.7755e-10 && m234n != 1.0) {
+                const double tf2 = qx2*qx2 + qy2*qy2;
+                const double r13_1_t1 = c1*r23 - r13*s1;
+                const double u234pxs_t1 = (u234pn2 > 1.0000000000000001e-20) ? -r13_1_t1 : 0.0;
+                const double u234pn_t1 = u234pxs*u234pxs_t1/u234pn;
+                const double c234p_t1 = u234pxs_t1/u234pn - u234pn_t1*u234pxs/(u234pn*u234pn);
+                const double c234_t1 = c234p_t1*sg2;
+                const double px_1_t1 = c1*py - px*s1;
+                const double s234p_t1 = -u234pn_t1*u234pys/(u234pn*u234pn);
+                const double s234_t1 = s234p_t1*sg2;
+                const double sq5_t1 = r13_1*r13_1_t1/sq5;
+                const double s5_t1 = sg2*sq5_t1;
+                const double t8 = 0.11655*s5;
+                const double t9 = 0.11655*s5_t1;
+                const double qx2_t1 = c234_t1*t8 + c234n*t9 + px_1_t1 - 0.11985*s234_t1;
+                const double qy2_t1 = 0.11985*c234_t1 + s234_t1*t8 + s234n*t9;
+                const double tdf2 = 2.0*qx2*qx2_t1 + 2.0*qy2*qy2_t1;
+                const double tfc2 = ur10e_min_(1.4024480625, ur10e_max_(0.0016933225000000016, tf2));
+                /* the turn that brings it inside */
+                const double tn2 = (tdf2 == 0.0) ? 0.0 : (-tf2 + tfc2)/tdf2;
+                const double r33_1_t1 = c1*r13 + r23*s1;
+                const double t10 = 1.0/(r33_1*r33_1 + sq5*sq5);
+                const double a5p_t1 = r33_1*sq5_t1*t10 - r33_1_t1*sq5*t10;
+                const double a5_t1 = a5p_t1*sg2;
+                const double r11_1_t1 = c1*r21 - r11*s1;
+                const double r31_1_t1 = c1*r11 + r21*s1;
+                const double u6px_t1 = c234p*r11_1_t1*r33_1 + c234p_t1*r11_1*r33_1 + r31*r33_1*s234p_t1 + r31_1*sq5_t1 + r31_1_t1*sq5 + r33_1_t1*(c234p*r11_1 + r31*s234p);
+                const double u6pxs_t1 = (u6pn2 > 1e-24) ? u6px_t1 : 0.0;
+                const double u6py_t1 = c234p_t1*r31 - r11_1*s234p_t1 - r11_1_t1*s234p;
+                const double u6pys_t1 = (u6pn2 > 1e-24) ? u6py_t1 : 0.0;
+                const double u6pn_t1 = (0.5)*(2.0*u6pxs*u6pxs_t1 + 2.0*u6pys*u6pys_t1)/u6pn;
+                const double c6p_t1 = u6pxs_t1/u6pn - u6pn_t1*u6pxs/(u6pn*u6pn);
+                const double c6_t1 = c6p_t1*sg2;
+                const double s6p_t1 = u6pys_t1/u6pn - u6pn_t1*u6pys/(u6pn*u6pn);
+                const double t11 = 1.0/(u6pxs*u6pxs + u6pys*u6pys);
+                const double s6_t1 = s6p_t1*sg2;
+                const double a6p_t1 = t11*u6pxs*u6pys_t1 - t11*u6pxs_t1*u6pys;
+                const double a6n_t1 = (m234n == 1.0) ? -c6_t1*s6n/(c6n*c6n + s6n*s6n) + c6n*s6_t1/(c6n*c6n + s6n*s6n) : a6p_t1;
+                const double a234p_t1 = -u234pxs_t1*u234pys/(u234pxs*u234pxs + u234pys*u234pys);
+                const double a234n_t1 = (m234n == 1.0) ? -c234_t1*s234n/(c234n*c234n + s234n*s234n) + c234n*s234_t1/(c234n*c234n + s234n*s234n) : a234p_t1;
+                /* it stays unless the pose lets it in */
+                const double tk2 = (rho1*fabs(tn2) <= (0.5)*sq1 && fabs(tn2)*ur10e_max_(ur10e_max_(ur10e_max_(ur10e_max_(1.0, fabs(a234n_t1)), fabs(a5_t1)), fabs(a6n_t1)), 0.5632216277105041*sqrt(qx2_t1*qx2_t1 + qy2_t1*qy2_t1)) <= 1e-05 && (0.5)*rho1*tn2*tn2 + sq1*fabs(tn2) <= 1.7754999999999999e-12 && tn2 != 0.0) ? 1.0 : 0.0;
+                const double tt2 = tk2*tn2;
+                tm2 = tk2;
+                td2 = tt2;
+                const double tqx2 = qx2 + qx2_t1*tt2;
+                const double tqy2 = qy2 + qy2_t1*tt2;
+                const double tqq2 = tqx2*tqx2 + tqy2*tqy2;
+                tA2 = tqx2;
+                tB2 = tqy2;
+                tC2 = -0.8160600620205647*tqx2*tqx2 - 0.8160600620205647*tqy2*tqy2 - 0.03976814713562924;
+                trr2 = tqq2;
+                trho2 = sqrt(tqq2);
+                tdq1_2 = 1.0;
+                tdq5_2 = a5_t1;
+                tdq6_2 = a6n_t1;
+                ta2_02 = ur10e_wrap_(a234n + a234n_t1*tt2);
+            }
+            if (fabs(tC2) > trho2 + 1.7755e-10) continue; /* out of reach */
+            const double a5 = a5p*sg2;
+            const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
+            const double a6 = (sg2 > 0.0) ? a6p : a6f;
             const double a6n = (m234n == 1.0) ? ur10e_atan2_(s6n, c6n) : a6;
-            const double deg2 = (rho2 > 1.7755e-10) ? 0.0 : 1.0;
-            const double Cc2 = ur10e_min_(rho2, ur10e_max_(C2, -rho2));
-            const double sq2 = sqrt(ur10e_max_(0.0, -Cc2*Cc2 + rr2));
-            const double one2 = (sq2 <= 4.826261346843993e-07*rho2 || -Cc2*Cc2 + rr2 <= 2.0185098037472924e-13*rho2) ? 1.0 : 0.0;
+            const double deg2 = (trho2 > 1.7755e-10) ? 0.0 : 1.0;
+            const double Cc2 = ur10e_min_(trho2, ur10e_max_(tC2, -trho2));
+            const double sq2 = sqrt(ur10e_max_(0.0, -Cc2*Cc2 + trr2));
+            const double one2 = (sq2 <= 4.826261346843993e-07*trho2 || -Cc2*Cc2 + trr2 <= 2.0185098037472924e-13*trho2) ? 1.0 : 0.0;
+            /* the joints solved before the turn, turned with it */
+            double tdq1_2_q = a1;
+            double tdq5_2_q = a5;
+            double tdq6_2_q = a6n;
+            if (tm2 == 1.0) {
+                tdq1_2_q = ur10e_wrap_(a1 + td2*tdq1_2);
+                tdq5_2_q = ur10e_wrap_(a5 + td2*tdq5_2);
+                tdq6_2_q = ur10e_wrap_(a6n + td2*tdq6_2);
+            }
             /* the second link's turn from the first at the first root (at the other, minus it) */
             const double a23r = ur10e_atan2_(sq2, -Cc2 - 0.6127);
             const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
@@ -292,15 +371,15 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
                 double cw2 = Cc2;
                 double dw2 = sq2;
                 if (one2 == 1.0 && sg3 != 0.0) {
-                    const double dwm2 = ur10e_max_(sq2, 4.49278288341123e-07*sqrt(rho2));
-                    const double rw2 = sqrt(ur10e_max_(0.0, -dwm2*dwm2 + rr2));
+                    const double dwm2 = ur10e_max_(sq2, 4.49278288341123e-07*sqrt(trho2));
+                    const double rw2 = sqrt(ur10e_max_(0.0, -dwm2*dwm2 + trr2));
                     dw2 = dwm2;
                     const double cw2v = (Cc2 >= 0.0) ? rw2 : -rw2;
                     cw2 = cw2v;
                 }
-                const double x2 = (deg2 == 0.0) ? cw2*qx2 - dw2*qy2*sg3 : hc2;
-                const double y2 = (deg2 == 0.0) ? cw2*qy2 + dw2*qx2*sg3 : hs2;
-                const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;
+                const double x2 = (deg2 == 0.0) ? cw2*tA2 - dw2*sg3*tB2 : hc2;
+                const double y2 = (deg2 == 0.0) ? cw2*tB2 + dw2*sg3*tA2 : hs2;
+                const double i2 = (deg2 == 0.0) ? 1.0/trr2 : 1.0;
                 const double a2 = ur10e_atan2_(y2, x2);
                 const double c2 = i2*x2;
                 const double s2 = i2*y2;
@@ -308,8 +387,8 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
                 double a23 = ur10e_wrap_(a2 + a23r*sg3);
                 if (deg2 == 1.0 || one2 == 1.0) {
                     /* θ2 + θ3 (Equation 14) */
-                    const double u23ex = -0.6127*c2 - qx2;
-                    const double u23ey = -qy2 - 0.6127*s2;
+                    const double u23ex = -0.6127*c2 - tA2;
+                    const double u23ey = -0.6127*s2 - tB2;
                     const double u23en2 = u23ex*u23ex + u23ey*u23ey;
                     /* singular: the angle keeps its hint value */
                     const double u23exs = (u23en2 > 3.1524002499999996e-24) ? u23ex : hc2*hc3 - hs2*hs3;
@@ -317,12 +396,12 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
                     const double a23e = ur10e_atan2_(u23eys, u23exs);
                     a23 = a23e;
                 }
-                sol[n][0] = a1;
+                sol[n][0] = tdq1_2_q;
                 sol[n][1] = a2;
                 sol[n][2] = ur10e_wrap_(-a2 + a23);
-                sol[n][3] = ur10e_wrap_(-a23 + a234n);
-                sol[n][4] = a5;
-                sol[n][5] = a6n;
+                sol[n][3] = ur10e_wrap_(-a23 + ta2_02);
+                sol[n][4] = tdq5_2_q;
+                sol[n][5] = tdq6_2_q;
                 ++n;
             }
         }

@@ -305,14 +305,35 @@ def sink(nodes: list) -> list:
         nd = out[i]
         if not nd.pure or isinstance(nd, Update):
             continue
-        j, rejects = i + 1, False
-        while j < len(out) and not (out[j].opens or out[j].closes) and nd.var not in _uses(out[j]):
-            rejects |= isinstance(out[j], Reject)
+        j, rejects, last = i + 1, False, i
+        while j < len(out) and nd.var not in _uses(out[j]):
+            if isinstance(out[j], Guard):  # a guarded block that does not read it is passed whole
+                end = _block_end(out, j)
+                if any(nd.var in _uses(out[m]) for m in range(j, end + 1)):
+                    break
+                j = end + 1
+                continue
+            if out[j].opens or out[j].closes:
+                break
+            if isinstance(out[j], Reject):
+                rejects, last = True, j
             j += 1
         if rejects:
-            k = max(m for m in range(i + 1, j) if isinstance(out[m], Reject))  # just below the last one
-            out.insert(k, out.pop(i))
+            out.insert(last, out.pop(i))  # just below the last one
     return out
+
+
+def _block_end(nodes: list, j: int) -> int:
+    """The index of the ``EndGuard`` that closes the ``Guard`` at ``j``."""
+    depth = 0
+    for m in range(j, len(nodes)):
+        if isinstance(nodes[m], Guard):
+            depth += 1
+        elif nodes[m].closes:
+            depth -= 1
+            if depth == 0:
+                return m
+    raise ValueError("a guarded block without its end")
 
 
 def optimize(program: Program) -> Program:

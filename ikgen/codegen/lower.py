@@ -92,6 +92,10 @@ NUDGE_MAX = 1e-4  # radians: the largest turn ``Lowerer.nudge_into`` takes
 # elsewhere round-off moves the angle by at most about 1e-15 / LOOSE = 1e-11 rad, which the later
 # step's own slack (1e-10 × the robot's size) absorbs.
 LOOSE = 1e-4
+# ``turn_earlier_into`` turns an earlier angle only as far as moves no angle solved since, nor the
+# later step's target (over the robot's size), by more than this: the turn is applied to first
+# order, and what it leaves out, of the order of this squared, stays far below round-off's reach.
+TURN_MAX = 1e-5
 _SOLUTIONS = sp.Symbol("n")  # the generated code's count of solutions stored so far
 
 
@@ -135,6 +139,9 @@ class Roots:
     one: sp.Symbol
     sg: sp.Symbol | None = None
     before: object = None
+    cs: tuple | None = None  # the root's (cos, sin)
+    ab: tuple | None = None  # the equation's A and B as solved (after ``outside`` turned them)
+    turned: bool = False  # a later step's reach already turns it (``nudge_into``)
 
     @property
     def odd(self) -> sp.Basic:
@@ -175,6 +182,9 @@ class Lowerer:
         # (chain, t) -> (cos, sin) of σ_0 θ_0 + ... + σ_t θ_t
         self.chains: list[list[int]] = []
         self.phi: dict[tuple[int, int], tuple[sp.Expr, sp.Expr]] = {}
+        # earlier angles turned by a later step (``turn_earlier_into``): (moved, turn, joint ->
+        # its derivative), applied to the joints solved before it at the end
+        self.turns: list[tuple[sp.Symbol, sp.Symbol, dict[int, sp.Symbol]]] = []
 
     def _needs_verify(self) -> bool:
         # With fewer than six joints the pose over-determines the angles: only poses on the
@@ -265,12 +275,14 @@ class Lowerer:
                                  sign_of(index) if trips is not None else None))
         return (sg, sp.Symbol(nb)) if count else sg
 
-    def solve2(self, name: str, A, B, C, comment: str, hint, spread: float | None = None, before_loop=None
-               ) -> tuple[sp.Symbol, sp.Symbol]:
+    def solve2(self, name: str, A, B, C, comment: str, hint, spread: float | None = None, before_loop=None,
+               outside=None) -> tuple[sp.Symbol, sp.Symbol]:
         """Equation 16, A cos θ + B sin θ = C, two branches; returns (cos θ, sin θ).
 
         Its parts are kept in ``roots[name]`` (``Roots``); ``before_loop(roots)``, if given, emits
-        what the caller needs once for both roots, before their loop.
+        what the caller needs once for both roots, before their loop. ``outside(cond, (A, B, C, ρ²,
+        ρ))``, if given, may emit a block for where the equation is out of reach (cond) that brings
+        it in: it returns their new values (the block's outputs), or None.
         Solved without atan2: (cos, sin) = (A·C ∓ B·√(ρ²−C²), B·C ± A·√(ρ²−C²)) / ρ² with
         ρ² = A² + B², C clamped to [−ρ, ρ] so round-off at the workspace edge is not lost.
         Where ρ = 0 the angle is undetermined (a singular configuration): it keeps its hint value.
@@ -288,6 +300,10 @@ class Lowerer:
         rho2 = self.assign(f"rr{name}", A**2 + B**2)
         rho = self.assign(f"rho{name}", sp.sqrt(rho2))
         eps = sp.Float(REACH_EPS * self.scale)
+        if outside is not None:
+            turned = outside(sp.Abs(C) > rho + eps, (A, B, C, rho2, rho))
+            if turned is not None:
+                A, B, C, rho2, rho = turned
         self.nodes.append(Reject(sp.Abs(C) > rho + eps, "out of reach"))
         deg = sp.Symbol(f"deg{name}")
         self.nodes.append(Select(deg, rho > eps, sp.Integer(0), sp.Integer(1)))
@@ -307,7 +323,7 @@ class Lowerer:
         # double one (sg = 0, +1, -1): that is one configuration, θ0, and θ0 ± β only if θ0 gave no
         # solution (a root merged by round-off can be off the pose's own by up to β, which puts a
         # later step at the edge of its reach, an elbow stretched, just outside it on one side)
-        roots = self.roots[name] = Roots(cc, disc, rho, deg, one)
+        roots = self.roots[name] = Roots(cc, disc, rho, deg, one, ab=(A, B))
         if before_loop is not None:  # what the caller works out once for both roots
             roots.before = before_loop(roots)
         trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
@@ -331,7 +347,8 @@ class Lowerer:
         self.nodes.append(Select(ys, sp.Eq(deg, 0), B * cw + sg * A * dw, hint[1]))
         inv = sp.Symbol(f"i{name}")
         self.nodes.append(Select(inv, sp.Eq(deg, 0), 1 / rho2, sp.Integer(1)))
-        return self._pair(name, xs, ys, inv)
+        roots.cs = self._pair(name, xs, ys, inv)
+        return roots.cs
 
     def nearest_in_band(self, name: str, A, B, C, lo: float, hi: float, hint, comment: str = "", when=None
                         ) -> tuple[sp.Expr, sp.Expr]:
@@ -404,6 +421,119 @@ class Lowerer:
             self._turned(name, cs, keep, (c * sp.cos(d) - s * sp.sin(d), s * sp.cos(d) + c * sp.sin(d)),
                          (c1, s1, moved))
         return moved, self._turned_angle(name, cs, (c1, s1), moved)
+
+    def turn_earlier_into(self, name: str, q, lo: float, hi: float, comment: str, outside, equation, c_of):
+        """Where a later two-link step's equation (``solve2``'s ``equation`` = (A, B, C, ρ², ρ), its
+        target q = (qx, qy) = (A, B), lo ≤ |q|² ≤ hi its reach, C = ``c_of(qx, qy)``) is out of reach
+        (``outside``): q brought in by turning the angle of an earlier ``solve2`` equation where
+        that equation fixes it only loosely (near a double root: its slope d = √(ρ₀² − C₀²) below
+        LOOSE × the robot's size), when the pose lets it. One Newton step δ on |q|², taken only if
+        it moves the earlier equation by |δ|·d + δ²·ρ₀/2 ≤ NEAR_SINGULAR_SHIFT × the size, the
+        angle by at most half the way to its other root (|δ| ≤ β/2, sin β = d/ρ₀: a root outside
+        the reach is never moved onto the one inside it) and no angle solved since, nor q, by more
+        than TURN_MAX (over the size). The angles solved in between follow to first order
+        (``tangent.Tangent``): the sums not yet split into joints at once, the joints already
+        solved once the step is in reach (``finish_turns``). Returns the equation's new parts (the
+        block's outputs), or None where no earlier angle moves q."""
+        from ..method.problems.projected import NEAR_SINGULAR_SHIFT
+        from .tangent import NotSmooth, Tangent
+
+        qx, qy = q
+        for rname, r in reversed(list(self.roots.items())):
+            if r.cs is None or r.turned or r.sg is None:
+                continue
+            c, s = r.cs
+            tg = Tangent(self.nodes, {c: -s, s: c, self.angle[c]: sp.Integer(1)}, rname)
+            if not (tg.depends(qx) or tg.depends(qy)):
+                continue
+            joints = [j for j, th in sorted(self.theta.items()) if tg.depends(th)]
+            # the sums of chains not split into joints yet, which the later steps read
+            done = {k for k, ch in enumerate(self.chains) if all(j in self.theta for j in ch)}
+            sums = [(key, cs) for key, cs in self.phi.items()
+                    if key[0] not in done and cs[0] in self.angle and tg.depends(cs[0])]
+            for _, cs in sums:
+                tg.depends(cs[1]), tg.depends(self.angle[cs[0]])
+            break
+        else:
+            return None
+        # (where a guarded block on the way ran, its outputs do not follow their defaults)
+        when = sp.And(outside, sp.Eq(r.deg, 0), r.d <= sp.Float(LOOSE * self.scale), *[sp.Not(g) for g in tg.guards])
+        parts = tuple(sp.Symbol(f"t{v}{name}") for v in ("A", "B", "C", "rr", "rho"))
+        moved, turn = sp.Symbol(f"tm{name}"), sp.Symbol(f"td{name}")
+        dj = {j: sp.Symbol(f"tdq{j + 1}_{name}") for j in joints}
+        new = {key: tuple(sp.Symbol(f"{v}{name}_{key[0]}{key[1]}") for v in ("tc", "ts", "ta")) for key, _ in sums}
+        outputs = {**dict(zip(parts, equation)), moved: sp.Integer(0), turn: sp.Integer(0),
+                   **dict.fromkeys(dj.values(), sp.Integer(0))}
+        for key, cs in sums:
+            outputs.update(zip(new[key], (cs[0], cs[1], self.angle[cs[0]])))
+        nodes = len(self.nodes)
+        try:
+            with self.block(when, outputs, comment):
+                f = self.assign(f"tf{name}", qx**2 + qy**2)
+                dqx, dqy = tg.of(self, qx), tg.of(self, qy)
+                df = self.assign(f"tdf{name}", 2 * (qx * dqx + qy * dqy))
+                fc = self.assign(f"tfc{name}", sp.Min(sp.Max(f, sp.Float(lo), evaluate=False), sp.Float(hi),
+                                                      evaluate=False))
+                d = sp.Symbol(f"tn{name}")
+                self.nodes.append(Select(d, sp.Eq(df, 0), sp.Integer(0), (fc - f) / df,
+                                         "the turn that brings it inside"))
+                dth = {j: tg.of(self, self.theta[j]) for j in joints}
+                dsum = {key: tg.of(self, self.angle[cs[0]]) for key, cs in sums}
+                moves = [sp.Abs(e) for e in (*dth.values(), *dsum.values())]
+                moves.append(sp.sqrt(dqx**2 + dqy**2) / sp.Float(self.scale))
+                take = sp.Symbol(f"tk{name}")
+                # (written so that a NaN turn is not taken)
+                self.nodes.append(Select(take, sp.And(
+                    sp.Ne(d, 0), sp.Abs(d) * r.rho <= r.d / 2,
+                    sp.Abs(d) * r.d + r.rho * d**2 / 2 <= sp.Float(NEAR_SINGULAR_SHIFT * self.scale),
+                    sp.Abs(d) * sp.Max(*moves, evaluate=False) <= sp.Float(TURN_MAX)),
+                    sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it in"))
+                dt = self.assign(f"tt{name}", take * d)
+                self.set_output(moved, take)
+                self.set_output(turn, dt)
+                qx1 = self.assign(f"tqx{name}", qx + dqx * dt)
+                qy1 = self.assign(f"tqy{name}", qy + dqy * dt)
+                rr1 = self.assign(f"tqq{name}", qx1**2 + qy1**2)
+                for v, e in zip(parts, (qx1, qy1, c_of(qx1, qy1), rr1, sp.sqrt(rr1))):
+                    self.set_output(v, e)
+                for j in joints:
+                    self.set_output(dj[j], dth[j])
+                for key, cs in sums:
+                    c1, s1, a1 = new[key]
+                    da = dsum[key] * dt
+                    self.set_output(c1, cs[0] - cs[1] * da)
+                    self.set_output(s1, cs[1] + cs[0] * da)
+                    self.set_output(a1, Wrap(self.angle[cs[0]] + da))
+        except NotSmooth:
+            del self.nodes[nodes:]
+            return None
+        for key, _ in sums:
+            c1, s1, a1 = new[key]
+            self.phi[key] = (c1, s1)
+            self.angle[c1] = a1
+        self.turns.append((moved, turn, dj))
+        return parts
+
+    def finish_turns(self) -> None:
+        """The joints solved before a ``turn_earlier_into`` turned, to first order (the step that
+        turned calls it once its target is known to be in reach)."""
+        turns, self.turns = self.turns, []
+        for moved, turn, dj in turns:
+            out = {}
+            for j, d in dj.items():
+                out[j] = (sp.Symbol(f"{d}_q"), sp.Symbol(f"{d}_c"), sp.Symbol(f"{d}_s"))
+            defaults = {}
+            for j, (th, c, s) in out.items():
+                defaults.update({th: self.theta[j], c: self.cs[j][0], s: self.cs[j][1]})
+            with self.block(sp.Eq(moved, 1), defaults, "the joints solved before the turn, turned with it"):
+                for j, (th, c, s) in out.items():
+                    dq = dj[j] * turn
+                    self.set_output(th, Wrap(self.theta[j] + dq))
+                    self.set_output(c, self.cs[j][0] - self.cs[j][1] * dq)
+                    self.set_output(s, self.cs[j][1] + self.cs[j][0] * dq)
+            for j, (th, c, s) in out.items():
+                self.theta[j] = th
+                self.cs[j] = (c, s)
 
     def _band_point(self, p: str, name: str, cs, A, B, C, lo: float, hi: float, comment: str, lazy: bool):
         """The band lo ≤ A + B cos φ + C sin φ ≤ hi seen from φ = cs (``nearest_in_band``): returns
@@ -534,6 +664,7 @@ class Lowerer:
         for k in range(self.n):
             if k not in self.cs or (self.prism(k) and k not in self.qv):
                 raise LoweringError(f"the plan leaves joint {k + 1} unsolved")
+        self.finish_turns()
         if self.verify:
             self.emit_verify(inputs)
         values = []

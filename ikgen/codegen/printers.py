@@ -44,6 +44,20 @@ class _Literals:
             return f"1.0/{self._SQRT}({self._print(b)})"
         return super()._print_Pow(expr, *args)
 
+    def _print_Mul(self, expr):
+        # a square in a denominator prints as a product, which needs parentheses there (a/(u*u))
+        saved = getattr(self, "_squares_below", frozenset())
+        self._squares_below = frozenset(sp.Pow(f.base, 2) for f in expr.args if f.is_Pow and f.exp == -2)
+        try:
+            return super()._print_Mul(expr)
+        finally:
+            self._squares_below = saved
+
+    def parenthesize(self, item, level, strict=False):
+        if item in getattr(self, "_squares_below", ()):
+            return f"({self._print(item)})"
+        return super().parenthesize(item, level, strict)
+
     def _print_Indexed(self, expr):
         # integer subscripts (the Integer rule above prints numbers as doubles)
         return self._element(self._print(expr.base.label), [int(i) for i in expr.indices], expr.base.shape)

@@ -35,8 +35,9 @@ SLIDE_REACH = 1e6
 
 def far(robot) -> float:
     """The distance beyond which the solvers return no solution at once (see REACH_MARGIN),
-    rounded up to three significant digits, as the generated code writes it."""
-    x = REACH_MARGIN * robot.reach(slide=SLIDE_REACH * robot.scale)
+    rounded up to three significant digits, as the generated code writes it. (A robot of no
+    length at all, whose reach is 0, counts its size: 1.)"""
+    x = REACH_MARGIN * max(robot.reach(slide=SLIDE_REACH * robot.scale), robot.scale)
     step = 10.0 ** (math.floor(math.log10(x)) - 2)
     return float(f"{math.ceil(x / step) * step:.3g}")
 

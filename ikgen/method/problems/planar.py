@@ -72,7 +72,11 @@ class Planar(SubChainProblem):
         elif len(ts) == 2:
             a2 = lw.rows[chain[ts[1]]][1]
             A1, A2 = num(a1), num(a2)
-            C = (qx**2 + qy**2 + A1**2 - A2**2) / (2 * A1)
+            def law(x, y):
+                return (x**2 + y**2 + A1**2 - A2**2) / (2 * A1)
+
+            C = law(qx, qy)
+            lo, hi = (abs(float(a1)) - abs(float(a2))) ** 2, (abs(float(a1)) + abs(float(a2))) ** 2
             # the two roots φ1 = φ0 ± β put the elbow at height h = |a1| sin β on either side of
             # q, the second link at ±ψ with |a2| sin ψ = h (ψ ≈ β |a1/a2|): from φ0 the joints
             # move by β, ψ or β ± ψ, at most β (1 + |a1/a2|); between the two roots, by at least
@@ -86,13 +90,20 @@ class Planar(SubChainProblem):
             # (q = A1 e(φ1) + A2 e(φ2)): the same angle for both roots but its sign, one atan2
             # for the pair where Equation 14 takes one per root.
             def relative(r):
+                lw.finish_turns()
                 return lw.assign(f"a{n2}r", sp.atan2(-sgn * r.d, sgn * (r.cc - A1)),
                                  "the second link's turn from the first at the first root (at the other, minus it)")
 
+            def outside(cond, equation):
+                return lw.turn_earlier_into(n1, (qx, qy), lo, hi, "out of reach near a double root of an "
+                                            "earlier equation: its angle turned into this step's reach if the "
+                                            "pose allows it", cond, equation, law)
+
             cs1 = lw.solve2(n1, qx, qy, C, f"{lw.sumtext(chain, ts[0])}: law of cosines (Equation 35)",
-                            lw.hint_chain(k, ts[0]), spread=spread, before_loop=relative)
+                            lw.hint_chain(k, ts[0]), spread=spread, before_loop=relative, outside=outside)
             lw.phi[(k, ts[0])] = cs1
             r = lw.roots[n1]
+            qx, qy = r.ab  # (turned into reach where an earlier angle turned)
             c2, s2, a2s = sp.Symbol(f"c{n2}"), sp.Symbol(f"s{n2}"), sp.Symbol(f"a{n2}")
             cr, sr = (r.cc - A1) / A2, -r.sg * r.d / A2
             # a free or a double root: its angle is no exact root's, Equation 14 takes it from q

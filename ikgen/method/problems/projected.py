@@ -117,6 +117,7 @@ class Projected(SubChainProblem):
             c, s = cs
             q = K + c * U + s * W
             r = lw.roots[name]
+            r.turned = True
             _, cs = lw.nudge_into(name, cs, q.dot(q), 2 * q.dot(c * W - s * U), lo, hi, r.d, r.rho,
                                   NEAR_SINGULAR_SHIFT * lw.scale,
                                   f"near the singular set: {label} into the planar step's reach if the pose allows it",
