@@ -560,19 +560,26 @@ def test_shoulder_singular_solutions_are_valid(name):
 
 
 # A reproducer: the UR5 with d4 = 0 at q = (-0.4, q2, 0, -0.4, 0.7, 3.0), q2 (about -1.6725) putting
-# the wrist point on axis 1. θ1 is then free and is taken as 0 (its hint), but for the UR5 the
-# rotation step then fixes θ2+θ3+θ4, which moves the planar target of θ2, θ3 (through d5): it
-# can fall out of the arm's reach, and a reachable pose gets no solution. Same cause as the
-# wrist case above: a free angle must be chosen so that the later steps stay solvable.
-@pytest.mark.xfail(strict=True, reason="UR5-like shoulder singularity: θ1 = hint can make the planar step "
-                                       "unreachable, so a reachable pose gets no solution")
-@pytest.mark.compiles
-def test_shoulder_singular_ur5_like_always_has_a_solution():
+# the wrist point on axis 1. θ1 is then free; at its hint (0) the rotation step fixes θ2+θ3+θ4,
+# which moves the planar target of θ2, θ3 (through d5) out of the arm's reach, so θ1 = hint left a
+# reachable pose without a solution. θ1 is now taken where the planar step reaches (Newton steps
+# on the planar target's |q|² from the hint, for each wrist branch): the reachable θ1 can be a band
+# only 0.06 rad wide, 0.7 rad from the hint.
+@pytest.mark.numba(shoulder_robot("ur5"))
+@pytest.mark.parametrize("backend", ["c", "numba"])
+def test_shoulder_singular_ur5_like_always_has_a_solution(backend):
     robot = shoulder_robot("ur5")
-    qs = shoulder_configs(robot, np.vstack([[-0.4, 0.0, 0.0, -0.4, 0.7, 3.0], configs(robot, 120, 17)]))
+    qs = shoulder_configs(robot, np.vstack([[-0.4, 0.0, 0.0, -0.4, 0.7, 3.0], configs(robot, 400, 17)]))
     assert abs(qs[0, 1] + 1.6725) < 1e-4
-    sols, counts = solver(robot, "c").ik_batch(robot.fk(qs))
+    poses = robot.fk(qs)
+    sols, counts = solver(robot, backend).ik_batch(poses)
     assert counts.min() >= 1, f"{np.sum(counts == 0)} of {len(qs)} reachable shoulder-singular poses got no solution"
+    check_solutions(robot, poses, sols, counts, label=f"{robot.name} ({backend})", same=1e-9)
+    # from the configuration itself as the hint, the nearest solution is that configuration's θ1
+    s = solver(robot, backend)
+    for q, pose in zip(qs[:40], poses[:40]):
+        near = s.ik_nearest(pose, q)
+        assert near is not None and abs(np.angle(np.exp(1j * (near[0] - q[0])))) < 1e-6
 
 
 # -- the command line and the generated files ------------------------------------------------------

@@ -88,9 +88,123 @@ class Problem321(TranslationProblem):
         d, a, al = lw.rows[s0]
         lhs = (dh_inv(c, s, d, a, al) * W)[2]
         A, B, K0 = lin_cs(lhs - K[2], c, s, f"3.2.1 at joint {s0 + 1}")
-        lw.cs[s0] = lw.solve2(f"{s0 + 1}", A, B, -K0, f"θ{s0 + 1} by 3.2.1: A cos θ + B sin θ = C",
-                              lw.hint([(s0, 1)]))
+        hint = lw.hint([(s0, 1)])
+        if sp.expand(K0) == 0:  # the wrist point can sit on axis s0+1, where θ is free
+            reach = _free_reach(lw, s0)
+            if reach is not None:
+                from ...codegen.lower import REACH_EPS
+
+                rr = lw.assign(f"frr{s0 + 1}", A**2 + B**2)
+                hint = _nearest_reaching(lw, f"{s0 + 1}", reach, hint, rr <= sp.Float((REACH_EPS * lw.scale) ** 2))
+        lw.cs[s0] = lw.solve2(f"{s0 + 1}", A, B, -K0, f"θ{s0 + 1} by 3.2.1: A cos θ + B sin θ = C", hint)
         lw.theta[s0] = lw.angle[lw.cs[s0][0]]
+
+
+# Newton steps (each at most FREE_STEP rad) a free θ takes towards the later planar step's reach
+FREE_ITERATIONS = 8
+FREE_STEP = 0.5
+
+
+def _free_reach(lw: "Lowerer", s0: int):
+    """Where θ_{s0+1} is free (the wrist point on its axis) and the rest of the plan is the
+    rotation of three sub-chains (3.3.1) and a planar two-link step (3.4.2): the planar step's
+    reach as a function of θ = (c, s) for each wrist branch, ([(|q|², lo, hi) for sg = +1, -1],
+    sin Φ2) with c, s the symbols ``_cfr``, ``_sfr`` and sin Φ2 the symbol ``_sqfr`` in |q|²; None
+    for any other plan."""
+    import sympy as sp
+
+    from ...robot.symbolic import dh_inv
+    from .planar import reach_band
+    from .rotation import _left
+
+    steps = lw.plan.steps
+    i = next(k for k, st in enumerate(steps) if st.problem == "3.2.1" and st.data.start == s0)
+    rest = steps[i + 1:]
+    if [st.problem for st in rest] != ["3.3.1", "3.4.2"] or rest[0].data.start != s0 + 1:
+        return None
+    c, s = sp.Symbol("_cfr"), sp.Symbol("_sfr")
+    d, a, al = lw.rows[s0]
+    T1 = sp.expand(dh_inv(c, s, lw.row_d(s0), a, al) * lw.T)
+    saved = (lw.chains, getattr(lw, "p_base", None), getattr(lw, "E", None))
+    lw.chains = [list(ch) for ch in rest[0].data.chains]
+    try:
+        E = [lw.chain_end(ch)[0] for ch in lw.chains]
+        R = sp.Matrix(T1[:3, :3]) * E[-1].T
+        s1, s2 = int(sp.sign(E[0][2, 1])), int(sp.sign(E[1][2, 1]))
+        sq = sp.Symbol("_sqfr")  # sin Φ2 ≥ 0, a symbol: its expression is the last item
+        lw.subchain_frames(T1)
+        chain = list(rest[1].data.chain)
+        last = [(k, len(ch) - 1) for k, ch in enumerate(lw.chains)]
+        out = []
+        for sg in (1, -1):
+            cs1 = (sg * s2 * R[0, 2] / sq, sg * s2 * R[1, 2] / sq)
+            cs2 = (-s1 * s2 * R[2, 2], sg * sq)
+            x3, y3 = _left(cs1, cs2, E, R)
+            n3 = sp.sqrt(x3**2 + y3**2)
+            with lw.assuming({last[0]: cs1, last[1]: cs2, last[2]: (x3 / n3, y3 / n3)}):
+                band = reach_band(lw, chain)
+            if band is None:
+                return None
+            qx, qy, lo, hi = band
+            out.append((qx**2 + qy**2, lo, hi))
+        return out, sp.sqrt(sp.expand(R[0, 2] ** 2 + R[1, 2] ** 2))
+    finally:
+        lw.chains, lw.p_base, lw.E = saved
+
+
+def _nearest_reaching(lw: "Lowerer", name: str, reach, hint, when):
+    """A free θ (where ``when`` holds) taken where the later planar step reaches: from the hint,
+    up to FREE_ITERATIONS Newton steps on |q|² (``_free_reach``) towards its reach for each wrist
+    branch, and of the values that reach, the nearest the hint; the hint where none does. Bounded,
+    straight-line code: the reach as a function of θ is no interval of one cosine here (the wrist's
+    Φ1 is the direction of a vector that turns with θ)."""
+    import sympy as sp
+
+    from ...codegen.ir import Select
+    from ...codegen.lower import REACH_EPS
+
+    cf, sf, sq = sp.Symbol("_cfr"), sp.Symbol("_sfr"), sp.Symbol("_sqfr")
+    reach, sq_of = reach
+    dsq = sp.diff(sq_of, cf) * (-sf) + sp.diff(sq_of, sf) * cf
+    hc, hs = lw.assign(f"fhc{name}", hint[0]), lw.assign(f"fhs{name}", hint[1])
+    x, y = sp.Symbol(f"fx{name}"), sp.Symbol(f"fy{name}")
+    with lw.block(when, {x: hc, y: hs}, "free: θ where the planar step reaches, nearest its hint"):
+        best = None
+        for b, (f, lo, hi) in enumerate(reach):
+            df = sp.diff(f, cf) * (-sf) + sp.diff(f, sf) * cf + sp.diff(f, sq) * dsq.xreplace({sq_of: sq})
+            c, s = hc, hs
+            for it in range(FREE_ITERATIONS):
+                sub = {cf: c, sf: s}
+                # (kept off 0: where the wrist is singular as well, no step is taken)
+                sub[sq] = lw.assign(f"fq{name}_{b}{it}", sp.Max(sq_of.xreplace(sub), sp.Float(1e-12), evaluate=False))
+                fv = lw.assign(f"ff{name}_{b}{it}", f.xreplace(sub))
+                dv = lw.assign(f"fd{name}_{b}{it}", df.xreplace(sub))
+                fc = sp.Min(sp.Max(fv, sp.Float(lo), evaluate=False), sp.Float(hi), evaluate=False)
+                step = sp.Symbol(f"fn{name}_{b}{it}")
+                lw.nodes.append(Select(step, sp.Or(sp.Eq(fc, fv), sp.Eq(dv, 0)), sp.Integer(0),
+                                       sp.Min(sp.Max((fc - fv) / dv, -FREE_STEP, evaluate=False), FREE_STEP,
+                                              evaluate=False)))
+                c, s = (lw.assign(f"fc{name}_{b}{it}", c * sp.cos(step) - s * sp.sin(step)),
+                        lw.assign(f"fs{name}_{b}{it}", s * sp.cos(step) + c * sp.sin(step)))
+            sub = {cf: c, sf: s}
+            sub[sq] = lw.assign(f"fq{name}_{b}", sp.Max(sq_of.xreplace(sub), sp.Float(1e-12), evaluate=False))
+            fv = lw.assign(f"ff{name}_{b}", f.xreplace(sub))
+            # (within what the planar step's own slack takes: REACH_EPS × the size on its C, which
+            # |q|² moves by 1/(2 |a1|) or more)
+            slack = REACH_EPS * lw.scale * (hi**0.5 - lo**0.5) / 2
+            ok = sp.And(fv >= sp.Float(lo - slack), fv <= sp.Float(hi + slack))
+            near = lw.assign(f"fk{name}_{b}", c * hc + s * hs)  # cos of the distance from the hint
+            if best is None:
+                best = (ok, c, s, near)
+                continue
+            ok0, c0, s0, near0 = best
+            take = sp.Symbol(f"ft{name}")
+            lw.nodes.append(Select(take, sp.And(ok, sp.Or(sp.Not(ok0), near > near0)), sp.Integer(1), sp.Integer(0)))
+            for v, e1, e0, h in ((x, c, c0, hc), (y, s, s0, hs)):
+                keep = sp.Symbol(f"{v}o")
+                lw.nodes.append(Select(keep, ok0, e0, h))
+                lw.set_output(v, sp.Piecewise((e1, sp.Eq(take, 1)), (keep, True)))
+    return x, y
 
 
 P321 = Problem321()
