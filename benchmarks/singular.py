@@ -109,6 +109,9 @@ def add_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--peer-n", type=int, default=None,
                    help="of those, how many the peers solve (default: all --n)")
     g.add_argument("--singular-seed", type=int, default=0, help="seed of the configurations (default 0)")
+    g.add_argument("--grammar", action="store_true",
+                   help="also one random robot of each six-joint family of tests/grammar.py, at configurations "
+                        "where det J = 0 (ikgen only)")
     # --robot and --no-peers are the speed section's options (benchmarks/compare.py), shared
 
 
@@ -201,6 +204,63 @@ def singular_value(robot, q: np.ndarray, cond: tuple) -> np.ndarray:
     raise ValueError(f"unknown condition {kind}")
 
 
+def jacobian_det(robot, q: np.ndarray) -> np.ndarray:
+    """det J of a six-joint revolute arm at configurations q (N, 6): the geometric Jacobian's
+    columns (z_k × (o_n − o_k), z_k), axis k the z of frame k (standard DH)."""
+    f = frames(robot, q)
+    end = f[-1][:, :3, 3]
+    cols = []
+    for k in range(robot.dof):
+        z, o = f[k][:, :3, 2], f[k][:, :3, 3]
+        cols.append(np.concatenate([np.cross(z, end - o), z], axis=1))
+    return np.linalg.det(np.stack(cols, axis=2))
+
+
+def det_configs(robot, n: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """n random configurations of a six-joint arm put where det J = 0 by turning one joint (per
+    configuration, the first of a random order along which det J changes sign on a grid of 64
+    values; then bisection to rounding), and that joint of each."""
+    out_q, out_k = [], []
+    grid = np.linspace(-math.pi, math.pi, 65)
+    while sum(len(x) for x in out_q) < n:
+        q = rng.uniform(-math.pi, math.pi, (n, robot.dof))
+        order = np.argsort(rng.uniform(size=(n, robot.dof)), axis=1)
+        found = np.full(n, -1)
+        lo, hi = np.zeros(n), np.zeros(n)
+        for r in range(robot.dof):
+            k = order[:, r]
+            vals = []
+            for t in grid:
+                qq = q.copy()
+                qq[np.arange(n), k] = t
+                vals.append(jacobian_det(robot, qq))
+            vals = np.array(vals)  # (65, n)
+            change = np.sign(vals[:-1]) * np.sign(vals[1:]) < 0
+            first = np.argmax(change, axis=0)
+            new = (found < 0) & change.any(axis=0)
+            found = np.where(new, k, found)
+            lo, hi = np.where(new, grid[first], lo), np.where(new, grid[first + 1], hi)
+        keep = found >= 0
+        q, k, a, b = q[keep], found[keep], lo[keep], hi[keep]
+        idx = np.arange(len(q))
+
+        def det_at(t):
+            qq = q.copy()
+            qq[idx, k] = t
+            return jacobian_det(robot, qq)
+
+        fa = det_at(a)
+        for _ in range(80):
+            m = 0.5 * (a + b)
+            fm = det_at(m)
+            left = np.sign(fm) == np.sign(fa)
+            a, fa, b = np.where(left, m, a), np.where(left, fm, fa), np.where(left, b, m)
+        q[idx, k] = 0.5 * (a + b)
+        out_q.append(q)
+        out_k.append(k)
+    return np.concatenate(out_q)[:n], np.concatenate(out_k)[:n]
+
+
 def family_configs(robot, conds: list, n: int, rng) -> tuple[np.ndarray, list[int]]:
     """n random configurations put on the singular set of every condition of conds (in order),
     and the joints they set."""
@@ -284,34 +344,63 @@ def measure(args) -> dict:
             out["singular_values"].setdefault(name, {})[fam] = {
                 "joints": [j + 1 for j in joints],
                 "constant": [float(v) if w < 1e-9 else None for v, w in zip(vals[0], spread)]}
-            rows = {}
-            for di, dist in enumerate(DISTANCES):
-                q = q_sing.copy()
-                if dist:
-                    signs = np.random.default_rng([args.singular_seed, ri, fi, di]).choice([-1.0, 1.0],
-                                                                                          (n, len(joints)))
-                    q[:, joints] += dist * signs
-                poses = np.ascontiguousarray(robot.fk(q))
-                cell: dict[str, Any] = {}
-                for key, solver in (("ikgen-c", compiled["c"]), ("ikgen-numba", compiled["numba"])):
-                    sols, counts = solver.ik_batch(poses)
-                    cell[key] = score(robot, poses, q, peers.wrap(sols), counts)
-                for key, ps in peer_solvers.items():
-                    res, raised = [], 0
-                    for T in poses[:peer_n]:
-                        try:
-                            res.append(ps.solve(T))
-                        except Exception:  # noqa: BLE001 - a peer that fails on a pose: no solutions
-                            res.append(np.zeros((0, robot.dof)))
-                            raised += 1
-                    sols, counts = _pad(res, robot.dof)
-                    cell[key] = score(robot, poses[:peer_n], q[:peer_n], sols, counts)
-                    cell[key]["raised"] = raised
-                rows[f"{dist:g}"] = cell
-            fams[fam] = rows
+            moves = np.broadcast_to(np.array(joints), (n, len(joints)))
+            fams[fam] = _rows(args, robot, compiled, peer_solvers, q_sing, moves, peer_n, [ri, fi])
         out["robots"][name] = fams
         print(f"[singular] {name} done in {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    if getattr(args, "grammar", False):
+        _grammar(args, out, n)
     return out
+
+
+def _rows(args, robot, compiled, peer_solvers, q_sing, moves, peer_n, seed) -> dict:
+    """The cells of one family: for each distance, configurations q_sing with the joints
+    ``moves`` (N, m) of each moved off by it, solved by ikgen's solvers and the peers."""
+    n = len(q_sing)
+    rows = {}
+    for di, dist in enumerate(DISTANCES):
+        q = q_sing.copy()
+        if dist:
+            signs = np.random.default_rng([args.singular_seed, *seed, di]).choice([-1.0, 1.0], moves.shape)
+            np.add.at(q, (np.arange(n)[:, None].repeat(moves.shape[1], 1), moves), dist * signs)
+        poses = np.ascontiguousarray(robot.fk(q))
+        cell: dict[str, Any] = {}
+        for key, solver in (("ikgen-c", compiled["c"]), ("ikgen-numba", compiled["numba"])):
+            sols, counts = solver.ik_batch(poses)
+            cell[key] = score(robot, poses, q, peers.wrap(sols), counts)
+        for key, ps in peer_solvers.items():
+            res, raised = [], 0
+            for T in poses[:peer_n]:
+                try:
+                    res.append(ps.solve(T))
+                except Exception:  # noqa: BLE001 - a peer that fails on a pose: no solutions
+                    res.append(np.zeros((0, robot.dof)))
+                    raised += 1
+            sols, counts = _pad(res, robot.dof)
+            cell[key] = score(robot, poses[:peer_n], q[:peer_n], sols, counts)
+            cell[key]["raised"] = raised
+        rows[f"{dist:g}"] = cell
+    return rows
+
+
+def _grammar(args, out: dict, n: int) -> None:
+    """One robot of each six-joint revolute family of tests/grammar.py ("mixed": anti-parallel
+    axes, offsets, base and tool), at configurations where det J = 0, ikgen's solvers alone."""
+    import grammar  # tests/grammar.py
+
+    for gi, fam in enumerate(grammar.FAMILIES):
+        robot = grammar.family_robot(fam, "mixed")
+        if robot.dof != 6 or any(j.prismatic for j in robot.joints):
+            continue
+        t0 = time.perf_counter()
+        name = f"grammar {fam}"
+        compiled = peers.ikgen_solvers(robot)
+        q_sing, k = det_configs(robot, n, np.random.default_rng([args.singular_seed, 1000, gi]))
+        out["singular_values"].setdefault(name, {})["det J = 0"] = {
+            "joints": sorted({int(x) + 1 for x in k}), "constant": [None] * len(set(k.tolist()))}
+        out["skipped"][name] = {"eaik": "grammar robots: ikgen only", "ik-geo": "grammar robots: ikgen only"}
+        out["robots"][name] = {"det J = 0": _rows(args, robot, compiled, {}, q_sing, k[:, None], 0, [1000, gi])}
+        print(f"[singular] {name} done in {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
 
 
 def _cell(c: dict | None) -> str:

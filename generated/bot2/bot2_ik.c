@@ -154,8 +154,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double bC12 = -0.020000000000000004*r11 + r33*t4 - r33*t5 + t0*t4 - t0*t5 + t2;
         const double bu12 = bB12*bhc12 + bC12*bhs12;
         const double bv12 = bB12*bhs12 - bC12*bhc12;
-        const double buc12 = bot2_min_(0.6400000000000001 - bA12, bot2_max_(bu12, -bA12));
+        const double bub12 = bot2_min_(0.6400000000000001 - bA12, bot2_max_(bu12, -bA12));
         const double brr12 = bB12*bB12 + bC12*bC12;
+        const double buc12 = (bub12*bub12 > brr12) ? ((bub12 > 0.0) ? (sqrt(brr12)) : -sqrt(brr12)) : bub12;
         const double bw12 = sqrt(bot2_max_(0.0, brr12 - buc12*buc12));
         const double bws12 = (bv12 >= 0.0) ? bw12 : -bw12;
         /* the hint when it is in the band */
@@ -227,8 +228,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double bC1 = pWx1*t12 + pWy1*t13;
             const double bu1 = bB1*hc1 + bC1*hs1;
             const double bv1 = bB1*hs1 - bC1*hc1;
-            const double buc1 = bot2_min_(0.2025 - bA1, bot2_max_(bu1, 0.0024999999999999988 - bA1));
+            const double bub1 = bot2_min_(0.2025 - bA1, bot2_max_(bu1, 0.0024999999999999988 - bA1));
             const double brr1 = bB1*bB1 + bC1*bC1;
+            const double buc1 = (bub1*bub1 > brr1) ? ((bub1 > 0.0) ? (sqrt(brr1)) : -sqrt(brr1)) : bub1;
             const double bw1 = sqrt(bot2_max_(0.0, brr1 - buc1*buc1));
             const double bws1 = (bv1 >= 0.0) ? bw1 : -bw1;
             /* the hint when it is in the band */

@@ -158,8 +158,9 @@ def _solve(pose, hint, out):
         bC12 = -0.020000000000000004*r11 + r33*t4 - r33*t5 + t0*t4 - t0*t5 + t2
         bu12 = bB12*bhc12 + bC12*bhs12
         bv12 = bB12*bhs12 - bC12*bhc12
-        buc12 = min(0.6400000000000001 - bA12, max(bu12, -bA12))
+        bub12 = min(0.6400000000000001 - bA12, max(bu12, -bA12))
         brr12 = bB12*bB12 + bC12*bC12
+        buc12 = ((math.sqrt(brr12)) if (bub12 > 0.0) else (-math.sqrt(brr12))) if (bub12*bub12 > brr12) else bub12
         bw12 = math.sqrt(max(0.0, brr12 - buc12*buc12))
         bws12 = bw12 if (bv12 >= 0.0) else -bw12
         # the hint when it is in the band
@@ -229,8 +230,9 @@ def _solve(pose, hint, out):
             bC1 = pWx1*t12 + pWy1*t13
             bu1 = bB1*hc1 + bC1*hs1
             bv1 = bB1*hs1 - bC1*hc1
-            buc1 = min(0.2025 - bA1, max(bu1, 0.0024999999999999988 - bA1))
+            bub1 = min(0.2025 - bA1, max(bu1, 0.0024999999999999988 - bA1))
             brr1 = bB1*bB1 + bC1*bC1
+            buc1 = ((math.sqrt(brr1)) if (bub1 > 0.0) else (-math.sqrt(brr1))) if (bub1*bub1 > brr1) else bub1
             bw1 = math.sqrt(max(0.0, brr1 - buc1*buc1))
             bws1 = bw1 if (bv1 >= 0.0) else -bw1
             # the hint when it is in the band

@@ -191,8 +191,9 @@ def _solve(pose, hint, out):
             bC234 = -0.1893*px_1 + 0.1646*py_1*sq5
             bu234 = bB234*bhc234 + bC234*bhs234
             bv234 = bB234*bhs234 - bC234*bhc234
-            buc234 = min(0.6678975625000001 - bA234, max(bu234, 0.0010725625000000002 - bA234))
+            bub234 = min(0.6678975625000001 - bA234, max(bu234, 0.0010725625000000002 - bA234))
             brr234 = bB234*bB234 + bC234*bC234
+            buc234 = ((math.sqrt(brr234)) if (bub234 > 0.0) else (-math.sqrt(brr234))) if (bub234*bub234 > brr234) else bub234
             bw234 = math.sqrt(max(0.0, brr234 - buc234*buc234))
             bws234 = bw234 if (bv234 >= 0.0) else -bw234
             # the hint when it is in the band
@@ -244,8 +245,9 @@ def _solve(pose, hint, out):
                 nC234 = -0.1893*px_1 + 0.1646*py_1*s5
                 nu234 = c234*nB234 + nC234*s234
                 nv234 = -c234*nC234 + nB234*s234
-                nuc234 = min(0.6678975625000001 - nA234, max(nu234, 0.0010725625000000002 - nA234))
+                nub234 = min(0.6678975625000001 - nA234, max(nu234, 0.0010725625000000002 - nA234))
                 nrr234 = nB234*nB234 + nC234*nC234
+                nuc234 = ((math.sqrt(nrr234)) if (nub234 > 0.0) else (-math.sqrt(nrr234))) if (nub234*nub234 > nrr234) else nub234
                 nw234 = 0.0 if (nuc234 == nu234) else math.sqrt(max(0.0, nrr234 - nuc234*nuc234))
                 nws234 = nw234 if (nv234 >= 0.0) else -nw234
                 # it stays unless the pose lets it into the band

@@ -182,6 +182,7 @@ class Lowerer:
         # (chain, t) -> (cos, sin) of σ_0 θ_0 + ... + σ_t θ_t
         self.chains: list[list[int]] = []
         self.phi: dict[tuple[int, int], tuple[sp.Expr, sp.Expr]] = {}
+        self.wrist = None  # a singular wrist whose Φ1 a later step may choose (rotation.SingularWrist)
         # earlier angles turned by a later step (``turn_earlier_into``): (moved, turn, joint ->
         # its derivative), applied to the joints solved before it at the end
         self.turns: list[tuple[sp.Symbol, sp.Symbol, dict[int, sp.Symbol]]] = []
@@ -538,7 +539,8 @@ class Lowerer:
     def _band_point(self, p: str, name: str, cs, A, B, C, lo: float, hi: float, comment: str, lazy: bool):
         """The band lo ≤ A + B cos φ + C sin φ ≤ hi seen from φ = cs (``nearest_in_band``): returns
         (B, C, u, v, uc, R², ±w), with (u, v) = R (cos, sin) of φ less the band's centre, uc the
-        clamped u and (uc, ±w) the band's nearest value (w of the sign of v). With ``lazy``, w
+        clamped u (into the band, and into [−R, R] where the band lies beyond: then the value
+        nearest it) and (uc, ±w) the band's nearest value (w of the sign of v). With ``lazy``, w
         is worked out only where u is outside the band (0 inside)."""
         c, s = cs
         A = self.assign(f"{p}A{name}", A, comment)
@@ -546,9 +548,12 @@ class Lowerer:
         C = self.assign(f"{p}C{name}", C)
         u = self.assign(f"{p}u{name}", B * c + C * s)
         v = self.assign(f"{p}v{name}", B * s - C * c)
-        uc = self.assign(f"{p}uc{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
+        ub = self.assign(f"{p}ub{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
                                                 evaluate=False))
         rr = self.assign(f"{p}rr{name}", B**2 + C**2)
+        # where the band lies beyond the circle (no φ reaches it), its nearest point on the circle
+        uc = sp.Symbol(f"{p}uc{name}")
+        self.nodes.append(Select(uc, ub**2 > rr, sp.Piecewise((sp.sqrt(rr), ub > 0), (-sp.sqrt(rr), True)), ub))
         root = sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))
         if lazy:
             w = sp.Symbol(f"{p}w{name}")

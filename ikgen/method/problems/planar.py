@@ -53,8 +53,12 @@ class Planar(SubChainProblem):
         from ...codegen.lower import LoweringError
         from ...robot.symbolic import num
 
+        from .rotation import free_sum_into_reach
+
         chain = list(step.data.chain)
         k = lw.chains.index(chain)
+        if step.problem == "3.4.2":
+            free_sum_into_reach(lw, k)
         q, unknown = lw.position_in(k)
         ts = sorted(t for kk, t, _ in unknown if kk == k)
         if any(kk != k for kk, _, _ in unknown):

@@ -113,7 +113,87 @@ class Rotation(RotationProblem):
             _set_sum(lw, 0, m1)
             _set_sum(lw, 1, (cb, sb))
             _set_sum(lw, 2, m3)
+            if free is None and axial is None:  # Φ1 keeps its hint: a later step may choose it
+                lw.wrist = SingularWrist(names, sq, cb, sb, E, Rm)
         lw.setup_subchains(T)
+
+
+@dataclass
+class SingularWrist:
+    """A 3.3.1 rotation whose Φ1 keeps its hint where sin Φ2 = 0 (no closed-form band at the
+    rotation step): what ``free_sum_into_reach`` needs to choose it later."""
+
+    names: list
+    sq: object  # sin Φ2 ≥ 0
+    cb: object  # cos Φ2
+    sb: object  # this branch's sin Φ2
+    E: list
+    Rm: object
+
+
+def free_sum_into_reach(lw: "Lowerer", k: int) -> None:
+    """At a planar two-link step (3.4.2) on chain k, after projected steps (3.4.3-3.4.6) solved
+    other chains' angles: where the wrist is singular (sin Φ2 = 0, Φ1 free, Φ3 what the rotation
+    leaves of it) and the rotation step could not yet choose Φ1, choose it now, nearest its hint
+    among the values for which this step reaches. It can when the angles solved in between do not
+    depend on Φ1 there (their equations, at sin Φ2 = 0, do not involve it) and the step's target
+    is q = K + c U + s W in Φ1 = (c, s): the reach is then a band of one cosine (``_band``'s first
+    case, ``Lowerer.nearest_in_band``). Φ1 and Φ3 are replaced in ``lw.phi``; nothing is emitted for
+    any other plan."""
+    import sympy as sp
+
+    from ...codegen.ir import Select
+    from ...codegen.lower import SING_EPS, LoweringError, circle_form, lin_cs, reduce_trig
+    from .planar import reach_band
+
+    w = getattr(lw, "wrist", None)
+    if w is None or len(lw.chains) != 3:
+        return
+    c, s = sp.Symbol("_cfs"), sp.Symbol("_sfs")
+    last = [(i, len(ch) - 1) for i, ch in enumerate(lw.chains)]
+    left = _left((c, s), (w.cb, 0), w.E, w.Rm)
+    pairs, signs = ((c, s),), (w.cb,)
+    singular = {last[0]: (c, s), last[1]: (w.cb, 0), last[2]: left}
+    # the angles solved since the rotation: each by a projected equation that must not involve Φ1
+    for st in lw.plan.steps:
+        if st.problem not in ("3.4.3", "3.4.4", "3.4.5", "3.4.6"):
+            continue
+        kk, x = lw.chains.index(list(st.data.chain)), lw.chains.index(list(st.data.proj))
+        if (kk, 0) not in lw.phi:
+            continue
+        cq, sq_ = sp.Symbol("_cpq"), sp.Symbol("_spq")
+        with lw.assuming({**singular, (kk, 0): (cq, sq_)}):
+            q, _ = lw.position_in(x)
+        try:
+            A, B, K0 = lin_cs(q[2], cq, sq_, "projected")
+        except LoweringError:
+            return
+        if any(reduce_trig(e, pairs, signs).has(c, s) for e in (A, B, K0)):
+            return
+    with lw.assuming(singular):
+        band = reach_band(lw, lw.chains[k])
+    if band is None:
+        return
+    qx, qy, lo, hi = band
+    form = circle_form(reduce_trig(qx, pairs, signs), reduce_trig(qy, pairs, signs), c, s, "q", pairs, signs)
+    if form is None:
+        return
+    K, U, W = (sp.Matrix(v) for v in form)
+    if any(x.name.startswith("_") for e in (*K, *U, *W) for x in e.free_symbols):
+        return
+    m1 = lw.phi[last[0]]
+    when = w.sq <= sp.Float(SING_EPS)
+    c1, s1 = lw.nearest_in_band(f"{w.names[0]}s", sp.expand(K.dot(K) + U.dot(U)), sp.expand(2 * K.dot(U)),
+                                sp.expand(2 * K.dot(W)), lo, hi, m1,
+                                "singular wrist: Φ1 nearest its hint among the values this step can reach",
+                                when=when)
+    a1 = sp.Symbol(f"a{w.names[0]}s")
+    lw.nodes.append(Select(a1, when, sp.atan2(s1, c1), lw.angle[m1[0]]))
+    lw.angle[c1] = a1
+    m3 = _what_is_left(lw, f"{w.names[2]}s", when, (c1, s1), lw.phi[last[2]], (w.cb, w.sb), w.E, w.Rm)
+    _set_sum(lw, 0, (c1, s1))
+    _set_sum(lw, 2, m3)
+    lw.wrist = None
 
 
 def _axial(lw: "Lowerer", E, Rm, T):
@@ -268,6 +348,18 @@ def _band(lw: "Lowerer", step: Step, cs2, T, Rm, singular: bool = False):
             return None
         qx, qy, lo, hi = band
         form = circle_form(qx, qy, c, s, "q")
+        free3 = {sp.Symbol("_cfree3"), sp.Symbol("_sfree3")}
+        if singular and (form is None or any(free3 & sp.sympify(e).free_symbols for p in form for e in p)):
+            # the last sub-chain's a-term turns with Φ3; at sin Φ2 = 0, Φ3 is what the rotation
+            # leaves of Φ1 (Φ1 ± Φ3 fixed), and that term then does not turn with Φ1 at all
+            cb = cs2[0]
+            with lw.assuming({last[0]: (c, s), last[1]: (cb, 0), last[2]: _left((c, s), (cb, 0), lw.E, Rm)}):
+                band = reach_band(lw, first)
+            if band is None:
+                return None
+            qx, qy, lo, hi = band
+            pairs, signs = ((c, s),), (cb,)
+            form = circle_form(reduce_trig(qx, pairs, signs), reduce_trig(qy, pairs, signs), c, s, "q", pairs, signs)
         if form is None:
             return None
         K, U, W = form
