@@ -16,8 +16,9 @@ Sections (each also a section of benchmarks/run.py):
                 cc -O2, each call timed with clock_gettime);
               - one call from Python of ikgen's numba and C (ctypes) solvers, EAIK, ik-geo, the
                 Toolbox's generated Python and its generated C through ctypes;
-              - ik_batch per pose (numba and C) over --batch-poses poses, and EAIK's IK_batched on
-                one thread, in chunks of --batch-chunk poses.
+              - ik_batch per pose (numba and C, one thread and parallel=True over all cores) over
+                --batch-poses poses, and EAIK's IK_batched on one thread, in chunks of --batch-chunk
+                poses.
               Everything is interleaved: small blocks of poses go to each solver in turn (the order
               alternating), so a slow spell of this noisy machine hits every solver alike.
   agreement   on the same --poses random poses (random configurations, seeded, through ikgen's
@@ -39,6 +40,7 @@ import argparse
 import gc
 import json
 import math
+import os
 import platform
 import subprocess
 import sys
@@ -274,13 +276,17 @@ def measure_robot(name: str, args, work: Path) -> dict:
 
     # ik_batch, interleaved
     nb, cs = compiled["numba"], compiled["c"]
-    batchers: dict[str, Any] = {"ikgen-numba-batch": nb.ik_batch, "ikgen-c-batch": cs.ik_batch}
+    batchers: dict[str, Any] = {"ikgen-numba-batch": nb.ik_batch, "ikgen-c-batch": cs.ik_batch,
+                                "ikgen-numba-batch-par": lambda p: nb.ik_batch(p, parallel=True),
+                                "ikgen-c-batch-par": lambda p: cs.ik_batch(p, parallel=True)}
     if eaik is not None:
         batchers["eaik-batch"] = peers.eaik_batch(eaik)
     bposes = np.ascontiguousarray(poses_all[:args.batch_poses])
     b_us = _time_batches(batchers, bposes, args.batch_chunk)
     labels = {"ikgen-numba-batch": ("ikgen numba", "ik_batch, per pose"),
               "ikgen-c-batch": ("ikgen C (ctypes)", "ik_batch, per pose"),
+              "ikgen-numba-batch-par": ("ikgen numba", f"ik_batch(parallel=True), {os.cpu_count()} cores, per pose"),
+              "ikgen-c-batch-par": ("ikgen C (ctypes)", f"ik_batch(parallel=True), {os.cpu_count()} cores, per pose"),
               "eaik-batch": (eaik.label if eaik else "EAIK", "IK_batched(1 thread), per pose")}
     for k, v in b_us.items():
         timing[k] = {"label": labels[k][0], "how": labels[k][1], **_stats(v),
@@ -419,7 +425,8 @@ def environment() -> dict:
 SPEED_ORDER = [("C loop", ["ikgen-c-loop", "toolbox-c-loop"]),
                ("C loop, blocks", ["ikgen-c-loop-blocks", "toolbox-c-loop-blocks"]),
                ("Python call", ["ikgen-numba", "ikgen-c", "eaik", "ik-geo", "toolbox-c", "toolbox-py"]),
-               ("batch", ["ikgen-numba-batch", "ikgen-c-batch", "eaik-batch"])]
+               ("batch", ["ikgen-numba-batch", "ikgen-c-batch", "ikgen-numba-batch-par", "ikgen-c-batch-par",
+                          "eaik-batch"])]
 
 
 def _fmt_us(x: float) -> str:
@@ -566,9 +573,12 @@ MD_ROWS = [("ikgen-c-loop", "ikgen C, from a C loop"), ("toolbox-c-loop", "Toolb
            ("toolbox-c", "Toolbox generated C via ctypes, from Python"),
            ("toolbox-py", "Toolbox generated Python, from Python"),
            ("ikgen-numba-batch", "ikgen numba `ik_batch`, per pose"), ("ikgen-c-batch", "ikgen C `ik_batch`, per pose"),
+           ("ikgen-numba-batch-par", "ikgen numba `ik_batch(parallel=True)`, all cores, per pose"),
+           ("ikgen-c-batch-par", "ikgen C `ik_batch(parallel=True)`, all cores, per pose"),
            ("eaik-batch", "EAIK `IK_batched` (1 thread), per pose")]
 MD_REF = {"ikgen-c-loop": "ikgen-c-loop", "toolbox-c-loop": "ikgen-c-loop", "ikgen-numba-batch": "ikgen-numba-batch",
-          "ikgen-c-batch": "ikgen-numba-batch", "eaik-batch": "ikgen-numba-batch"}
+          "ikgen-c-batch": "ikgen-numba-batch", "ikgen-numba-batch-par": "ikgen-numba-batch",
+          "ikgen-c-batch-par": "ikgen-numba-batch", "eaik-batch": "ikgen-numba-batch"}
 
 
 def markdown(sections: dict) -> str:

@@ -870,6 +870,68 @@ def test_generated_c_compiles_strictly_and_round_trips(tmp_path, key):
         assert exported and all(name.startswith(f"{robot.name}_") for name in exported), exported
 
 
+BATCH_DRIVER = """\
+#include <stdio.h>
+#include <string.h>
+#include "{n}_ik.h"
+{arrays}
+#define N {count}
+int main(void)
+{{
+    static double batch[N * {N}_IK_MAX_SOLUTIONS][{N}_IK_DOF], one[{N}_IK_MAX_SOLUTIONS][{N}_IK_DOF];
+    static int counts[N];
+    int i, j, k;
+    {n}_ik_batch(N, POSE, batch, counts);
+    for (i = 0; i < N; ++i) {{
+        const int m = {n}_ik(POSE + 16 * i, one);
+        if (m != counts[i]) {{ printf("pose %d: %d solutions, batch %d\\n", i, m, counts[i]); return 1; }}
+        for (j = 0; j < m; ++j)
+            for (k = 0; k < {N}_IK_DOF; ++k)
+                if (one[j][k] != batch[{N}_IK_MAX_SOLUTIONS * i + j][k]) {{ printf("pose %d differs\\n", i); return 1; }}
+    }}
+    printf("ok %d\\n", N);
+    return 0;
+}}
+"""
+
+
+@needs_cc
+@pytest.mark.compiles
+@pytest.mark.parametrize("openmp", [False, True], ids=["serial", "openmp"])
+def test_the_c_batch_matches_one_pose_at_a_time_with_and_without_openmp(tmp_path, openmp):
+    """<name>_ik_batch shares the poses out over the cores when built with -fopenmp (and is a
+    plain loop, warning-free under the strict flags, without): the same solutions, bit for bit."""
+    robot = ikgen.load("ur5")
+    flags = STRICT + (["-fopenmp"] if openmp else [])
+    probe = tmp_path / "probe.c"
+    probe.write_text("int main(void) { return 0; }\n")
+    if openmp and subprocess.run([CC, *flags, "-o", str(tmp_path / "probe"), str(probe)],
+                                 capture_output=True).returncode != 0:
+        pytest.skip("the C compiler has no OpenMP")
+    src = solver(robot, "c").path.parent
+    qs = configs(robot, 2000, 23)
+    drv = tmp_path / "batch.c"
+    drv.write_text(BATCH_DRIVER.format(n=robot.name, N=robot.name.upper(), count=len(qs),
+                                       arrays=_c_array("POSE", robot.fk(qs))))
+    exe = tmp_path / "batch"
+    r = subprocess.run([CC, *flags, "-I", str(src), "-o", str(exe), str(drv), str(src / f"{robot.name}_ik.c"), "-lm"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    run = subprocess.run([str(exe)], capture_output=True, text=True, env={"PATH": "", "OMP_NUM_THREADS": "2"},
+                         timeout=120)
+    assert run.returncode == 0 and run.stdout == f"ok {len(qs)}\n", run.stdout
+
+
+@pytest.mark.numba("ur5")
+@pytest.mark.parametrize("backend", ["c", "numba"])
+def test_a_parallel_batch_gives_the_serial_batch(backend):
+    robot = ikgen.load("ur5")
+    poses = robot.fk(configs(robot, 3000, 24))
+    s = solver(robot, backend)
+    serial, parallel = s.ik_batch(poses), s.ik_batch(poses, parallel=True)
+    assert np.array_equal(serial[1], parallel[1]) and np.array_equal(serial[0], parallel[0])
+
+
 def _sanitizers_work(tmp_path) -> bool:
     src = tmp_path / "probe.c"
     src.write_text("int main(void) { return 0; }\n")

@@ -33,7 +33,7 @@ returns the one nearest the current configuration (Equation 40), or None.
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 NAME = "bot1"
 DOF = 6
@@ -280,6 +280,12 @@ def _solve(pose, hint, out):
 @njit(cache=True)
 def _solve_batch(poses, sols, counts):
     for i in range(poses.shape[0]):
+        counts[i] = _solve(poses[i], _HINT0, sols[i])
+
+
+@njit(cache=True, parallel=True)
+def _solve_batch_parallel(poses, sols, counts):
+    for i in prange(poses.shape[0]):
         counts[i] = _solve(poses[i], _HINT0, sols[i])
 
 
@@ -568,12 +574,14 @@ def ik_nearest(pose, q_current, weights=None):
     return out if ok == 1 else None
 
 
-def ik_batch(poses):
-    """Solve N poses (N, 4, 4) in compiled code: (solutions (N, MAX_SOLUTIONS, DOF), counts (N,))."""
+def ik_batch(poses, parallel=False):
+    """Solve N poses (N, 4, 4) in compiled code: (solutions (N, MAX_SOLUTIONS, DOF), counts (N,)).
+    With parallel=True the poses are shared out over numba's threads (all cores by default; its
+    first call compiles that version too)."""
     p = _as_poses(poses, 3)
     sols = np.zeros((p.shape[0], MAX_SOLUTIONS, DOF))
     counts = np.zeros(p.shape[0], dtype=np.int64)
-    _solve_batch(p, sols, counts)
+    (_solve_batch_parallel if parallel else _solve_batch)(p, sols, counts)
     return sols, counts
 
 

@@ -372,8 +372,12 @@ int bot1_changed_ik_nearest(const double pose[16], const double q_current[BOT1_C
 
 void bot1_changed_ik_batch(size_t n, const double *poses, double (*solutions)[BOT1_CHANGED_IK_DOF], int *counts)
 {
-    size_t i;
-    for (i = 0; i < n; ++i) {
+    long i;
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (i = 0; i < (long)n; ++i) {
         counts[i] = bot1_changed_ik(poses + 16 * i, solutions + BOT1_CHANGED_IK_MAX_SOLUTIONS * i);
     }
 }

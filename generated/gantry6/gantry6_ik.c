@@ -264,8 +264,12 @@ int gantry6_ik_nearest(const double pose[16], const double q_current[GANTRY6_IK_
 
 void gantry6_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY6_IK_DOF], int *counts)
 {
-    size_t i;
-    for (i = 0; i < n; ++i) {
+    long i;
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (i = 0; i < (long)n; ++i) {
         counts[i] = gantry6_ik(poses + 16 * i, solutions + GANTRY6_IK_MAX_SOLUTIONS * i);
     }
 }

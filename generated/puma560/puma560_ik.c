@@ -373,8 +373,12 @@ int puma560_ik_nearest(const double pose[16], const double q_current[PUMA560_IK_
 
 void puma560_ik_batch(size_t n, const double *poses, double (*solutions)[PUMA560_IK_DOF], int *counts)
 {
-    size_t i;
-    for (i = 0; i < n; ++i) {
+    long i;
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (i = 0; i < (long)n; ++i) {
         counts[i] = puma560_ik(poses + 16 * i, solutions + PUMA560_IK_MAX_SOLUTIONS * i);
     }
 }

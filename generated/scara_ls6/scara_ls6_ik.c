@@ -322,8 +322,12 @@ int scara_ls6_ik_nearest(const double pose[16], const double q_current[SCARA_LS6
 
 void scara_ls6_ik_batch(size_t n, const double *poses, double (*solutions)[SCARA_LS6_IK_DOF], int *counts)
 {
-    size_t i;
-    for (i = 0; i < n; ++i) {
+    long i;
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (i = 0; i < (long)n; ++i) {
         counts[i] = scara_ls6_ik(poses + 16 * i, solutions + SCARA_LS6_IK_MAX_SOLUTIONS * i);
     }
 }

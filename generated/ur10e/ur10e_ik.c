@@ -506,8 +506,12 @@ int ur10e_ik_nearest(const double pose[16], const double q_current[UR10E_IK_DOF]
 
 void ur10e_ik_batch(size_t n, const double *poses, double (*solutions)[UR10E_IK_DOF], int *counts)
 {
-    size_t i;
-    for (i = 0; i < n; ++i) {
+    long i;
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (i = 0; i < (long)n; ++i) {
         counts[i] = ur10e_ik(poses + 16 * i, solutions + UR10E_IK_MAX_SOLUTIONS * i);
     }
 }

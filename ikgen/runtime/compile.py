@@ -16,6 +16,7 @@ import os
 import shutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -33,6 +34,8 @@ if TYPE_CHECKING:
     from ..codegen.ir import Program
 
 C_FLAGS = ["-std=c99", "-O2", "-fPIC", "-shared"]
+# ik_batch(parallel=True) gives each thread at least this many poses (fewer: one thread does all)
+PARALLEL_MIN = 500
 
 
 def cache_dir() -> Path:
@@ -44,6 +47,16 @@ def _write(d: Path, files: dict[str, str]) -> None:
     from ..codegen.generate import write_files
 
     write_files(d, files, keep_same=True)  # the cache: a file already there is kept
+
+
+_POOL: list = []
+
+
+def _pool() -> ThreadPoolExecutor:
+    """One thread per core, made on the first parallel batch and kept."""
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix="ikgen-batch"))
+    return _POOL[0]
 
 
 def _ptr(a: np.ndarray) -> int:
@@ -102,12 +115,21 @@ class CSolver:
         ok = self._nearest(_ptr(p), _ptr(q), None if w is None else _ptr(w), _ptr(out))
         return out if ok == 1 else None
 
-    def ik_batch(self, poses):
-        """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,))."""
+    def ik_batch(self, poses, parallel=False):
+        """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,)). With
+        parallel=True the poses are shared out over one thread per core (the C call releases
+        the GIL)."""
         p = as_poses(poses, self.name)
-        sols = np.zeros((p.shape[0], self.max_solutions, self.dof))
-        counts = np.zeros(p.shape[0], dtype=np.intc)
-        self._batch(p.shape[0], _ptr(p), _ptr(sols), _ptr(counts))
+        n = p.shape[0]
+        sols = np.zeros((n, self.max_solutions, self.dof))
+        counts = np.zeros(n, dtype=np.intc)
+        workers = min(os.cpu_count() or 1, n // PARALLEL_MIN) if parallel else 1
+        if workers <= 1:
+            self._batch(n, _ptr(p), _ptr(sols), _ptr(counts))
+            return sols, counts.astype(np.int64)
+        edges = np.linspace(0, n, workers + 1).astype(int)
+        list(_pool().map(lambda a, b: self._batch(b - a, _ptr(p[a:b]), _ptr(sols[a:b]), _ptr(counts[a:b])),
+                         edges[:-1], edges[1:]))
         return sols, counts.astype(np.int64)
 
     def fk(self, q) -> np.ndarray:

@@ -55,18 +55,26 @@ def _refuse(q: np.ndarray, name: str, batch: bool) -> None:
     if bad.any():
         raise ValueError(f"{name}: {'poses hold' if batch else 'pose holds'} NaN or infinite entries"
                          f"{which(int(np.argmax(bad)))}")
-    row = np.abs(q[:, 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
+    # entry by entry on the (N,) columns: batched 3x3 matmul, np.linalg.det and small-axis
+    # reductions cost more per pose than solving it
+    e = np.ascontiguousarray(q.reshape(len(q), 16).T)  # (16, N): each entry's values side by side
+    row = np.maximum(np.maximum(np.abs(e[12]), np.abs(e[13])), np.maximum(np.abs(e[14]), np.abs(e[15] - 1.0)))
     if (row > ROW_TOL).any():
         i = int(np.argmax(row > ROW_TOL))
         raise ValueError(f"{name}: the bottom row of the pose must be [0 0 0 1] (within {ROW_TOL:g}), "
                          f"got {q[i, 3].tolist()}{which(i)}")
-    r = q[:, :3, :3]
-    err = np.abs(np.swapaxes(r, 1, 2) @ r - np.eye(3)).max(axis=(1, 2)) if len(q) else np.zeros(0)
+    col = [[e[4 * k + j] for k in range(3)] for j in range(3)]  # col[j][k] = R[k, j]
+    err = np.zeros(len(q))
+    for i in range(3):
+        for j in range(i, 3):
+            g = col[i][0] * col[j][0] + col[i][1] * col[j][1] + col[i][2] * col[j][2]
+            err = np.maximum(err, np.abs(g - 1.0) if i == j else np.abs(g))
     if (err > ORTHO_TOL).any():
         i = int(np.argmax(err > ORTHO_TOL))
         raise ValueError(f"{name}: the rotation part of the pose is not orthonormal: max |R^T R - I| = "
                          f"{err[i]:.3g} > {ORTHO_TOL:g}{which(i)}")
-    det = np.linalg.det(r) if len(q) else np.zeros(0)
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = col
+    det = a0 * (b1 * c2 - b2 * c1) - b0 * (a1 * c2 - a2 * c1) + c0 * (a1 * b2 - a2 * b1)
     if (det <= 0).any():
         i = int(np.argmax(det <= 0))
         raise ValueError(f"{name}: the rotation part of the pose is a reflection (det R = {det[i]:.6g}), "
