@@ -81,6 +81,8 @@ def add_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--block", type=int, default=20, help="poses per solver turn, Python calls (default 20)")
     g.add_argument("--c-passes", type=int, default=5, help="passes over the poses in the C loop (default 5)")
     g.add_argument("--c-block", type=int, default=100, help="poses per solver turn in the C loop (default 100)")
+    g.add_argument("--c-opt", default="-O2", metavar="FLAGS",
+                   help="optimisation flags of the C loop, e.g. '-O3 -march=native' (default -O2)")
     g.add_argument("--no-peers", action="store_true", help="ikgen only: no EAIK, ik-geo or Toolbox")
     g.add_argument("--no-toolbox", action="store_true",
                    help="skip the Robotics Toolbox (its analytic_ik() derivation takes 5-40 s per robot)")
@@ -297,7 +299,7 @@ def measure_robot(name: str, args, work: Path) -> dict:
 
     # the C loop, interleaved
     tb_c_src = (rdir / f"{name}_rtb.c") if toolbox_lib is not None else None
-    exe = peers.build_c_driver(robot, ikgen_c, tb_c_src, rdir)
+    exe = peers.build_c_driver(robot, ikgen_c, tb_c_src, rdir, args.c_opt.split())
     nsolv = 2 if tb_c_src is not None else 1
     drv = peers.run_c_driver(exe, poses, args.c_passes, args.c_block, rdir, nsolv)
     res["c_clock_ns"] = drv["clock_ns"]
@@ -457,7 +459,7 @@ def bench_speed(args) -> dict:
         notes.append(f"cost of one clock pair: {first['c_clock_ns']:.0f} ns in C (clock_gettime), "
                      f"{first['python_clock_ns']:.0f} ns in Python (perf_counter_ns); included in the per-call figures; "
                      f"'blocks': each block of calls timed by one clock pair, median and p99 over the blocks")
-    notes.append(f"{args.poses} random poses (seed {args.pose_seed}); C loop: {args.c_passes} passes, "
+    notes.append(f"{args.poses} random poses (seed {args.pose_seed}); C loop ({args.c_opt}): {args.c_passes} passes, "
                  f"blocks of {args.c_block}; Python calls: blocks of {args.block}; ik_batch: "
                  f"{args.batch_poses} poses in calls of {args.batch_chunk}")
     return {"title": "speed: µs per call (per pose for ik_batch), interleaved",

@@ -361,9 +361,12 @@ class ToolboxC:
 DRIVER = Path(__file__).with_name("c_driver.c")
 
 
-def build_c_driver(robot: Robot, ikgen_c: Path, toolbox_c: Path | None, work: Path) -> Path:
-    """Compile c_driver.c with ikgen's generated C (and the Toolbox's, when given): cc -O2, each
-    source in its own translation unit (ikgen's -std=c99, the Toolbox's -std=gnu99), then linked."""
+def build_c_driver(robot: Robot, ikgen_c: Path, toolbox_c: Path | None, work: Path,
+                   opt: list[str] | None = None) -> Path:
+    """Compile c_driver.c with ikgen's generated C (and the Toolbox's, when given): cc with the
+    flags opt (-O2 by default), each source in its own translation unit (ikgen's -std=c99, the
+    Toolbox's -std=gnu99), then linked."""
+    opt = opt or ["-O2"]
     exe = work / f"driver_{robot.name}"
     defs = [f"-DIKGEN_IK={robot.name}_ik", f"-DDOF={robot.dof}"]
     units = [(DRIVER, ["-std=c99"] + defs), (ikgen_c, ["-std=c99"])]
@@ -373,12 +376,12 @@ def build_c_driver(robot: Robot, ikgen_c: Path, toolbox_c: Path | None, work: Pa
     objs = []
     for src, flags in units:
         obj = work / (Path(src).stem + ".o")
-        cmd = [_cc(), "-O2", *flags, "-c", str(src), "-o", str(obj)]
+        cmd = [_cc(), *opt, *flags, "-c", str(src), "-o", str(obj)]
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:
             raise RuntimeError(f"compiling the C driver failed ({' '.join(cmd)}):\n{r.stderr.strip()}")
         objs.append(str(obj))
-    cmd = [_cc(), "-O2", *objs, "-lm", "-o", str(exe)]
+    cmd = [_cc(), *opt, *objs, "-lm", "-o", str(exe)]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(f"linking the C driver failed ({' '.join(cmd)}):\n{r.stderr.strip()}")
