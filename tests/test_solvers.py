@@ -922,6 +922,50 @@ def test_the_c_batch_matches_one_pose_at_a_time_with_and_without_openmp(tmp_path
     assert run.returncode == 0 and run.stdout == f"ok {len(qs)}\n", run.stdout
 
 
+NAN_DRIVER = """\
+#include <stdio.h>
+#include "{n}_ik.h"
+int main(void)
+{{
+    double q[{N}_IK_DOF] = {{0}}, pose[16], sol[{N}_IK_MAX_SOLUTIONS][{N}_IK_DOF], out[{N}_IK_DOF];
+    volatile double zero = 0.0;
+    int k, bad = 0;
+    for (k = 0; k < {N}_IK_DOF; ++k) q[k] = 0.1 * (k + 1);
+    for (k = 0; k < 12; ++k) {{
+        {n}_fk(q, pose);
+        pose[k] = (k % 2) ? zero / zero : 1.0 / zero;  /* NaN, then infinity */
+        if ({n}_ik(pose, sol) != -1 || {n}_ik_limited(pose, sol) != -1 || {n}_ik_nearest(pose, q, 0, out) != -1)
+            ++bad;
+    }}
+    {n}_fk(q, pose);
+    q[0] = zero / zero;
+    if ({n}_ik_nearest(pose, q, 0, out) != -1) ++bad;
+    printf("%d\\n", bad);
+    return 0;
+}}
+"""
+
+
+@needs_cc
+@pytest.mark.compiles
+@pytest.mark.parametrize("name", ["ur5", "bot2"])
+@pytest.mark.parametrize("flags", [["-Ofast"], ["-O2", "-ffinite-math-only"]], ids=["Ofast", "finite-math-only"])
+def test_nan_and_inf_poses_are_refused_under_fast_math(tmp_path, name, flags):
+    """-ffast-math, -Ofast and -ffinite-math-only let the compiler assume no NaN or infinity, and
+    fold isfinite() away; the generated C reads the bits instead, so a NaN or infinite entry in
+    a pose or in q_current still gives -1 from every entry point."""
+    robot = ikgen.load(name)
+    src = solver(robot, "c").path.parent
+    drv = tmp_path / "nan.c"
+    drv.write_text(NAN_DRIVER.format(n=robot.name, N=robot.name.upper()))
+    exe = tmp_path / "nan"
+    r = subprocess.run([CC, "-std=c99", *flags, "-I", str(src), "-o", str(exe), str(drv), str(src / f"{name}_ik.c"),
+                        "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0 and run.stdout == "0\n", run.stdout
+
+
 @pytest.mark.numba("ur5")
 @pytest.mark.parametrize("backend", ["c", "numba"])
 def test_a_parallel_batch_gives_the_serial_batch(backend):

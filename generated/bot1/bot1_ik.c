@@ -48,6 +48,14 @@ static const double bot1_upper_[BOT1_IK_DOF] = { 1e300, 1e300, 1e300, 1e300, 1e3
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 BOT1_INLINE_ double bot1_max_(double a, double b) { return a > b ? a : b; }
 BOT1_INLINE_ double bot1_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+BOT1_INLINE_ int bot1_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -105,7 +113,7 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!bot1_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 3.5 || fabs(pose[7]) > 3.5 || fabs(pose[11]) > 3.5) return 0;
@@ -333,7 +341,7 @@ int bot1_ik_nearest(const double pose[16], const double q_current[BOT1_IK_DOF],
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < BOT1_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!bot1_finite_(q_current[k]) || (weights && !bot1_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + bot1_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + bot1_offset_[k]);
     }

@@ -48,6 +48,14 @@ static const double bot1_changed_upper_[BOT1_CHANGED_IK_DOF] = { 1e300, 1e300, 1
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 BOT1_CHANGED_INLINE_ double bot1_changed_max_(double a, double b) { return a > b ? a : b; }
 BOT1_CHANGED_INLINE_ double bot1_changed_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+BOT1_CHANGED_INLINE_ int bot1_changed_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -105,7 +113,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!bot1_changed_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 2.5 || fabs(pose[7]) > 2.5 || fabs(pose[11]) > 2.5) return 0;
@@ -335,7 +343,7 @@ int bot1_changed_ik_nearest(const double pose[16], const double q_current[BOT1_C
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < BOT1_CHANGED_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!bot1_changed_finite_(q_current[k]) || (weights && !bot1_changed_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + bot1_changed_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + bot1_changed_offset_[k]);
     }

@@ -44,6 +44,14 @@ static const double gantry3_upper_[GANTRY3_IK_DOF] = { 1.0, 1.0, 1.0 };
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 GANTRY3_INLINE_ double gantry3_max_(double a, double b) { return a > b ? a : b; }
 GANTRY3_INLINE_ double gantry3_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+GANTRY3_INLINE_ int gantry3_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
@@ -52,7 +60,7 @@ static int gantry3_solve_(const double pose[16], const double hint[2 * GANTRY3_I
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!gantry3_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 601000.0 || fabs(pose[7]) > 601000.0 || fabs(pose[11]) > 601000.0) return 0;
@@ -144,7 +152,7 @@ int gantry3_ik_nearest(const double pose[16], const double q_current[GANTRY3_IK_
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < GANTRY3_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!gantry3_finite_(q_current[k]) || (weights && !gantry3_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + gantry3_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + gantry3_offset_[k]);
     }

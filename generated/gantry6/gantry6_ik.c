@@ -48,6 +48,14 @@ static const double gantry6_upper_[GANTRY6_IK_DOF] = { 1.0, 1.0, 1.0, 3.14159265
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 GANTRY6_INLINE_ double gantry6_max_(double a, double b) { return a > b ? a : b; }
 GANTRY6_INLINE_ double gantry6_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+GANTRY6_INLINE_ int gantry6_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -98,7 +106,7 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!gantry6_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 2410000.0 || fabs(pose[7]) > 2410000.0 || fabs(pose[11]) > 2410000.0) return 0;
@@ -227,7 +235,7 @@ int gantry6_ik_nearest(const double pose[16], const double q_current[GANTRY6_IK_
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < GANTRY6_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!gantry6_finite_(q_current[k]) || (weights && !gantry6_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + gantry6_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + gantry6_offset_[k]);
     }

@@ -48,6 +48,14 @@ static const double kingkong_table3_upper_[KINGKONG_TABLE3_IK_DOF] = { 1e300, 1e
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 KINGKONG_TABLE3_INLINE_ double kingkong_table3_max_(double a, double b) { return a > b ? a : b; }
 KINGKONG_TABLE3_INLINE_ double kingkong_table3_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+KINGKONG_TABLE3_INLINE_ int kingkong_table3_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -105,7 +113,7 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!kingkong_table3_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 2.39 || fabs(pose[7]) > 2.39 || fabs(pose[11]) > 2.39) return 0;
@@ -469,7 +477,7 @@ int kingkong_table3_ik_nearest(const double pose[16], const double q_current[KIN
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < KINGKONG_TABLE3_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!kingkong_table3_finite_(q_current[k]) || (weights && !kingkong_table3_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + kingkong_table3_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + kingkong_table3_offset_[k]);
     }

@@ -48,6 +48,14 @@ static const double puma560_upper_[PUMA560_IK_DOF] = { 2.792526803190927, 3.9269
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 PUMA560_INLINE_ double puma560_max_(double a, double b) { return a > b ? a : b; }
 PUMA560_INLINE_ double puma560_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+PUMA560_INLINE_ int puma560_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -105,7 +113,7 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!puma560_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 3.42 || fabs(pose[7]) > 3.42 || fabs(pose[11]) > 3.42) return 0;
@@ -336,7 +344,7 @@ int puma560_ik_nearest(const double pose[16], const double q_current[PUMA560_IK_
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < PUMA560_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!puma560_finite_(q_current[k]) || (weights && !puma560_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + puma560_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + puma560_offset_[k]);
     }

@@ -47,6 +47,14 @@ static const double scara_ls6_upper_[SCARA_LS6_IK_DOF] = { 2.303834612632515, 2.
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 SCARA_LS6_INLINE_ double scara_ls6_max_(double a, double b) { return a > b ? a : b; }
 SCARA_LS6_INLINE_ double scara_ls6_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+SCARA_LS6_INLINE_ int scara_ls6_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -104,7 +112,7 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!scara_ls6_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 1730000.0 || fabs(pose[7]) > 1730000.0 || fabs(pose[11]) > 1730000.0) return 0;
@@ -285,7 +293,7 @@ int scara_ls6_ik_nearest(const double pose[16], const double q_current[SCARA_LS6
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < SCARA_LS6_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!scara_ls6_finite_(q_current[k]) || (weights && !scara_ls6_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + scara_ls6_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + scara_ls6_offset_[k]);
     }

@@ -49,6 +49,14 @@ static const double stanford_upper_[STANFORD_IK_DOF] = { 2.9670597283903604, 2.9
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 STANFORD_INLINE_ double stanford_max_(double a, double b) { return a > b ? a : b; }
 STANFORD_INLINE_ double stanford_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+STANFORD_INLINE_ int stanford_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -99,7 +107,7 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!stanford_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 1660000.0 || fabs(pose[7]) > 1660000.0 || fabs(pose[11]) > 1660000.0) return 0;
@@ -292,7 +300,7 @@ int stanford_ik_nearest(const double pose[16], const double q_current[STANFORD_I
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < STANFORD_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!stanford_finite_(q_current[k]) || (weights && !stanford_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + stanford_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + stanford_offset_[k]);
     }

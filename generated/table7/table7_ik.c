@@ -44,6 +44,14 @@ static const double table7_upper_[TABLE7_IK_DOF] = { 1e300, 1e300, 1e300 };
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 TABLE7_INLINE_ double table7_max_(double a, double b) { return a > b ? a : b; }
 TABLE7_INLINE_ double table7_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+TABLE7_INLINE_ int table7_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -101,7 +109,7 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!table7_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 1.8 || fabs(pose[7]) > 1.8 || fabs(pose[11]) > 1.8) return 0;
@@ -284,7 +292,7 @@ int table7_ik_nearest(const double pose[16], const double q_current[TABLE7_IK_DO
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < TABLE7_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!table7_finite_(q_current[k]) || (weights && !table7_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + table7_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + table7_offset_[k]);
     }

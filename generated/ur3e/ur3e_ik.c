@@ -48,6 +48,14 @@ static const double ur3e_upper_[UR3E_IK_DOF] = { 6.283185307179586, 6.2831853071
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 UR3E_INLINE_ double ur3e_max_(double a, double b) { return a > b ? a : b; }
 UR3E_INLINE_ double ur3e_min_(double a, double b) { return a < b ? a : b; }
+/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
+   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
+UR3E_INLINE_ int ur3e_finite_(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return ((b >> 52) & 0x7ffu) != 0x7ffu;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -105,7 +113,7 @@ static int ur3e_solve_(const double pose[16], const double hint[2 * UR3E_IK_DOF]
 {
     int n = 0, i;
     for (i = 0; i < 12; ++i) {
-        if (!isfinite(pose[i])) return -1;
+        if (!ur3e_finite_(pose[i])) return -1;
     }
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 1.84 || fabs(pose[7]) > 1.84 || fabs(pose[11]) > 1.84) return 0;
@@ -469,7 +477,7 @@ int ur3e_ik_nearest(const double pose[16], const double q_current[UR3E_IK_DOF],
     double best = HUGE_VAL;
     int i, k, n;
     for (k = 0; k < UR3E_IK_DOF; ++k) {
-        if (!isfinite(q_current[k]) || (weights && !isfinite(weights[k]))) return -1;
+        if (!ur3e_finite_(q_current[k]) || (weights && !ur3e_finite_(weights[k]))) return -1;
         hint[2 * k] = cos(q_current[k] + ur3e_offset_[k]);
         hint[2 * k + 1] = sin(q_current[k] + ur3e_offset_[k]);
     }
