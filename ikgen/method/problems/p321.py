@@ -146,7 +146,7 @@ def _free_reach(lw: "Lowerer", s0: int):
             if band is None:
                 return None
             qx, qy, lo, hi = band
-            out.append((qx**2 + qy**2, lo, hi))
+            out.append(((qx, qy), lo, hi))
         return out, sp.sqrt(sp.expand(R[0, 2] ** 2 + R[1, 2] ** 2))
     finally:
         lw.chains, lw.p_base, lw.E = saved
@@ -170,15 +170,16 @@ def _nearest_reaching(lw: "Lowerer", name: str, reach, hint, when):
     x, y = sp.Symbol(f"fx{name}"), sp.Symbol(f"fy{name}")
     with lw.block(when, {x: hc, y: hs}, "free: θ where the planar step reaches, nearest its hint"):
         best = None
-        for b, (f, lo, hi) in enumerate(reach):
-            df = sp.diff(f, cf) * (-sf) + sp.diff(f, sf) * cf + sp.diff(f, sq) * dsq.xreplace({sq_of: sq})
+        for b, (q, lo, hi) in enumerate(reach):
+            dq = [sp.diff(e, cf) * (-sf) + sp.diff(e, sf) * cf + sp.diff(e, sq) * dsq.xreplace({sq_of: sq}) for e in q]
             c, s = hc, hs
             for it in range(FREE_ITERATIONS):
                 sub = {cf: c, sf: s}
                 # (kept off 0: where the wrist is singular as well, no step is taken)
                 sub[sq] = lw.assign(f"fq{name}_{b}{it}", sp.Max(sq_of.xreplace(sub), sp.Float(1e-12), evaluate=False))
-                fv = lw.assign(f"ff{name}_{b}{it}", f.xreplace(sub))
-                dv = lw.assign(f"fd{name}_{b}{it}", df.xreplace(sub))
+                qv = [lw.assign(f"fq{name}_{b}{it}{'xy'[i]}", e.xreplace(sub)) for i, e in enumerate(q)]
+                fv = lw.assign(f"ff{name}_{b}{it}", qv[0] ** 2 + qv[1] ** 2)
+                dv = lw.assign(f"fd{name}_{b}{it}", 2 * sum(v * e.xreplace(sub) for v, e in zip(qv, dq)))
                 fc = sp.Min(sp.Max(fv, sp.Float(lo), evaluate=False), sp.Float(hi), evaluate=False)
                 step = sp.Symbol(f"fn{name}_{b}{it}")
                 lw.nodes.append(Select(step, sp.Or(sp.Eq(fc, fv), sp.Eq(dv, 0)), sp.Integer(0),
@@ -188,7 +189,7 @@ def _nearest_reaching(lw: "Lowerer", name: str, reach, hint, when):
                         lw.assign(f"fs{name}_{b}{it}", s * sp.cos(step) + c * sp.sin(step)))
             sub = {cf: c, sf: s}
             sub[sq] = lw.assign(f"fq{name}_{b}", sp.Max(sq_of.xreplace(sub), sp.Float(1e-12), evaluate=False))
-            fv = lw.assign(f"ff{name}_{b}", f.xreplace(sub))
+            fv = lw.assign(f"ff{name}_{b}", sum(e.xreplace(sub) ** 2 for e in q))
             # (within what the planar step's own slack takes: REACH_EPS × the size on its C, which
             # |q|² moves by 1/(2 |a1|) or more)
             slack = REACH_EPS * lw.scale * (hi**0.5 - lo**0.5) / 2
