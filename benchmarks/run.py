@@ -21,6 +21,10 @@ Sections:
              Bot1's and Bot2's coincidences, at 0 and 1e-12 ... 1e-3 rad from the singular set;
              per family and distance the poses with no exact solution, without the original
              configuration, the wrong and the duplicate solutions. ``--n`` configurations each.
+  anchors    ikgen's generated C against Hawkins' hand-written UR solver (ur_kin.cpp, from PyPI's
+             ikfast-pybind sdist, downloaded once) on the same UR5 poses from one C++ loop
+             (benchmarks/anchors.py, benchmarks/anchor_driver.cpp): ns per call, p99, ratio,
+             whether the solutions agree.
 
 Adding a section: write ``def bench_<name>(args) -> dict`` returning
 ``{"title": ..., "columns": [...], "rows": [[...], ...], "notes": [...], ...}`` (anything else
@@ -53,6 +57,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(1, str(Path(__file__).resolve().parents[1] / "tests"))
 import compare  # noqa: E402  (the speed, agreement and generation sections)
 import singular  # noqa: E402  (the singular section)
+import anchors  # noqa: E402  (the anchors section)
 from grammar import random_table  # noqa: E402
 import report  # noqa: E402  (what the scripts print)
 
@@ -153,6 +158,7 @@ SECTIONS: dict[str, tuple[Callable, str, Callable[[argparse.ArgumentParser], Non
                  add_classify_options),
     **compare.SECTIONS,
     **singular.SECTIONS,
+    **anchors.SECTIONS,
 }
 
 

@@ -68,3 +68,20 @@ def test_bench_singular_ikgen_only(capsys):
     # far from the singular set every original configuration is found
     assert all(by_dist["0.001"]["ikgen-c"]["orig"] == 0 for by_dist in fams.values())
     assert len(res["rows"]) == 6 * len(fams)
+
+
+def test_bench_anchors(capsys):
+    """ikgen's C against ur_kin.cpp from one C++ loop: both solve the same poses, ikgen's solutions
+    all pass the FK check. Without network (the sdist is downloaded once) or a C++ compiler the
+    section says why and measures nothing."""
+    run = _run_py()
+    rc = run.main(["anchors", "--anchor-poses", "300", "--anchor-passes", "1", "--json"])
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out)["sections"]["anchors"]
+    if not res["rows"]:
+        assert res["notes"][0].startswith("not measured: ")
+        return
+    a = res["anchors"]
+    assert [r[0] for r in res["rows"]] == ["ikgen C (generated)", "ur_kin.cpp (Hawkins, hand-written)"]
+    assert a["n"] == 300 and a["off"][0] == 0 and a["worst"][0][0] < 1e-12
+    assert sum(a["counts"][0]) == sum(a["counts"][1]) > 0

@@ -164,7 +164,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double bv12 = bB12*bhs12 - bC12*bhc12;
         const double bub12 = bot2_min_(0.6400000000000001 - bA12, bot2_max_(bu12, -bA12));
         const double brr12 = bB12*bB12 + bC12*bC12;
-        const double buc12 = (bub12*bub12 > brr12) ? ((bub12 > 0.0) ? (sqrt(brr12)) : -sqrt(brr12)) : bub12;
+        const double buc12 = (bub12*bub12 > 1.000000001*brr12) ? ((bub12 > 0.0) ? (sqrt(brr12)) : -sqrt(brr12)) : bub12;
         const double bw12 = sqrt(bot2_max_(0.0, brr12 - buc12*buc12));
         const double bws12 = (bv12 >= 0.0) ? bw12 : -bw12;
         /* the hint when it is in the band */
@@ -238,7 +238,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double bv1 = bB1*hs1 - bC1*hc1;
             const double bub1 = bot2_min_(0.2025 - bA1, bot2_max_(bu1, 0.0024999999999999988 - bA1));
             const double brr1 = bB1*bB1 + bC1*bC1;
-            const double buc1 = (bub1*bub1 > brr1) ? ((bub1 > 0.0) ? (sqrt(brr1)) : -sqrt(brr1)) : bub1;
+            const double buc1 = (bub1*bub1 > 1.000000001*brr1) ? ((bub1 > 0.0) ? (sqrt(brr1)) : -sqrt(brr1)) : bub1;
             const double bw1 = sqrt(bot2_max_(0.0, brr1 - buc1*buc1));
             const double bws1 = (bv1 >= 0.0) ? bw1 : -bw1;
             /* the hint when it is in the band */

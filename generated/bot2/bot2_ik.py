@@ -160,7 +160,7 @@ def _solve(pose, hint, out):
         bv12 = bB12*bhs12 - bC12*bhc12
         bub12 = min(0.6400000000000001 - bA12, max(bu12, -bA12))
         brr12 = bB12*bB12 + bC12*bC12
-        buc12 = ((math.sqrt(brr12)) if (bub12 > 0.0) else (-math.sqrt(brr12))) if (bub12*bub12 > brr12) else bub12
+        buc12 = ((math.sqrt(brr12)) if (bub12 > 0.0) else (-math.sqrt(brr12))) if (bub12*bub12 > 1.000000001*brr12) else bub12
         bw12 = math.sqrt(max(0.0, brr12 - buc12*buc12))
         bws12 = bw12 if (bv12 >= 0.0) else -bw12
         # the hint when it is in the band
@@ -232,7 +232,7 @@ def _solve(pose, hint, out):
             bv1 = bB1*hs1 - bC1*hc1
             bub1 = min(0.2025 - bA1, max(bu1, 0.0024999999999999988 - bA1))
             brr1 = bB1*bB1 + bC1*bC1
-            buc1 = ((math.sqrt(brr1)) if (bub1 > 0.0) else (-math.sqrt(brr1))) if (bub1*bub1 > brr1) else bub1
+            buc1 = ((math.sqrt(brr1)) if (bub1 > 0.0) else (-math.sqrt(brr1))) if (bub1*bub1 > 1.000000001*brr1) else bub1
             bw1 = math.sqrt(max(0.0, brr1 - buc1*buc1))
             bws1 = bw1 if (bv1 >= 0.0) else -bw1
             # the hint when it is in the band

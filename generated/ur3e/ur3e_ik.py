@@ -193,7 +193,7 @@ def _solve(pose, hint, out):
             bv234 = bB234*bhs234 - bC234*bhc234
             bub234 = min(0.2086205625 - bA234, max(bu234, 0.0009211224999999993 - bA234))
             brr234 = bB234*bB234 + bC234*bC234
-            buc234 = ((math.sqrt(brr234)) if (bub234 > 0.0) else (-math.sqrt(brr234))) if (bub234*bub234 > brr234) else bub234
+            buc234 = ((math.sqrt(brr234)) if (bub234 > 0.0) else (-math.sqrt(brr234))) if (bub234*bub234 > 1.000000001*brr234) else bub234
             bw234 = math.sqrt(max(0.0, brr234 - buc234*buc234))
             bws234 = bw234 if (bv234 >= 0.0) else -bw234
             # the hint when it is in the band
@@ -247,7 +247,7 @@ def _solve(pose, hint, out):
                 nv234 = -c234*nC234 + nB234*s234
                 nub234 = min(0.2086205625 - nA234, max(nu234, 0.0009211224999999993 - nA234))
                 nrr234 = nB234*nB234 + nC234*nC234
-                nuc234 = ((math.sqrt(nrr234)) if (nub234 > 0.0) else (-math.sqrt(nrr234))) if (nub234*nub234 > nrr234) else nub234
+                nuc234 = ((math.sqrt(nrr234)) if (nub234 > 0.0) else (-math.sqrt(nrr234))) if (nub234*nub234 > 1.000000001*nrr234) else nub234
                 nw234 = 0.0 if (nuc234 == nu234) else math.sqrt(max(0.0, nrr234 - nuc234*nuc234))
                 nws234 = nw234 if (nv234 >= 0.0) else -nw234
                 # it stays unless the pose lets it into the band

@@ -196,7 +196,7 @@ static int ur5e_solve_(const double pose[16], const double hint[2 * UR5E_IK_DOF]
             const double bv234 = bB234*bhs234 - bC234*bhc234;
             const double bub234 = ur5e_min_(0.6678158399999998 - bA234, ur5e_max_(bu234, 0.0010758399999999998 - bA234));
             const double brr234 = bB234*bB234 + bC234*bC234;
-            const double buc234 = (bub234*bub234 > brr234) ? ((bub234 > 0.0) ? (sqrt(brr234)) : -sqrt(brr234)) : bub234;
+            const double buc234 = (bub234*bub234 > 1.000000001*brr234) ? ((bub234 > 0.0) ? (sqrt(brr234)) : -sqrt(brr234)) : bub234;
             const double bw234 = sqrt(ur5e_max_(0.0, brr234 - buc234*buc234));
             const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
             /* the hint when it is in the band */
@@ -251,7 +251,7 @@ static int ur5e_solve_(const double pose[16], const double hint[2 * UR5E_IK_DOF]
                 const double nv234 = -c234*nC234 + nB234*s234;
                 const double nub234 = ur5e_min_(0.6678158399999998 - nA234, ur5e_max_(nu234, 0.0010758399999999998 - nA234));
                 const double nrr234 = nB234*nB234 + nC234*nC234;
-                const double nuc234 = (nub234*nub234 > nrr234) ? ((nub234 > 0.0) ? (sqrt(nrr234)) : -sqrt(nrr234)) : nub234;
+                const double nuc234 = (nub234*nub234 > 1.000000001*nrr234) ? ((nub234 > 0.0) ? (sqrt(nrr234)) : -sqrt(nrr234)) : nub234;
                 const double nw234 = (nuc234 == nu234) ? 0.0 : sqrt(ur5e_max_(0.0, nrr234 - nuc234*nuc234));
                 const double nws234 = (nv234 >= 0.0) ? nw234 : -nw234;
                 /* it stays unless the pose lets it into the band */

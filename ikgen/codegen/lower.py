@@ -96,6 +96,8 @@ LOOSE = 1e-4
 # later step's target (over the robot's size), by more than this: the turn is applied to first
 # order, and what it leaves out, of the order of this squared, stays far below round-off's reach.
 TURN_MAX = 1e-5
+# A band edge beyond the circle of an angle by less than this (relative to R²) is taken as on it.
+BAND_ROUNDOFF = 1e-9
 _SOLUTIONS = sp.Symbol("n")  # the generated code's count of solutions stored so far
 
 
@@ -551,9 +553,12 @@ class Lowerer:
         ub = self.assign(f"{p}ub{name}", sp.Min(sp.Max(u, sp.Float(lo) - A, evaluate=False), sp.Float(hi) - A,
                                                 evaluate=False))
         rr = self.assign(f"{p}rr{name}", B**2 + C**2)
-        # where the band lies beyond the circle (no φ reaches it), its nearest point on the circle
+        # where the band lies beyond the circle (no φ reaches it), its nearest point on the circle;
+        # a band that touches the circle within round-off keeps its edge (the pair is then longer
+        # than 1 by that round-off, and the later step reaches where the pose is at its edge)
         uc = sp.Symbol(f"{p}uc{name}")
-        self.nodes.append(Select(uc, ub**2 > rr, sp.Piecewise((sp.sqrt(rr), ub > 0), (-sp.sqrt(rr), True)), ub))
+        self.nodes.append(Select(uc, ub**2 > rr * sp.Float(1 + BAND_ROUNDOFF),
+                                 sp.Piecewise((sp.sqrt(rr), ub > 0), (-sp.sqrt(rr), True)), ub))
         root = sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))
         if lazy:
             w = sp.Symbol(f"{p}w{name}")
