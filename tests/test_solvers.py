@@ -934,16 +934,30 @@ int main(void)
     for (k = 0; k < 12; ++k) {{
         {n}_fk(q, pose);
         pose[k] = (k % 2) ? zero / zero : 1.0 / zero;  /* NaN, then infinity */
-        if ({n}_ik(pose, sol) != -1 || {n}_ik_limited(pose, sol) != -1 || {n}_ik_nearest(pose, q, 0, out) != -1)
+        if ({n}_ik(pose, sol) != {N}_IK_INVALID || {n}_ik_limited(pose, sol) != {N}_IK_INVALID
+            || {n}_ik_nearest(pose, q, 0, out) != {N}_IK_INVALID)
             ++bad;
     }}
     {n}_fk(q, pose);
     q[0] = zero / zero;
-    if ({n}_ik_nearest(pose, q, 0, out) != -1) ++bad;
+    if ({n}_ik_nearest(pose, q, 0, out) != {N}_IK_INVALID) ++bad;
     printf("%d\\n", bad);
     return 0;
 }}
 """
+
+
+def test_the_c_header_names_its_version_robot_hash_and_invalid_result():
+    gen = ikgen.generate(ikgen.load("ur5"), "all").files
+    header, module = gen["ur5_ik.h"], gen["ur5_ik.py"]
+    robot_hash = re.search(r"robot hash ([0-9a-f]{16})", module).group(1)
+    assert f'#define UR5_IK_VERSION "{ikgen.__version__}"' in header
+    assert f'#define UR5_IK_ROBOT_HASH "{robot_hash}"' in header
+    assert "#define UR5_IK_INVALID (-1)" in header
+    other = ikgen.generate(ikgen.load("ur5").replace(name="ur5"), "c").files["ur5_ik.h"]
+    assert f'"{robot_hash}"' in other  # the same kinematics, the same hash
+    moved = ikgen.load("ur5").replace(tool=ikgen.transform([0, 0, 0.1], [0, 0, 0]))
+    assert f'"{robot_hash}"' not in ikgen.generate(moved, "c").files["ur5_ik.h"]
 
 
 @needs_cc

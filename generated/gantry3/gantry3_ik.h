@@ -25,6 +25,13 @@
 
 #define GANTRY3_IK_DOF 3
 #define GANTRY3_IK_MAX_SOLUTIONS 1
+/* the ikgen version that wrote this file, and a hash of the kinematics it solves (the DH table,
+   base, tool and tolerances; also in the opening comment and the Python module's docstring):
+   compare them at start-up against what the controller expects */
+#define GANTRY3_IK_VERSION "0.1.0"
+#define GANTRY3_IK_ROBOT_HASH "9ebbed1bbe65eea6"
+/* what every function below returns for an input that holds a NaN or an infinity */
+#define GANTRY3_IK_INVALID (-1)
 
 #ifdef __cplusplus
 extern "C" {
@@ -64,7 +71,8 @@ int gantry3_ik_limited(const double pose[16], double solutions[][GANTRY3_IK_DOF]
 int gantry3_ik_nearest(const double pose[16], const double q_current[GANTRY3_IK_DOF],
                       const double weights[GANTRY3_IK_DOF], double q_out[GANTRY3_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX]. */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
+   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
 void gantry3_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY3_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

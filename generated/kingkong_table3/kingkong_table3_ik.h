@@ -29,6 +29,13 @@
 
 #define KINGKONG_TABLE3_IK_DOF 6
 #define KINGKONG_TABLE3_IK_MAX_SOLUTIONS 8
+/* the ikgen version that wrote this file, and a hash of the kinematics it solves (the DH table,
+   base, tool and tolerances; also in the opening comment and the Python module's docstring):
+   compare them at start-up against what the controller expects */
+#define KINGKONG_TABLE3_IK_VERSION "0.1.0"
+#define KINGKONG_TABLE3_IK_ROBOT_HASH "6df32b42194e737f"
+/* what every function below returns for an input that holds a NaN or an infinity */
+#define KINGKONG_TABLE3_IK_INVALID (-1)
 
 #ifdef __cplusplus
 extern "C" {
@@ -68,7 +75,8 @@ int kingkong_table3_ik_limited(const double pose[16], double solutions[][KINGKON
 int kingkong_table3_ik_nearest(const double pose[16], const double q_current[KINGKONG_TABLE3_IK_DOF],
                               const double weights[KINGKONG_TABLE3_IK_DOF], double q_out[KINGKONG_TABLE3_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX]. */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
+   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
 void kingkong_table3_ik_batch(size_t n, const double *poses, double (*solutions)[KINGKONG_TABLE3_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

@@ -28,6 +28,13 @@
 
 #define SCARA_LS6_IK_DOF 4
 #define SCARA_LS6_IK_MAX_SOLUTIONS 2
+/* the ikgen version that wrote this file, and a hash of the kinematics it solves (the DH table,
+   base, tool and tolerances; also in the opening comment and the Python module's docstring):
+   compare them at start-up against what the controller expects */
+#define SCARA_LS6_IK_VERSION "0.1.0"
+#define SCARA_LS6_IK_ROBOT_HASH "ded636f81c26de00"
+/* what every function below returns for an input that holds a NaN or an infinity */
+#define SCARA_LS6_IK_INVALID (-1)
 
 #ifdef __cplusplus
 extern "C" {
@@ -67,7 +74,8 @@ int scara_ls6_ik_limited(const double pose[16], double solutions[][SCARA_LS6_IK_
 int scara_ls6_ik_nearest(const double pose[16], const double q_current[SCARA_LS6_IK_DOF],
                         const double weights[SCARA_LS6_IK_DOF], double q_out[SCARA_LS6_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX]. */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
+   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
 void scara_ls6_ik_batch(size_t n, const double *poses, double (*solutions)[SCARA_LS6_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

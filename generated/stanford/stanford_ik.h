@@ -30,6 +30,13 @@
 
 #define STANFORD_IK_DOF 6
 #define STANFORD_IK_MAX_SOLUTIONS 8
+/* the ikgen version that wrote this file, and a hash of the kinematics it solves (the DH table,
+   base, tool and tolerances; also in the opening comment and the Python module's docstring):
+   compare them at start-up against what the controller expects */
+#define STANFORD_IK_VERSION "0.1.0"
+#define STANFORD_IK_ROBOT_HASH "24675a6bbf9d3460"
+/* what every function below returns for an input that holds a NaN or an infinity */
+#define STANFORD_IK_INVALID (-1)
 
 #ifdef __cplusplus
 extern "C" {
@@ -69,7 +76,8 @@ int stanford_ik_limited(const double pose[16], double solutions[][STANFORD_IK_DO
 int stanford_ik_nearest(const double pose[16], const double q_current[STANFORD_IK_DOF],
                        const double weights[STANFORD_IK_DOF], double q_out[STANFORD_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX]. */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
+   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
 void stanford_ik_batch(size_t n, const double *poses, double (*solutions)[STANFORD_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

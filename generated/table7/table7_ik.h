@@ -25,6 +25,13 @@
 
 #define TABLE7_IK_DOF 3
 #define TABLE7_IK_MAX_SOLUTIONS 2
+/* the ikgen version that wrote this file, and a hash of the kinematics it solves (the DH table,
+   base, tool and tolerances; also in the opening comment and the Python module's docstring):
+   compare them at start-up against what the controller expects */
+#define TABLE7_IK_VERSION "0.1.0"
+#define TABLE7_IK_ROBOT_HASH "5fcbe1b9b4fd6ee1"
+/* what every function below returns for an input that holds a NaN or an infinity */
+#define TABLE7_IK_INVALID (-1)
 
 #ifdef __cplusplus
 extern "C" {
@@ -64,7 +71,8 @@ int table7_ik_limited(const double pose[16], double solutions[][TABLE7_IK_DOF]);
 int table7_ik_nearest(const double pose[16], const double q_current[TABLE7_IK_DOF],
                      const double weights[TABLE7_IK_DOF], double q_out[TABLE7_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX]. */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
+   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
 void table7_ik_batch(size_t n, const double *poses, double (*solutions)[TABLE7_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

@@ -290,7 +290,6 @@ def _solve(pose, hint, out):
             tdq6_2 = 0.0
             ta2_02 = a234n
             if (deg1 == 0.0) and (sq1 <= 0.0001683441) and (sq5 > 0.0001) and (abs(C2) > rho2 + 1.6834409999999997e-10) and (m234n != 1.0):
-                tf2 = qx2*qx2 + qy2*qy2
                 r13_1_t1 = c1*r23 - r13*s1
                 u234pxs_t1 = -r13_1_t1 if (u234pn2 > 1.0000000000000001e-20) else 0.0
                 u234pn_t1 = u234pxs*u234pxs_t1/u234pn
@@ -306,9 +305,9 @@ def _solve(pose, hint, out):
                 qx2_t1 = c234_t1*t8 + c234n*t9 + px_1_t1 - 0.1157*s234_t1
                 qy2_t1 = 0.1157*c234_t1 + s234_t1*t8 + s234n*t9
                 tdf2 = 2.0*qx2*qx2_t1 + 2.0*qy2*qy2_t1
-                tfc2 = min(1.4025664899999999, max(0.0015760899999999966, tf2))
+                tfc2 = min(1.4025664899999999, max(0.0015760899999999966, rr2))
                 # the turn that brings it inside
-                tn2 = 0.0 if (tdf2 == 0.0) else (-tf2 + tfc2)/tdf2
+                tn2 = 0.0 if (tdf2 == 0.0) else (-rr2 + tfc2)/tdf2
                 r33_1_t1 = c1*r13 + r23*s1
                 t10 = 1.0/(r33_1*r33_1 + sq5*sq5)
                 a5p_t1 = r33_1*sq5_t1*t10 - r33_1_t1*sq5*t10

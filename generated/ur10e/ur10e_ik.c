@@ -296,7 +296,6 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
             double tdq6_2 = 0.0;
             double ta2_02 = a234n;
             if (deg1 == 0.0 && sq1 <= 0.00017755 && sq5 > 0.0001 && fabs(C2) > rho2 + 1.7755e-10 && m234n != 1.0) {
-                const double tf2 = qx2*qx2 + qy2*qy2;
                 const double r13_1_t1 = c1*r23 - r13*s1;
                 const double u234pxs_t1 = (u234pn2 > 1.0000000000000001e-20) ? -r13_1_t1 : 0.0;
                 const double u234pn_t1 = u234pxs*u234pxs_t1/u234pn;
@@ -312,9 +311,9 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
                 const double qx2_t1 = c234_t1*t8 + c234n*t9 + px_1_t1 - 0.11985*s234_t1;
                 const double qy2_t1 = 0.11985*c234_t1 + s234_t1*t8 + s234n*t9;
                 const double tdf2 = 2.0*qx2*qx2_t1 + 2.0*qy2*qy2_t1;
-                const double tfc2 = ur10e_min_(1.4024480625, ur10e_max_(0.0016933225000000016, tf2));
+                const double tfc2 = ur10e_min_(1.4024480625, ur10e_max_(0.0016933225000000016, rr2));
                 /* the turn that brings it inside */
-                const double tn2 = (tdf2 == 0.0) ? 0.0 : (-tf2 + tfc2)/tdf2;
+                const double tn2 = (tdf2 == 0.0) ? 0.0 : (-rr2 + tfc2)/tdf2;
                 const double r33_1_t1 = c1*r13 + r23*s1;
                 const double t10 = 1.0/(r33_1*r33_1 + sq5*sq5);
                 const double a5p_t1 = r33_1*sq5_t1*t10 - r33_1_t1*sq5*t10;

@@ -296,7 +296,6 @@ static int ur5e_solve_(const double pose[16], const double hint[2 * UR5E_IK_DOF]
             double tdq6_2 = 0.0;
             double ta2_02 = a234n;
             if (deg1 == 0.0 && sq1 <= 0.00013122999999999998 && sq5 > 0.0001 && fabs(C2) > rho2 + 1.3123e-10 && m234n != 1.0) {
-                const double tf2 = qx2*qx2 + qy2*qy2;
                 const double r13_1_t1 = c1*r23 - r13*s1;
                 const double u234pxs_t1 = (u234pn2 > 1.0000000000000001e-20) ? -r13_1_t1 : 0.0;
                 const double u234pn_t1 = u234pxs*u234pxs_t1/u234pn;
@@ -312,9 +311,9 @@ static int ur5e_solve_(const double pose[16], const double hint[2 * UR5E_IK_DOF]
                 const double qx2_t1 = c234_t1*t8 + c234n*t9 + px_1_t1 - 0.0997*s234_t1;
                 const double qy2_t1 = 0.0997*c234_t1 + s234_t1*t8 + s234n*t9;
                 const double tdf2 = 2.0*qx2*qx2_t1 + 2.0*qy2*qy2_t1;
-                const double tfc2 = ur5e_min_(0.6678158399999998, ur5e_max_(0.0010758399999999998, tf2));
+                const double tfc2 = ur5e_min_(0.6678158399999998, ur5e_max_(0.0010758399999999998, rr2));
                 /* the turn that brings it inside */
-                const double tn2 = (tdf2 == 0.0) ? 0.0 : (-tf2 + tfc2)/tdf2;
+                const double tn2 = (tdf2 == 0.0) ? 0.0 : (-rr2 + tfc2)/tdf2;
                 const double r33_1_t1 = c1*r13 + r23*s1;
                 const double t10 = 1.0/(r33_1*r33_1 + sq5*sq5);
                 const double a5p_t1 = r33_1*sq5_t1*t10 - r33_1_t1*sq5*t10;

@@ -472,7 +472,7 @@ class Lowerer:
         nodes = len(self.nodes)
         try:
             with self.block(when, outputs, comment):
-                f = self.assign(f"tf{name}", qx**2 + qy**2)
+                f = equation[3]  # |q|² = A² + B²
                 dqx, dqy = tg.of(self, qx), tg.of(self, qy)
                 df = self.assign(f"tdf{name}", 2 * (qx * dqx + qy * dqy))
                 fc = self.assign(f"tfc{name}", sp.Min(sp.Max(f, sp.Float(lo), evaluate=False), sp.Float(hi),
