@@ -947,6 +947,96 @@ int main(void)
 """
 
 
+AGREE_DRIVER = """\
+#include <math.h>
+#include <stdio.h>
+#include "{n}_ik.h"
+#define N {count}
+/* N seeded configurations (the same in every build), their poses by the generated fk, solved;
+   every solution checked by the generated fk (position over the robot's size, rotation entries).
+   Writes the counts; prints the solutions off the pose and the worst errors. */
+int main(int argc, char **argv)
+{{
+    static double sol[{N}_IK_MAX_SOLUTIONS][{N}_IK_DOF];
+    static int counts[N];
+    double q[{N}_IK_DOF], pose[16], back[16], worst_p = 0.0, worst_r = 0.0;
+    unsigned long long x = 88172645463325252ull;
+    long i, bad = 0;
+    int k, j, e;
+    FILE *f;
+    (void)argc;
+    for (i = 0; i < N; ++i) {{
+        for (k = 0; k < {N}_IK_DOF; ++k) {{
+            x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+            q[k] = ((double)(x >> 11) / 9007199254740992.0 * 2.0 - 1.0) * {span};
+        }}
+        {n}_fk(q, pose);
+        counts[i] = {n}_ik(pose, sol);
+        for (j = 0; j < counts[i]; ++j) {{
+            double dp = 0.0, dr = 0.0;
+            {n}_fk(sol[j], back);
+            for (e = 0; e < 3; ++e) dp += (back[4 * e + 3] - pose[4 * e + 3]) * (back[4 * e + 3] - pose[4 * e + 3]);
+            for (e = 0; e < 12; ++e) if (e % 4 != 3) dr += (back[e] - pose[e]) * (back[e] - pose[e]);
+            dp = sqrt(dp) / {scale!r};
+            dr = sqrt(dr / 2.0);  /* the rotation angle, to first order */
+            if (dp > worst_p) worst_p = dp;
+            if (dr > worst_r) worst_r = dr;
+            if (!(dp <= 1e-9 && dr <= 1e-9)) ++bad;
+        }}
+    }}
+    f = fopen(argv[1], "wb");
+    fwrite(counts, sizeof(int), N, f);
+    fclose(f);
+    printf("%ld %.3g %.3g\\n", bad, worst_p, worst_r);
+    return 0;
+}}
+"""
+
+
+def _agree_run(robot, tmp_path, flags, tag, count):
+    """Build and run AGREE_DRIVER with flags: (counts, solutions off the pose, worst position error
+    over the size, worst rotation error)."""
+    src = solver(robot, "c").path.parent
+    drv = tmp_path / f"agree_{tag}.c"
+    span = 1.0 if any(j.prismatic for j in robot.joints) else 3.141592653589793
+    drv.write_text(AGREE_DRIVER.format(n=robot.name, N=robot.name.upper(), count=count, span=span,
+                                       scale=robot.scale))
+    exe = tmp_path / f"agree_{tag}"
+    r = subprocess.run([CC, "-std=c99", *flags, "-I", str(src), "-o", str(exe), str(drv), str(src / f"{robot.name}_ik.c"),
+                        "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / f"agree_{tag}.bin"
+    run = subprocess.run([str(exe), str(out)], capture_output=True, text=True, check=True, timeout=300)
+    bad, wp, wr = run.stdout.split()
+    return np.fromfile(out, dtype=np.intc), int(bad), float(wp), float(wr)
+
+
+@needs_cc
+@pytest.mark.compiles
+def test_every_builtin_built_with_ofast_solves_like_o2(tmp_path):
+    """-Ofast (fast-math: reassociation, no NaN) changes no solution count on 100,000 random
+    poses of every built-in robot, every solution either build returns reproduces its pose
+    (1e-9, by the generated fk), and NaN and infinite poses still give -1. (Solutions may move
+    between the builds where the pose fixes a joint only loosely, near a singular
+    configuration: both are exact for the pose.)"""
+    for name in BUILTINS:
+        robot = ikgen.load(name)
+        counts, bad, wp, wr = _agree_run(robot, tmp_path, ["-O2"], "O2", 100000)
+        assert bad == 0, f"{name} -O2: {bad} solutions off the pose (worst {wp:g} x size, {wr:g} rad)"
+        counts2, bad2, wp2, wr2 = _agree_run(robot, tmp_path, ["-Ofast"], "Ofast", 100000)
+        assert bad2 == 0, f"{name} -Ofast: {bad2} solutions off the pose (worst {wp2:g} x size, {wr2:g} rad)"
+        assert np.array_equal(counts, counts2), f"{name}: solution counts differ under -Ofast"
+        src = solver(robot, "c").path.parent
+        drv = tmp_path / "nan.c"
+        drv.write_text(NAN_DRIVER.format(n=robot.name, N=robot.name.upper()))
+        exe = tmp_path / "nan"
+        r = subprocess.run([CC, "-std=c99", "-Ofast", "-I", str(src), "-o", str(exe), str(drv),
+                            str(src / f"{name}_ik.c"), "-lm"], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+        assert run.stdout == "0\n", f"{name}: {run.stdout}"
+
+
 def test_the_c_header_names_its_version_robot_hash_and_invalid_result():
     gen = ikgen.generate(ikgen.load("ur5"), "all").files
     header, module = gen["ur5_ik.h"], gen["ur5_ik.py"]

@@ -176,9 +176,11 @@ def _solve(pose, hint, out):
         Cc1 = min(rho1, max(C1, -rho1))
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
         one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+        t2 = Cc1 - 0.35
         # the second link's turn from the first at the first root (at the other, minus it)
-        a1r = _atan2(-sq1, Cc1 - 0.35)
+        a1r = _atan2(-sq1, t2)
         a1u = _atan2(-0.2, ux1)
+        i1u = 1.0/math.sqrt((sq1*sq1 + t2*t2)*(ux1*ux1 + 0.04000000000000001))
         nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
         nb2 = n
         for k2 in range(int(nt1)):  # the roots of 1
@@ -200,8 +202,8 @@ def _solve(pose, hint, out):
             c1 = i1*x1
             s1 = i1*y1
             # a free or double root: Equation 14
-            c2 = (0.2*sg2*sq1 + ux1*(Cc1 - 0.35))/(ux1*ux1 + 0.04000000000000001)
-            s2 = (0.2*Cc1 - sg2*sq1*ux1 - 0.06999999999999999)/(ux1*ux1 + 0.04000000000000001)
+            c2 = i1u*(0.2*sg2*sq1 + ux1*(Cc1 - 0.35))
+            s2 = i1u*(0.2*Cc1 - sg2*sq1*ux1 - 0.06999999999999999)
             a2 = _wrap(a1r*sg2 - a1u)
             if (deg1 == 1.0) or (one1 == 1.0):
                 vx1 = -0.35*c1 + wx
@@ -215,28 +217,28 @@ def _solve(pose, hint, out):
                 u12ys = u12y if (u12n2 > 9.37890625e-24) else hc1*hs2 + hc2*hs1
                 u12n = math.sqrt(u12xs*u12xs + u12ys*u12ys)
                 a12 = _atan2(u12ys, u12xs)
-                t2 = 1.0/u12n
-                c12 = t2*u12xs
-                s12 = t2*u12ys
+                t3 = 1.0/u12n
+                c12 = t3*u12xs
+                s12 = t3*u12ys
                 c2 = c1*c12 + s1*s12
                 s2 = c1*s12 - c12*s1
                 a2 = _wrap(-a1 + a12)
-            t3 = c1*c2
-            t4 = c3*r11
-            t5 = c1*s2
-            t6 = c3*r21
-            t7 = c2*s1
-            t8 = s1*s2
-            t9 = c3*r13
-            t10 = c3*r23
-            t11 = r21*s3
-            t12 = r23*s3
-            r11_3 = r31*s3 + t3*t4 - t4*t8 + t5*t6 + t6*t7
-            r13_3 = r33*s3 + t10*t5 + t10*t7 + t3*t9 - t8*t9
-            r21_3 = c3*r31 + r11*s1*s2*s3 - r11*s3*t3 - t11*t5 - t11*t7
-            r23_3 = c3*r33 + r13*s1*s2*s3 - r13*s3*t3 - t12*t5 - t12*t7
-            r31_3 = r11*t5 + r11*t7 - r21*t3 + r21*t8
-            r33_3 = r13*t5 + r13*t7 - r23*t3 + r23*t8
+            t4 = c1*c2
+            t5 = c3*r11
+            t6 = c1*s2
+            t7 = c3*r21
+            t8 = c2*s1
+            t9 = s1*s2
+            t10 = c3*r13
+            t11 = c3*r23
+            t12 = r21*s3
+            t13 = r23*s3
+            r11_3 = r31*s3 + t4*t5 - t5*t9 + t6*t7 + t7*t8
+            r13_3 = r33*s3 + t10*t4 - t10*t9 + t11*t6 + t11*t8
+            r21_3 = c3*r31 + r11*s1*s2*s3 - r11*s3*t4 - t12*t6 - t12*t8
+            r23_3 = c3*r33 + r13*s1*s2*s3 - r13*s3*t4 - t13*t6 - t13*t8
+            r31_3 = r11*t6 + r11*t8 - r21*t4 + r21*t9
+            r33_3 = r13*t6 + r13*t8 - r23*t4 + r23*t9
             # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
             # Φ2 from the third column (Equation 30)
             sq5 = math.sqrt(r13_3*r13_3 + r23_3*r23_3)
@@ -248,9 +250,9 @@ def _solve(pose, hint, out):
             u4pys = r23_3 if (u4pn2 > 1.0000000000000001e-20) else hs4
             u4pn = math.sqrt(u4pxs*u4pxs + u4pys*u4pys)
             a4p = _atan2(u4pys, u4pxs)
-            t13 = 1.0/u4pn
-            c4p = t13*u4pxs
-            s4p = t13*u4pys
+            t14 = 1.0/u4pn
+            c4p = t14*u4pxs
+            s4p = t14*u4pys
             # Φ3 = what is left
             u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5
             u6py = c4p*r21_3 - r11_3*s4p

@@ -177,9 +177,11 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
         const double Cc1 = bot1_changed_min_(rho1, bot1_changed_max_(C1, -rho1));
         const double sq1 = sqrt(bot1_changed_max_(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+        const double t2 = Cc1 + 0.35;
         /* the second link's turn from the first at the first root (at the other, minus it) */
-        const double a1r = bot1_changed_atan2_(-sq1, Cc1 + 0.35);
+        const double a1r = bot1_changed_atan2_(-sq1, t2);
         const double a1u = bot1_changed_atan2_(0.0, ux1);
+        const double i1u = 1.0/sqrt(ux1*ux1*(sq1*sq1 + t2*t2));
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
@@ -201,8 +203,8 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
             const double c1 = i1*x1;
             const double s1 = i1*y1;
             /* a free or double root: Equation 14 */
-            double c2 = (Cc1 + 0.35)/ux1;
-            double s2 = -sg2*sq1/ux1;
+            double c2 = i1u*ux1*(Cc1 + 0.35);
+            double s2 = -i1u*sg2*sq1*ux1;
             double a2 = bot1_changed_wrap_(a1r*sg2 - a1u);
             if (deg1 == 1.0 || one1 == 1.0) {
                 const double vx1 = 0.35*c1 + wx;
@@ -216,29 +218,29 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
                 const double u12ys = (u12n2 > 2.4414062500000002e-24) ? u12y : hc1*hs2 + hc2*hs1;
                 const double u12n = sqrt(u12xs*u12xs + u12ys*u12ys);
                 const double a12 = bot1_changed_atan2_(u12ys, u12xs);
-                const double t2 = 1.0/u12n;
-                const double c12 = t2*u12xs;
-                const double s12 = t2*u12ys;
+                const double t3 = 1.0/u12n;
+                const double c12 = t3*u12xs;
+                const double s12 = t3*u12ys;
                 c2 = c1*c12 + s1*s12;
                 s2 = c1*s12 - c12*s1;
                 a2 = bot1_changed_wrap_(-a1 + a12);
             }
-            const double t3 = c1*c2;
-            const double t4 = c3*r11;
-            const double t5 = c1*s2;
-            const double t6 = c3*r21;
-            const double t7 = c2*s1;
-            const double t8 = s1*s2;
-            const double t9 = c3*r13;
-            const double t10 = c3*r23;
-            const double t11 = r21*s3;
-            const double t12 = r23*s3;
-            const double r11_3 = -r31*s3 + t3*t4 - t4*t8 + t5*t6 + t6*t7;
-            const double r13_3 = -r33*s3 + t10*t5 + t10*t7 + t3*t9 - t8*t9;
-            const double r21_3 = -c3*r31 + r11*s1*s2*s3 - r11*s3*t3 - t11*t5 - t11*t7;
-            const double r23_3 = -c3*r33 + r13*s1*s2*s3 - r13*s3*t3 - t12*t5 - t12*t7;
-            const double r31_3 = c1*c2*r21 - r11*t5 - r11*t7 - r21*t8;
-            const double r33_3 = c1*c2*r23 - r13*t5 - r13*t7 - r23*t8;
+            const double t4 = c1*c2;
+            const double t5 = c3*r11;
+            const double t6 = c1*s2;
+            const double t7 = c3*r21;
+            const double t8 = c2*s1;
+            const double t9 = s1*s2;
+            const double t10 = c3*r13;
+            const double t11 = c3*r23;
+            const double t12 = r21*s3;
+            const double t13 = r23*s3;
+            const double r11_3 = -r31*s3 + t4*t5 - t5*t9 + t6*t7 + t7*t8;
+            const double r13_3 = -r33*s3 + t10*t4 - t10*t9 + t11*t6 + t11*t8;
+            const double r21_3 = -c3*r31 + r11*s1*s2*s3 - r11*s3*t4 - t12*t6 - t12*t8;
+            const double r23_3 = -c3*r33 + r13*s1*s2*s3 - r13*s3*t4 - t13*t6 - t13*t8;
+            const double r31_3 = c1*c2*r21 - r11*t6 - r11*t8 - r21*t9;
+            const double r33_3 = c1*c2*r23 - r13*t6 - r13*t8 - r23*t9;
             /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
             /* Φ2 from the third column (Equation 30) */
             const double c5 = -r33_3;
@@ -253,9 +255,9 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
             const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? u4py : hs4;
             const double u4pn = sqrt(u4pxs*u4pxs + u4pys*u4pys);
             const double a4p = bot1_changed_atan2_(u4pys, u4pxs);
-            const double t13 = 1.0/u4pn;
-            const double c4p = t13*u4pxs;
-            const double s4p = t13*u4pys;
+            const double t14 = 1.0/u4pn;
+            const double c4p = t14*u4pxs;
+            const double s4p = t14*u4pys;
             /* Φ3 = what is left */
             const double u6px = c4p*c5*r11_3 + c5*r21_3*s4p - r31_3*sq5;
             const double u6py = -c4p*r21_3 + r11_3*s4p;

@@ -186,8 +186,8 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
             const double u2y = -fy3*wx_1;
             const double u2n2 = u2x*u2x + u2y*u2y;
             /* singular: the angle keeps its hint value */
-            const double u2xs = (u2n2 > 4.723001920809998e-25) ? u2x : hc2;
-            const double u2ys = (u2n2 > 4.723001920809998e-25) ? u2y : hs2;
+            const double u2xs = (u2n2 > 4.723001920809998e-49) ? u2x : hc2;
+            const double u2ys = (u2n2 > 4.723001920809998e-49) ? u2y : hs2;
             const double u2n = sqrt(u2xs*u2xs + u2ys*u2ys);
             const double a2 = stanford_atan2_(u2ys, u2xs);
             const double t0 = 1.0/u2n;

@@ -191,8 +191,8 @@ def _solve(pose, hint, out):
             u2y = -fy3*wx_1
             u2n2 = u2x*u2x + u2y*u2y
             # singular: the angle keeps its hint value
-            u2xs = u2x if (u2n2 > 4.723001920809998e-25) else hc2
-            u2ys = u2y if (u2n2 > 4.723001920809998e-25) else hs2
+            u2xs = u2x if (u2n2 > 4.723001920809998e-49) else hc2
+            u2ys = u2y if (u2n2 > 4.723001920809998e-49) else hs2
             u2n = math.sqrt(u2xs*u2xs + u2ys*u2ys)
             a2 = _atan2(u2ys, u2xs)
             t0 = 1.0/u2n

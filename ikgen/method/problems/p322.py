@@ -141,17 +141,23 @@ def _planar(lw: "Lowerer", s0: int, W) -> None:
     # the same angle for both roots but its sign, and ψ = θ + δ − angle(U) with no atan2 per
     # root; Equation 14 (U onto v) is kept for a free angle and a double root.
     def relative(r):
-        return (lw.assign(f"a{name}r", sp.atan2(-r.d, r.cc - a_), "the second link's turn from the first at the "
-                          "first root (at the other, minus it)"),
-                lw.assign(f"a{name}u", sp.atan2(uy, ux)))
+        out = (lw.assign(f"a{name}r", sp.atan2(-r.d, r.cc - a_), "the second link's turn from the first at the "
+                         "first root (at the other, minus it)"),
+               lw.assign(f"a{name}u", sp.atan2(uy, ux)))
+        if spread is not None:  # |U| fixed: (cc − a, ∓d) is |U| long to round-off
+            return out + (1 / (ux**2 + uy**2),)
+        # |U| turns with an earlier joint and can be short (the wrist point near axis s0+2, where
+        # θ_{s0+2} is loosely fixed): (cc − a, ∓d) then differs from |U| in length by far more
+        # than round-off, and the pair is normalised by both lengths instead
+        return out + (lw.assign(f"i{name}u", 1 / sp.sqrt((ux**2 + uy**2) * ((r.cc - a_) ** 2 + r.d**2))),)
 
     c0, s0_ = lw.solve2(name, W[0], W[1], C, f"θ{s0 + 1}: law of cosines", lw.hint([(s0, 1)]), spread=spread,
                         before_loop=relative)
     r = lw.roots[name]
-    turn, angle_u = r.before
-    cr, sr, uu = r.cc - a_, -r.sg * r.d, ux**2 + uy**2
+    turn, angle_u, inv = r.before
+    cr, sr = r.cc - a_, -r.sg * r.d
     c1, s1, th1 = sp.Symbol(f"c{s0 + 2}"), sp.Symbol(f"s{s0 + 2}"), sp.Symbol(f"a{s0 + 2}")
-    with lw.block(r.odd, {c1: (cr * ux + sr * uy) / uu, s1: sigma * (sr * ux - cr * uy) / uu,
+    with lw.block(r.odd, {c1: (cr * ux + sr * uy) * inv, s1: sigma * (sr * ux - cr * uy) * inv,
                         th1: Wrap(sigma * (r.sg * turn - angle_u))}, "a free or double root: Equation 14"):
         vx = lw.assign(f"vx{name}", W[0] - a_ * c0)
         vy = lw.assign(f"vy{name}", W[1] - a_ * s0_)

@@ -177,7 +177,7 @@ class Polar(TranslationProblem):
         import sympy as sp
 
         from ...codegen.ir import Reject
-        from ...codegen.lower import DUP_EPS, REACH_EPS, LoweringError
+        from ...codegen.lower import DUP_EPS, REACH_EPS, UNIT_EPS, LoweringError
         from ...robot.symbolic import dh, num, rotx
 
         s0, point = step.data.start, _point(lw)
@@ -214,9 +214,12 @@ class Polar(TranslationProblem):
         lw.qv[s0 + 1] = qv
         fx = lw.assign(f"fx{name}", u[0] + qv * w[0])
         fy = lw.assign(f"fy{name}", u[1] + qv * w[1])
+        # |F_xy| = |point_xy| at a root, so this vector is |point_xy|² long: the angle is free only
+        # where the point itself is within UNIT_EPS × the size of the axis (a threshold on the
+        # square, UNIT_EPS × size², left θ free 1e-6 × the size from it, where the pose still fixes it)
         cs = lw.unit(f"{s0 + 1}", fx * point[0] + fy * point[1], fx * point[1] - fy * point[0],
                      lw.hint([(s0, 1)]), f"θ{s0 + 1}: the angle from F_xy to the point",
-                     scale=lw.scale**2)
+                     scale=lw.scale**2, eps=UNIT_EPS**2)
         lw.cs[s0] = cs
         lw.theta[s0] = lw.angle[cs[0]]
 
