@@ -108,9 +108,9 @@ FREE_STEP = 0.5
 def _free_reach(lw: "Lowerer", s0: int):
     """Where θ_{s0+1} is free (the wrist point on its axis) and the rest of the plan is the
     rotation of three sub-chains (3.3.1) and a planar two-link step (3.4.2): the planar step's
-    reach as a function of θ = (c, s) for each wrist branch, ([(|q|², lo, hi) for sg = +1, -1],
-    sin Φ2) with c, s the symbols ``_cfr``, ``_sfr`` and sin Φ2 the symbol ``_sqfr`` in |q|²; None
-    for any other plan."""
+    target and reach as functions of θ = (c, s) for each wrist branch, ([((qx, qy), lo, hi) for sg =
+    +1, -1], sin Φ2) with c, s the symbols ``_cfr``, ``_sfr`` and sin Φ2 the symbol ``_sqfr`` in q
+    (lo ≤ |q|² ≤ hi the two links' reach); None for any other plan."""
     import sympy as sp
 
     from ...robot.symbolic import dh_inv
@@ -201,7 +201,7 @@ def _nearest_reaching(lw: "Lowerer", name: str, reach, hint, when):
             ok0, c0, s0, near0 = best
             take = sp.Symbol(f"ft{name}")
             lw.nodes.append(Select(take, sp.And(ok, sp.Or(sp.Not(ok0), near > near0)), sp.Integer(1), sp.Integer(0)))
-            for v, e1, e0, h in ((x, c, c0, hc), (y, s, s0, hs)):
+            for v, e1, e0, h in ((x, c, c0, hc), (y, s, s0, hs)):  # (the hint where neither reaches)
                 keep = sp.Symbol(f"{v}o")
                 lw.nodes.append(Select(keep, ok0, e0, h))
                 lw.set_output(v, sp.Piecewise((e1, sp.Eq(take, 1)), (keep, True)))
