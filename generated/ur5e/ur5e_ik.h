@@ -42,9 +42,11 @@ extern "C" {
 #endif
 
 /*
- * Every solution for a tool pose (4x4, row-major, 16 doubles; the tool in the world frame).
- * solutions must hold UR5E_IK_MAX_SOLUTIONS rows; each row is one configuration in
- * radians, every joint in [-pi, pi]. Returns the number of solutions, 0 when the pose is out
+ * Every solution for a tool pose (4x4, row-major, 16 doubles; the tool in the world frame, its
+ * translation in metres). solutions must hold UR5E_IK_MAX_SOLUTIONS rows; each row is one
+ * configuration in radians, every joint in [-pi, pi]. Rows past the returned count are left as
+ * they were.
+ * Returns the number of solutions, 0 when the pose is out
  * of reach (at once when a coordinate of its position exceeds 2.63 m, twice the arm's
  * reach), -1 when the pose holds a NaN or an infinity. Reentrant; no heap, no globals.
  * The pose is not checked further: a rotation part that is not orthonormal, or a bottom row

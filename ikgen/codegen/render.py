@@ -140,6 +140,7 @@ def render(program: Program, lang: str) -> dict[str, str]:
         offsets=[repr(j.offset) for j in r.joints],
         limited=[("1" if j.limits else "0") for j in r.joints],
         sliding=[("1" if j.prismatic else "0") for j in r.joints],
+        slides=[str(k + 1) for k, j in enumerate(r.joints) if j.prismatic],
         lower=[repr(j.limits[0]) if j.limits else "-1e300" for j in r.joints],
         upper=[repr(j.limits[1]) if j.limits else "1e300" for j in r.joints],
         lines=_lines(_loads(program) + program.nodes, printer),
