@@ -143,17 +143,15 @@ def free_sum_into_reach(lw: "Lowerer", k: int) -> None:
     import sympy as sp
 
     from ...codegen.ir import Select
-    from ...codegen.lower import SING_EPS, LoweringError, circle_form, lin_cs, reduce_trig
-    from .planar import reach_band
+    from ...codegen.lower import SING_EPS, LoweringError, lin_cs, reduce_trig
 
     w = getattr(lw, "wrist", None)
     if w is None or len(lw.chains) != 3:
         return
     c, s = sp.Symbol("_cfs"), sp.Symbol("_sfs")
     last = [(i, len(ch) - 1) for i, ch in enumerate(lw.chains)]
-    left = _left((c, s), (w.cb, 0), w.E, w.Rm)
+    singular = _singular_sums(lw, (c, s), w.cb, w.Rm)
     pairs, signs = ((c, s),), (w.cb,)
-    singular = {last[0]: (c, s), last[1]: (w.cb, 0), last[2]: left}
     # the angles solved since the rotation: each by a projected equation that must not involve Φ1
     for st in lw.plan.steps:
         if st.problem not in ("3.4.3", "3.4.4", "3.4.5", "3.4.6"):
@@ -170,21 +168,12 @@ def free_sum_into_reach(lw: "Lowerer", k: int) -> None:
             return
         if any(reduce_trig(e, pairs, signs).has(c, s) for e in (A, B, K0)):
             return
-    with lw.assuming(singular):
-        band = reach_band(lw, lw.chains[k])
+    band = _singular_band(lw, lw.chains[k], w.cb, w.Rm)
     if band is None:
-        return
-    qx, qy, lo, hi = band
-    form = circle_form(reduce_trig(qx, pairs, signs), reduce_trig(qy, pairs, signs), c, s, "q", pairs, signs)
-    if form is None:
-        return
-    K, U, W = (sp.Matrix(v) for v in form)
-    if any(x.name.startswith("_") for e in (*K, *U, *W) for x in e.free_symbols):
         return
     m1 = lw.phi[last[0]]
     when = w.sq <= sp.Float(SING_EPS)
-    c1, s1 = lw.nearest_in_band(f"{w.names[0]}s", sp.expand(K.dot(K) + U.dot(U)), sp.expand(2 * K.dot(U)),
-                                sp.expand(2 * K.dot(W)), lo, hi, m1,
+    c1, s1 = lw.nearest_in_band(f"{w.names[0]}s", *band, m1,
                                 "singular wrist: Φ1 nearest its hint among the values this step can reach",
                                 when=when)
     a1 = sp.Symbol(f"a{w.names[0]}s")
@@ -352,14 +341,7 @@ def _band(lw: "Lowerer", step: Step, cs2, T, Rm, singular: bool = False):
         if singular and (form is None or any(free3 & sp.sympify(e).free_symbols for p in form for e in p)):
             # the last sub-chain's a-term turns with Φ3; at sin Φ2 = 0, Φ3 is what the rotation
             # leaves of Φ1 (Φ1 ± Φ3 fixed), and that term then does not turn with Φ1 at all
-            cb = cs2[0]
-            with lw.assuming({last[0]: (c, s), last[1]: (cb, 0), last[2]: _left((c, s), (cb, 0), lw.E, Rm)}):
-                band = reach_band(lw, first)
-            if band is None:
-                return None
-            qx, qy, lo, hi = band
-            pairs, signs = ((c, s),), (cb,)
-            form = circle_form(reduce_trig(qx, pairs, signs), reduce_trig(qy, pairs, signs), c, s, "q", pairs, signs)
+            return _singular_band(lw, first, cs2[0], Rm)
         if form is None:
             return None
         K, U, W = form
@@ -368,8 +350,7 @@ def _band(lw: "Lowerer", step: Step, cs2, T, Rm, singular: bool = False):
             for st in lw.plan.steps):
         cb = cs2[0]
         c1, s1 = sp.Symbol("_cfree1"), sp.Symbol("_sfree1")
-        with lw.assuming({(0, 0): (c1, s1), last[0]: (c, s), last[1]: (cb, 0),
-                          last[2]: _left((c, s), (cb, 0), lw.E, Rm)}):
+        with lw.assuming({(0, 0): (c1, s1), **_singular_sums(lw, (c, s), cb, Rm)}):
             band = reach_band(lw, pchain)
         if band is None:
             return None
@@ -392,10 +373,45 @@ def _band(lw: "Lowerer", step: Step, cs2, T, Rm, singular: bool = False):
         lo, hi = max(0.0, rlo - a, a - rhi) ** 2, (rhi + a) ** 2
     else:
         return None
-    K, U, W = sp.Matrix(K), sp.Matrix(U), sp.Matrix(W)
+    return _band_parts((K, U, W), lo, hi)
+
+
+def _band_parts(form, lo: float, hi: float):
+    """A target q = K + c U + s W (``circle_form``) as the band lo ≤ A + B c + C s ≤ hi: (A, B, C,
+    lo, hi) with |q|² = |K|² + |U|² + 2 c K·U + 2 s K·W, or None where q depends on a placeholder
+    (a symbol starting with _: something not known at run time)."""
+    import sympy as sp
+
+    K, U, W = (sp.Matrix(v) for v in form)
     if any(x.name.startswith("_") for e in (*U, *W, *K) for x in e.free_symbols):
         return None
     return sp.expand(K.dot(K) + U.dot(U)), sp.expand(2 * K.dot(U)), sp.expand(2 * K.dot(W)), lo, hi
+
+
+def _singular_sums(lw: "Lowerer", cs, cb, Rm) -> dict:
+    """The chain sums at sin Φ2 = 0 for Φ1 = cs (symbols): Φ2 = (cb, 0) and Φ3 what the rotation
+    leaves of Φ1, for ``Lowerer.assuming``."""
+    last = [(k, len(ch) - 1) for k, ch in enumerate(lw.chains)]
+    return {last[0]: cs, last[1]: (cb, 0), last[2]: _left(cs, (cb, 0), lw.E, Rm)}
+
+
+def _singular_band(lw: "Lowerer", chain: list[int], cb, Rm):
+    """The planar two-link step on ``chain`` at sin Φ2 = 0 as a band of the free Φ1 (``_band_parts``),
+    with everything solved so far in ``lw.phi``; None where its target is no circle in Φ1."""
+    import sympy as sp
+
+    from ...codegen.lower import circle_form, reduce_trig
+    from .planar import reach_band
+
+    c, s = sp.Symbol("_cfree"), sp.Symbol("_sfree")
+    with lw.assuming(_singular_sums(lw, (c, s), cb, Rm)):
+        band = reach_band(lw, chain)
+    if band is None:
+        return None
+    qx, qy, lo, hi = band
+    pairs, signs = ((c, s),), (cb,)
+    form = circle_form(reduce_trig(qx, pairs, signs), reduce_trig(qy, pairs, signs), c, s, "q", pairs, signs)
+    return None if form is None else _band_parts(form, lo, hi)
 
 
 def _free_sum(lw: "Lowerer", step: Step, name: str, cs2, T, Rm):
