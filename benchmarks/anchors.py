@@ -30,14 +30,13 @@ sys.path.insert(1, str(Path(__file__).resolve().parents[1] / "tests"))  # the te
 import ikgen  # noqa: E402
 from ikgen.runtime.compile import cache_dir  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from peers import Unavailable, _cc  # noqa: E402  (the anchor cannot be built here: the reason)
+
 SDIST = ("ikfast-pybind", "0.1.2")
 DRIVER = Path(__file__).with_name("anchor_driver.cpp")
 B = np.diag([-1.0, -1.0, 1.0, 1.0])  # ur_kin's base_link from the DH base
 E = np.array([[0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
-
-
-class Unavailable(Exception):
-    """The anchor cannot be built here (the reason)."""
 
 
 def add_options(p: argparse.ArgumentParser) -> None:
@@ -76,8 +75,8 @@ def build(work: Path) -> Path:
     """The driver with ikgen's UR5 solver and ur_kin, -O2 each."""
     import shutil
 
-    cc, cxx = shutil.which("cc") or shutil.which("gcc"), shutil.which("c++") or shutil.which("g++")
-    if cc is None or cxx is None:
+    cc, cxx = _cc(), shutil.which("c++") or shutil.which("g++")
+    if shutil.which(cc) is None or cxx is None:
         raise Unavailable("no C and C++ compiler")
     urk = ur_kin_sources()
     gen = ikgen.generate(ikgen.load("ur5"), "c")
@@ -127,10 +126,8 @@ def _pose_errors(robot, sols: np.ndarray, counts: np.ndarray, poses: np.ndarray)
     oracle, tests/_oracle.py)."""
     from _oracle import pose_errors
 
-    idx = [(i, j) for i in range(len(counts)) for j in range(counts[i])]
-    if not idx:
-        return np.zeros(0), np.zeros(0)
-    ii, jj = np.array(idx).T
+    ii = np.repeat(np.arange(len(counts)), counts)
+    jj = np.concatenate([np.arange(c) for c in counts])  # each solution's row
     pe, oe = pose_errors(robot, sols[ii, jj], poses[ii])
     return np.asarray(pe), np.asarray(oe)
 

@@ -383,15 +383,25 @@ def _rows(args, robot, compiled, peer_solvers, q_sing, moves, peer_n, seed) -> d
     return rows
 
 
-def _grammar(args, out: dict, n: int) -> None:
-    """One robot of each six-joint revolute family of tests/grammar.py ("mixed": anti-parallel
-    axes, offsets, base and tool), at configurations where det J = 0, ikgen's solvers alone."""
+def grammar_robots() -> dict:
+    """The six-joint revolute families of tests/grammar.py, each its "mixed" robot (anti-parallel
+    axes, offsets, base and tool): family -> Robot."""
     import grammar  # tests/grammar.py
 
+    robots = {fam: grammar.family_robot(fam, "mixed") for fam in grammar.FAMILIES}
+    return {fam: r for fam, r in robots.items() if r.dof == 6 and not any(j.prismatic for j in r.joints)}
+
+
+def _grammar(args, out: dict, n: int) -> None:
+    """One robot of each six-joint revolute family of tests/grammar.py, at configurations where
+    det J = 0, ikgen's solvers alone."""
+    import grammar  # tests/grammar.py
+
+    robots = grammar_robots()
     for gi, fam in enumerate(grammar.FAMILIES):
-        robot = grammar.family_robot(fam, "mixed")
-        if robot.dof != 6 or any(j.prismatic for j in robot.joints):
+        if fam not in robots:
             continue
+        robot = robots[fam]
         t0 = time.perf_counter()
         name = f"grammar {fam}"
         compiled = peers.ikgen_solvers(robot)

@@ -1053,11 +1053,12 @@ def test_the_c_header_names_its_version_robot_hash_and_invalid_result():
 @needs_cc
 @pytest.mark.compiles
 @pytest.mark.parametrize("name", ["ur5", "bot2"])
-@pytest.mark.parametrize("flags", [["-Ofast"], ["-O2", "-ffinite-math-only"]], ids=["Ofast", "finite-math-only"])
+@pytest.mark.parametrize("flags", [["-O2", "-ffinite-math-only"]], ids=["finite-math-only"])
 def test_nan_and_inf_poses_are_refused_under_fast_math(tmp_path, name, flags):
     """-ffast-math, -Ofast and -ffinite-math-only let the compiler assume no NaN or infinity, and
     fold isfinite() away; the generated C reads the bits instead, so a NaN or infinite entry in
-    a pose or in q_current still gives -1 from every entry point."""
+    a pose or in q_current still gives -1 from every entry point. (-Ofast: every built-in, in
+    test_every_builtin_built_with_ofast_solves_like_o2.)"""
     robot = ikgen.load(name)
     src = solver(robot, "c").path.parent
     drv = tmp_path / "nan.c"

@@ -11,6 +11,7 @@ default ``cc``) into a shared library and calls it through ctypes. Both are cach
 from __future__ import annotations
 
 import ctypes
+import functools
 import importlib.util
 import os
 import shutil
@@ -49,14 +50,10 @@ def _write(d: Path, files: dict[str, str]) -> None:
     write_files(d, files, keep_same=True)  # the cache: a file already there is kept
 
 
-_POOL: list = []
-
-
+@functools.cache
 def _pool() -> ThreadPoolExecutor:
     """One thread per core, made on the first parallel batch and kept."""
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix="ikgen-batch"))
-    return _POOL[0]
+    return ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix="ikgen-batch")
 
 
 def _ptr(a: np.ndarray) -> int:

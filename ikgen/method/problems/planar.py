@@ -52,7 +52,6 @@ class Planar(SubChainProblem):
         from ...codegen.ir import Wrap
         from ...codegen.lower import LoweringError
         from ...robot.symbolic import num
-
         from .rotation import free_sum_into_reach
 
         chain = list(step.data.chain)
@@ -76,11 +75,12 @@ class Planar(SubChainProblem):
         elif len(ts) == 2:
             a2 = lw.rows[chain[ts[1]]][1]
             A1, A2 = num(a1), num(a2)
+
             def law(x, y):
                 return (x**2 + y**2 + A1**2 - A2**2) / (2 * A1)
 
             C = law(qx, qy)
-            lo, hi = (abs(float(a1)) - abs(float(a2))) ** 2, (abs(float(a1)) + abs(float(a2))) ** 2
+            lo, hi = two_link_reach(a1, a2)
             # the two roots φ1 = φ0 ± β put the elbow at height h = |a1| sin β on either side of
             # q, the second link at ±ψ with |a2| sin ψ = h (ψ ≈ β |a1/a2|): from φ0 the joints
             # move by β, ψ or β ± ψ, at most β (1 + |a1/a2|); between the two roots, by at least
@@ -140,8 +140,13 @@ def reach_band(lw: "Lowerer", chain: list[int]):
     ts = sorted(t for kk, t, _ in unknown if kk == k)
     if len(ts) != 2 or any(kk != k for kk, _, _ in unknown):
         return None
-    a1, a2 = (abs(float(num(lw.rows[chain[t]][1]))) for t in ts)
-    return q[0], q[1], (a1 - a2) ** 2, (a1 + a2) ** 2
+    return (q[0], q[1], *two_link_reach(*(num(lw.rows[chain[t]][1]) for t in ts)))
+
+
+def two_link_reach(a1, a2) -> tuple[float, float]:
+    """The squared distances a two-link chain of lengths |a1|, |a2| reaches: (|a1| − |a2|)², (|a1| + |a2|)²."""
+    a1, a2 = abs(float(a1)), abs(float(a2))
+    return (a1 - a2) ** 2, (a1 + a2) ** 2
 
 
 P341 = Planar("3.4.1", (1, 0, 0), 1, "planar, one joint")
