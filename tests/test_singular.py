@@ -180,17 +180,8 @@ def test_the_shoulder_with_the_elbow_at_its_reach_always_has_a_solution(name, fa
             check_solutions(robot, poses, sols, counts, label=label, same=1e-9)
 
 
-# Φ1 = θ1 + θ2 free at sin Φ2 = 0 with θ1 then projected and the planar step on the middle
-# sub-chain: θ1's equation and the planar reach both depend on Φ1, and no closed form or bounded
-# search chooses Φ1 for them yet (ikgen keeps its hint; about 40 % of such poses get no solution).
-TWO_LEVEL_GAP = {"p344"}
-
-
 @pytest.mark.compiles
-@pytest.mark.parametrize("family", [f if f not in TWO_LEVEL_GAP else pytest.param(
-    f, marks=pytest.mark.xfail(strict=True, reason="a free Φ1 that both a projected equation and the "
-                                                   "planar reach depend on is kept at its hint"))
-    for f in _bench_singular().grammar_robots()])
+@pytest.mark.parametrize("family", list(_bench_singular().grammar_robots()))
 def test_random_robots_where_det_j_vanishes_always_have_a_solution(family):
     """One random robot of each six-joint family of the grammar (anti-parallel axes, offsets,
     base and tool), at configurations where det J = 0 (any joint turned onto it) and 1e-12 and

@@ -241,7 +241,12 @@ def cse_blocks(nodes: list) -> list:
     def flush() -> None:
         if not block:
             return
-        repl, reduced = sp.cse([a.expr for a in block], symbols=temps, order="none")
+        exprs = [a.expr for a in block]
+        if not _repeats(exprs):  # (sympy.cse costs milliseconds even where it finds nothing)
+            out.extend(block)
+            block.clear()
+            return
+        repl, reduced = sp.cse(exprs, symbols=temps, order="none")
         for sym, e in repl:
             out.append(Assign(sym, e))
         for a, e in zip(block, reduced):
@@ -264,6 +269,26 @@ def cse_blocks(nodes: list) -> list:
             out.append(nd)
     flush()
     return out
+
+
+def _repeats(exprs: list) -> bool:
+    """Whether sympy.cse could share something among ``exprs``: a compound subexpression that
+    occurs twice, or two sums or two products with two terms or factors in common."""
+    seen: set = set()
+    groups: dict = {sp.Add: [], sp.Mul: []}
+    for e in exprs:
+        for sub in sp.preorder_traversal(e):
+            if sub.is_Atom:
+                continue
+            if sub in seen:
+                return True
+            seen.add(sub)
+            if type(sub) in groups:
+                args = set(sub.args)
+                if any(len(args & other) >= 2 for other in groups[type(sub)]):
+                    return True
+                groups[type(sub)].append(args)
+    return False
 
 
 def _subs_node(nd, repl: dict):

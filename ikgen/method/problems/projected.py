@@ -64,7 +64,9 @@ class Projected(SubChainProblem):
         import sympy as sp
 
         from ...codegen.lower import LOOSE, REACH_EPS, LoweringError, lin_cs
+        from .rotation import free_sum_before_projected
 
+        free_sum_before_projected(lw, step)
         chain = list(step.data.chain)
         k = lw.chains.index(chain)
         name = lw.cname(chain, 0)

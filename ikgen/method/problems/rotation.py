@@ -185,6 +185,189 @@ def free_sum_into_reach(lw: "Lowerer", k: int) -> None:
     lw.wrist = None
 
 
+# The search for a free Φ1 that a projected equation and a later planar step both depend on:
+# values evenly around the circle from the hint; where one reaches, halvings that move it
+# towards the hint; where none does, a golden-section search of the miss around the best one.
+# The values of Φ1 that reach can be an arc of 0.002 rad (measured: 0.2 to 59 % of the circle);
+# fourteen golden steps narrow the search from two spacings to 0.0013 rad.
+FREE_SAMPLES = 8
+FREE_HALVINGS = 3
+FREE_GOLDEN = 14
+
+
+def free_sum_before_projected(lw: "Lowerer", proj: Step) -> None:
+    """Before a projected step (3.4.3-3.4.6) solves the first sub-chain's first joint from an
+    equation that involves Φ1 at sin Φ2 = 0, with the planar step (3.4.2) on another sub-chain
+    (z1 ∥ z2 ⊥ z3 ∥ z4 ∥ z5 ⊥ z6: 3.3.1, 3.4.4, 3.4.2), where the wrist is singular: both that
+    equation's roots and the planar step's target are functions of Φ1, and the values where both
+    exist are no band of one cosine. Φ1 is the first of FREE_SAMPLES values, in order of distance
+    from its hint, where the equation has a root whose planar step reaches, moved towards the
+    hint by FREE_HALVINGS bisections with the value before it (the hint itself where it reaches);
+    where none reaches, the first value that does in a golden-section search (FREE_GOLDEN steps)
+    for the least miss between the neighbours of the sample that missed least; kept at its hint
+    where that finds none. Φ3 is what the rotation leaves of Φ1. Nothing is emitted for other
+    plans; the search runs only at sin Φ2 = 0."""
+    import math
+
+    import sympy as sp
+
+    from ...codegen.ir import Select
+    from ...codegen.lower import REACH_EPS, SING_EPS, LoweringError, lin_cs, reduce_trig
+    from .planar import reach_band
+
+    w = getattr(lw, "wrist", None)
+    chains = lw.chains
+    if w is None or len(chains) != 3 or list(proj.data.chain) != chains[0] or len(chains[0]) != 2:
+        return
+    planar = [st for st in lw.plan.steps if st.problem == "3.4.2" and list(st.data.chain) != chains[0]]
+    if not planar:
+        return
+    k = chains.index(list(planar[0].data.chain))
+    x = chains.index(list(proj.data.proj))
+    c, s = sp.Symbol("_cfs"), sp.Symbol("_sfs")
+    c0, s0 = sp.Symbol("_c0_0"), sp.Symbol("_s0_0")  # θ1 unknown, as position_in names it
+    singular = _singular_sums(lw, (c, s), w.cb, w.Rm)
+    pairs, signs = ((c, s),), (w.cb,)
+    # the projected equation A cos θ1 + B sin θ1 = C as its step derives it, in Φ1 = (c, s)
+    with lw.assuming(singular):
+        q, unknown = lw.position_in(x)
+    if any((kk, t) != (0, 0) and not (kk == x and sp.expand(v[2]) == 0) for kk, t, v in unknown):
+        return
+    rhs = sum((v[2] for kk, t, v in unknown if (kk, t) == (0, 0)), sp.Integer(0))
+    try:
+        A, B, K0 = (reduce_trig(e, pairs, signs) for e in lin_cs(rhs, c0, s0, "projected"))
+    except LoweringError:
+        return
+    C = reduce_trig(q[2] - K0, pairs, signs)
+    if not any(e.has(c, s) for e in (A, B, C)):
+        return  # free_sum_into_reach chooses Φ1 at the planar step
+    with lw.assuming({**singular, (0, 0): (c0, s0)}):
+        band = reach_band(lw, chains[k])
+    if band is None:
+        return
+    qx, qy, lo, hi = band
+    if any(v.name.startswith("_") and v not in (c, s, c0, s0)
+           for e in (A, B, C, qx, qy) for v in sp.sympify(e).free_symbols):
+        return
+    name = f"{w.names[0]}q"
+    slack = REACH_EPS * lw.scale * (hi**0.5 - lo**0.5) / 2
+    tiny = sp.Float((REACH_EPS * lw.scale) ** 4)
+    when = w.sq <= sp.Float(SING_EPS)
+    m1 = lw.phi[(0, len(chains[0]) - 1)]
+    xo, yo, moved = sp.Symbol(f"c{name}"), sp.Symbol(f"s{name}"), sp.Symbol(f"m{name}")
+    with lw.block(when, {xo: m1[0], yo: m1[1], moved: sp.Integer(0)},
+                  "singular wrist: Φ1 where θ1 has a root whose planar step reaches, near its hint"):
+        # each a polynomial in (c, s, c0, s0), its coefficients once: a value of Φ1 then costs a few flops
+        A, B, C, qx, qy = (_in_coefficients(lw, f"k{name}{v}", e, (c, s, c0, s0))
+                           for v, e in zip("ABCxy", (A, B, C, qx, qy)))
+
+        def reaches(tag: str, cs):
+            """Where Φ1 = cs: whether θ1's equation has a root whose planar step reaches, and by how
+            much it misses (a length², 0 where it reaches)."""
+            sub = {c: cs[0], s: cs[1]}
+            a, b, h = (lw.assign(f"{v}{name}{tag}", e.xreplace(sub)) for v, e in (("A", A), ("B", B), ("C", C)))
+            rr = lw.assign(f"r{name}{tag}", a**2 + b**2)
+            disc = lw.assign(f"D{name}{tag}", rr - h**2)
+            d = lw.assign(f"d{name}{tag}", sp.sqrt(sp.Max(disc, 0, evaluate=False)))
+            inv = lw.assign(f"i{name}{tag}", 1 / sp.Max(rr, tiny, evaluate=False))
+            ok, miss = [], []
+            for b_, sg in ((0, 1), (1, -1)):
+                ct = lw.assign(f"t{name}{tag}{b_}c", (a * h - sg * b * d) * inv)
+                st = lw.assign(f"t{name}{tag}{b_}s", (b * h + sg * a * d) * inv)
+                tsub = {**sub, c0: ct, s0: st}
+                px = lw.assign(f"x{name}{tag}{b_}", qx.xreplace(tsub))
+                py = lw.assign(f"y{name}{tag}{b_}", qy.xreplace(tsub))
+                f = lw.assign(f"f{name}{tag}{b_}", px**2 + py**2)
+                ok.append(sp.And(f >= sp.Float(lo - slack), f <= sp.Float(hi + slack)))
+                miss.append(sp.Max(sp.Float(lo) - f, f - sp.Float(hi), 0, evaluate=False))
+            v = lw.assign(f"v{name}{tag}", sp.Max(-disc, 0, evaluate=False) + sp.Min(*miss, evaluate=False))
+            return sp.And(disc >= 0, rr > tiny, sp.Or(*ok)), v
+
+        def turned(tag: str, cs, t: float):
+            ct, st = sp.Float(math.cos(t)), sp.Float(math.sin(t))
+            return (lw.assign(f"c{name}{tag}", cs[0] * ct - cs[1] * st),
+                    lw.assign(f"s{name}{tag}", cs[1] * ct + cs[0] * st))
+
+        def pick(name_, cond, new, old):
+            return tuple(lw.assign(f"{v}{name_}", sp.Piecewise((n, cond), (o, True)))
+                         for v, n, o in zip("csv", new, old))
+
+        # samples at offsets 0, +δ, -δ, +2δ, ... from the hint
+        step = 2 * math.pi / FREE_SAMPLES
+        offsets = [0] + [sg * j for j in range(1, FREE_SAMPLES // 2 + 1) for sg in (1, -1)][:FREE_SAMPLES - 1]
+        pts, oks = {}, []
+        best = (m1[0], m1[1], sp.Float(math.inf))
+        for i, j in enumerate(offsets):
+            pts[j] = turned(f"_{i}", m1, step * j)
+            ok, v = reaches(f"_{i}", pts[j])
+            oks.append((j, ok))
+            best = pick(f"{name}b{i}", v < best[2], (*pts[j], v), best)
+        # the nearest sample that reaches (inside) and the one before it (outside)
+        found = sp.Symbol(f"g{name}")
+        last = (m1[0], m1[1], m1[0], m1[1], sp.Integer(0))
+        for j, ok in reversed(oks):
+            before = pts[j - 1 if j > 0 else j + 1 if j < 0 else 0]
+            last = tuple(sp.Piecewise((n, ok), (o, True)) for n, o in zip((*pts[j], *before, sp.Integer(1)), last))
+        ci, si, co, so, found = (lw.assign(f"{v}{name}", e) for v, e in zip(("cin", "sin", "cout", "sout", "g"), last))
+        for h in range(FREE_HALVINGS):
+            mx, my = ci + co, si + so
+            r = lw.assign(f"n{name}{h}", 1 / sp.sqrt(sp.Max(mx**2 + my**2, tiny, evaluate=False)))
+            cm, sm = lw.assign(f"c{name}m{h}", mx * r), lw.assign(f"s{name}m{h}", my * r)
+            ok, _ = reaches(f"m{h}", (cm, sm))
+            ci, si, co, so = (lw.assign(f"{v}{name}{h}", sp.Piecewise((n, ok), (o, True)))
+                              for v, n, o in (("ci", cm, ci), ("si", sm, si), ("co", co, cm), ("so", so, sm)))
+        hx, hy, hm = sp.Symbol(f"hc{name}"), sp.Symbol(f"hs{name}"), sp.Symbol(f"hm{name}")
+        # none reaches: the values that reach lie in an arc narrower than the samples' spacing,
+        # around a minimum of the miss; golden-section search for it between the best sample's
+        # neighbours, taking the first value that reaches
+        with lw.block(sp.Eq(found, 0), {hx: ci, hy: si, hm: found},
+                      "no sample reaches: a golden-section search around the best one"):
+            g = (math.sqrt(5) - 1) / 2
+            L = 2 * step
+            lo_end = turned("ga", best[:2], -step)
+            x1, x2 = turned("g1", lo_end, (1 - g) * L), turned("g2", lo_end, g * L)
+            (ok1, v1), (ok2, v2) = reaches("g1", x1), reaches("g2", x2)
+            hit = pick(f"{name}h", ok2, (*x2, sp.Integer(1)), (m1[0], m1[1], sp.Integer(0)))
+            hit = pick(f"{name}h0", ok1, (*x1, sp.Integer(1)), hit)
+            for it in range(FREE_GOLDEN):
+                L *= g
+                left = lw.assign(f"l{name}{it}", sp.Piecewise((1, v1 < v2), (0, True)))
+                a_ = turned(f"ga{it}", lo_end, (1 - g) * L)
+                b_ = turned(f"gb{it}", x1, g * L)
+                p = tuple(lw.assign(f"{v}{name}p{it}", sp.Piecewise((n, sp.Eq(left, 1)), (o, True)))
+                          for v, n, o in zip("cs", a_, b_))
+                okp, vp = reaches(f"p{it}", p)
+                hit = pick(f"{name}h{it + 1}", sp.And(okp, sp.Eq(hit[2], 0)), (*p, sp.Integer(1)), hit)
+                lo_end, x1, v1, x2, v2 = (
+                    tuple(lw.assign(f"{v}{name}{k}{it}", sp.Piecewise((n, sp.Eq(left, 1)), (o, True)))
+                          for v, n, o in zip("cs", nn, oo)) if isinstance(nn, tuple) else
+                    lw.assign(f"v{name}{k}{it}", sp.Piecewise((nn, sp.Eq(left, 1)), (oo, True)))
+                    for k, nn, oo in (("e", lo_end, x1), ("u", p, x2), ("u", vp, v2), ("w", x1, p), ("w", v1, vp)))
+            lw.set_output(hm, hit[2])
+            lw.set_output(hx, hit[0])
+            lw.set_output(hy, hit[1])
+        lw.set_output(moved, hm)
+        lw.set_output(xo, hx)
+        lw.set_output(yo, hy)
+    a1 = sp.Symbol(f"a{name}")
+    lw.nodes.append(Select(a1, sp.Eq(moved, 1), sp.atan2(yo, xo), lw.angle[m1[0]]))
+    lw.angle[xo] = a1
+    m3 = _what_is_left(lw, f"{w.names[2]}q", sp.Eq(moved, 1), (xo, yo), lw.phi[(2, len(chains[2]) - 1)],
+                       (w.cb, w.sb), w.E, w.Rm)
+    _set_sum(lw, 0, (xo, yo))
+    _set_sum(lw, 2, m3)
+    lw.wrist = None
+
+
+def _in_coefficients(lw: "Lowerer", name: str, expr, gens):
+    """``expr`` as a polynomial in ``gens`` whose coefficients are assigned once (``name``0, 1, ...)."""
+    import sympy as sp
+
+    poly = sp.Poly(sp.expand(expr), *gens)
+    return sum((lw.assign(f"{name}{i}", coeff) * sp.Mul(*(g**p for g, p in zip(gens, powers)))
+                for i, (powers, coeff) in enumerate(poly.terms())), sp.Integer(0))
+
+
 def _axial(lw: "Lowerer", E, Rm, T):
     """For a planar two-link step (3.4.2) on the middle sub-chain after a first sub-chain of one
     turning joint (arms of five joints: the youBot, SO-100): the component of that step's target
