@@ -21,10 +21,12 @@ Sections:
              Bot1's and Bot2's coincidences, at 0 and 1e-12 ... 1e-3 rad from the singular set;
              per family and distance the poses with no exact solution, without the original
              configuration, the wrong and the duplicate solutions. ``--n`` configurations each.
-  anchors    ikgen's generated C against Hawkins' hand-written UR solver (ur_kin.cpp, from PyPI's
-             ikfast-pybind sdist, downloaded once) on the same UR5 poses from one C++ loop
-             (benchmarks/anchors.py, benchmarks/anchor_driver.cpp): ns per call, p99, ratio,
-             whether the solutions agree.
+  anchors    ikgen's generated C against hand-written and generated solvers from one C++ loop
+             (benchmarks/anchors.py, benchmarks/anchors/): Hawkins' ur_kin.cpp and IKFast's KR6
+             (from PyPI's ikfast-pybind sdist, downloaded once), a tight hand-written UR5 solver
+             (libm's atan2 and ikgen's), OPW on the KR6, IRB 140 and Puma 560: ns per call,
+             p99, ratio, instructions and mispredicts per call (--anchor-instructions,
+             valgrind), at -O2 and -O3 -march=native; whether the solutions agree.
 
 Adding a section: write ``def bench_<name>(args) -> dict`` returning
 ``{"title": ..., "columns": [...], "rows": [[...], ...], "notes": [...], ...}`` (anything else

@@ -71,17 +71,69 @@ def test_bench_singular_ikgen_only(capsys):
 
 
 def test_bench_anchors(capsys):
-    """ikgen's C against ur_kin.cpp from one C++ loop: both solve the same poses, ikgen's solutions
-    all pass the FK check. Without network (the sdist is downloaded once) or a C++ compiler the
-    section says why and measures nothing."""
+    """ikgen's C against the anchors from one C++ loop (ur_kin.cpp, the tight hand-written UR5
+    solver, OPW, IKFast's KR6): every solver solves the same poses; ikgen's solutions all pass the
+    FK check, and OPW, IKFast and the tight solver find the same solutions as ikgen. Without
+    network (the sdist is downloaded once) or a C++ compiler the section says why and measures
+    nothing."""
     run = _run_py()
-    rc = run.main(["anchors", "--anchor-poses", "300", "--anchor-passes", "1", "--json"])
+    rc = run.main(["anchors", "--anchor-poses", "300", "--anchor-passes", "1", "--anchor-flags", "O2", "--json"])
     assert rc == 0
     res = json.loads(capsys.readouterr().out)["sections"]["anchors"]
     if not res["rows"]:
         assert res["notes"][0].startswith("not measured: ")
         return
-    a = res["anchors"]
-    assert [r[0] for r in res["rows"]] == ["ikgen C (generated)", "ur_kin.cpp (Hawkins, hand-written)"]
-    assert a["n"] == 300 and a["off"][0] == 0 and a["worst"][0][0] < 1e-12
-    assert sum(a["counts"][0]) == sum(a["counts"][1]) > 0
+    groups = res["anchors"]["O2"]
+    assert list(groups) == ["ur5", "kr6", "irb140", "puma"]
+    for g, r in groups.items():
+        ik, *others = r["solvers"]
+        assert ik["name"] == f"ikgen_{g}" and r["n"] == 300
+        assert ik["off"] == 0 and ik["worst"][0] < 1e-12 and ik["solutions"] > 0, g
+        for s in others:
+            assert s["solutions"] > 0, (g, s["name"])
+            if s["name"] != "ur_kin":  # (ur_kin's solutions are 1e-5 off near singular poses)
+                assert (s["only_theirs"], s["only_ikgen"]) == (0, 0), (g, s["name"])
+    assert [s["name"] for s in groups["ur5"]["solvers"]] == [
+        "ikgen_ur5", "ur_kin", "ur_tight_ikgen_atan2", "ur_tight_libm"]
+
+@pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None, reason="needs a C compiler")
+def test_the_hand_written_anchors_find_ikgens_solutions(tmp_path):
+    """The anchors of our own (OPW on the KR6, IRB 140 and Puma 560, the tight UR5 solver), built
+    alone: on 500 random configurations each, the same solutions as ikgen's, every one within
+    1e-6 rad of one of ikgen's and back, and the configuration the pose came from among them."""
+    import ctypes
+
+    import numpy as np
+
+    import ikgen
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import anchors
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    lib = tmp_path / "libanchors.so"
+    import subprocess
+
+    subprocess.run([cc, "-O2", "-std=c99", "-shared", "-fPIC", "-o", str(lib), str(ROOT / "benchmarks/anchors/opw.c"),
+                    str(ROOT / "benchmarks/anchors/ur_tight.c"), "-lm"], check=True)
+    c = ctypes.CDLL(str(lib))
+    rng = np.random.default_rng(5)
+    for name, robot in anchors.robots().items():
+        solver = ikgen.compile(robot, backend="c")
+        if name == "ur5":
+            def theirs(pose, out):
+                return c.ur_tight_ik(pose.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
+        else:
+            params = (ctypes.c_double * 7)(*anchors.OPW[name])
+
+            def theirs(pose, out, params=params):
+                return c.opw_ik(params, pose.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
+        for q in rng.uniform(-np.pi, np.pi, (500, 6)):
+            pose = np.ascontiguousarray(robot.fk(q))
+            out = np.zeros((16, 6))
+            k = theirs(pose, out)
+            mine = solver.ik(pose)
+            wrapped = (out[:k] + np.pi) % (2 * np.pi) - np.pi
+            assert not anchors._disagree(wrapped, k, mine, len(mine)), (name, q)
+            assert not anchors._disagree(mine, len(mine), wrapped, k), (name, q)
+            assert not anchors._disagree(q[None], 1, wrapped, k), (name, q)
