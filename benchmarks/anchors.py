@@ -19,8 +19,9 @@ diag(−1, −1, 1, 1)) and ee_link turned from the last DH frame (E). The same 
 solver, B·T·E to ur_kin (converted before the loop, not timed). Solutions are compared wrapped to
 [−π, π], every joint within 1e-6 rad. The sdist is downloaded once (``pip download``) into
 ``$IKGEN_CACHE/bench``; without it, or without a C++ compiler, the section says why and measures
-nothing. With ``--anchor-instructions`` and valgrind, each solver also runs alone under
-cachegrind: instructions and mispredicted branches per pose (the loop's own cost subtracted).
+nothing. With ``--anchor-instructions`` and valgrind, each solver of the -O2 build also runs alone
+under cachegrind: instructions and mispredicted branches per pose (the loop's own cost
+subtracted; valgrind does not run every instruction that -march=native may choose).
 """
 
 from __future__ import annotations
@@ -221,7 +222,7 @@ def _instructions(exe: Path, solver: str, pose_file: Path, n: int) -> tuple[floa
     return (i1 - i0) / n, (m1 - m0) / n
 
 
-def measure_group(args, exe: Path, work: Path, group: str, robot: Robot) -> dict:
+def measure_group(args, exe: Path, work: Path, group: str, robot: Robot, count: bool) -> dict:
     n, passes, block = args.anchor_poses, args.anchor_passes, 100
     q = np.random.default_rng(0).uniform(-math.pi, math.pi, (n, robot.dof))
     poses = np.ascontiguousarray(robot.fk(q))
@@ -251,7 +252,7 @@ def measure_group(args, exe: Path, work: Path, group: str, robot: Robot) -> dict
             ours = _as_ikgen(group, solvers[0][0], sols[0])
             row["only_theirs"] = sum(_disagree(mine[i], counts[s][i], ours[i], counts[0][i]) for i in range(n))
             row["only_ikgen"] = sum(_disagree(ours[i], counts[0][i], mine[i], counts[s][i]) for i in range(n))
-        if args.anchor_instructions:
+        if count:
             k = min(n, 2000)
             row["instructions"], row["mispredicts"] = _instructions(
                 exe, name, files[1] if name == "ur_kin" else files[0], k)
@@ -269,7 +270,9 @@ def measure(args) -> dict:
         with tempfile.TemporaryDirectory() as tmp:
             work = Path(tmp)
             exe = build(work, FLAGS[fname])
-            out[fname] = {g: measure_group(args, exe, work, g, r) for g, r in robots().items()}
+            # (valgrind does not run every instruction -march=native may choose: -O2 only)
+            count = args.anchor_instructions and fname == "O2"
+            out[fname] = {g: measure_group(args, exe, work, g, r, count) for g, r in robots().items()}
     return out
 
 
@@ -299,7 +302,7 @@ def bench_anchors(args) -> dict:
                  "timed by one clock pair per solver (the order rotating); O2: gcc/g++ -O2, O3-native: -O3 "
                  "-march=native; ÷ ikgen: median over ikgen's median from the same run",
                  "instr, mispred: instructions and mispredicted branches per call (cachegrind, 2,000 poses, "
-                 "the loop's own cost subtracted); differ: poses where some of the solver's solutions is none of "
+                 "the loop's own cost subtracted; -O2 only); differ: poses where some of the solver's solutions is none of "
                  "ikgen's / some of ikgen's is none of the solver's (every joint within 1e-6 rad, wrapped)",
                  "every solution is checked by the FK of ikgen's robot; only those off by more than 1e-9 are "
                  "listed below"]
