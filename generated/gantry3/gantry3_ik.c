@@ -52,16 +52,26 @@ GANTRY3_INLINE_ int gantry3_finite_(double x)
     memcpy(&b, &x, sizeof b);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
+/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
+   all ones, so one test at the end, not one jump per value */
+GANTRY3_INLINE_ int gantry3_all_finite_(const double *x, int n)
+{
+    uint64_t b, any = 0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        memcpy(&b, &x[i], sizeof b);
+        any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
+    }
+    return any == 0;
+}
 
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
 static int gantry3_solve_(const double pose[16], const double hint[2 * GANTRY3_IK_DOF],
                             double sol[][GANTRY3_IK_DOF])
 {
-    int n = 0, i;
-    for (i = 0; i < 12; ++i) {
-        if (!gantry3_finite_(pose[i])) return -1;
-    }
+    int n = 0;
+    if (!gantry3_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 601000.0 || fabs(pose[7]) > 601000.0 || fabs(pose[11]) > 601000.0) return 0;
     (void)hint;

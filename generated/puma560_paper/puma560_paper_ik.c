@@ -56,6 +56,18 @@ PUMA560_PAPER_INLINE_ int puma560_paper_finite_(double x)
     memcpy(&b, &x, sizeof b);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
+/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
+   all ones, so one test at the end, not one jump per value */
+PUMA560_PAPER_INLINE_ int puma560_paper_all_finite_(const double *x, int n)
+{
+    uint64_t b, any = 0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        memcpy(&b, &x[i], sizeof b);
+        any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
+    }
+    return any == 0;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -111,10 +123,8 @@ static double puma560_paper_wrap_(double x)
 static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUMA560_PAPER_IK_DOF],
                                   double sol[][PUMA560_PAPER_IK_DOF])
 {
-    int n = 0, i;
-    for (i = 0; i < 12; ++i) {
-        if (!puma560_paper_finite_(pose[i])) return -1;
-    }
+    int n = 0;
+    if (!puma560_paper_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 2.07 || fabs(pose[7]) > 2.07 || fabs(pose[11]) > 2.07) return 0;
     (void)hint;

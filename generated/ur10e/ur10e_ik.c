@@ -56,6 +56,18 @@ UR10E_INLINE_ int ur10e_finite_(double x)
     memcpy(&b, &x, sizeof b);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
+/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
+   all ones, so one test at the end, not one jump per value */
+UR10E_INLINE_ int ur10e_all_finite_(const double *x, int n)
+{
+    uint64_t b, any = 0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        memcpy(&b, &x[i], sizeof b);
+        any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
+    }
+    return any == 0;
+}
 
 /*
  * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
@@ -111,10 +123,8 @@ static double ur10e_wrap_(double x)
 static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DOF],
                           double sol[][UR10E_IK_DOF])
 {
-    int n = 0, i;
-    for (i = 0; i < 12; ++i) {
-        if (!ur10e_finite_(pose[i])) return -1;
-    }
+    int n = 0;
+    if (!ur10e_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
     if (fabs(pose[3]) > 3.56 || fabs(pose[7]) > 3.56 || fabs(pose[11]) > 3.56) return 0;
     (void)hint;
