@@ -155,7 +155,7 @@ def test_ur5_in_ur_description_style(tmp_path):
     js = ur5_joints()
     path = write(tmp_path, "ur5", js)
     robot = load(path, base_link="base_link", tip_link="tool0")
-    assert robot.name == "ur5" and robot.dof == 6
+    assert robot.name == "ur5_urdf" and robot.dof == 6  # (not the built-in ur5's name: both link into one program)
     assert_fk_agrees(robot, js, "base_link", "tool0")
     ref = load("ur5")
     # The same machine as the published table: the lengths agree up to the sign of a.
@@ -448,7 +448,7 @@ def test_cli_dh_prints_table_report_and_writes_a_robot_file(capsys, tmp_path):
     out_file = tmp_path / "ur5.toml"
     code, out, err = run(capsys, "dh", path, "--base", "base_link", "--tip", "tool0", "--out", out_file)
     assert code == 0 and err == ""
-    assert out.startswith("ur5: from ur5.urdf: base_link -> tool0 (shoulder_pan_joint,")
+    assert out.startswith("ur5_urdf: from ur5.urdf: base_link -> tool0 (shoulder_pan_joint,")
     assert "alpha [deg]" in out and "offset [deg]" in out
     assert "FK check: the DH table and the URDF agree to" in out
     assert "1-2   shoulder_pan_joint, shoulder_lift_joint" in out
@@ -469,7 +469,7 @@ def test_cli_every_robot_command_takes_base_and_tip(capsys, tmp_path):
     code, out, _ = run(capsys, "classify", path, "--tip", "tool0")
     assert code == 0 and "at most 8 solutions" in out
     code, out, _ = run(capsys, "show", path, "--base", "base_link", "--tip", "tool0")
-    assert code == 0 and out.startswith("ur5: from ur5.urdf")
+    assert code == 0 and out.startswith("ur5_urdf: from ur5.urdf")
     q = [10, -60, 120, -135, -45, 30]
     code, out, _ = run(capsys, "fk", path, "--tip", "tool0", "--q", *q)
     pose = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
@@ -496,6 +496,56 @@ def test_cli_generate_and_ik_from_a_urdf(capsys, tmp_path):
     assert code == 0, err
     assert "solutions (c):" in out
 
+
+
+@pytest.mark.compiles
+def test_a_urdf_ur5_and_the_built_in_ur5_link_into_one_program(capsys, tmp_path):
+    """A URDF whose robot is named like a built-in gets its own solver name (ur5_urdf), so both
+    solvers link into one C program and each solves its own poses; the header's regenerate line
+    names the URDF and its links; --prefix sets the name."""
+    import shutil
+    import subprocess
+
+    path = write(tmp_path, "ur5", ur5_joints())
+    gen = tmp_path / "gen"
+    code, out, err = run(capsys, "generate", path, "--base", "base_link", "--tip", "tool0", "--lang", "c",
+                         "--out", gen)
+    assert code == 0, err
+    header = (gen / "ur5_urdf_ik.c").read_text()
+    assert f"regenerate with `ikgen generate {path} --base base_link --tip tool0 --lang c`" in header
+    code, out, err = run(capsys, "generate", "ur5", "--lang", "c", "--out", gen)
+    assert code == 0, err
+    assert "regenerate with `ikgen generate ur5 --lang c`" in (gen / "ur5_ik.c").read_text()
+    code, out, err = run(capsys, "generate", path, "--tip", "tool0", "--prefix", "left_arm", "--lang", "c",
+                         "--out", gen)
+    assert code == 0, err
+    left = (gen / "left_arm_ik.c").read_text()
+    assert "int left_arm_ik(const double pose[16]" in left and "--prefix left_arm --lang c`" in left
+    code, out, err = run(capsys, "generate", path, "--tip", "tool0", "--prefix", "Left-Arm", "--out", gen)
+    assert code == 2 and "'left_arm'" in err and err.count("\n") == 1
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("needs a C compiler")
+    q = np.radians([10, -60, 120, -135, -45, 30])
+    urdf_robot, built_in = load(path, base_link="base_link", tip_link="tool0"), load("ur5")
+    main = gen / "main.c"
+    poses = [urdf_robot.fk(q), built_in.fk(q)]
+    main.write_text("""#include <stdio.h>
+#include "ur5_ik.h"
+#include "ur5_urdf_ik.h"
+#include "left_arm_ik.h"
+int main(void)
+{
+    const double a[16] = {%s}, b[16] = {%s};
+    double s[16][6];
+    printf("%%d %%d %%d\\n", ur5_urdf_ik(a, s), ur5_ik(b, s), left_arm_ik(a, s));
+    return 0;
+}
+""" % tuple(", ".join(repr(float(v)) for v in p.ravel()) for p in poses))
+    exe = tmp_path / "both"
+    subprocess.run([cc, "-std=c99", "-Wall", "-Werror", "-I", str(gen), str(main), str(gen / "ur5_ik.c"),
+                    str(gen / "ur5_urdf_ik.c"), str(gen / "left_arm_ik.c"), "-o", str(exe), "-lm"], check=True)
+    assert subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split() == ["8", "8", "8"]
 
 # -- real URDF files from PyPI packages ---------------------------------------------------------
 def _site_file(module: str, *parts: str) -> Path | None:

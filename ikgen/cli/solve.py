@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 
 import numpy as np
@@ -13,6 +14,7 @@ from ..codegen.generate import generate
 from ..errors import IkgenError, NoClosedForm
 from ..method.classify import classify
 from ..method.structure import axis_relations
+from ..robot.model import normalize_name
 from ..robot.robotfile import load
 from ..runtime.compile import compile as compile_solver
 from ..runtime.tolerances import TYPED_POSE_TOL
@@ -63,13 +65,36 @@ def add_generate(sub) -> None:
     p.add_argument("--lang", choices=languages() + ["all"], default=DEFAULT_LANGUAGE,
                    help=f"which solver to write (default {DEFAULT_LANGUAGE})")
     p.add_argument("--out", default=".", metavar="DIR", help="directory to write into (default: current)")
+    p.add_argument("--prefix", metavar="NAME",
+                   help="the solver's name: its files (NAME_ik.c, NAME_ik.py) and C functions (NAME_ik, ...); "
+                        "a C identifier (default: the robot's name)")
     add_tolerances(p)
+
+
+def _regenerate(args: argparse.Namespace) -> str:
+    """The command line that writes these files again (without --lang and --out)."""
+    import shlex
+
+    from ..method.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL
+
+    words = ["ikgen", "generate", getattr(args, "robot_arg", args.robot.name)]
+    for flag, value, default in (("--base", args.base, None), ("--tip", args.tip, None),
+                                 ("--prefix", args.prefix, None), ("--angle-tol", args.angle_tol, DEFAULT_ANGLE_TOL),
+                                 ("--length-tol", args.length_tol, DEFAULT_LENGTH_TOL)):
+        if value is not None and value != default:
+            words += [flag, f"{value:g}" if isinstance(value, float) else str(value)]
+    return shlex.join(words)
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
     robot = load(args.robot)
+    if args.prefix is not None:
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", args.prefix) or normalize_name(args.prefix) != args.prefix:
+            raise IkgenError(f"--prefix {args.prefix!r}: a solver's name is a lower-case C identifier "
+                             f"(letters, digits and _, not a keyword), such as {normalize_name(args.prefix)!r}")
+        robot = robot.replace(name=args.prefix)
     try:
-        g = generate(robot, args.lang, args.out, tolerances(args))
+        g = generate(robot, args.lang, args.out, tolerances(args), regenerate=_regenerate(args))
     except OSError as e:
         raise IkgenError(f"cannot write into {args.out}: {e.strerror}") from None
     print(f"{robot.name}: {g.plan.relations}")

@@ -54,10 +54,12 @@ def _langs(lang: str) -> list[str]:
 
 
 def generate(robot: Robot, lang: str = "all", out: str | Path | None = None,
-             tol: Tolerance | None = None, verify: bool | None = None) -> Generated:
+             tol: Tolerance | None = None, verify: bool | None = None, regenerate: str | None = None) -> Generated:
     """Generate the solver of ``robot`` in ``lang`` (a language of ``ikgen.codegen.backends``:
     python, c, or all of them); write it into ``out``
-    when given. Raises ``NoClosedForm`` when the robot is outside the method."""
+    when given. ``regenerate`` is the command the files' headers say regenerates them (without
+    ``--lang``; default: ``ikgen generate <name>`` for a built-in robot, else a note to run ikgen
+    on the robot's own file). Raises ``NoClosedForm`` when the robot is outside the method."""
     from .render import render
 
     t0 = time.perf_counter()
@@ -65,7 +67,7 @@ def generate(robot: Robot, lang: str = "all", out: str | Path | None = None,
     program = build_program(robot, tol, verify)
     files: dict[str, str] = {}
     for lg in langs:
-        files.update(render(program, lg))
+        files.update(render(program, lg, regenerate))
     seconds = time.perf_counter() - t0
     paths = write_files(Path(out), files) if out is not None else []
     return Generated(program.plan, program, files, seconds, tuple(paths))

@@ -109,9 +109,18 @@ def _loads(program: Program) -> list[Assign]:
     return pose + hint
 
 
-def render(program: Program, lang: str) -> dict[str, str]:
+def default_regenerate(robot) -> str:
+    """The command that regenerates a built-in robot's solver; for any other robot, what to run it on."""
+    from ..robot.robotfile import builtin_names, load
+
+    if robot.name in builtin_names() and load(robot.name) == robot:
+        return f"ikgen generate {robot.name}"
+    return "ikgen generate <the robot file or URDF this was made from>"
+
+
+def render(program: Program, lang: str, regenerate: str | None = None) -> dict[str, str]:
     """Source files for ``program`` in the language ``lang`` (a key of ``BACKENDS``):
-    {file name: text}."""
+    {file name: text}. ``regenerate``: the command the headers name (``default_regenerate``)."""
     if lang not in BACKENDS:
         raise ValueError(f"unknown language {lang!r}: choose from {', '.join(BACKENDS)}")
     spec = BACKENDS[lang]
@@ -120,6 +129,7 @@ def render(program: Program, lang: str) -> dict[str, str]:
     identity = tuple(tuple(float(i == j) for j in range(4)) for i in range(4))
     ctx = dict(
         version=__version__,
+        regenerate=Untrusted(regenerate or default_regenerate(r)),
         name=r.name,
         NAME=r.name.upper(),
         description=Untrusted(r.description),

@@ -216,6 +216,13 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
         robot_name = normalize_name(name if name is not None else chain.robot_name)
     except RobotError:
         robot_name = "urdf_robot"
+    if name is None:
+        from .robotfile import builtin_names
+
+        if robot_name in builtin_names():
+            # the solver's C functions and files are named after the robot: a URDF UR5 and the
+            # built-in UR5 can then be linked into one program
+            robot_name += "_urdf"
     robot = Robot(robot_name, rows, description=desc, base=base, tool=tool)
     pos, rot = fk_errors(chain, robot)
     return Conversion(chain, robot, tuple(pairs), parallel_tol, pos, rot)
