@@ -1050,6 +1050,50 @@ def test_the_c_header_names_its_version_robot_hash_and_invalid_result():
     assert f'"{robot_hash}"' not in ikgen.generate(moved, "c").files["ur5_ik.h"]
 
 
+OUTCOME_DRIVER = r"""
+#include <stdio.h>
+#include "arm_ik.h"
+int main(void)
+{{
+    const double inside[16] = {{{inside}}}, outside[16] = {{{outside}}}, far[16] = {{{far}}};
+    double bad[16] = {{{inside}}}, q[ARM_IK_DOF], s[ARM_IK_MAX_SOLUTIONS][ARM_IK_DOF];
+    bad[5] = 0.0 / 0.0;
+    printf("%d %d %d %d\n", arm_ik_outcome(inside), arm_ik_outcome(outside), arm_ik_outcome(far),
+           arm_ik_outcome(bad));
+    printf("%d %d %d\n", arm_ik_limited(outside, s), arm_ik_nearest(outside, q, NULL, q), arm_ik(outside, s));
+    return 0;
+}}
+"""
+
+
+@needs_cc
+@pytest.mark.compiles
+def test_the_outcome_says_why_a_pose_has_no_solution(tmp_path):
+    """_ik_outcome tells a pose out of reach from one whose solutions all leave the joint limits
+    (both 0 from _ik_limited and _ik_nearest) and from an invalid one; the counts keep their meaning."""
+    ur5 = ikgen.load("ur5")
+    # the shoulder limited to [-10°, 10°]: the pose of θ1 = 90° has its two θ1 roots outside
+    joints = [ur5.joints[0].__class__(**{**vars(ur5.joints[0]), "limits": (-0.17, 0.17)}), *ur5.joints[1:]]
+    robot = ur5.replace(name="arm", joints=joints)
+    src = tmp_path / "gen"
+    ikgen.generate(robot, "c", src)
+    header = (src / "arm_ik.h").read_text()
+    for line in ("#define ARM_IK_OK 0", "#define ARM_IK_OUT_OF_REACH 1", "#define ARM_IK_OUTSIDE_LIMITS 2"):
+        assert line in header
+    poses = {"inside": robot.fk([0.1, -1.0, 1.0, -1.0, 1.0, 0.3]), "outside": robot.fk([1.57, -1.0, 1.0, -1.0, 1.0, 0.3]),
+             "far": ikgen.transform([1.5, 0.0, 0.3], [0, 0, 0])}
+    drv = tmp_path / "outcome.c"
+    drv.write_text(OUTCOME_DRIVER.format(**{k: ", ".join(repr(float(v)) for v in p.ravel()) for k, p in poses.items()}))
+    exe = tmp_path / "outcome"
+    r = subprocess.run([CC, "-std=c99", "-Wall", "-Wextra", "-I", str(src), "-o", str(exe), str(drv),
+                        str(src / "arm_ik.c"), "-lm"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split("\n")
+    assert out[0].split() == ["0", "2", "1", "-1"]  # OK, OUTSIDE_LIMITS, OUT_OF_REACH, INVALID
+    limited, nearest, every = out[1].split()
+    assert (limited, nearest) == ("0", "0") and int(every) > 0
+
+
 @needs_cc
 @pytest.mark.compiles
 @pytest.mark.parametrize("name", ["ur5", "bot2"])

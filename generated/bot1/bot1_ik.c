@@ -322,15 +322,15 @@ static double bot1_turn_(double q, double target, int k)
     return m;
 }
 
-int bot1_ik_limited(const double pose[16], double solutions[][BOT1_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int bot1_within_limits_(const double sol[][BOT1_IK_DOF], int n, double out[][BOT1_IK_DOF])
 {
-    double sol[BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF];
-    const int n = bot1_solve_(pose, bot1_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < BOT1_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (bot1_sliding_[k]) {
                 if (bot1_limited_[k] && !(sol[i][k] >= bot1_lower_[k] - 1e-12
                                                && sol[i][k] <= bot1_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -338,12 +338,29 @@ int bot1_ik_limited(const double pose[16], double solutions[][BOT1_IK_DOF])
                 double lo, hi;
                 bot1_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * bot1_min_(bot1_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int bot1_ik_limited(const double pose[16], double solutions[][BOT1_IK_DOF])
+{
+    double sol[BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF];
+    const int n = bot1_solve_(pose, bot1_hint0_, sol);
+    return n < 0 ? n : bot1_within_limits_((const double (*)[BOT1_IK_DOF])sol, n, solutions);
+}
+
+int bot1_ik_outcome(const double pose[16])
+{
+    double sol[BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF], in[BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF];
+    const int n = bot1_solve_(pose, bot1_hint0_, sol);
+    if (n < 0) return BOT1_IK_INVALID;
+    if (n == 0) return BOT1_IK_OUT_OF_REACH;
+    return bot1_within_limits_((const double (*)[BOT1_IK_DOF])sol, n, in) > 0 ? BOT1_IK_OK
+                                                                             : BOT1_IK_OUTSIDE_LIMITS;
 }
 
 int bot1_ik_nearest(const double pose[16], const double q_current[BOT1_IK_DOF],
@@ -373,7 +390,7 @@ int bot1_ik_nearest(const double pose[16], const double q_current[BOT1_IK_DOF],
                 double lo, hi;
                 bot1_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(bot1_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * bot1_min_(bot1_max_(bot1_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * bot1_turn_(q, q_current[k], k);
             }

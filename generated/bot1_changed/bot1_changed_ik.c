@@ -324,15 +324,15 @@ static double bot1_changed_turn_(double q, double target, int k)
     return m;
 }
 
-int bot1_changed_ik_limited(const double pose[16], double solutions[][BOT1_CHANGED_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int bot1_changed_within_limits_(const double sol[][BOT1_CHANGED_IK_DOF], int n, double out[][BOT1_CHANGED_IK_DOF])
 {
-    double sol[BOT1_CHANGED_IK_MAX_SOLUTIONS][BOT1_CHANGED_IK_DOF];
-    const int n = bot1_changed_solve_(pose, bot1_changed_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < BOT1_CHANGED_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (bot1_changed_sliding_[k]) {
                 if (bot1_changed_limited_[k] && !(sol[i][k] >= bot1_changed_lower_[k] - 1e-12
                                                && sol[i][k] <= bot1_changed_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -340,12 +340,29 @@ int bot1_changed_ik_limited(const double pose[16], double solutions[][BOT1_CHANG
                 double lo, hi;
                 bot1_changed_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * bot1_changed_min_(bot1_changed_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int bot1_changed_ik_limited(const double pose[16], double solutions[][BOT1_CHANGED_IK_DOF])
+{
+    double sol[BOT1_CHANGED_IK_MAX_SOLUTIONS][BOT1_CHANGED_IK_DOF];
+    const int n = bot1_changed_solve_(pose, bot1_changed_hint0_, sol);
+    return n < 0 ? n : bot1_changed_within_limits_((const double (*)[BOT1_CHANGED_IK_DOF])sol, n, solutions);
+}
+
+int bot1_changed_ik_outcome(const double pose[16])
+{
+    double sol[BOT1_CHANGED_IK_MAX_SOLUTIONS][BOT1_CHANGED_IK_DOF], in[BOT1_CHANGED_IK_MAX_SOLUTIONS][BOT1_CHANGED_IK_DOF];
+    const int n = bot1_changed_solve_(pose, bot1_changed_hint0_, sol);
+    if (n < 0) return BOT1_CHANGED_IK_INVALID;
+    if (n == 0) return BOT1_CHANGED_IK_OUT_OF_REACH;
+    return bot1_changed_within_limits_((const double (*)[BOT1_CHANGED_IK_DOF])sol, n, in) > 0 ? BOT1_CHANGED_IK_OK
+                                                                             : BOT1_CHANGED_IK_OUTSIDE_LIMITS;
 }
 
 int bot1_changed_ik_nearest(const double pose[16], const double q_current[BOT1_CHANGED_IK_DOF],
@@ -375,7 +392,7 @@ int bot1_changed_ik_nearest(const double pose[16], const double q_current[BOT1_C
                 double lo, hi;
                 bot1_changed_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(bot1_changed_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * bot1_changed_min_(bot1_changed_max_(bot1_changed_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * bot1_changed_turn_(q, q_current[k], k);
             }

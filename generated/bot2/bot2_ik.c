@@ -476,15 +476,15 @@ static double bot2_turn_(double q, double target, int k)
     return m;
 }
 
-int bot2_ik_limited(const double pose[16], double solutions[][BOT2_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int bot2_within_limits_(const double sol[][BOT2_IK_DOF], int n, double out[][BOT2_IK_DOF])
 {
-    double sol[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF];
-    const int n = bot2_solve_(pose, bot2_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < BOT2_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (bot2_sliding_[k]) {
                 if (bot2_limited_[k] && !(sol[i][k] >= bot2_lower_[k] - 1e-12
                                                && sol[i][k] <= bot2_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -492,12 +492,29 @@ int bot2_ik_limited(const double pose[16], double solutions[][BOT2_IK_DOF])
                 double lo, hi;
                 bot2_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * bot2_min_(bot2_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int bot2_ik_limited(const double pose[16], double solutions[][BOT2_IK_DOF])
+{
+    double sol[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF];
+    const int n = bot2_solve_(pose, bot2_hint0_, sol);
+    return n < 0 ? n : bot2_within_limits_((const double (*)[BOT2_IK_DOF])sol, n, solutions);
+}
+
+int bot2_ik_outcome(const double pose[16])
+{
+    double sol[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF], in[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF];
+    const int n = bot2_solve_(pose, bot2_hint0_, sol);
+    if (n < 0) return BOT2_IK_INVALID;
+    if (n == 0) return BOT2_IK_OUT_OF_REACH;
+    return bot2_within_limits_((const double (*)[BOT2_IK_DOF])sol, n, in) > 0 ? BOT2_IK_OK
+                                                                             : BOT2_IK_OUTSIDE_LIMITS;
 }
 
 int bot2_ik_nearest(const double pose[16], const double q_current[BOT2_IK_DOF],
@@ -527,7 +544,7 @@ int bot2_ik_nearest(const double pose[16], const double q_current[BOT2_IK_DOF],
                 double lo, hi;
                 bot2_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(bot2_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * bot2_min_(bot2_max_(bot2_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * bot2_turn_(q, q_current[k], k);
             }

@@ -131,15 +131,15 @@ static double gantry3_turn_(double q, double target, int k)
     return m;
 }
 
-int gantry3_ik_limited(const double pose[16], double solutions[][GANTRY3_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int gantry3_within_limits_(const double sol[][GANTRY3_IK_DOF], int n, double out[][GANTRY3_IK_DOF])
 {
-    double sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
-    const int n = gantry3_solve_(pose, gantry3_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < GANTRY3_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (gantry3_sliding_[k]) {
                 if (gantry3_limited_[k] && !(sol[i][k] >= gantry3_lower_[k] - 1e-12
                                                && sol[i][k] <= gantry3_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -147,12 +147,29 @@ int gantry3_ik_limited(const double pose[16], double solutions[][GANTRY3_IK_DOF]
                 double lo, hi;
                 gantry3_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * gantry3_min_(gantry3_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int gantry3_ik_limited(const double pose[16], double solutions[][GANTRY3_IK_DOF])
+{
+    double sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
+    const int n = gantry3_solve_(pose, gantry3_hint0_, sol);
+    return n < 0 ? n : gantry3_within_limits_((const double (*)[GANTRY3_IK_DOF])sol, n, solutions);
+}
+
+int gantry3_ik_outcome(const double pose[16])
+{
+    double sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF], in[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
+    const int n = gantry3_solve_(pose, gantry3_hint0_, sol);
+    if (n < 0) return GANTRY3_IK_INVALID;
+    if (n == 0) return GANTRY3_IK_OUT_OF_REACH;
+    return gantry3_within_limits_((const double (*)[GANTRY3_IK_DOF])sol, n, in) > 0 ? GANTRY3_IK_OK
+                                                                             : GANTRY3_IK_OUTSIDE_LIMITS;
 }
 
 int gantry3_ik_nearest(const double pose[16], const double q_current[GANTRY3_IK_DOF],
@@ -182,7 +199,7 @@ int gantry3_ik_nearest(const double pose[16], const double q_current[GANTRY3_IK_
                 double lo, hi;
                 gantry3_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(gantry3_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * gantry3_min_(gantry3_max_(gantry3_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * gantry3_turn_(q, q_current[k], k);
             }

@@ -32,6 +32,11 @@
 #define GANTRY3_IK_ROBOT_HASH "9ebbed1bbe65eea6"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define GANTRY3_IK_INVALID (-1)
+/* what gantry3_ik_outcome() says of a pose, besides GANTRY3_IK_INVALID: why _ik_limited or
+   _ik_nearest found nothing */
+#define GANTRY3_IK_OK 0             /* solutions, at least one inside the joint limits */
+#define GANTRY3_IK_OUT_OF_REACH 1   /* no solution at all: the pose is beyond the arm's reach */
+#define GANTRY3_IK_OUTSIDE_LIMITS 2 /* solutions, but none inside the joint limits */
 
 #ifdef __cplusplus
 extern "C" {
@@ -57,6 +62,13 @@ int gantry3_ik(const double pose[16], double solutions[][GANTRY3_IK_DOF]);
  * limits span more than 2 pi gets the in-range copy q + 2 pi m nearest its principal value.
  */
 int gantry3_ik_limited(const double pose[16], double solutions[][GANTRY3_IK_DOF]);
+
+/*
+ * Why a pose has no solution, for a controller to report after _ik_limited or _ik_nearest gave 0
+ * (it solves the pose again): GANTRY3_IK_OK, GANTRY3_IK_OUT_OF_REACH, GANTRY3_IK_OUTSIDE_LIMITS
+ * or GANTRY3_IK_INVALID. Every _ik function keeps returning its count.
+ */
+int gantry3_ik_outcome(const double pose[16]);
 
 /*
  * The solution inside the limits nearest q_current (the paper's Equation 40: the smallest

@@ -214,15 +214,15 @@ static double gantry6_turn_(double q, double target, int k)
     return m;
 }
 
-int gantry6_ik_limited(const double pose[16], double solutions[][GANTRY6_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int gantry6_within_limits_(const double sol[][GANTRY6_IK_DOF], int n, double out[][GANTRY6_IK_DOF])
 {
-    double sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
-    const int n = gantry6_solve_(pose, gantry6_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < GANTRY6_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (gantry6_sliding_[k]) {
                 if (gantry6_limited_[k] && !(sol[i][k] >= gantry6_lower_[k] - 1e-12
                                                && sol[i][k] <= gantry6_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -230,12 +230,29 @@ int gantry6_ik_limited(const double pose[16], double solutions[][GANTRY6_IK_DOF]
                 double lo, hi;
                 gantry6_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * gantry6_min_(gantry6_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int gantry6_ik_limited(const double pose[16], double solutions[][GANTRY6_IK_DOF])
+{
+    double sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
+    const int n = gantry6_solve_(pose, gantry6_hint0_, sol);
+    return n < 0 ? n : gantry6_within_limits_((const double (*)[GANTRY6_IK_DOF])sol, n, solutions);
+}
+
+int gantry6_ik_outcome(const double pose[16])
+{
+    double sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF], in[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
+    const int n = gantry6_solve_(pose, gantry6_hint0_, sol);
+    if (n < 0) return GANTRY6_IK_INVALID;
+    if (n == 0) return GANTRY6_IK_OUT_OF_REACH;
+    return gantry6_within_limits_((const double (*)[GANTRY6_IK_DOF])sol, n, in) > 0 ? GANTRY6_IK_OK
+                                                                             : GANTRY6_IK_OUTSIDE_LIMITS;
 }
 
 int gantry6_ik_nearest(const double pose[16], const double q_current[GANTRY6_IK_DOF],
@@ -265,7 +282,7 @@ int gantry6_ik_nearest(const double pose[16], const double q_current[GANTRY6_IK_
                 double lo, hi;
                 gantry6_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(gantry6_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * gantry6_min_(gantry6_max_(gantry6_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * gantry6_turn_(q, q_current[k], k);
             }

@@ -455,15 +455,15 @@ static double kingkong_turn_(double q, double target, int k)
     return m;
 }
 
-int kingkong_ik_limited(const double pose[16], double solutions[][KINGKONG_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int kingkong_within_limits_(const double sol[][KINGKONG_IK_DOF], int n, double out[][KINGKONG_IK_DOF])
 {
-    double sol[KINGKONG_IK_MAX_SOLUTIONS][KINGKONG_IK_DOF];
-    const int n = kingkong_solve_(pose, kingkong_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < KINGKONG_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (kingkong_sliding_[k]) {
                 if (kingkong_limited_[k] && !(sol[i][k] >= kingkong_lower_[k] - 1e-12
                                                && sol[i][k] <= kingkong_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -471,12 +471,29 @@ int kingkong_ik_limited(const double pose[16], double solutions[][KINGKONG_IK_DO
                 double lo, hi;
                 kingkong_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * kingkong_min_(kingkong_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int kingkong_ik_limited(const double pose[16], double solutions[][KINGKONG_IK_DOF])
+{
+    double sol[KINGKONG_IK_MAX_SOLUTIONS][KINGKONG_IK_DOF];
+    const int n = kingkong_solve_(pose, kingkong_hint0_, sol);
+    return n < 0 ? n : kingkong_within_limits_((const double (*)[KINGKONG_IK_DOF])sol, n, solutions);
+}
+
+int kingkong_ik_outcome(const double pose[16])
+{
+    double sol[KINGKONG_IK_MAX_SOLUTIONS][KINGKONG_IK_DOF], in[KINGKONG_IK_MAX_SOLUTIONS][KINGKONG_IK_DOF];
+    const int n = kingkong_solve_(pose, kingkong_hint0_, sol);
+    if (n < 0) return KINGKONG_IK_INVALID;
+    if (n == 0) return KINGKONG_IK_OUT_OF_REACH;
+    return kingkong_within_limits_((const double (*)[KINGKONG_IK_DOF])sol, n, in) > 0 ? KINGKONG_IK_OK
+                                                                             : KINGKONG_IK_OUTSIDE_LIMITS;
 }
 
 int kingkong_ik_nearest(const double pose[16], const double q_current[KINGKONG_IK_DOF],
@@ -506,7 +523,7 @@ int kingkong_ik_nearest(const double pose[16], const double q_current[KINGKONG_I
                 double lo, hi;
                 kingkong_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(kingkong_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * kingkong_min_(kingkong_max_(kingkong_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * kingkong_turn_(q, q_current[k], k);
             }

@@ -323,15 +323,15 @@ static double puma560_turn_(double q, double target, int k)
     return m;
 }
 
-int puma560_ik_limited(const double pose[16], double solutions[][PUMA560_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int puma560_within_limits_(const double sol[][PUMA560_IK_DOF], int n, double out[][PUMA560_IK_DOF])
 {
-    double sol[PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF];
-    const int n = puma560_solve_(pose, puma560_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < PUMA560_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (puma560_sliding_[k]) {
                 if (puma560_limited_[k] && !(sol[i][k] >= puma560_lower_[k] - 1e-12
                                                && sol[i][k] <= puma560_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -339,12 +339,29 @@ int puma560_ik_limited(const double pose[16], double solutions[][PUMA560_IK_DOF]
                 double lo, hi;
                 puma560_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * puma560_min_(puma560_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int puma560_ik_limited(const double pose[16], double solutions[][PUMA560_IK_DOF])
+{
+    double sol[PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF];
+    const int n = puma560_solve_(pose, puma560_hint0_, sol);
+    return n < 0 ? n : puma560_within_limits_((const double (*)[PUMA560_IK_DOF])sol, n, solutions);
+}
+
+int puma560_ik_outcome(const double pose[16])
+{
+    double sol[PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF], in[PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF];
+    const int n = puma560_solve_(pose, puma560_hint0_, sol);
+    if (n < 0) return PUMA560_IK_INVALID;
+    if (n == 0) return PUMA560_IK_OUT_OF_REACH;
+    return puma560_within_limits_((const double (*)[PUMA560_IK_DOF])sol, n, in) > 0 ? PUMA560_IK_OK
+                                                                             : PUMA560_IK_OUTSIDE_LIMITS;
 }
 
 int puma560_ik_nearest(const double pose[16], const double q_current[PUMA560_IK_DOF],
@@ -374,7 +391,7 @@ int puma560_ik_nearest(const double pose[16], const double q_current[PUMA560_IK_
                 double lo, hi;
                 puma560_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(puma560_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * puma560_min_(puma560_max_(puma560_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * puma560_turn_(q, q_current[k], k);
             }

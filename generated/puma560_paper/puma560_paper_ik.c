@@ -322,15 +322,15 @@ static double puma560_paper_turn_(double q, double target, int k)
     return m;
 }
 
-int puma560_paper_ik_limited(const double pose[16], double solutions[][PUMA560_PAPER_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int puma560_paper_within_limits_(const double sol[][PUMA560_PAPER_IK_DOF], int n, double out[][PUMA560_PAPER_IK_DOF])
 {
-    double sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
-    const int n = puma560_paper_solve_(pose, puma560_paper_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (puma560_paper_sliding_[k]) {
                 if (puma560_paper_limited_[k] && !(sol[i][k] >= puma560_paper_lower_[k] - 1e-12
                                                && sol[i][k] <= puma560_paper_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -338,12 +338,29 @@ int puma560_paper_ik_limited(const double pose[16], double solutions[][PUMA560_P
                 double lo, hi;
                 puma560_paper_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * puma560_paper_min_(puma560_paper_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int puma560_paper_ik_limited(const double pose[16], double solutions[][PUMA560_PAPER_IK_DOF])
+{
+    double sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
+    const int n = puma560_paper_solve_(pose, puma560_paper_hint0_, sol);
+    return n < 0 ? n : puma560_paper_within_limits_((const double (*)[PUMA560_PAPER_IK_DOF])sol, n, solutions);
+}
+
+int puma560_paper_ik_outcome(const double pose[16])
+{
+    double sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF], in[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
+    const int n = puma560_paper_solve_(pose, puma560_paper_hint0_, sol);
+    if (n < 0) return PUMA560_PAPER_IK_INVALID;
+    if (n == 0) return PUMA560_PAPER_IK_OUT_OF_REACH;
+    return puma560_paper_within_limits_((const double (*)[PUMA560_PAPER_IK_DOF])sol, n, in) > 0 ? PUMA560_PAPER_IK_OK
+                                                                             : PUMA560_PAPER_IK_OUTSIDE_LIMITS;
 }
 
 int puma560_paper_ik_nearest(const double pose[16], const double q_current[PUMA560_PAPER_IK_DOF],
@@ -373,7 +390,7 @@ int puma560_paper_ik_nearest(const double pose[16], const double q_current[PUMA5
                 double lo, hi;
                 puma560_paper_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(puma560_paper_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * puma560_paper_min_(puma560_paper_max_(puma560_paper_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * puma560_paper_turn_(q, q_current[k], k);
             }

@@ -272,15 +272,15 @@ static double scara_ls6_turn_(double q, double target, int k)
     return m;
 }
 
-int scara_ls6_ik_limited(const double pose[16], double solutions[][SCARA_LS6_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int scara_ls6_within_limits_(const double sol[][SCARA_LS6_IK_DOF], int n, double out[][SCARA_LS6_IK_DOF])
 {
-    double sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
-    const int n = scara_ls6_solve_(pose, scara_ls6_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < SCARA_LS6_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (scara_ls6_sliding_[k]) {
                 if (scara_ls6_limited_[k] && !(sol[i][k] >= scara_ls6_lower_[k] - 1e-12
                                                && sol[i][k] <= scara_ls6_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -288,12 +288,29 @@ int scara_ls6_ik_limited(const double pose[16], double solutions[][SCARA_LS6_IK_
                 double lo, hi;
                 scara_ls6_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * scara_ls6_min_(scara_ls6_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int scara_ls6_ik_limited(const double pose[16], double solutions[][SCARA_LS6_IK_DOF])
+{
+    double sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
+    const int n = scara_ls6_solve_(pose, scara_ls6_hint0_, sol);
+    return n < 0 ? n : scara_ls6_within_limits_((const double (*)[SCARA_LS6_IK_DOF])sol, n, solutions);
+}
+
+int scara_ls6_ik_outcome(const double pose[16])
+{
+    double sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF], in[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
+    const int n = scara_ls6_solve_(pose, scara_ls6_hint0_, sol);
+    if (n < 0) return SCARA_LS6_IK_INVALID;
+    if (n == 0) return SCARA_LS6_IK_OUT_OF_REACH;
+    return scara_ls6_within_limits_((const double (*)[SCARA_LS6_IK_DOF])sol, n, in) > 0 ? SCARA_LS6_IK_OK
+                                                                             : SCARA_LS6_IK_OUTSIDE_LIMITS;
 }
 
 int scara_ls6_ik_nearest(const double pose[16], const double q_current[SCARA_LS6_IK_DOF],
@@ -323,7 +340,7 @@ int scara_ls6_ik_nearest(const double pose[16], const double q_current[SCARA_LS6
                 double lo, hi;
                 scara_ls6_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(scara_ls6_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * scara_ls6_min_(scara_ls6_max_(scara_ls6_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * scara_ls6_turn_(q, q_current[k], k);
             }

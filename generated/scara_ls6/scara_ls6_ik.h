@@ -35,6 +35,11 @@
 #define SCARA_LS6_IK_ROBOT_HASH "ded636f81c26de00"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define SCARA_LS6_IK_INVALID (-1)
+/* what scara_ls6_ik_outcome() says of a pose, besides SCARA_LS6_IK_INVALID: why _ik_limited or
+   _ik_nearest found nothing */
+#define SCARA_LS6_IK_OK 0             /* solutions, at least one inside the joint limits */
+#define SCARA_LS6_IK_OUT_OF_REACH 1   /* no solution at all: the pose is beyond the arm's reach */
+#define SCARA_LS6_IK_OUTSIDE_LIMITS 2 /* solutions, but none inside the joint limits */
 
 #ifdef __cplusplus
 extern "C" {
@@ -60,6 +65,13 @@ int scara_ls6_ik(const double pose[16], double solutions[][SCARA_LS6_IK_DOF]);
  * limits span more than 2 pi gets the in-range copy q + 2 pi m nearest its principal value.
  */
 int scara_ls6_ik_limited(const double pose[16], double solutions[][SCARA_LS6_IK_DOF]);
+
+/*
+ * Why a pose has no solution, for a controller to report after _ik_limited or _ik_nearest gave 0
+ * (it solves the pose again): SCARA_LS6_IK_OK, SCARA_LS6_IK_OUT_OF_REACH, SCARA_LS6_IK_OUTSIDE_LIMITS
+ * or SCARA_LS6_IK_INVALID. Every _ik function keeps returning its count.
+ */
+int scara_ls6_ik_outcome(const double pose[16]);
 
 /*
  * The solution inside the limits nearest q_current (the paper's Equation 40: the smallest

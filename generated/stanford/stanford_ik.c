@@ -279,15 +279,15 @@ static double stanford_turn_(double q, double target, int k)
     return m;
 }
 
-int stanford_ik_limited(const double pose[16], double solutions[][STANFORD_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int stanford_within_limits_(const double sol[][STANFORD_IK_DOF], int n, double out[][STANFORD_IK_DOF])
 {
-    double sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
-    const int n = stanford_solve_(pose, stanford_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < STANFORD_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (stanford_sliding_[k]) {
                 if (stanford_limited_[k] && !(sol[i][k] >= stanford_lower_[k] - 1e-12
                                                && sol[i][k] <= stanford_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -295,12 +295,29 @@ int stanford_ik_limited(const double pose[16], double solutions[][STANFORD_IK_DO
                 double lo, hi;
                 stanford_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * stanford_min_(stanford_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int stanford_ik_limited(const double pose[16], double solutions[][STANFORD_IK_DOF])
+{
+    double sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
+    const int n = stanford_solve_(pose, stanford_hint0_, sol);
+    return n < 0 ? n : stanford_within_limits_((const double (*)[STANFORD_IK_DOF])sol, n, solutions);
+}
+
+int stanford_ik_outcome(const double pose[16])
+{
+    double sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF], in[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
+    const int n = stanford_solve_(pose, stanford_hint0_, sol);
+    if (n < 0) return STANFORD_IK_INVALID;
+    if (n == 0) return STANFORD_IK_OUT_OF_REACH;
+    return stanford_within_limits_((const double (*)[STANFORD_IK_DOF])sol, n, in) > 0 ? STANFORD_IK_OK
+                                                                             : STANFORD_IK_OUTSIDE_LIMITS;
 }
 
 int stanford_ik_nearest(const double pose[16], const double q_current[STANFORD_IK_DOF],
@@ -330,7 +347,7 @@ int stanford_ik_nearest(const double pose[16], const double q_current[STANFORD_I
                 double lo, hi;
                 stanford_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(stanford_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * stanford_min_(stanford_max_(stanford_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * stanford_turn_(q, q_current[k], k);
             }

@@ -37,6 +37,11 @@
 #define STANFORD_IK_ROBOT_HASH "24675a6bbf9d3460"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define STANFORD_IK_INVALID (-1)
+/* what stanford_ik_outcome() says of a pose, besides STANFORD_IK_INVALID: why _ik_limited or
+   _ik_nearest found nothing */
+#define STANFORD_IK_OK 0             /* solutions, at least one inside the joint limits */
+#define STANFORD_IK_OUT_OF_REACH 1   /* no solution at all: the pose is beyond the arm's reach */
+#define STANFORD_IK_OUTSIDE_LIMITS 2 /* solutions, but none inside the joint limits */
 
 #ifdef __cplusplus
 extern "C" {
@@ -62,6 +67,13 @@ int stanford_ik(const double pose[16], double solutions[][STANFORD_IK_DOF]);
  * limits span more than 2 pi gets the in-range copy q + 2 pi m nearest its principal value.
  */
 int stanford_ik_limited(const double pose[16], double solutions[][STANFORD_IK_DOF]);
+
+/*
+ * Why a pose has no solution, for a controller to report after _ik_limited or _ik_nearest gave 0
+ * (it solves the pose again): STANFORD_IK_OK, STANFORD_IK_OUT_OF_REACH, STANFORD_IK_OUTSIDE_LIMITS
+ * or STANFORD_IK_INVALID. Every _ik function keeps returning its count.
+ */
+int stanford_ik_outcome(const double pose[16]);
 
 /*
  * The solution inside the limits nearest q_current (the paper's Equation 40: the smallest

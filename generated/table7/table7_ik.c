@@ -271,15 +271,15 @@ static double table7_turn_(double q, double target, int k)
     return m;
 }
 
-int table7_ik_limited(const double pose[16], double solutions[][TABLE7_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int table7_within_limits_(const double sol[][TABLE7_IK_DOF], int n, double out[][TABLE7_IK_DOF])
 {
-    double sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
-    const int n = table7_solve_(pose, table7_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < TABLE7_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (table7_sliding_[k]) {
                 if (table7_limited_[k] && !(sol[i][k] >= table7_lower_[k] - 1e-12
                                                && sol[i][k] <= table7_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -287,12 +287,29 @@ int table7_ik_limited(const double pose[16], double solutions[][TABLE7_IK_DOF])
                 double lo, hi;
                 table7_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * table7_min_(table7_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int table7_ik_limited(const double pose[16], double solutions[][TABLE7_IK_DOF])
+{
+    double sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
+    const int n = table7_solve_(pose, table7_hint0_, sol);
+    return n < 0 ? n : table7_within_limits_((const double (*)[TABLE7_IK_DOF])sol, n, solutions);
+}
+
+int table7_ik_outcome(const double pose[16])
+{
+    double sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF], in[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
+    const int n = table7_solve_(pose, table7_hint0_, sol);
+    if (n < 0) return TABLE7_IK_INVALID;
+    if (n == 0) return TABLE7_IK_OUT_OF_REACH;
+    return table7_within_limits_((const double (*)[TABLE7_IK_DOF])sol, n, in) > 0 ? TABLE7_IK_OK
+                                                                             : TABLE7_IK_OUTSIDE_LIMITS;
 }
 
 int table7_ik_nearest(const double pose[16], const double q_current[TABLE7_IK_DOF],
@@ -322,7 +339,7 @@ int table7_ik_nearest(const double pose[16], const double q_current[TABLE7_IK_DO
                 double lo, hi;
                 table7_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(table7_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * table7_min_(table7_max_(table7_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * table7_turn_(q, q_current[k], k);
             }

@@ -32,6 +32,11 @@
 #define TABLE7_IK_ROBOT_HASH "5fcbe1b9b4fd6ee1"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define TABLE7_IK_INVALID (-1)
+/* what table7_ik_outcome() says of a pose, besides TABLE7_IK_INVALID: why _ik_limited or
+   _ik_nearest found nothing */
+#define TABLE7_IK_OK 0             /* solutions, at least one inside the joint limits */
+#define TABLE7_IK_OUT_OF_REACH 1   /* no solution at all: the pose is beyond the arm's reach */
+#define TABLE7_IK_OUTSIDE_LIMITS 2 /* solutions, but none inside the joint limits */
 
 #ifdef __cplusplus
 extern "C" {
@@ -57,6 +62,13 @@ int table7_ik(const double pose[16], double solutions[][TABLE7_IK_DOF]);
  * limits span more than 2 pi gets the in-range copy q + 2 pi m nearest its principal value.
  */
 int table7_ik_limited(const double pose[16], double solutions[][TABLE7_IK_DOF]);
+
+/*
+ * Why a pose has no solution, for a controller to report after _ik_limited or _ik_nearest gave 0
+ * (it solves the pose again): TABLE7_IK_OK, TABLE7_IK_OUT_OF_REACH, TABLE7_IK_OUTSIDE_LIMITS
+ * or TABLE7_IK_INVALID. Every _ik function keeps returning its count.
+ */
+int table7_ik_outcome(const double pose[16]);
 
 /*
  * The solution inside the limits nearest q_current (the paper's Equation 40: the smallest

@@ -455,15 +455,15 @@ static double ur10_turn_(double q, double target, int k)
     return m;
 }
 
-int ur10_ik_limited(const double pose[16], double solutions[][UR10_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int ur10_within_limits_(const double sol[][UR10_IK_DOF], int n, double out[][UR10_IK_DOF])
 {
-    double sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
-    const int n = ur10_solve_(pose, ur10_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < UR10_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (ur10_sliding_[k]) {
                 if (ur10_limited_[k] && !(sol[i][k] >= ur10_lower_[k] - 1e-12
                                                && sol[i][k] <= ur10_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -471,12 +471,29 @@ int ur10_ik_limited(const double pose[16], double solutions[][UR10_IK_DOF])
                 double lo, hi;
                 ur10_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * ur10_min_(ur10_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int ur10_ik_limited(const double pose[16], double solutions[][UR10_IK_DOF])
+{
+    double sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
+    const int n = ur10_solve_(pose, ur10_hint0_, sol);
+    return n < 0 ? n : ur10_within_limits_((const double (*)[UR10_IK_DOF])sol, n, solutions);
+}
+
+int ur10_ik_outcome(const double pose[16])
+{
+    double sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF], in[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
+    const int n = ur10_solve_(pose, ur10_hint0_, sol);
+    if (n < 0) return UR10_IK_INVALID;
+    if (n == 0) return UR10_IK_OUT_OF_REACH;
+    return ur10_within_limits_((const double (*)[UR10_IK_DOF])sol, n, in) > 0 ? UR10_IK_OK
+                                                                             : UR10_IK_OUTSIDE_LIMITS;
 }
 
 int ur10_ik_nearest(const double pose[16], const double q_current[UR10_IK_DOF],
@@ -506,7 +523,7 @@ int ur10_ik_nearest(const double pose[16], const double q_current[UR10_IK_DOF],
                 double lo, hi;
                 ur10_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(ur10_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * ur10_min_(ur10_max_(ur10_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * ur10_turn_(q, q_current[k], k);
             }

@@ -36,6 +36,11 @@
 #define UR16E_IK_ROBOT_HASH "d4651e4cd1e88d9f"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define UR16E_IK_INVALID (-1)
+/* what ur16e_ik_outcome() says of a pose, besides UR16E_IK_INVALID: why _ik_limited or
+   _ik_nearest found nothing */
+#define UR16E_IK_OK 0             /* solutions, at least one inside the joint limits */
+#define UR16E_IK_OUT_OF_REACH 1   /* no solution at all: the pose is beyond the arm's reach */
+#define UR16E_IK_OUTSIDE_LIMITS 2 /* solutions, but none inside the joint limits */
 
 #ifdef __cplusplus
 extern "C" {
@@ -61,6 +66,13 @@ int ur16e_ik(const double pose[16], double solutions[][UR16E_IK_DOF]);
  * limits span more than 2 pi gets the in-range copy q + 2 pi m nearest its principal value.
  */
 int ur16e_ik_limited(const double pose[16], double solutions[][UR16E_IK_DOF]);
+
+/*
+ * Why a pose has no solution, for a controller to report after _ik_limited or _ik_nearest gave 0
+ * (it solves the pose again): UR16E_IK_OK, UR16E_IK_OUT_OF_REACH, UR16E_IK_OUTSIDE_LIMITS
+ * or UR16E_IK_INVALID. Every _ik function keeps returning its count.
+ */
+int ur16e_ik_outcome(const double pose[16]);
 
 /*
  * The solution inside the limits nearest q_current (the paper's Equation 40: the smallest

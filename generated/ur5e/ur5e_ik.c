@@ -455,15 +455,15 @@ static double ur5e_turn_(double q, double target, int k)
     return m;
 }
 
-int ur5e_ik_limited(const double pose[16], double solutions[][UR5E_IK_DOF])
+/* The n solutions of sol inside the joint limits, into out (a joint whose limits span more than
+   2 pi as its in-range copy nearest its principal value); returns how many. */
+static int ur5e_within_limits_(const double sol[][UR5E_IK_DOF], int n, double out[][UR5E_IK_DOF])
 {
-    double sol[UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF];
-    const int n = ur5e_solve_(pose, ur5e_hint0_, sol);
     int i, k, m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < UR5E_IK_DOF; ++k) {
-            solutions[m][k] = sol[i][k];
+            out[m][k] = sol[i][k];
             if (ur5e_sliding_[k]) {
                 if (ur5e_limited_[k] && !(sol[i][k] >= ur5e_lower_[k] - 1e-12
                                                && sol[i][k] <= ur5e_upper_[k] + 1e-12)) { ok = 0; break; }
@@ -471,12 +471,29 @@ int ur5e_ik_limited(const double pose[16], double solutions[][UR5E_IK_DOF])
                 double lo, hi;
                 ur5e_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                solutions[m][k] = sol[i][k] + 6.283185307179586 * fmin(fmax(0.0, lo), hi);
+                out[m][k] = sol[i][k] + 6.283185307179586 * ur5e_min_(ur5e_max_(0.0, lo), hi);
             }
         }
         m += ok;
     }
-    return n < 0 ? n : m;
+    return m;
+}
+
+int ur5e_ik_limited(const double pose[16], double solutions[][UR5E_IK_DOF])
+{
+    double sol[UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF];
+    const int n = ur5e_solve_(pose, ur5e_hint0_, sol);
+    return n < 0 ? n : ur5e_within_limits_((const double (*)[UR5E_IK_DOF])sol, n, solutions);
+}
+
+int ur5e_ik_outcome(const double pose[16])
+{
+    double sol[UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF], in[UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF];
+    const int n = ur5e_solve_(pose, ur5e_hint0_, sol);
+    if (n < 0) return UR5E_IK_INVALID;
+    if (n == 0) return UR5E_IK_OUT_OF_REACH;
+    return ur5e_within_limits_((const double (*)[UR5E_IK_DOF])sol, n, in) > 0 ? UR5E_IK_OK
+                                                                             : UR5E_IK_OUTSIDE_LIMITS;
 }
 
 int ur5e_ik_nearest(const double pose[16], const double q_current[UR5E_IK_DOF],
@@ -506,7 +523,7 @@ int ur5e_ik_nearest(const double pose[16], const double q_current[UR5E_IK_DOF],
                 double lo, hi;
                 ur5e_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
-                v = q + 6.283185307179586 * fmin(fmax(ur5e_turn_(q, q_current[k], k), lo), hi);
+                v = q + 6.283185307179586 * ur5e_min_(ur5e_max_(ur5e_turn_(q, q_current[k], k), lo), hi);
             } else {
                 v = q + 6.283185307179586 * ur5e_turn_(q, q_current[k], k);
             }
