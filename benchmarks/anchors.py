@@ -133,8 +133,10 @@ def ikgen_atan2_header(ur5_c: str) -> str:
     sel = ur5_c.index("UR5_INLINE_ double ur5_sel_(")
     end = ur5_c.index("\n}\n", ur5_c.index("UR5_INLINE_ double ur5_atan2_(")) + 3
     text = ur5_c[start:ur5_c.index("#endif", start) + 7] + ur5_c[sel:end]
-    return "#include <stdint.h>\n#include <string.h>\n#include <math.h>\n" + \
-        text.replace("UR5_INLINE_", "TIGHT_INLINE_").replace("ur5_", "tight_")
+    return ("#include <stdint.h>\n#include <string.h>\n#include <math.h>\n"
+            "#define TIGHT_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))\n"
+            "#define TIGHT_IK_FABS fabs\n#define TIGHT_IK_COPYSIGN copysign\n" +
+            text.replace("UR5_", "TIGHT_").replace("ur5_", "tight_"))
 
 
 def build(work: Path, flags: list[str]) -> Path:

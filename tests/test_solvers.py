@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 import ast
+import ctypes
 import math
 import re
 import shutil
@@ -1190,3 +1191,57 @@ def test_two_robots_link_into_one_program(tmp_path):
     r = subprocess.run([CC, *STRICT, "-o", str(exe), str(tmp_path / "main.c"), *srcs, "-lm"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert subprocess.run([str(exe)]).returncode == 0
+
+
+FREESTANDING_DECLARATIONS = "".join(f"double shim_{fn}(double x{', double y' if fn == 'copysign' else ''});\n"
+                                    for fn in ("sqrt", "fabs", "sin", "cos", "floor", "ceil", "copysign"))
+FREESTANDING_SHIM = r"""
+#include <math.h>
+double shim_sqrt(double x) { return sqrt(x); }
+double shim_fabs(double x) { return fabs(x); }
+double shim_sin(double x) { return sin(x); }
+double shim_cos(double x) { return cos(x); }
+double shim_floor(double x) { return floor(x); }
+double shim_ceil(double x) { return ceil(x); }
+double shim_copysign(double x, double y) { return copysign(x, y); }
+"""
+
+
+@needs_cc
+@pytest.mark.compiles
+@pytest.mark.parametrize("name", ["ur5", "puma560", "bot2", "stanford", "scara_ls6"])
+def test_the_c_builds_freestanding_on_maths_of_its_own(tmp_path, name):
+    """With <NAME>_IK_NO_MATH_H and its maths macros defined, the solver compiles without any C
+    library header (-ffreestanding -nostdinc, the compiler's own stddef.h and stdint.h only), -Wall
+    -Wextra -Werror, and its object calls nothing but the functions it was given; linked with
+    them, it solves like the ordinary build."""
+    from ikgen.codegen.printers import C_MATH
+
+    robot = ikgen.load(name)
+    src = tmp_path / "gen"
+    ikgen.generate(robot, "c", src)
+    N = name.upper()
+    include = subprocess.run([CC, "-print-file-name=include"], capture_output=True, text=True).stdout.strip()
+    (tmp_path / "shim.h").write_text(FREESTANDING_DECLARATIONS)  # the build's own maths header
+    macros = [f"-D{N}_IK_NO_MATH_H", *(f"-D{N}_IK_{m}=shim_{fn}" for m, fn in C_MATH.items()),
+              "-include", str(tmp_path / "shim.h")]
+    obj = tmp_path / "solver.o"
+    r = subprocess.run([CC, "-std=c99", "-O2", "-ffreestanding", "-nostdinc", "-isystem", include, "-Wall", "-Wextra",
+                        "-Werror", *macros, "-c", str(src / f"{name}_ik.c"), "-o", str(obj)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True, check=True).stdout.split()
+    called = {w for w in undefined if w not in ("U",)}
+    assert "shim_sqrt" in called and called <= {f"shim_{fn}" for fn in C_MATH.values()}, called
+    shim = tmp_path / "shim.c"
+    shim.write_text(FREESTANDING_SHIM)
+    lib = tmp_path / "libsolver.so"
+    subprocess.run([CC, "-shared", "-fPIC", "-O2", *macros, "-o", str(lib), str(src / f"{name}_ik.c"), str(shim), "-lm"],
+                   check=True)
+    c = ctypes.CDLL(str(lib))
+    ordinary = solver(robot, "c")
+    rng = np.random.default_rng(7)
+    for q in rng.uniform(-2.5, 2.5, (200, robot.dof)):
+        pose = np.ascontiguousarray(robot.fk(q))
+        out = np.zeros((ordinary.max_solutions, robot.dof))
+        n = getattr(c, f"{name}_ik")(pose.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
+        np.testing.assert_array_equal(out[:n], ordinary.ik(pose))

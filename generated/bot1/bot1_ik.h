@@ -25,6 +25,8 @@
 #ifndef BOT1_IK_H
 #define BOT1_IK_H
 
+/* C99 or later (or C++, through the extern "C" below); the solver's maths can be the build's own:
+   see the macros at the top of bot1_ik.c */
 #include <stddef.h>
 
 #define BOT1_IK_DOF 6

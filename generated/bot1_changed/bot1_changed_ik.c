@@ -22,11 +22,47 @@
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     at most 8 solutions
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "bot1_changed_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining BOT1_CHANGED_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef BOT1_CHANGED_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef BOT1_CHANGED_IK_SQRT
+#define BOT1_CHANGED_IK_SQRT sqrt
+#endif
+#ifndef BOT1_CHANGED_IK_FABS
+#define BOT1_CHANGED_IK_FABS fabs
+#endif
+#ifndef BOT1_CHANGED_IK_SIN
+#define BOT1_CHANGED_IK_SIN sin
+#endif
+#ifndef BOT1_CHANGED_IK_COS
+#define BOT1_CHANGED_IK_COS cos
+#endif
+#ifndef BOT1_CHANGED_IK_FLOOR
+#define BOT1_CHANGED_IK_FLOOR floor
+#endif
+#ifndef BOT1_CHANGED_IK_CEIL
+#define BOT1_CHANGED_IK_CEIL ceil
+#endif
+#ifndef BOT1_CHANGED_IK_COPYSIGN
+#define BOT1_CHANGED_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define BOT1_CHANGED_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define BOT1_CHANGED_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double bot1_changed_hint0_[2 * BOT1_CHANGED_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
@@ -53,7 +89,7 @@ BOT1_CHANGED_INLINE_ double bot1_changed_min_(double a, double b) { return a < b
 BOT1_CHANGED_INLINE_ int bot1_changed_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    BOT1_CHANGED_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -63,7 +99,7 @@ BOT1_CHANGED_INLINE_ int bot1_changed_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        BOT1_CHANGED_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -82,10 +118,10 @@ BOT1_CHANGED_INLINE_ int bot1_changed_all_finite_(const double *x, int n)
 BOT1_CHANGED_INLINE_ double bot1_changed_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
     uint64_t ia, ib;
-    memcpy(&ia, &a, sizeof ia);
-    memcpy(&ib, &b, sizeof ib);
+    BOT1_CHANGED_IK_BITS_(ia, a);
+    BOT1_CHANGED_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
-    memcpy(&a, &ia, sizeof a);
+    BOT1_CHANGED_IK_BITS_(a, ia);
     return a;
 }
 
@@ -96,7 +132,7 @@ BOT1_CHANGED_INLINE_ double bot1_changed_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = fabs(x), ay = fabs(y);
+    const double ax = BOT1_CHANGED_IK_FABS(x), ay = BOT1_CHANGED_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
     const double num = bot1_changed_sel_(sw, ax, ay), den = bot1_changed_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
@@ -109,7 +145,7 @@ BOT1_CHANGED_INLINE_ double bot1_changed_atan2_(double y, double x)
     double r = bot1_changed_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
     r = bot1_changed_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
     r = bot1_changed_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return copysign(r, y);
+    return BOT1_CHANGED_IK_COPYSIGN(r, y);
 }
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double bot1_changed_wrap_(double x)
@@ -126,7 +162,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
     int n = 0;
     if (!bot1_changed_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 2.5 || fabs(pose[7]) > 2.5 || fabs(pose[11]) > 2.5) return 0;
+    if (BOT1_CHANGED_IK_FABS(pose[3]) > 2.5 || BOT1_CHANGED_IK_FABS(pose[7]) > 2.5 || BOT1_CHANGED_IK_FABS(pose[11]) > 2.5) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -148,12 +184,12 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
     const double hs6 = hint[11];
     const double wz = pz - 0.1*r31;
     /* θ3 by 3.2.2 (translation along axis 1) */
-    if (fabs(wz) > 0.500000000125) return n; /* out of reach */
+    if (BOT1_CHANGED_IK_FABS(wz) > 0.500000000125) return n; /* out of reach */
     /* wrist point */
     const double wx = px - 0.1*r11;
     const double wy = py - 0.1*r21;
     const double Cc3 = bot1_changed_min_(0.5, bot1_changed_max_(-0.5, wz));
-    const double sq3 = sqrt(bot1_changed_max_(0.0, 0.25 - Cc3*Cc3));
+    const double sq3 = BOT1_CHANGED_IK_SQRT(bot1_changed_max_(0.0, 0.25 - Cc3*Cc3));
     const double one3 = (sq3 <= 5e-08) ? 1.0 : 0.0;
     const double nt3 = one3 + 2.0;
     const int nb1 = n;
@@ -164,7 +200,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
         double dw3 = sq3;
         if (one3 == 1.0 && sg1 != 0.0) {
             const double dwm3 = bot1_changed_max_(2.6656007498500226e-07, sq3);
-            const double rw3 = sqrt(bot1_changed_max_(0.0, 0.25 - dwm3*dwm3));
+            const double rw3 = BOT1_CHANGED_IK_SQRT(bot1_changed_max_(0.0, 0.25 - dwm3*dwm3));
             dw3 = dwm3;
             const double cw3v = (Cc3 >= 0.0) ? rw3 : -rw3;
             cw3 = cw3v;
@@ -178,20 +214,20 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
         const double t1 = wy*wy;
         const double C1 = -1.4285714285714286*t0 - 1.4285714285714286*t1 + 1.4285714285714286*ux1*ux1 - 0.175;
         const double rr1 = t0 + t1;
-        const double rho1 = sqrt(rr1);
-        if (fabs(C1) > rho1 + 1.25e-10) continue; /* out of reach */
+        const double rho1 = BOT1_CHANGED_IK_SQRT(rr1);
+        if (BOT1_CHANGED_IK_FABS(C1) > rho1 + 1.25e-10) continue; /* out of reach */
         const double y3 = 0.5*cw3;
         const double a3 = bot1_changed_atan2_(y3, x3);
         const double s3 = 4.0*y3;
         const double deg1 = (rho1 > 1.25e-10) ? 0.0 : 1.0;
         const double Cc1 = bot1_changed_min_(rho1, bot1_changed_max_(C1, -rho1));
-        const double sq1 = sqrt(bot1_changed_max_(0.0, -Cc1*Cc1 + rr1));
+        const double sq1 = BOT1_CHANGED_IK_SQRT(bot1_changed_max_(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
         const double t2 = Cc1 + 0.35;
         /* the second link's turn from the first at the first root (at the other, minus it) */
         const double a1r = bot1_changed_atan2_(-sq1, t2);
         const double a1u = bot1_changed_atan2_(0.0, ux1);
-        const double i1u = 1.0/sqrt(ux1*ux1*(sq1*sq1 + t2*t2));
+        const double i1u = 1.0/BOT1_CHANGED_IK_SQRT(ux1*ux1*(sq1*sq1 + t2*t2));
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
@@ -200,8 +236,8 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
             double cw1 = Cc1;
             double dw1 = sq1;
             if (one1 == 1.0 && sg2 != 0.0) {
-                const double dwm1 = bot1_changed_max_(sq1, 3.769728732309794e-07*sqrt(rho1));
-                const double rw1 = sqrt(bot1_changed_max_(0.0, -dwm1*dwm1 + rr1));
+                const double dwm1 = bot1_changed_max_(sq1, 3.769728732309794e-07*BOT1_CHANGED_IK_SQRT(rho1));
+                const double rw1 = BOT1_CHANGED_IK_SQRT(bot1_changed_max_(0.0, -dwm1*dwm1 + rr1));
                 dw1 = dwm1;
                 const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
                 cw1 = cw1v;
@@ -226,7 +262,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
                 /* singular: the angle keeps its hint value */
                 const double u12xs = (u12n2 > 2.4414062500000002e-24) ? u12x : hc1*hc2 - hs1*hs2;
                 const double u12ys = (u12n2 > 2.4414062500000002e-24) ? u12y : hc1*hs2 + hc2*hs1;
-                const double u12n = sqrt(u12xs*u12xs + u12ys*u12ys);
+                const double u12n = BOT1_CHANGED_IK_SQRT(u12xs*u12xs + u12ys*u12ys);
                 const double a12 = bot1_changed_atan2_(u12ys, u12xs);
                 const double t3 = 1.0/u12n;
                 const double c12 = t3*u12xs;
@@ -254,7 +290,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
             /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
             /* Φ2 from the third column (Equation 30) */
             const double c5 = -r33_3;
-            const double sq5 = sqrt(r13_3*r13_3 + r23_3*r23_3);
+            const double sq5 = BOT1_CHANGED_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
             const double a5p = bot1_changed_atan2_(sq5, c5);
             /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
             const double u4px = -r13_3;
@@ -263,7 +299,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
             /* singular: the angle keeps its hint value */
             const double u4pxs = (u4pn2 > 1.0000000000000001e-20) ? u4px : hc4;
             const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? u4py : hs4;
-            const double u4pn = sqrt(u4pxs*u4pxs + u4pys*u4pys);
+            const double u4pn = BOT1_CHANGED_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
             const double a4p = bot1_changed_atan2_(u4pys, u4pxs);
             const double t14 = 1.0/u4pn;
             const double c4p = t14*u4pxs;
@@ -306,8 +342,8 @@ int bot1_changed_ik(const double pose[16], double solutions[][BOT1_CHANGED_IK_DO
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void bot1_changed_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((bot1_changed_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((bot1_changed_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = BOT1_CHANGED_IK_CEIL((bot1_changed_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = BOT1_CHANGED_IK_FLOOR((bot1_changed_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -316,9 +352,9 @@ static double bot1_changed_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (bot1_changed_lower_[k] + bot1_changed_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = BOT1_CHANGED_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && BOT1_CHANGED_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= BOT1_CHANGED_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -369,12 +405,12 @@ int bot1_changed_ik_nearest(const double pose[16], const double q_current[BOT1_C
                            const double weights[BOT1_CHANGED_IK_DOF], double q_out[BOT1_CHANGED_IK_DOF])
 {
     double hint[2 * BOT1_CHANGED_IK_DOF], sol[BOT1_CHANGED_IK_MAX_SOLUTIONS][BOT1_CHANGED_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < BOT1_CHANGED_IK_DOF; ++k) {
         if (!bot1_changed_finite_(q_current[k]) || (weights && !bot1_changed_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + bot1_changed_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + bot1_changed_offset_[k]);
+        hint[2 * k] = BOT1_CHANGED_IK_COS(q_current[k] + bot1_changed_offset_[k]);
+        hint[2 * k + 1] = BOT1_CHANGED_IK_SIN(q_current[k] + bot1_changed_offset_[k]);
     }
     n = bot1_changed_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -397,14 +433,15 @@ int bot1_changed_ik_nearest(const double pose[16], const double q_current[BOT1_C
                 v = q + 6.283185307179586 * bot1_changed_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * BOT1_CHANGED_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < BOT1_CHANGED_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void bot1_changed_ik_batch(size_t n, const double *poses, double (*solutions)[BOT1_CHANGED_IK_DOF], int *counts)
@@ -427,21 +464,21 @@ void bot1_changed_fk(const double q[BOT1_CHANGED_IK_DOF], double pose[16])
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
-    const double c1 = cos(q0);
-    const double s1 = sin(q0);
+    const double c1 = BOT1_CHANGED_IK_COS(q0);
+    const double s1 = BOT1_CHANGED_IK_SIN(q0);
     const double m1_12 = -s1;
     const double m1_14 = -0.35*c1;
     const double m1_24 = -0.35*s1;
-    const double c2 = cos(q1);
-    const double s2 = sin(q1);
+    const double c2 = BOT1_CHANGED_IK_COS(q1);
+    const double s2 = BOT1_CHANGED_IK_SIN(q1);
     const double m2_11 = c1*c2 + m1_12*s2;
     const double m2_13 = -c1*s2 + c2*m1_12;
     const double m2_14 = 0.3*c1*c2 + 0.3*m1_12*s2 + m1_14;
     const double m2_21 = c1*s2 + c2*s1;
     const double m2_23 = c1*c2 - s1*s2;
     const double m2_24 = 0.3*c1*s2 + 0.3*c2*s1 + m1_24;
-    const double c3 = cos(q2);
-    const double s3 = sin(q2);
+    const double c3 = BOT1_CHANGED_IK_COS(q2);
+    const double s3 = BOT1_CHANGED_IK_SIN(q2);
     const double m3_11 = c3*m2_11;
     const double m3_12 = -m2_11*s3;
     const double m3_14 = -0.5*c3*m2_11 + m2_14;
@@ -451,8 +488,8 @@ void bot1_changed_fk(const double q[BOT1_CHANGED_IK_DOF], double pose[16])
     const double m3_31 = -s3;
     const double m3_32 = -c3;
     const double m3_34 = 0.5*s3;
-    const double c4 = cos(q3);
-    const double s4 = sin(q3);
+    const double c4 = BOT1_CHANGED_IK_COS(q3);
+    const double s4 = BOT1_CHANGED_IK_SIN(q3);
     const double m4_11 = c4*m3_11 + m3_12*s4;
     const double m4_12 = -m2_13;
     const double m4_13 = c4*m3_12 - m3_11*s4;
@@ -461,8 +498,8 @@ void bot1_changed_fk(const double q[BOT1_CHANGED_IK_DOF], double pose[16])
     const double m4_23 = c4*m3_22 - m3_21*s4;
     const double m4_31 = c4*m3_31 + m3_32*s4;
     const double m4_33 = c4*m3_32 - m3_31*s4;
-    const double c5 = cos(q4);
-    const double s5 = sin(q4);
+    const double c5 = BOT1_CHANGED_IK_COS(q4);
+    const double s5 = BOT1_CHANGED_IK_SIN(q4);
     const double m5_11 = c5*m4_11 + m4_12*s5;
     const double m5_12 = -m4_13;
     const double m5_13 = c5*m4_12 - m4_11*s5;
@@ -472,8 +509,8 @@ void bot1_changed_fk(const double q[BOT1_CHANGED_IK_DOF], double pose[16])
     const double m5_31 = c5*m4_31;
     const double m5_32 = -m4_33;
     const double m5_33 = -m4_31*s5;
-    const double c6 = cos(q5);
-    const double s6 = sin(q5);
+    const double c6 = BOT1_CHANGED_IK_COS(q5);
+    const double s6 = BOT1_CHANGED_IK_SIN(q5);
     pose[0] = c6*m5_11 + m5_12*s6;
     pose[1] = c6*m5_12 - m5_11*s6;
     pose[2] = m5_13;

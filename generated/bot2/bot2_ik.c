@@ -22,11 +22,47 @@
  *     3. θ4, θ5, θ6 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
  *     at most 8 solutions
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "bot2_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining BOT2_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef BOT2_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef BOT2_IK_SQRT
+#define BOT2_IK_SQRT sqrt
+#endif
+#ifndef BOT2_IK_FABS
+#define BOT2_IK_FABS fabs
+#endif
+#ifndef BOT2_IK_SIN
+#define BOT2_IK_SIN sin
+#endif
+#ifndef BOT2_IK_COS
+#define BOT2_IK_COS cos
+#endif
+#ifndef BOT2_IK_FLOOR
+#define BOT2_IK_FLOOR floor
+#endif
+#ifndef BOT2_IK_CEIL
+#define BOT2_IK_CEIL ceil
+#endif
+#ifndef BOT2_IK_COPYSIGN
+#define BOT2_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define BOT2_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define BOT2_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double bot2_hint0_[2 * BOT2_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
@@ -53,7 +89,7 @@ BOT2_INLINE_ double bot2_min_(double a, double b) { return a < b ? a : b; }
 BOT2_INLINE_ int bot2_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    BOT2_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -63,7 +99,7 @@ BOT2_INLINE_ int bot2_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        BOT2_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -82,10 +118,10 @@ BOT2_INLINE_ int bot2_all_finite_(const double *x, int n)
 BOT2_INLINE_ double bot2_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
     uint64_t ia, ib;
-    memcpy(&ia, &a, sizeof ia);
-    memcpy(&ib, &b, sizeof ib);
+    BOT2_IK_BITS_(ia, a);
+    BOT2_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
-    memcpy(&a, &ia, sizeof a);
+    BOT2_IK_BITS_(a, ia);
     return a;
 }
 
@@ -96,7 +132,7 @@ BOT2_INLINE_ double bot2_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = fabs(x), ay = fabs(y);
+    const double ax = BOT2_IK_FABS(x), ay = BOT2_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
     const double num = bot2_sel_(sw, ax, ay), den = bot2_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
@@ -109,7 +145,7 @@ BOT2_INLINE_ double bot2_atan2_(double y, double x)
     double r = bot2_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
     r = bot2_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
     r = bot2_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return copysign(r, y);
+    return BOT2_IK_COPYSIGN(r, y);
 }
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double bot2_wrap_(double x)
@@ -126,7 +162,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     int n = 0;
     if (!bot2_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 4.2 || fabs(pose[7]) > 4.2 || fabs(pose[11]) > 4.2) return 0;
+    if (BOT2_IK_FABS(pose[3]) > 4.2 || BOT2_IK_FABS(pose[7]) > 4.2 || BOT2_IK_FABS(pose[11]) > 4.2) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -153,7 +189,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     const double hs6 = hint[11];
     /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
     /* Φ2 from the third column (Equation 30) */
-    const double sq3 = sqrt(r13*r13 + r23*r23);
+    const double sq3 = BOT2_IK_SQRT(r13*r13 + r23*r23);
     const double a3p = bot2_atan2_(sq3, r33);
     const double bhc12 = hc1*hc2 - hs1*hs2;
     const double bhs12 = hc1*hs2 + hc2*hs1;
@@ -174,8 +210,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double bv12 = bB12*bhs12 - bC12*bhc12;
         const double bub12 = bot2_min_(0.6400000000000001 - bA12, bot2_max_(bu12, -bA12));
         const double brr12 = bB12*bB12 + bC12*bC12;
-        const double buc12 = (bub12*bub12 > 1.000000001*brr12) ? ((bub12 > 0.0) ? (sqrt(brr12)) : -sqrt(brr12)) : bub12;
-        const double bw12 = sqrt(bot2_max_(0.0, brr12 - buc12*buc12));
+        const double buc12 = (bub12*bub12 > 1.000000001*brr12) ? ((bub12 > 0.0) ? (BOT2_IK_SQRT(brr12)) : -BOT2_IK_SQRT(brr12)) : bub12;
+        const double bw12 = BOT2_IK_SQRT(bot2_max_(0.0, brr12 - buc12*buc12));
         const double bws12 = (bv12 >= 0.0) ? bw12 : -bw12;
         /* the hint when it is in the band */
         const double bx12v = (brr12 <= 1.94481e-23 || buc12 == bu12) ? bhc12 : (bB12*buc12 - bC12*bws12)/brr12;
@@ -188,7 +224,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     /* singular: the angle keeps its hint value */
     const double u12pxs = (u12pn2 > 1.0000000000000001e-20) ? r13 : bx12;
     const double u12pys = (u12pn2 > 1.0000000000000001e-20) ? r23 : by12;
-    const double u12pn = sqrt(u12pxs*u12pxs + u12pys*u12pys);
+    const double u12pn = BOT2_IK_SQRT(u12pxs*u12pxs + u12pys*u12pys);
     const double a12p = bot2_atan2_(u12pys, u12pxs);
     const double t6 = 1.0/u12pn;
     const double c12p = t6*u12pxs;
@@ -200,7 +236,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     /* singular: the angle keeps its hint value */
     const double u456pxs = (u456pn2 > 1e-24) ? u456px : hc4*hc5*hc6 - hc4*hs5*hs6 - hc5*hs4*hs6 - hc6*hs4*hs5;
     const double u456pys = (u456pn2 > 1e-24) ? u456py : hc4*hc5*hs6 + hc4*hc6*hs5 + hc5*hc6*hs4 - hs4*hs5*hs6;
-    const double u456pn = sqrt(u456pxs*u456pxs + u456pys*u456pys);
+    const double u456pn = BOT2_IK_SQRT(u456pxs*u456pxs + u456pys*u456pys);
     const double a456p = bot2_atan2_(u456pys, u456pxs);
     const double t7 = 1.0/u456pn;
     const double c456p = t7*u456pxs;
@@ -227,7 +263,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         double pUy1 = 0.0;
         double pWx1 = 0.0;
         double pWy1 = 0.0;
-        if (fabs(h1*h1 - lrr1) <= 4.4100000000000004e-08) {
+        if (BOT2_IK_FABS(h1*h1 - lrr1) <= 4.4100000000000004e-08) {
             pKx1 = -0.3*c12*c12*r33 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - 0.3*r33*s12*s12 - 0.3*s3*s3 + 0.2*s3;
             pKy1 = c12*py - px*s12 - 0.1*s456 - 0.1;
             pUx1 = -0.35*c12*r33;
@@ -248,8 +284,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double bv1 = bB1*hs1 - bC1*hc1;
             const double bub1 = bot2_min_(0.2025 - bA1, bot2_max_(bu1, 0.0024999999999999988 - bA1));
             const double brr1 = bB1*bB1 + bC1*bC1;
-            const double buc1 = (bub1*bub1 > 1.000000001*brr1) ? ((bub1 > 0.0) ? (sqrt(brr1)) : -sqrt(brr1)) : bub1;
-            const double bw1 = sqrt(bot2_max_(0.0, brr1 - buc1*buc1));
+            const double buc1 = (bub1*bub1 > 1.000000001*brr1) ? ((bub1 > 0.0) ? (BOT2_IK_SQRT(brr1)) : -BOT2_IK_SQRT(brr1)) : bub1;
+            const double bw1 = BOT2_IK_SQRT(bot2_max_(0.0, brr1 - buc1*buc1));
             const double bws1 = (bv1 >= 0.0) ? bw1 : -bw1;
             /* the hint when it is in the band */
             const double bx1v = (brr1 <= 1.94481e-23 || buc1 == bu1) ? hc1 : (bB1*buc1 - bC1*bws1)/brr1;
@@ -262,8 +298,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double A1 = c12*t14;
         const double B1 = s12*t14;
         const double rr1 = A1*A1 + B1*B1;
-        const double rho1 = sqrt(rr1);
-        if (fabs(h1) > rho1 + 2.1000000000000002e-10) continue; /* out of reach */
+        const double rho1 = BOT2_IK_SQRT(rr1);
+        if (BOT2_IK_FABS(h1) > rho1 + 2.1000000000000002e-10) continue; /* out of reach */
         const double a3 = a3p*sg1;
         const double a12f = (a12p >= 0.0) ? a12p - 3.141592653589793 : a12p + 3.141592653589793;
         const double a12 = (sg1 > 0.0) ? a12p : a12f;
@@ -271,7 +307,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double a456 = (sg1 > 0.0) ? a456p : a456f;
         const double deg1 = (rho1 > 2.1000000000000002e-10) ? 0.0 : 1.0;
         const double Cc1 = bot2_min_(rho1, bot2_max_(h1, -rho1));
-        const double sq1 = sqrt(bot2_max_(0.0, -Cc1*Cc1 + rr1));
+        const double sq1 = BOT2_IK_SQRT(bot2_max_(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
@@ -281,8 +317,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             double cw1 = Cc1;
             double dw1 = sq1;
             if (one1 == 1.0 && sg2 != 0.0) {
-                const double dwm1 = bot2_max_(sq1, 4.88612688348751e-07*sqrt(rho1));
-                const double rw1 = sqrt(bot2_max_(0.0, -dwm1*dwm1 + rr1));
+                const double dwm1 = bot2_max_(sq1, 4.88612688348751e-07*BOT2_IK_SQRT(rho1));
+                const double rw1 = BOT2_IK_SQRT(bot2_max_(0.0, -dwm1*dwm1 + rr1));
                 dw1 = dwm1;
                 const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
                 cw1 = cw1v;
@@ -296,16 +332,16 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             double c1n = c1;
             double s1n = s1;
             double m1n = 0.0;
-            if (fabs(h1*h1 - lrr1) <= 4.4100000000000004e-08) {
+            if (BOT2_IK_FABS(h1*h1 - lrr1) <= 4.4100000000000004e-08) {
                 const double nf1 = (c1*pUx1 + pKx1 + pWx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + (c1*pUy1 + pKy1 + pWy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
                 const double nfc1 = bot2_min_(0.2025, bot2_max_(0.0024999999999999988, nf1));
                 const double ndf1 = (nfc1 == nf1) ? 0.0 : 2.0*(c1*pWx1 - pUx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + 2.0*(c1*pWy1 - pUy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
                 /* the turn that brings it inside */
                 const double nd1 = (ndf1 == 0.0) ? 0.0 : (-nf1 + nfc1)/ndf1;
                 /* it stays unless the pose lets it in */
-                const double nk1 = (nd1 == 0.0 || fabs(nd1) > 0.0001 || (0.5)*nd1*nd1*rho1 + sq1*fabs(nd1) > 2.1e-12) ? 1.0 : 0.0;
-                const double c1t = (nk1 == 1.0) ? c1 : c1*cos(nd1) - s1*sin(nd1);
-                const double s1t = (nk1 == 1.0) ? s1 : c1*sin(nd1) + s1*cos(nd1);
+                const double nk1 = (nd1 == 0.0 || BOT2_IK_FABS(nd1) > 0.0001 || (0.5)*nd1*nd1*rho1 + sq1*BOT2_IK_FABS(nd1) > 2.1e-12) ? 1.0 : 0.0;
+                const double c1t = (nk1 == 1.0) ? c1 : c1*BOT2_IK_COS(nd1) - s1*BOT2_IK_SIN(nd1);
+                const double s1t = (nk1 == 1.0) ? s1 : c1*BOT2_IK_SIN(nd1) + s1*BOT2_IK_COS(nd1);
                 c1n = c1t;
                 s1n = s1t;
                 m1n = 1.0 - nk1;
@@ -320,15 +356,15 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double t18 = qy4*qy4;
             const double C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984;
             const double rr4 = t17 + t18;
-            const double rho4 = sqrt(rr4);
-            if (fabs(C4) > rho4 + 2.1000000000000002e-10) continue; /* out of reach */
+            const double rho4 = BOT2_IK_SQRT(rr4);
+            if (BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10) continue; /* out of reach */
             const double a1 = bot2_atan2_(y1, x1);
             const double a1n = (m1n == 1.0) ? bot2_atan2_(s1n, c1n) : a1;
             const double c2 = c12*c1n + s12*s1n;
             const double s2 = -c12*s1n + c1n*s12;
             const double deg4 = (rho4 > 2.1000000000000002e-10) ? 0.0 : 1.0;
             const double Cc4 = bot2_min_(rho4, bot2_max_(C4, -rho4));
-            const double sq4 = sqrt(bot2_max_(0.0, -Cc4*Cc4 + rr4));
+            const double sq4 = BOT2_IK_SQRT(bot2_max_(0.0, -Cc4*Cc4 + rr4));
             const double one4 = (sq4 <= 4.4444444444444444e-07*rho4 || -Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) ? 1.0 : 0.0;
             /* the second link's turn from the first at the first root (at the other, minus it) */
             const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
@@ -340,8 +376,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 double cw4 = Cc4;
                 double dw4 = sq4;
                 if (one4 == 1.0 && sg3 != 0.0) {
-                    const double dwm4 = bot2_max_(sq4, 4.88612688348751e-07*sqrt(rho4));
-                    const double rw4 = sqrt(bot2_max_(0.0, -dwm4*dwm4 + rr4));
+                    const double dwm4 = bot2_max_(sq4, 4.88612688348751e-07*BOT2_IK_SQRT(rho4));
+                    const double rw4 = BOT2_IK_SQRT(bot2_max_(0.0, -dwm4*dwm4 + rr4));
                     dw4 = dwm4;
                     const double cw4v = (Cc4 >= 0.0) ? rw4 : -rw4;
                     cw4 = cw4v;
@@ -364,7 +400,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                     /* singular: the angle keeps its hint value */
                     const double u45exs = (u45en2 > 4.41e-24) ? u45ex : hc4*hc5 - hs4*hs5;
                     const double u45eys = (u45en2 > 4.41e-24) ? u45ey : hc4*hs5 + hc5*hs4;
-                    const double u45en = sqrt(u45exs*u45exs + u45eys*u45eys);
+                    const double u45en = BOT2_IK_SQRT(u45exs*u45exs + u45eys*u45eys);
                     const double a45e = bot2_atan2_(u45eys, u45exs);
                     const double t19 = 1.0/u45en;
                     const double c45e = t19*u45exs;
@@ -458,8 +494,8 @@ int bot2_ik(const double pose[16], double solutions[][BOT2_IK_DOF])
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void bot2_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((bot2_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((bot2_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = BOT2_IK_CEIL((bot2_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = BOT2_IK_FLOOR((bot2_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -468,9 +504,9 @@ static double bot2_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (bot2_lower_[k] + bot2_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = BOT2_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && BOT2_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= BOT2_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -521,12 +557,12 @@ int bot2_ik_nearest(const double pose[16], const double q_current[BOT2_IK_DOF],
                    const double weights[BOT2_IK_DOF], double q_out[BOT2_IK_DOF])
 {
     double hint[2 * BOT2_IK_DOF], sol[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < BOT2_IK_DOF; ++k) {
         if (!bot2_finite_(q_current[k]) || (weights && !bot2_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + bot2_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + bot2_offset_[k]);
+        hint[2 * k] = BOT2_IK_COS(q_current[k] + bot2_offset_[k]);
+        hint[2 * k + 1] = BOT2_IK_SIN(q_current[k] + bot2_offset_[k]);
     }
     n = bot2_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -549,14 +585,15 @@ int bot2_ik_nearest(const double pose[16], const double q_current[BOT2_IK_DOF],
                 v = q + 6.283185307179586 * bot2_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * BOT2_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < BOT2_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void bot2_ik_batch(size_t n, const double *poses, double (*solutions)[BOT2_IK_DOF], int *counts)
@@ -579,21 +616,21 @@ void bot2_fk(const double q[BOT2_IK_DOF], double pose[16])
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
-    const double c1 = cos(q0);
-    const double s1 = sin(q0);
+    const double c1 = BOT2_IK_COS(q0);
+    const double s1 = BOT2_IK_SIN(q0);
     const double m1_12 = -s1;
     const double m1_14 = 0.35*c1;
     const double m1_24 = 0.35*s1;
-    const double c2 = cos(q1);
-    const double s2 = sin(q1);
+    const double c2 = BOT2_IK_COS(q1);
+    const double s2 = BOT2_IK_SIN(q1);
     const double m2_11 = c1*c2 + m1_12*s2;
     const double m2_13 = -c1*s2 + c2*m1_12;
     const double m2_14 = 0.3*c1*c2 + 0.3*m1_12*s2 + m1_14;
     const double m2_21 = c1*s2 + c2*s1;
     const double m2_23 = c1*c2 - s1*s2;
     const double m2_24 = 0.3*c1*s2 + 0.3*c2*s1 + m1_24;
-    const double c3 = cos(q2);
-    const double s3 = sin(q2);
+    const double c3 = BOT2_IK_COS(q2);
+    const double s3 = BOT2_IK_SIN(q2);
     const double m3_11 = c3*m2_11;
     const double m3_13 = m2_11*s3;
     const double m3_14 = 0.3*c3*m2_11 + 0.1*m2_13 + m2_14;
@@ -602,8 +639,8 @@ void bot2_fk(const double q[BOT2_IK_DOF], double pose[16])
     const double m3_24 = 0.3*c3*m2_21 + 0.1*m2_23 + m2_24;
     const double m3_31 = -s3;
     const double m3_34 = 0.2 - 0.3*s3;
-    const double c4 = cos(q3);
-    const double s4 = sin(q3);
+    const double c4 = BOT2_IK_COS(q3);
+    const double s4 = BOT2_IK_SIN(q3);
     const double m4_11 = c4*m3_11 + m2_13*s4;
     const double m4_12 = c4*m2_13 - m3_11*s4;
     const double m4_14 = 0.25*c4*m3_11 + 0.25*m2_13*s4 + 0.1*m3_13 + m3_14;
@@ -613,8 +650,8 @@ void bot2_fk(const double q[BOT2_IK_DOF], double pose[16])
     const double m4_31 = c4*m3_31;
     const double m4_32 = -m3_31*s4;
     const double m4_34 = 0.1*c3 + 0.25*c4*m3_31 + m3_34;
-    const double c5 = cos(q4);
-    const double s5 = sin(q4);
+    const double c5 = BOT2_IK_COS(q4);
+    const double s5 = BOT2_IK_SIN(q4);
     const double m5_11 = c5*m4_11 + m4_12*s5;
     const double m5_12 = c5*m4_12 - m4_11*s5;
     const double m5_14 = 0.2*c5*m4_11 + 0.1*m3_13 + 0.2*m4_12*s5 + m4_14;
@@ -624,8 +661,8 @@ void bot2_fk(const double q[BOT2_IK_DOF], double pose[16])
     const double m5_31 = c5*m4_31 + m4_32*s5;
     const double m5_32 = c5*m4_32 - m4_31*s5;
     const double m5_34 = 0.1*c3 + 0.2*c5*m4_31 + 0.2*m4_32*s5 + m4_34;
-    const double c6 = cos(q5);
-    const double s6 = sin(q5);
+    const double c6 = BOT2_IK_COS(q5);
+    const double s6 = BOT2_IK_SIN(q5);
     pose[0] = c6*m5_11 + m5_12*s6;
     pose[1] = c6*m5_12 - m5_11*s6;
     pose[2] = m3_13;

@@ -25,6 +25,8 @@
 #ifndef BOT2_IK_H
 #define BOT2_IK_H
 
+/* C99 or later (or C++, through the extern "C" below); the solver's maths can be the build's own:
+   see the macros at the top of bot2_ik.c */
 #include <stddef.h>
 
 #define BOT2_IK_DOF 6

@@ -18,11 +18,47 @@
  *     1. d1, d2, d3 by P.1 (translation, leading prismatic joints, linear in the translation), 1 branch
  *     at most 1 solution
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "gantry3_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining GANTRY3_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef GANTRY3_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef GANTRY3_IK_SQRT
+#define GANTRY3_IK_SQRT sqrt
+#endif
+#ifndef GANTRY3_IK_FABS
+#define GANTRY3_IK_FABS fabs
+#endif
+#ifndef GANTRY3_IK_SIN
+#define GANTRY3_IK_SIN sin
+#endif
+#ifndef GANTRY3_IK_COS
+#define GANTRY3_IK_COS cos
+#endif
+#ifndef GANTRY3_IK_FLOOR
+#define GANTRY3_IK_FLOOR floor
+#endif
+#ifndef GANTRY3_IK_CEIL
+#define GANTRY3_IK_CEIL ceil
+#endif
+#ifndef GANTRY3_IK_COPYSIGN
+#define GANTRY3_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define GANTRY3_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define GANTRY3_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double gantry3_hint0_[2 * GANTRY3_IK_DOF] = { 1.0, 0.0, 6.123233995736766e-17, -1.0, 1.0, 0.0 };
@@ -49,7 +85,7 @@ GANTRY3_INLINE_ double gantry3_min_(double a, double b) { return a < b ? a : b; 
 GANTRY3_INLINE_ int gantry3_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    GANTRY3_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -59,7 +95,7 @@ GANTRY3_INLINE_ int gantry3_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        GANTRY3_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -73,7 +109,7 @@ static int gantry3_solve_(const double pose[16], const double hint[2 * GANTRY3_I
     int n = 0;
     if (!gantry3_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 601000.0 || fabs(pose[7]) > 601000.0 || fabs(pose[11]) > 601000.0) return 0;
+    if (GANTRY3_IK_FABS(pose[3]) > 601000.0 || GANTRY3_IK_FABS(pose[7]) > 601000.0 || GANTRY3_IK_FABS(pose[11]) > 601000.0) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -113,8 +149,8 @@ int gantry3_ik(const double pose[16], double solutions[][GANTRY3_IK_DOF])
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void gantry3_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((gantry3_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((gantry3_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = GANTRY3_IK_CEIL((gantry3_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = GANTRY3_IK_FLOOR((gantry3_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -123,9 +159,9 @@ static double gantry3_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (gantry3_lower_[k] + gantry3_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = GANTRY3_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && GANTRY3_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= GANTRY3_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -176,12 +212,12 @@ int gantry3_ik_nearest(const double pose[16], const double q_current[GANTRY3_IK_
                       const double weights[GANTRY3_IK_DOF], double q_out[GANTRY3_IK_DOF])
 {
     double hint[2 * GANTRY3_IK_DOF], sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < GANTRY3_IK_DOF; ++k) {
         if (!gantry3_finite_(q_current[k]) || (weights && !gantry3_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + gantry3_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + gantry3_offset_[k]);
+        hint[2 * k] = GANTRY3_IK_COS(q_current[k] + gantry3_offset_[k]);
+        hint[2 * k + 1] = GANTRY3_IK_SIN(q_current[k] + gantry3_offset_[k]);
     }
     n = gantry3_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -204,14 +240,15 @@ int gantry3_ik_nearest(const double pose[16], const double q_current[GANTRY3_IK_
                 v = q + 6.283185307179586 * gantry3_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * GANTRY3_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < GANTRY3_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void gantry3_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY3_IK_DOF], int *counts)

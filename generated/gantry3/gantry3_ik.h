@@ -21,6 +21,8 @@
 #ifndef GANTRY3_IK_H
 #define GANTRY3_IK_H
 
+/* C99 or later (or C++, through the extern "C" below); the solver's maths can be the build's own:
+   see the macros at the top of gantry3_ik.c */
 #include <stddef.h>
 
 #define GANTRY3_IK_DOF 3

@@ -22,11 +22,47 @@
  *     2. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     at most 2 solutions
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "gantry6_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining GANTRY6_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef GANTRY6_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef GANTRY6_IK_SQRT
+#define GANTRY6_IK_SQRT sqrt
+#endif
+#ifndef GANTRY6_IK_FABS
+#define GANTRY6_IK_FABS fabs
+#endif
+#ifndef GANTRY6_IK_SIN
+#define GANTRY6_IK_SIN sin
+#endif
+#ifndef GANTRY6_IK_COS
+#define GANTRY6_IK_COS cos
+#endif
+#ifndef GANTRY6_IK_FLOOR
+#define GANTRY6_IK_FLOOR floor
+#endif
+#ifndef GANTRY6_IK_CEIL
+#define GANTRY6_IK_CEIL ceil
+#endif
+#ifndef GANTRY6_IK_COPYSIGN
+#define GANTRY6_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define GANTRY6_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define GANTRY6_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double gantry6_hint0_[2 * GANTRY6_IK_DOF] = { 1.0, 0.0, 6.123233995736766e-17, -1.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
@@ -53,7 +89,7 @@ GANTRY6_INLINE_ double gantry6_min_(double a, double b) { return a < b ? a : b; 
 GANTRY6_INLINE_ int gantry6_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    GANTRY6_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -63,7 +99,7 @@ GANTRY6_INLINE_ int gantry6_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        GANTRY6_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -82,10 +118,10 @@ GANTRY6_INLINE_ int gantry6_all_finite_(const double *x, int n)
 GANTRY6_INLINE_ double gantry6_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
     uint64_t ia, ib;
-    memcpy(&ia, &a, sizeof ia);
-    memcpy(&ib, &b, sizeof ib);
+    GANTRY6_IK_BITS_(ia, a);
+    GANTRY6_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
-    memcpy(&a, &ia, sizeof a);
+    GANTRY6_IK_BITS_(a, ia);
     return a;
 }
 
@@ -96,7 +132,7 @@ GANTRY6_INLINE_ double gantry6_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = fabs(x), ay = fabs(y);
+    const double ax = GANTRY6_IK_FABS(x), ay = GANTRY6_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
     const double num = gantry6_sel_(sw, ax, ay), den = gantry6_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
@@ -109,7 +145,7 @@ GANTRY6_INLINE_ double gantry6_atan2_(double y, double x)
     double r = gantry6_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
     r = gantry6_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
     r = gantry6_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return copysign(r, y);
+    return GANTRY6_IK_COPYSIGN(r, y);
 }
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
@@ -119,7 +155,7 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
     int n = 0;
     if (!gantry6_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 2410000.0 || fabs(pose[7]) > 2410000.0 || fabs(pose[11]) > 2410000.0) return 0;
+    if (GANTRY6_IK_FABS(pose[3]) > 2410000.0 || GANTRY6_IK_FABS(pose[7]) > 2410000.0 || GANTRY6_IK_FABS(pose[11]) > 2410000.0) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -148,14 +184,14 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
     const double r23_3 = -r23;
     /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
     /* Φ2 from the third column (Equation 30) */
-    const double sq5 = sqrt(r23_3*r23_3 + r33*r33);
+    const double sq5 = GANTRY6_IK_SQRT(r23_3*r23_3 + r33*r33);
     const double a5p = gantry6_atan2_(sq5, r13);
     /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
     const double u4pn2 = r23_3*r23_3 + r33*r33;
     /* singular: the angle keeps its hint value */
     const double u4pxs = (u4pn2 > 1.0000000000000001e-20) ? r33 : hc4;
     const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? r23_3 : hs4;
-    const double u4pn = sqrt(u4pxs*u4pxs + u4pys*u4pys);
+    const double u4pn = GANTRY6_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
     const double a4p = gantry6_atan2_(u4pys, u4pxs);
     const double t0 = 1.0/u4pn;
     const double c4p = t0*u4pxs;
@@ -196,8 +232,8 @@ int gantry6_ik(const double pose[16], double solutions[][GANTRY6_IK_DOF])
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void gantry6_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((gantry6_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((gantry6_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = GANTRY6_IK_CEIL((gantry6_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = GANTRY6_IK_FLOOR((gantry6_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -206,9 +242,9 @@ static double gantry6_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (gantry6_lower_[k] + gantry6_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = GANTRY6_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && GANTRY6_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= GANTRY6_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -259,12 +295,12 @@ int gantry6_ik_nearest(const double pose[16], const double q_current[GANTRY6_IK_
                       const double weights[GANTRY6_IK_DOF], double q_out[GANTRY6_IK_DOF])
 {
     double hint[2 * GANTRY6_IK_DOF], sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < GANTRY6_IK_DOF; ++k) {
         if (!gantry6_finite_(q_current[k]) || (weights && !gantry6_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + gantry6_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + gantry6_offset_[k]);
+        hint[2 * k] = GANTRY6_IK_COS(q_current[k] + gantry6_offset_[k]);
+        hint[2 * k + 1] = GANTRY6_IK_SIN(q_current[k] + gantry6_offset_[k]);
     }
     n = gantry6_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -287,14 +323,15 @@ int gantry6_ik_nearest(const double pose[16], const double q_current[GANTRY6_IK_
                 v = q + 6.283185307179586 * gantry6_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * GANTRY6_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < GANTRY6_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void gantry6_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY6_IK_DOF], int *counts)
@@ -318,21 +355,21 @@ void gantry6_fk(const double q[GANTRY6_IK_DOF], double pose[16])
     const double q4 = q[4];
     const double q5 = q[5];
     const double m3_14 = q2 + 0.1;
-    const double c4 = cos(q3);
-    const double s4 = sin(q3);
+    const double c4 = GANTRY6_IK_COS(q3);
+    const double s4 = GANTRY6_IK_SIN(q3);
     const double m4_14 = m3_14 + 0.2;
     const double m4_21 = -s4;
     const double m4_23 = -c4;
     const double m4_33 = -s4;
-    const double c5 = cos(q4);
-    const double s5 = sin(q4);
+    const double c5 = GANTRY6_IK_COS(q4);
+    const double s5 = GANTRY6_IK_SIN(q4);
     const double m5_11 = -s5;
     const double m5_21 = c5*m4_21;
     const double m5_23 = m4_21*s5;
     const double m5_31 = c4*c5;
     const double m5_33 = c4*s5;
-    const double c6 = cos(q5);
-    const double s6 = sin(q5);
+    const double c6 = GANTRY6_IK_COS(q5);
+    const double s6 = GANTRY6_IK_SIN(q5);
     pose[0] = c6*m5_11;
     pose[1] = -m5_11*s6;
     pose[2] = c5;

@@ -22,11 +22,47 @@
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     at most 8 solutions
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "puma560_paper_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining PUMA560_PAPER_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef PUMA560_PAPER_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef PUMA560_PAPER_IK_SQRT
+#define PUMA560_PAPER_IK_SQRT sqrt
+#endif
+#ifndef PUMA560_PAPER_IK_FABS
+#define PUMA560_PAPER_IK_FABS fabs
+#endif
+#ifndef PUMA560_PAPER_IK_SIN
+#define PUMA560_PAPER_IK_SIN sin
+#endif
+#ifndef PUMA560_PAPER_IK_COS
+#define PUMA560_PAPER_IK_COS cos
+#endif
+#ifndef PUMA560_PAPER_IK_FLOOR
+#define PUMA560_PAPER_IK_FLOOR floor
+#endif
+#ifndef PUMA560_PAPER_IK_CEIL
+#define PUMA560_PAPER_IK_CEIL ceil
+#endif
+#ifndef PUMA560_PAPER_IK_COPYSIGN
+#define PUMA560_PAPER_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define PUMA560_PAPER_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define PUMA560_PAPER_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double puma560_paper_hint0_[2 * PUMA560_PAPER_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
@@ -53,7 +89,7 @@ PUMA560_PAPER_INLINE_ double puma560_paper_min_(double a, double b) { return a <
 PUMA560_PAPER_INLINE_ int puma560_paper_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    PUMA560_PAPER_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -63,7 +99,7 @@ PUMA560_PAPER_INLINE_ int puma560_paper_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        PUMA560_PAPER_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -82,10 +118,10 @@ PUMA560_PAPER_INLINE_ int puma560_paper_all_finite_(const double *x, int n)
 PUMA560_PAPER_INLINE_ double puma560_paper_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
     uint64_t ia, ib;
-    memcpy(&ia, &a, sizeof ia);
-    memcpy(&ib, &b, sizeof ib);
+    PUMA560_PAPER_IK_BITS_(ia, a);
+    PUMA560_PAPER_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
-    memcpy(&a, &ia, sizeof a);
+    PUMA560_PAPER_IK_BITS_(a, ia);
     return a;
 }
 
@@ -96,7 +132,7 @@ PUMA560_PAPER_INLINE_ double puma560_paper_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = fabs(x), ay = fabs(y);
+    const double ax = PUMA560_PAPER_IK_FABS(x), ay = PUMA560_PAPER_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
     const double num = puma560_paper_sel_(sw, ax, ay), den = puma560_paper_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
@@ -109,7 +145,7 @@ PUMA560_PAPER_INLINE_ double puma560_paper_atan2_(double y, double x)
     double r = puma560_paper_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
     r = puma560_paper_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
     r = puma560_paper_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return copysign(r, y);
+    return PUMA560_PAPER_IK_COPYSIGN(r, y);
 }
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double puma560_paper_wrap_(double x)
@@ -126,7 +162,7 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
     int n = 0;
     if (!puma560_paper_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 2.07 || fabs(pose[7]) > 2.07 || fabs(pose[11]) > 2.07) return 0;
+    if (PUMA560_PAPER_IK_FABS(pose[3]) > 2.07 || PUMA560_PAPER_IK_FABS(pose[7]) > 2.07 || PUMA560_PAPER_IK_FABS(pose[11]) > 2.07) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -152,11 +188,11 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
     /* θ1 by 3.2.1: A cos θ + B sin θ = C */
     const double A1 = -py;
     const double rr1 = A1*A1 + px*px;
-    const double rho1 = sqrt(rr1);
+    const double rho1 = PUMA560_PAPER_IK_SQRT(rr1);
     if (0.15003 > rho1 + 1.03393e-10) return n; /* out of reach */
     const double deg1 = (rho1 > 1.03393e-10) ? 0.0 : 1.0;
     const double Cc1 = puma560_paper_min_(rho1, puma560_paper_max_(0.15003, -rho1));
-    const double sq1 = sqrt(puma560_paper_max_(0.0, -Cc1*Cc1 + rr1));
+    const double sq1 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
@@ -166,8 +202,8 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
         double cw1 = Cc1;
         double dw1 = sq1;
         if (one1 == 1.0 && sg1 != 0.0) {
-            const double dwm1 = puma560_paper_max_(sq1, 3.42847243135351e-07*sqrt(rho1));
-            const double rw1 = sqrt(puma560_paper_max_(0.0, -dwm1*dwm1 + rr1));
+            const double dwm1 = puma560_paper_max_(sq1, 3.42847243135351e-07*PUMA560_PAPER_IK_SQRT(rho1));
+            const double rw1 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
@@ -184,8 +220,8 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
         const double t1 = wx_1*wx_1;
         const double C2 = 1.1579434923575729*t0 + 1.1579434923575729*t1 - 0.00047717693376564396;
         const double rr2 = t0 + t1;
-        const double rho2 = sqrt(rr2);
-        if (fabs(C2) > rho2 + 1.03393e-10) continue; /* out of reach */
+        const double rho2 = PUMA560_PAPER_IK_SQRT(rr2);
+        if (PUMA560_PAPER_IK_FABS(C2) > rho2 + 1.03393e-10) continue; /* out of reach */
         const double a1 = puma560_paper_atan2_(y1, x1);
         const double r11_1 = c1*r11 + r21*s1;
         const double r13_1 = c1*r13 + r23*s1;
@@ -193,7 +229,7 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
         const double r33_1 = -c1*r23 + r13*s1;
         const double deg2 = (rho2 > 1.03393e-10) ? 0.0 : 1.0;
         const double Cc2 = puma560_paper_min_(rho2, puma560_paper_max_(C2, -rho2));
-        const double sq2 = sqrt(puma560_paper_max_(0.0, -Cc2*Cc2 + rr2));
+        const double sq2 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -Cc2*Cc2 + rr2));
         const double one2 = (sq2 <= 5.002759670788737e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2) ? 1.0 : 0.0;
         /* the second link's turn from the first at the first root (at the other, minus it) */
         const double a2r = puma560_paper_atan2_(-sq2, Cc2 - 0.4318);
@@ -205,8 +241,8 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
             double cw2 = Cc2;
             double dw2 = sq2;
             if (one2 == 1.0 && sg2 != 0.0) {
-                const double dwm2 = puma560_paper_max_(sq2, 3.42847243135351e-07*sqrt(rho2));
-                const double rw2 = sqrt(puma560_paper_max_(0.0, -dwm2*dwm2 + rr2));
+                const double dwm2 = puma560_paper_max_(sq2, 3.42847243135351e-07*PUMA560_PAPER_IK_SQRT(rho2));
+                const double rw2 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -dwm2*dwm2 + rr2));
                 dw2 = dwm2;
                 const double cw2v = (Cc2 >= 0.0) ? rw2 : -rw2;
                 cw2 = cw2v;
@@ -231,7 +267,7 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
                 /* singular: the angle keeps its hint value */
                 const double u23xs = (u23n2 > 1.1427850417226478e-24) ? u23x : hc2*hc3 - hs2*hs3;
                 const double u23ys = (u23n2 > 1.1427850417226478e-24) ? u23y : hc2*hs3 + hc3*hs2;
-                const double u23n = sqrt(u23xs*u23xs + u23ys*u23ys);
+                const double u23n = PUMA560_PAPER_IK_SQRT(u23xs*u23xs + u23ys*u23ys);
                 const double a23 = puma560_paper_atan2_(u23ys, u23xs);
                 const double t2 = 1.0/u23n;
                 const double c23 = t2*u23xs;
@@ -252,7 +288,7 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
             const double r33_3 = c2*c3*r33 - r13_1*t4 - r13_1*t5 - r33*t6;
             /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
             /* Φ2 from the third column (Equation 30) */
-            const double sq5 = sqrt(r13_3*r13_3 + r23_3*r23_3);
+            const double sq5 = PUMA560_PAPER_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
             const double a5p = puma560_paper_atan2_(sq5, r33_3);
             /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
             const double u4px = -r13_3;
@@ -261,7 +297,7 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
             /* singular: the angle keeps its hint value */
             const double u4pxs = (u4pn2 > 1.0000000000000001e-20) ? u4px : hc4;
             const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? u4py : hs4;
-            const double u4pn = sqrt(u4pxs*u4pxs + u4pys*u4pys);
+            const double u4pn = PUMA560_PAPER_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
             const double a4p = puma560_paper_atan2_(u4pys, u4pxs);
             const double t7 = 1.0/u4pn;
             const double c4p = t7*u4pxs;
@@ -304,8 +340,8 @@ int puma560_paper_ik(const double pose[16], double solutions[][PUMA560_PAPER_IK_
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void puma560_paper_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((puma560_paper_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((puma560_paper_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = PUMA560_PAPER_IK_CEIL((puma560_paper_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = PUMA560_PAPER_IK_FLOOR((puma560_paper_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -314,9 +350,9 @@ static double puma560_paper_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (puma560_paper_lower_[k] + puma560_paper_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = PUMA560_PAPER_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && PUMA560_PAPER_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= PUMA560_PAPER_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -367,12 +403,12 @@ int puma560_paper_ik_nearest(const double pose[16], const double q_current[PUMA5
                             const double weights[PUMA560_PAPER_IK_DOF], double q_out[PUMA560_PAPER_IK_DOF])
 {
     double hint[2 * PUMA560_PAPER_IK_DOF], sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) {
         if (!puma560_paper_finite_(q_current[k]) || (weights && !puma560_paper_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + puma560_paper_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + puma560_paper_offset_[k]);
+        hint[2 * k] = PUMA560_PAPER_IK_COS(q_current[k] + puma560_paper_offset_[k]);
+        hint[2 * k + 1] = PUMA560_PAPER_IK_SIN(q_current[k] + puma560_paper_offset_[k]);
     }
     n = puma560_paper_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -395,14 +431,15 @@ int puma560_paper_ik_nearest(const double pose[16], const double q_current[PUMA5
                 v = q + 6.283185307179586 * puma560_paper_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * PUMA560_PAPER_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void puma560_paper_ik_batch(size_t n, const double *poses, double (*solutions)[PUMA560_PAPER_IK_DOF], int *counts)
@@ -425,11 +462,11 @@ void puma560_paper_fk(const double q[PUMA560_PAPER_IK_DOF], double pose[16])
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
-    const double c1 = cos(q0);
-    const double s1 = sin(q0);
+    const double c1 = PUMA560_PAPER_IK_COS(q0);
+    const double s1 = PUMA560_PAPER_IK_SIN(q0);
     const double m1_23 = -c1;
-    const double c2 = cos(q1);
-    const double s2 = sin(q1);
+    const double c2 = PUMA560_PAPER_IK_COS(q1);
+    const double s2 = PUMA560_PAPER_IK_SIN(q1);
     const double m2_11 = c1*c2;
     const double m2_12 = -c1*s2;
     const double m2_14 = 0.4318*c1*c2;
@@ -437,8 +474,8 @@ void puma560_paper_fk(const double q[PUMA560_PAPER_IK_DOF], double pose[16])
     const double m2_22 = -s1*s2;
     const double m2_24 = 0.4318*c2*s1;
     const double m2_34 = 0.4318*s2;
-    const double c3 = cos(q2);
-    const double s3 = sin(q2);
+    const double c3 = PUMA560_PAPER_IK_COS(q2);
+    const double s3 = PUMA560_PAPER_IK_SIN(q2);
     const double m3_11 = c3*m2_11 + m2_12*s3;
     const double m3_12 = -s1;
     const double m3_13 = c3*m2_12 - m2_11*s3;
@@ -450,8 +487,8 @@ void puma560_paper_fk(const double q[PUMA560_PAPER_IK_DOF], double pose[16])
     const double m3_31 = c2*s3 + c3*s2;
     const double m3_33 = c2*c3 - s2*s3;
     const double m3_34 = 0.0203*c2*s3 + 0.0203*c3*s2 + m2_34;
-    const double c4 = cos(q3);
-    const double s4 = sin(q3);
+    const double c4 = PUMA560_PAPER_IK_COS(q3);
+    const double s4 = PUMA560_PAPER_IK_SIN(q3);
     const double m4_11 = c4*m3_11 + m3_12*s4;
     const double m4_13 = -c4*m3_12 + m3_11*s4;
     const double m4_14 = 0.4318*m3_13 + m3_14;
@@ -461,8 +498,8 @@ void puma560_paper_fk(const double q[PUMA560_PAPER_IK_DOF], double pose[16])
     const double m4_31 = c4*m3_31;
     const double m4_33 = m3_31*s4;
     const double m4_34 = 0.4318*m3_33 + m3_34;
-    const double c5 = cos(q4);
-    const double s5 = sin(q4);
+    const double c5 = PUMA560_PAPER_IK_COS(q4);
+    const double s5 = PUMA560_PAPER_IK_SIN(q4);
     const double m5_11 = c5*m4_11 + m3_13*s5;
     const double m5_12 = -m4_13;
     const double m5_13 = c5*m3_13 - m4_11*s5;
@@ -472,8 +509,8 @@ void puma560_paper_fk(const double q[PUMA560_PAPER_IK_DOF], double pose[16])
     const double m5_31 = c5*m4_31 + m3_33*s5;
     const double m5_32 = -m4_33;
     const double m5_33 = c5*m3_33 - m4_31*s5;
-    const double c6 = cos(q5);
-    const double s6 = sin(q5);
+    const double c6 = PUMA560_PAPER_IK_COS(q5);
+    const double s6 = PUMA560_PAPER_IK_SIN(q5);
     pose[0] = c6*m5_11 + m5_12*s6;
     pose[1] = c6*m5_12 - m5_11*s6;
     pose[2] = m5_13;

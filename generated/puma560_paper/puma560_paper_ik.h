@@ -25,6 +25,8 @@
 #ifndef PUMA560_PAPER_IK_H
 #define PUMA560_PAPER_IK_H
 
+/* C99 or later (or C++, through the extern "C" below); the solver's maths can be the build's own:
+   see the macros at the top of puma560_paper_ik.c */
 #include <stddef.h>
 
 #define PUMA560_PAPER_IK_DOF 6

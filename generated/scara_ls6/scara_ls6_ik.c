@@ -21,11 +21,47 @@
  *     3. d3 by P.3 (sub-chains, linear, along axis 1 once the rest is known), 1 branch
  *     at most 2 solutions
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "scara_ls6_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining SCARA_LS6_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef SCARA_LS6_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef SCARA_LS6_IK_SQRT
+#define SCARA_LS6_IK_SQRT sqrt
+#endif
+#ifndef SCARA_LS6_IK_FABS
+#define SCARA_LS6_IK_FABS fabs
+#endif
+#ifndef SCARA_LS6_IK_SIN
+#define SCARA_LS6_IK_SIN sin
+#endif
+#ifndef SCARA_LS6_IK_COS
+#define SCARA_LS6_IK_COS cos
+#endif
+#ifndef SCARA_LS6_IK_FLOOR
+#define SCARA_LS6_IK_FLOOR floor
+#endif
+#ifndef SCARA_LS6_IK_CEIL
+#define SCARA_LS6_IK_CEIL ceil
+#endif
+#ifndef SCARA_LS6_IK_COPYSIGN
+#define SCARA_LS6_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define SCARA_LS6_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define SCARA_LS6_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double scara_ls6_hint0_[2 * SCARA_LS6_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
@@ -52,7 +88,7 @@ SCARA_LS6_INLINE_ double scara_ls6_min_(double a, double b) { return a < b ? a :
 SCARA_LS6_INLINE_ int scara_ls6_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    SCARA_LS6_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -62,7 +98,7 @@ SCARA_LS6_INLINE_ int scara_ls6_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        SCARA_LS6_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -81,10 +117,10 @@ SCARA_LS6_INLINE_ int scara_ls6_all_finite_(const double *x, int n)
 SCARA_LS6_INLINE_ double scara_ls6_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
     uint64_t ia, ib;
-    memcpy(&ia, &a, sizeof ia);
-    memcpy(&ib, &b, sizeof ib);
+    SCARA_LS6_IK_BITS_(ia, a);
+    SCARA_LS6_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
-    memcpy(&a, &ia, sizeof a);
+    SCARA_LS6_IK_BITS_(a, ia);
     return a;
 }
 
@@ -95,7 +131,7 @@ SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = fabs(x), ay = fabs(y);
+    const double ax = SCARA_LS6_IK_FABS(x), ay = SCARA_LS6_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
     const double num = scara_ls6_sel_(sw, ax, ay), den = scara_ls6_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
@@ -108,7 +144,7 @@ SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
     double r = scara_ls6_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
     r = scara_ls6_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
     r = scara_ls6_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return copysign(r, y);
+    return SCARA_LS6_IK_COPYSIGN(r, y);
 }
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double scara_ls6_wrap_(double x)
@@ -125,7 +161,7 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     int n = 0;
     if (!scara_ls6_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 1730000.0 || fabs(pose[7]) > 1730000.0 || fabs(pose[11]) > 1730000.0) return 0;
+    if (SCARA_LS6_IK_FABS(pose[3]) > 1730000.0 || SCARA_LS6_IK_FABS(pose[7]) > 1730000.0 || SCARA_LS6_IK_FABS(pose[11]) > 1730000.0) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -154,20 +190,20 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     const double t2 = py*py;
     const double C1 = 1.5384615384615383*t1 + 1.5384615384615383*t2 + 0.04615384615384615;
     const double rr1 = t1 + t2;
-    const double rho1 = sqrt(rr1);
-    if (fabs(C1) > rho1 + 8.600000000000001e-11) return n; /* out of reach */
+    const double rho1 = SCARA_LS6_IK_SQRT(rr1);
+    if (SCARA_LS6_IK_FABS(C1) > rho1 + 8.600000000000001e-11) return n; /* out of reach */
     const double u1234n2 = r11*r11 + r21*r21;
     /* singular: the angle keeps its hint value */
     const double u1234xs = (u1234n2 > 1e-24) ? r11 : hc1*hc2*hc4 + hc1*hs2*hs4 + hc2*hs1*hs4 - hc4*hs1*hs2;
     const double u1234ys = (u1234n2 > 1e-24) ? r21 : -hc1*hc2*hs4 + hc1*hc4*hs2 + hc2*hc4*hs1 + hs1*hs2*hs4;
-    const double u1234n = sqrt(u1234xs*u1234xs + u1234ys*u1234ys);
+    const double u1234n = SCARA_LS6_IK_SQRT(u1234xs*u1234xs + u1234ys*u1234ys);
     const double a1234 = scara_ls6_atan2_(u1234ys, u1234xs);
     const double t0 = 1.0/u1234n;
     const double c1234 = t0*u1234xs;
     const double s1234 = t0*u1234ys;
     const double deg1 = (rho1 > 8.600000000000001e-11) ? 0.0 : 1.0;
     const double Cc1 = scara_ls6_min_(rho1, scara_ls6_max_(C1, -rho1));
-    const double sq1 = sqrt(scara_ls6_max_(0.0, -Cc1*Cc1 + rr1));
+    const double sq1 = SCARA_LS6_IK_SQRT(scara_ls6_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 4.583333333333333e-07*rho1 || -Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) ? 1.0 : 0.0;
     /* the second link's turn from the first at the first root (at the other, minus it) */
     const double a12r = scara_ls6_atan2_(-sq1, Cc1 - 0.325);
@@ -179,8 +215,8 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         double cw1 = Cc1;
         double dw1 = sq1;
         if (one1 == 1.0 && sg1 != 0.0) {
-            const double dwm1 = scara_ls6_max_(sq1, 3.1268303510198596e-07*sqrt(rho1));
-            const double rw1 = sqrt(scara_ls6_max_(0.0, -dwm1*dwm1 + rr1));
+            const double dwm1 = scara_ls6_max_(sq1, 3.1268303510198596e-07*SCARA_LS6_IK_SQRT(rho1));
+            const double rw1 = SCARA_LS6_IK_SQRT(scara_ls6_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
@@ -203,7 +239,7 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
             /* singular: the angle keeps its hint value */
             const double u12exs = (u12en2 > 7.396000000000001e-25) ? u12ex : hc1*hc2 - hs1*hs2;
             const double u12eys = (u12en2 > 7.396000000000001e-25) ? u12ey : hc1*hs2 + hc2*hs1;
-            const double u12en = sqrt(u12exs*u12exs + u12eys*u12eys);
+            const double u12en = SCARA_LS6_IK_SQRT(u12exs*u12exs + u12eys*u12eys);
             const double a12e = scara_ls6_atan2_(u12eys, u12exs);
             const double t3 = 1.0/u12en;
             const double c12e = t3*u12exs;
@@ -254,8 +290,8 @@ int scara_ls6_ik(const double pose[16], double solutions[][SCARA_LS6_IK_DOF])
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void scara_ls6_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((scara_ls6_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((scara_ls6_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = SCARA_LS6_IK_CEIL((scara_ls6_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = SCARA_LS6_IK_FLOOR((scara_ls6_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -264,9 +300,9 @@ static double scara_ls6_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (scara_ls6_lower_[k] + scara_ls6_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = SCARA_LS6_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && SCARA_LS6_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= SCARA_LS6_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -317,12 +353,12 @@ int scara_ls6_ik_nearest(const double pose[16], const double q_current[SCARA_LS6
                         const double weights[SCARA_LS6_IK_DOF], double q_out[SCARA_LS6_IK_DOF])
 {
     double hint[2 * SCARA_LS6_IK_DOF], sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < SCARA_LS6_IK_DOF; ++k) {
         if (!scara_ls6_finite_(q_current[k]) || (weights && !scara_ls6_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + scara_ls6_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + scara_ls6_offset_[k]);
+        hint[2 * k] = SCARA_LS6_IK_COS(q_current[k] + scara_ls6_offset_[k]);
+        hint[2 * k + 1] = SCARA_LS6_IK_SIN(q_current[k] + scara_ls6_offset_[k]);
     }
     n = scara_ls6_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -345,14 +381,15 @@ int scara_ls6_ik_nearest(const double pose[16], const double q_current[SCARA_LS6
                 v = q + 6.283185307179586 * scara_ls6_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * SCARA_LS6_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < SCARA_LS6_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void scara_ls6_ik_batch(size_t n, const double *poses, double (*solutions)[SCARA_LS6_IK_DOF], int *counts)
@@ -373,13 +410,13 @@ void scara_ls6_fk(const double q[SCARA_LS6_IK_DOF], double pose[16])
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
-    const double c1 = cos(q0);
-    const double s1 = sin(q0);
+    const double c1 = SCARA_LS6_IK_COS(q0);
+    const double s1 = SCARA_LS6_IK_SIN(q0);
     const double m1_12 = -s1;
     const double m1_14 = 0.325*c1;
     const double m1_24 = 0.325*s1;
-    const double c2 = cos(q1);
-    const double s2 = sin(q1);
+    const double c2 = SCARA_LS6_IK_COS(q1);
+    const double s2 = SCARA_LS6_IK_SIN(q1);
     const double m2_11 = c1*c2 + m1_12*s2;
     const double m2_12 = c1*s2 - c2*m1_12;
     const double m2_14 = 0.275*c1*c2 + 0.275*m1_12*s2 + m1_14;
@@ -387,8 +424,8 @@ void scara_ls6_fk(const double q[SCARA_LS6_IK_DOF], double pose[16])
     const double m2_22 = -c1*c2 + s1*s2;
     const double m2_24 = 0.275*c1*s2 + 0.275*c2*s1 + m1_24;
     const double m3_34 = 0.2 - q2;
-    const double c4 = cos(q3);
-    const double s4 = sin(q3);
+    const double c4 = SCARA_LS6_IK_COS(q3);
+    const double s4 = SCARA_LS6_IK_SIN(q3);
     pose[0] = c4*m2_11 + m2_12*s4;
     pose[1] = c4*m2_12 - m2_11*s4;
     pose[2] = 0.0;

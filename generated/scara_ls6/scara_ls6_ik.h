@@ -24,6 +24,8 @@
 #ifndef SCARA_LS6_IK_H
 #define SCARA_LS6_IK_H
 
+/* C99 or later (or C++, through the extern "C" below); the solver's maths can be the build's own:
+   see the macros at the top of scara_ls6_ik.c */
 #include <stddef.h>
 
 #define SCARA_LS6_IK_DOF 4

@@ -23,11 +23,47 @@
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     at most 8 solutions
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "stanford_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining STANFORD_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef STANFORD_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef STANFORD_IK_SQRT
+#define STANFORD_IK_SQRT sqrt
+#endif
+#ifndef STANFORD_IK_FABS
+#define STANFORD_IK_FABS fabs
+#endif
+#ifndef STANFORD_IK_SIN
+#define STANFORD_IK_SIN sin
+#endif
+#ifndef STANFORD_IK_COS
+#define STANFORD_IK_COS cos
+#endif
+#ifndef STANFORD_IK_FLOOR
+#define STANFORD_IK_FLOOR floor
+#endif
+#ifndef STANFORD_IK_CEIL
+#define STANFORD_IK_CEIL ceil
+#endif
+#ifndef STANFORD_IK_COPYSIGN
+#define STANFORD_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define STANFORD_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define STANFORD_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double stanford_hint0_[2 * STANFORD_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 6.123233995736766e-17, -1.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
@@ -54,7 +90,7 @@ STANFORD_INLINE_ double stanford_min_(double a, double b) { return a < b ? a : b
 STANFORD_INLINE_ int stanford_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    STANFORD_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -64,7 +100,7 @@ STANFORD_INLINE_ int stanford_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        STANFORD_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -83,10 +119,10 @@ STANFORD_INLINE_ int stanford_all_finite_(const double *x, int n)
 STANFORD_INLINE_ double stanford_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
     uint64_t ia, ib;
-    memcpy(&ia, &a, sizeof ia);
-    memcpy(&ib, &b, sizeof ib);
+    STANFORD_IK_BITS_(ia, a);
+    STANFORD_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
-    memcpy(&a, &ia, sizeof a);
+    STANFORD_IK_BITS_(a, ia);
     return a;
 }
 
@@ -97,7 +133,7 @@ STANFORD_INLINE_ double stanford_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = fabs(x), ay = fabs(y);
+    const double ax = STANFORD_IK_FABS(x), ay = STANFORD_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
     const double num = stanford_sel_(sw, ax, ay), den = stanford_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
@@ -110,7 +146,7 @@ STANFORD_INLINE_ double stanford_atan2_(double y, double x)
     double r = stanford_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
     r = stanford_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
     r = stanford_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return copysign(r, y);
+    return STANFORD_IK_COPYSIGN(r, y);
 }
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
@@ -120,7 +156,7 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     int n = 0;
     if (!stanford_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 1660000.0 || fabs(pose[7]) > 1660000.0 || fabs(pose[11]) > 1660000.0) return 0;
+    if (STANFORD_IK_FABS(pose[3]) > 1660000.0 || STANFORD_IK_FABS(pose[7]) > 1660000.0 || STANFORD_IK_FABS(pose[11]) > 1660000.0) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -146,12 +182,12 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     /* θ1 by 3.2.1: A cos θ + B sin θ = C */
     const double B1 = -wx;
     const double rr1 = B1*B1 + wy*wy;
-    const double rho1 = sqrt(rr1);
+    const double rho1 = STANFORD_IK_SQRT(rr1);
     if (0.154 > rho1 + 8.289999999999999e-11) return n; /* out of reach */
     const double wz = pz - 0.263*r33;
     const double deg1 = (rho1 > 8.289999999999999e-11) ? 0.0 : 1.0;
     const double Cc1 = stanford_min_(rho1, stanford_max_(0.154, -rho1));
-    const double sq1 = sqrt(stanford_max_(0.0, -Cc1*Cc1 + rr1));
+    const double sq1 = STANFORD_IK_SQRT(stanford_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
@@ -161,8 +197,8 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
         double cw1 = Cc1;
         double dw1 = sq1;
         if (one1 == 1.0 && sg1 != 0.0) {
-            const double dwm1 = stanford_max_(sq1, 3.069957466663336e-07*sqrt(rho1));
-            const double rw1 = sqrt(stanford_max_(0.0, -dwm1*dwm1 + rr1));
+            const double dwm1 = stanford_max_(sq1, 3.069957466663336e-07*STANFORD_IK_SQRT(rho1));
+            const double rw1 = STANFORD_IK_SQRT(stanford_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
@@ -185,7 +221,7 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
         const double r23_1 = -r33;
         const double r31_1 = c1*r21 - r11*s1;
         const double r33_1 = c1*r23 - r13*s1;
-        const double sq3 = sqrt(stanford_max_(0.0, disc3));
+        const double sq3 = STANFORD_IK_SQRT(stanford_max_(0.0, disc3));
         for (int b2 = 0; b2 < 2; ++b2) { /* the two roots of the slide 3 */
             const double sg2 = b2 ? -1.0 : 1.0;
             if (sq3 <= 8.29e-08 && sg2 < 0.0) continue; /* a single root */
@@ -198,7 +234,7 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
             /* singular: the angle keeps its hint value */
             const double u2xs = (u2n2 > 4.723001920809998e-49) ? u2x : hc2;
             const double u2ys = (u2n2 > 4.723001920809998e-49) ? u2y : hs2;
-            const double u2n = sqrt(u2xs*u2xs + u2ys*u2ys);
+            const double u2n = STANFORD_IK_SQRT(u2xs*u2xs + u2ys*u2ys);
             const double a2 = stanford_atan2_(u2ys, u2xs);
             const double t0 = 1.0/u2n;
             const double c2 = t0*u2xs;
@@ -211,14 +247,14 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
             const double r33_3 = -c2*r23_1 + r13_1*s2;
             /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
             /* Φ2 from the third column (Equation 30) */
-            const double sq5 = sqrt(r13_3*r13_3 + r23_3*r23_3);
+            const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
             const double a5p = stanford_atan2_(sq5, r33_3);
             /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
             const double u4pn2 = r13_3*r13_3 + r23_3*r23_3;
             /* singular: the angle keeps its hint value */
             const double u4pxs = (u4pn2 > 1.0000000000000001e-20) ? r13_3 : hc4;
             const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? r23_3 : hs4;
-            const double u4pn = sqrt(u4pxs*u4pxs + u4pys*u4pys);
+            const double u4pn = STANFORD_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
             const double a4p = stanford_atan2_(u4pys, u4pxs);
             const double t1 = 1.0/u4pn;
             const double c4p = t1*u4pxs;
@@ -261,8 +297,8 @@ int stanford_ik(const double pose[16], double solutions[][STANFORD_IK_DOF])
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void stanford_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((stanford_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((stanford_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = STANFORD_IK_CEIL((stanford_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = STANFORD_IK_FLOOR((stanford_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -271,9 +307,9 @@ static double stanford_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (stanford_lower_[k] + stanford_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = STANFORD_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && STANFORD_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= STANFORD_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -324,12 +360,12 @@ int stanford_ik_nearest(const double pose[16], const double q_current[STANFORD_I
                        const double weights[STANFORD_IK_DOF], double q_out[STANFORD_IK_DOF])
 {
     double hint[2 * STANFORD_IK_DOF], sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < STANFORD_IK_DOF; ++k) {
         if (!stanford_finite_(q_current[k]) || (weights && !stanford_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + stanford_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + stanford_offset_[k]);
+        hint[2 * k] = STANFORD_IK_COS(q_current[k] + stanford_offset_[k]);
+        hint[2 * k + 1] = STANFORD_IK_SIN(q_current[k] + stanford_offset_[k]);
     }
     n = stanford_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -352,14 +388,15 @@ int stanford_ik_nearest(const double pose[16], const double q_current[STANFORD_I
                 v = q + 6.283185307179586 * stanford_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * STANFORD_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < STANFORD_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void stanford_ik_batch(size_t n, const double *poses, double (*solutions)[STANFORD_IK_DOF], int *counts)
@@ -382,11 +419,11 @@ void stanford_fk(const double q[STANFORD_IK_DOF], double pose[16])
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
-    const double c1 = cos(q0);
-    const double s1 = sin(q0);
+    const double c1 = STANFORD_IK_COS(q0);
+    const double s1 = STANFORD_IK_SIN(q0);
     const double m1_13 = -s1;
-    const double c2 = cos(q1);
-    const double s2 = sin(q1);
+    const double c2 = STANFORD_IK_COS(q1);
+    const double s2 = STANFORD_IK_SIN(q1);
     const double m2_11 = c1*c2;
     const double m2_13 = c1*s2;
     const double m2_14 = 0.154*m1_13;
@@ -399,8 +436,8 @@ void stanford_fk(const double q[STANFORD_IK_DOF], double pose[16])
     const double m3_21 = -c1;
     const double m3_24 = m2_23*q2 + m2_24;
     const double m3_34 = c2*q2 + 0.412;
-    const double c4 = cos(q3);
-    const double s4 = sin(q3);
+    const double c4 = STANFORD_IK_COS(q3);
+    const double s4 = STANFORD_IK_SIN(q3);
     const double m4_11 = c4*m3_11 + m2_11*s4;
     const double m4_12 = -m2_13;
     const double m4_13 = c4*m2_11 - m3_11*s4;
@@ -410,16 +447,16 @@ void stanford_fk(const double q[STANFORD_IK_DOF], double pose[16])
     const double m4_31 = m2_31*s4;
     const double m4_32 = -c2;
     const double m4_33 = c4*m2_31;
-    const double c5 = cos(q4);
-    const double s5 = sin(q4);
+    const double c5 = STANFORD_IK_COS(q4);
+    const double s5 = STANFORD_IK_SIN(q4);
     const double m5_11 = c5*m4_11 + m4_12*s5;
     const double m5_13 = -c5*m4_12 + m4_11*s5;
     const double m5_21 = c5*m4_21 + m4_22*s5;
     const double m5_23 = -c5*m4_22 + m4_21*s5;
     const double m5_31 = c5*m4_31 + m4_32*s5;
     const double m5_33 = -c5*m4_32 + m4_31*s5;
-    const double c6 = cos(q5);
-    const double s6 = sin(q5);
+    const double c6 = STANFORD_IK_COS(q5);
+    const double s6 = STANFORD_IK_SIN(q5);
     pose[0] = c6*m5_11 + m4_13*s6;
     pose[1] = c6*m4_13 - m5_11*s6;
     pose[2] = m5_13;

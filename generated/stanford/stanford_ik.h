@@ -26,6 +26,8 @@
 #ifndef STANFORD_IK_H
 #define STANFORD_IK_H
 
+/* C99 or later (or C++, through the extern "C" below); the solver's maths can be the build's own:
+   see the macros at the top of stanford_ik.c */
 #include <stddef.h>
 
 #define STANFORD_IK_DOF 6

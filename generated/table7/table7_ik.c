@@ -18,11 +18,47 @@
  *     2. θ1, θ2, θ3 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
  *     at most 2 solutions
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "table7_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining TABLE7_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef TABLE7_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef TABLE7_IK_SQRT
+#define TABLE7_IK_SQRT sqrt
+#endif
+#ifndef TABLE7_IK_FABS
+#define TABLE7_IK_FABS fabs
+#endif
+#ifndef TABLE7_IK_SIN
+#define TABLE7_IK_SIN sin
+#endif
+#ifndef TABLE7_IK_COS
+#define TABLE7_IK_COS cos
+#endif
+#ifndef TABLE7_IK_FLOOR
+#define TABLE7_IK_FLOOR floor
+#endif
+#ifndef TABLE7_IK_CEIL
+#define TABLE7_IK_CEIL ceil
+#endif
+#ifndef TABLE7_IK_COPYSIGN
+#define TABLE7_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define TABLE7_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define TABLE7_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double table7_hint0_[2 * TABLE7_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
@@ -49,7 +85,7 @@ TABLE7_INLINE_ double table7_min_(double a, double b) { return a < b ? a : b; }
 TABLE7_INLINE_ int table7_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    TABLE7_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -59,7 +95,7 @@ TABLE7_INLINE_ int table7_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        TABLE7_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -78,10 +114,10 @@ TABLE7_INLINE_ int table7_all_finite_(const double *x, int n)
 TABLE7_INLINE_ double table7_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
     uint64_t ia, ib;
-    memcpy(&ia, &a, sizeof ia);
-    memcpy(&ib, &b, sizeof ib);
+    TABLE7_IK_BITS_(ia, a);
+    TABLE7_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
-    memcpy(&a, &ia, sizeof a);
+    TABLE7_IK_BITS_(a, ia);
     return a;
 }
 
@@ -92,7 +128,7 @@ TABLE7_INLINE_ double table7_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = fabs(x), ay = fabs(y);
+    const double ax = TABLE7_IK_FABS(x), ay = TABLE7_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
     const double num = table7_sel_(sw, ax, ay), den = table7_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
@@ -105,7 +141,7 @@ TABLE7_INLINE_ double table7_atan2_(double y, double x)
     double r = table7_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
     r = table7_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
     r = table7_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return copysign(r, y);
+    return TABLE7_IK_COPYSIGN(r, y);
 }
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double table7_wrap_(double x)
@@ -122,7 +158,7 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     int n = 0;
     if (!table7_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 1.8 || fabs(pose[7]) > 1.8 || fabs(pose[11]) > 1.8) return 0;
+    if (TABLE7_IK_FABS(pose[3]) > 1.8 || TABLE7_IK_FABS(pose[7]) > 1.8 || TABLE7_IK_FABS(pose[11]) > 1.8) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -149,7 +185,7 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     /* singular: the angle keeps its hint value */
     const double u123xs = (u123n2 > 1e-24) ? r11 : hc1*hc2*hc3 - hc1*hs2*hs3 - hc2*hs1*hs3 - hc3*hs1*hs2;
     const double u123ys = (u123n2 > 1e-24) ? r21 : hc1*hc2*hs3 + hc1*hc3*hs2 + hc2*hc3*hs1 - hs1*hs2*hs3;
-    const double u123n = sqrt(u123xs*u123xs + u123ys*u123ys);
+    const double u123n = TABLE7_IK_SQRT(u123xs*u123xs + u123ys*u123ys);
     const double t0 = 1.0/u123n;
     const double c123 = t0*u123xs;
     const double s123 = t0*u123ys;
@@ -161,12 +197,12 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double t2 = qy1*qy1;
     const double C1 = 5.0*t1 + 5.0*t2 - 0.15000000000000002;
     const double rr1 = t1 + t2;
-    const double rho1 = sqrt(rr1);
-    if (fabs(C1) > rho1 + 9e-11) return n; /* out of reach */
+    const double rho1 = TABLE7_IK_SQRT(rr1);
+    if (TABLE7_IK_FABS(C1) > rho1 + 9e-11) return n; /* out of reach */
     const double a123 = table7_atan2_(u123ys, u123xs);
     const double deg1 = (rho1 > 9e-11) ? 0.0 : 1.0;
     const double Cc1 = table7_min_(rho1, table7_max_(C1, -rho1));
-    const double sq1 = sqrt(table7_max_(0.0, -Cc1*Cc1 + rr1));
+    const double sq1 = TABLE7_IK_SQRT(table7_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 6.666666666666666e-07*rho1 || -Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) ? 1.0 : 0.0;
     /* the second link's turn from the first at the first root (at the other, minus it) */
     const double a12r = table7_atan2_(sq1, 0.1 - Cc1);
@@ -178,8 +214,8 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
         double cw1 = Cc1;
         double dw1 = sq1;
         if (one1 == 1.0 && sg1 != 0.0) {
-            const double dwm1 = table7_max_(sq1, 3.198720899820027e-07*sqrt(rho1));
-            const double rw1 = sqrt(table7_max_(0.0, -dwm1*dwm1 + rr1));
+            const double dwm1 = table7_max_(sq1, 3.198720899820027e-07*TABLE7_IK_SQRT(rho1));
+            const double rw1 = TABLE7_IK_SQRT(table7_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
@@ -202,7 +238,7 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
             /* singular: the angle keeps its hint value */
             const double u12exs = (u12en2 > 8.1e-25) ? u12ex : hc1*hc2 - hs1*hs2;
             const double u12eys = (u12en2 > 8.1e-25) ? u12ey : hc1*hs2 + hc2*hs1;
-            const double u12en = sqrt(u12exs*u12exs + u12eys*u12eys);
+            const double u12en = TABLE7_IK_SQRT(u12exs*u12exs + u12eys*u12eys);
             const double a12e = table7_atan2_(u12eys, u12exs);
             const double t3 = 1.0/u12en;
             const double c12e = t3*u12exs;
@@ -253,8 +289,8 @@ int table7_ik(const double pose[16], double solutions[][TABLE7_IK_DOF])
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void table7_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((table7_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((table7_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = TABLE7_IK_CEIL((table7_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = TABLE7_IK_FLOOR((table7_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -263,9 +299,9 @@ static double table7_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (table7_lower_[k] + table7_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = TABLE7_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && TABLE7_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= TABLE7_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -316,12 +352,12 @@ int table7_ik_nearest(const double pose[16], const double q_current[TABLE7_IK_DO
                      const double weights[TABLE7_IK_DOF], double q_out[TABLE7_IK_DOF])
 {
     double hint[2 * TABLE7_IK_DOF], sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < TABLE7_IK_DOF; ++k) {
         if (!table7_finite_(q_current[k]) || (weights && !table7_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + table7_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + table7_offset_[k]);
+        hint[2 * k] = TABLE7_IK_COS(q_current[k] + table7_offset_[k]);
+        hint[2 * k + 1] = TABLE7_IK_SIN(q_current[k] + table7_offset_[k]);
     }
     n = table7_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -344,14 +380,15 @@ int table7_ik_nearest(const double pose[16], const double q_current[TABLE7_IK_DO
                 v = q + 6.283185307179586 * table7_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * TABLE7_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < TABLE7_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void table7_ik_batch(size_t n, const double *poses, double (*solutions)[TABLE7_IK_DOF], int *counts)
@@ -371,21 +408,21 @@ void table7_fk(const double q[TABLE7_IK_DOF], double pose[16])
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
-    const double c1 = cos(q0);
-    const double s1 = sin(q0);
+    const double c1 = TABLE7_IK_COS(q0);
+    const double s1 = TABLE7_IK_SIN(q0);
     const double m1_12 = -s1;
     const double m1_14 = 0.1*c1;
     const double m1_24 = 0.1*s1;
-    const double c2 = cos(q1);
-    const double s2 = sin(q1);
+    const double c2 = TABLE7_IK_COS(q1);
+    const double s2 = TABLE7_IK_SIN(q1);
     const double m2_11 = c1*c2 + m1_12*s2;
     const double m2_12 = -c1*s2 + c2*m1_12;
     const double m2_14 = -0.2*c1*c2 - 0.2*m1_12*s2 + m1_14;
     const double m2_21 = c1*s2 + c2*s1;
     const double m2_22 = c1*c2 - s1*s2;
     const double m2_24 = -0.2*c1*s2 - 0.2*c2*s1 + m1_24;
-    const double c3 = cos(q2);
-    const double s3 = sin(q2);
+    const double c3 = TABLE7_IK_COS(q2);
+    const double s3 = TABLE7_IK_SIN(q2);
     pose[0] = c3*m2_11 + m2_12*s3;
     pose[1] = c3*m2_12 - m2_11*s3;
     pose[2] = 0.0;

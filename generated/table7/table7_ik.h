@@ -21,6 +21,8 @@
 #ifndef TABLE7_IK_H
 #define TABLE7_IK_H
 
+/* C99 or later (or C++, through the extern "C" below); the solver's maths can be the build's own:
+   see the macros at the top of table7_ik.c */
 #include <stddef.h>
 
 #define TABLE7_IK_DOF 3

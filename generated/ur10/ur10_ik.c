@@ -22,11 +22,47 @@
  *     3. θ2, θ3, θ4 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
  *     at most 8 solutions
  */
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "ur10_ik.h"
+
+/*
+ * The maths the solver calls, each a macro that a build may define first (-D on the command
+ * line, or a header included before this file) to use its own: a freestanding build's, a
+ * vendor's libm, CMSIS-DSP or compiler builtins. Defining UR10_IK_NO_MATH_H as well keeps
+ * <math.h> out; the ones left undefined are the C library's.
+ */
+#ifndef UR10_IK_NO_MATH_H
+#include <math.h>
+#endif
+#ifndef UR10_IK_SQRT
+#define UR10_IK_SQRT sqrt
+#endif
+#ifndef UR10_IK_FABS
+#define UR10_IK_FABS fabs
+#endif
+#ifndef UR10_IK_SIN
+#define UR10_IK_SIN sin
+#endif
+#ifndef UR10_IK_COS
+#define UR10_IK_COS cos
+#endif
+#ifndef UR10_IK_FLOOR
+#define UR10_IK_FLOOR floor
+#endif
+#ifndef UR10_IK_CEIL
+#define UR10_IK_CEIL ceil
+#endif
+#ifndef UR10_IK_COPYSIGN
+#define UR10_IK_COPYSIGN copysign
+#endif
+/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+#if defined(__GNUC__)
+#define UR10_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#else
+#include <string.h>
+#define UR10_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double ur10_hint0_[2 * UR10_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
@@ -53,7 +89,7 @@ UR10_INLINE_ double ur10_min_(double a, double b) { return a < b ? a : b; }
 UR10_INLINE_ int ur10_finite_(double x)
 {
     uint64_t b;
-    memcpy(&b, &x, sizeof b);
+    UR10_IK_BITS_(b, x);
     return ((b >> 52) & 0x7ffu) != 0x7ffu;
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
@@ -63,7 +99,7 @@ UR10_INLINE_ int ur10_all_finite_(const double *x, int n)
     uint64_t b, any = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        memcpy(&b, &x[i], sizeof b);
+        UR10_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
     return any == 0;
@@ -82,10 +118,10 @@ UR10_INLINE_ int ur10_all_finite_(const double *x, int n)
 UR10_INLINE_ double ur10_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
     uint64_t ia, ib;
-    memcpy(&ia, &a, sizeof ia);
-    memcpy(&ib, &b, sizeof ib);
+    UR10_IK_BITS_(ia, a);
+    UR10_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
-    memcpy(&a, &ia, sizeof a);
+    UR10_IK_BITS_(a, ia);
     return a;
 }
 
@@ -96,7 +132,7 @@ UR10_INLINE_ double ur10_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = fabs(x), ay = fabs(y);
+    const double ax = UR10_IK_FABS(x), ay = UR10_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
     const double num = ur10_sel_(sw, ax, ay), den = ur10_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
@@ -109,7 +145,7 @@ UR10_INLINE_ double ur10_atan2_(double y, double x)
     double r = ur10_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
     r = ur10_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
     r = ur10_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return copysign(r, y);
+    return UR10_IK_COPYSIGN(r, y);
 }
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double ur10_wrap_(double x)
@@ -126,7 +162,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
     int n = 0;
     if (!ur10_all_finite_(pose, 12)) return -1;
     /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (fabs(pose[3]) > 3.37 || fabs(pose[7]) > 3.37 || fabs(pose[11]) > 3.37) return 0;
+    if (UR10_IK_FABS(pose[3]) > 3.37 || UR10_IK_FABS(pose[7]) > 3.37 || UR10_IK_FABS(pose[11]) > 3.37) return 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -154,11 +190,11 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
     /* θ1 by 3.2.1: A cos θ + B sin θ = C */
     const double A1 = -wy;
     const double rr1 = A1*A1 + wx*wx;
-    const double rho1 = sqrt(rr1);
+    const double rho1 = UR10_IK_SQRT(rr1);
     if (0.163941 > rho1 + 1.6834409999999997e-10) return n; /* out of reach */
     const double deg1 = (rho1 > 1.6834409999999997e-10) ? 0.0 : 1.0;
     const double Cc1 = ur10_min_(rho1, ur10_max_(0.163941, -rho1));
-    const double sq1 = sqrt(ur10_max_(0.0, -Cc1*Cc1 + rr1));
+    const double sq1 = UR10_IK_SQRT(ur10_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
@@ -168,8 +204,8 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
         double cw1 = Cc1;
         double dw1 = sq1;
         if (one1 == 1.0 && sg1 != 0.0) {
-            const double dwm1 = ur10_max_(sq1, 4.3747580936654653e-07*sqrt(rho1));
-            const double rw1 = sqrt(ur10_max_(0.0, -dwm1*dwm1 + rr1));
+            const double dwm1 = ur10_max_(sq1, 4.3747580936654653e-07*UR10_IK_SQRT(rho1));
+            const double rw1 = UR10_IK_SQRT(ur10_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
@@ -188,7 +224,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
         const double r33_1 = -c1*r23 + r13*s1;
         /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
         /* Φ2 from the third column (Equation 30) */
-        const double sq5 = sqrt(r13_1*r13_1 + r33*r33);
+        const double sq5 = UR10_IK_SQRT(r13_1*r13_1 + r33*r33);
         const double t0 = hc2*hs3;
         const double t1 = hc3*hs2;
         const double t2 = hs2*hs3;
@@ -206,8 +242,8 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
             const double bv234 = bB234*bhs234 - bC234*bhc234;
             const double bub234 = ur10_min_(1.4025664899999999 - bA234, ur10_max_(bu234, 0.0015760899999999966 - bA234));
             const double brr234 = bB234*bB234 + bC234*bC234;
-            const double buc234 = (bub234*bub234 > 1.000000001*brr234) ? ((bub234 > 0.0) ? (sqrt(brr234)) : -sqrt(brr234)) : bub234;
-            const double bw234 = sqrt(ur10_max_(0.0, brr234 - buc234*buc234));
+            const double buc234 = (bub234*bub234 > 1.000000001*brr234) ? ((bub234 > 0.0) ? (UR10_IK_SQRT(brr234)) : -UR10_IK_SQRT(brr234)) : bub234;
+            const double bw234 = UR10_IK_SQRT(ur10_max_(0.0, brr234 - buc234*buc234));
             const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
             /* the hint when it is in the band */
             const double bx234v = (brr234 <= 8.031406368223237e-24 || buc234 == bu234) ? bhc234 : (bB234*buc234 - bC234*bws234)/brr234;
@@ -222,7 +258,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
         /* singular: the angle keeps its hint value */
         const double u234pxs = (u234pn2 > 1.0000000000000001e-20) ? u234px : bx234;
         const double u234pys = (u234pn2 > 1.0000000000000001e-20) ? u234py : by234;
-        const double u234pn = sqrt(u234pxs*u234pxs + u234pys*u234pys);
+        const double u234pn = UR10_IK_SQRT(u234pxs*u234pxs + u234pys*u234pys);
         const double a234p = ur10_atan2_(u234pys, u234pxs);
         const double t3 = 1.0/u234pn;
         const double c234p = t3*u234pxs;
@@ -234,7 +270,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
         /* singular: the angle keeps its hint value */
         const double u6pxs = (u6pn2 > 1e-24) ? u6px : hc6;
         const double u6pys = (u6pn2 > 1e-24) ? u6py : hs6;
-        const double u6pn = sqrt(u6pxs*u6pxs + u6pys*u6pys);
+        const double u6pn = UR10_IK_SQRT(u6pxs*u6pxs + u6pys*u6pys);
         const double a6p = ur10_atan2_(u6pys, u6pxs);
         const double t4 = 1.0/u6pn;
         const double c6p = t4*u6pxs;
@@ -261,11 +297,11 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
                 const double nv234 = -c234*nC234 + nB234*s234;
                 const double nub234 = ur10_min_(1.4025664899999999 - nA234, ur10_max_(nu234, 0.0015760899999999966 - nA234));
                 const double nrr234 = nB234*nB234 + nC234*nC234;
-                const double nuc234 = (nub234*nub234 > 1.000000001*nrr234) ? ((nub234 > 0.0) ? (sqrt(nrr234)) : -sqrt(nrr234)) : nub234;
-                const double nw234 = (nuc234 == nu234) ? 0.0 : sqrt(ur10_max_(0.0, nrr234 - nuc234*nuc234));
+                const double nuc234 = (nub234*nub234 > 1.000000001*nrr234) ? ((nub234 > 0.0) ? (UR10_IK_SQRT(nrr234)) : -UR10_IK_SQRT(nrr234)) : nub234;
+                const double nw234 = (nuc234 == nu234) ? 0.0 : UR10_IK_SQRT(ur10_max_(0.0, nrr234 - nuc234*nuc234));
                 const double nws234 = (nv234 >= 0.0) ? nw234 : -nw234;
                 /* it stays unless the pose lets it into the band */
-                const double nk234 = (nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*fabs(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
+                const double nk234 = (nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*UR10_IK_FABS(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
                 const double c234t = (nk234 == 1.0) ? c234 : (nB234*nuc234 - nC234*nws234)/nrr234;
                 const double s234t = (nk234 == 1.0) ? s234 : (nB234*nws234 + nC234*nuc234)/nrr234;
                 c234n = c234t;
@@ -279,7 +315,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
             if (m234n == 1.0) {
                 const double u6nx = c234n*r11_1*r33_1 + r31*r33_1*s234n + r31_1*s5;
                 const double u6ny = c234n*r31 - r11_1*s234n;
-                const double u6nr = 1.0/sqrt(u6nx*u6nx + u6ny*u6ny);
+                const double u6nr = 1.0/UR10_IK_SQRT(u6nx*u6nx + u6ny*u6ny);
                 c6n = u6nr*u6nx;
                 s6n = u6nr*u6ny;
             }
@@ -292,7 +328,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
             const double t7 = qy2*qy2;
             const double C2 = -0.8169934640522876*t6 - 0.8169934640522876*t7 - 0.0384123447712418;
             const double rr2 = t6 + t7;
-            const double rho2 = sqrt(rr2);
+            const double rho2 = UR10_IK_SQRT(rr2);
             /* out of reach near a double root of an earlier equation: its angle turned into this step's reach if the pose allows it */
             double tA2 = qx2;
             double tB2 = qy2;
@@ -305,7 +341,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
             double tdq5_2 = 0.0;
             double tdq6_2 = 0.0;
             double ta2_02 = a234n;
-            if (deg1 == 0.0 && sq1 <= 0.0001683441 && sq5 > 0.0001 && fabs(C2) > rho2 + 1.6834409999999997e-10 && m234n != 1.0) {
+            if (deg1 == 0.0 && sq1 <= 0.0001683441 && sq5 > 0.0001 && UR10_IK_FABS(C2) > rho2 + 1.6834409999999997e-10 && m234n != 1.0) {
                 const double r13_1_t1 = c1*r23 - r13*s1;
                 const double u234pxs_t1 = (u234pn2 > 1.0000000000000001e-20) ? -r13_1_t1 : 0.0;
                 const double u234pn_t1 = u234pxs*u234pxs_t1/u234pn;
@@ -345,7 +381,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
                 const double a234p_t1 = -u234pxs_t1*u234pys/(u234pxs*u234pxs + u234pys*u234pys);
                 const double a234n_t1 = (m234n == 1.0) ? -c234_t1*s234n/(c234n*c234n + s234n*s234n) + c234n*s234_t1/(c234n*c234n + s234n*s234n) : a234p_t1;
                 /* it stays unless the pose lets it in */
-                const double tk2 = (rho1*fabs(tn2) <= (0.5)*sq1 && fabs(tn2)*ur10_max_(ur10_max_(ur10_max_(ur10_max_(1.0, fabs(a234n_t1)), fabs(a5_t1)), fabs(a6n_t1)), 0.5940214120958205*sqrt(qx2_t1*qx2_t1 + qy2_t1*qy2_t1)) <= 1e-05 && (0.5)*rho1*tn2*tn2 + sq1*fabs(tn2) <= 1.6834409999999997e-12 && tn2 != 0.0) ? 1.0 : 0.0;
+                const double tk2 = (rho1*UR10_IK_FABS(tn2) <= (0.5)*sq1 && UR10_IK_FABS(tn2)*ur10_max_(ur10_max_(ur10_max_(ur10_max_(1.0, UR10_IK_FABS(a234n_t1)), UR10_IK_FABS(a5_t1)), UR10_IK_FABS(a6n_t1)), 0.5940214120958205*UR10_IK_SQRT(qx2_t1*qx2_t1 + qy2_t1*qy2_t1)) <= 1e-05 && (0.5)*rho1*tn2*tn2 + sq1*UR10_IK_FABS(tn2) <= 1.6834409999999997e-12 && tn2 != 0.0) ? 1.0 : 0.0;
                 const double tt2 = tk2*tn2;
                 tm2 = tk2;
                 td2 = tt2;
@@ -356,20 +392,20 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
                 tB2 = tqy2;
                 tC2 = -0.8169934640522876*tqx2*tqx2 - 0.8169934640522876*tqy2*tqy2 - 0.0384123447712418;
                 trr2 = tqq2;
-                trho2 = sqrt(tqq2);
+                trho2 = UR10_IK_SQRT(tqq2);
                 tdq1_2 = 1.0;
                 tdq5_2 = a5_t1;
                 tdq6_2 = a6n_t1;
                 ta2_02 = ur10_wrap_(a234n + a234n_t1*tt2);
             }
-            if (fabs(tC2) > trho2 + 1.6834409999999997e-10) continue; /* out of reach */
+            if (UR10_IK_FABS(tC2) > trho2 + 1.6834409999999997e-10) continue; /* out of reach */
             const double a5 = a5p*sg2;
             const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
             const double a6 = (sg2 > 0.0) ? a6p : a6f;
             const double a6n = (m234n == 1.0) ? ur10_atan2_(s6n, c6n) : a6;
             const double deg2 = (trho2 > 1.6834409999999997e-10) ? 0.0 : 1.0;
             const double Cc2 = ur10_min_(trho2, ur10_max_(tC2, -trho2));
-            const double sq2 = sqrt(ur10_max_(0.0, -Cc2*Cc2 + trr2));
+            const double sq2 = UR10_IK_SQRT(ur10_max_(0.0, -Cc2*Cc2 + trr2));
             const double one2 = (sq2 <= 4.832390441611078e-07*trho2 || -Cc2*Cc2 + trr2 <= 1.9138508378091498e-13*trho2) ? 1.0 : 0.0;
             /* the joints solved before the turn, turned with it */
             double tdq1_2_q = a1;
@@ -390,8 +426,8 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
                 double cw2 = Cc2;
                 double dw2 = sq2;
                 if (one2 == 1.0 && sg3 != 0.0) {
-                    const double dwm2 = ur10_max_(sq2, 4.3747580936654653e-07*sqrt(trho2));
-                    const double rw2 = sqrt(ur10_max_(0.0, -dwm2*dwm2 + trr2));
+                    const double dwm2 = ur10_max_(sq2, 4.3747580936654653e-07*UR10_IK_SQRT(trho2));
+                    const double rw2 = UR10_IK_SQRT(ur10_max_(0.0, -dwm2*dwm2 + trr2));
                     dw2 = dwm2;
                     const double cw2v = (Cc2 >= 0.0) ? rw2 : -rw2;
                     cw2 = cw2v;
@@ -437,8 +473,8 @@ int ur10_ik(const double pose[16], double solutions[][UR10_IK_DOF])
 /* The whole turns m with q + 2 pi m inside joint k's limits: [*lo, *hi], empty when *lo > *hi. */
 static void ur10_turns_(double q, int k, double *lo, double *hi)
 {
-    *lo = ceil((ur10_lower_[k] - 1e-12 - q) / 6.283185307179586);
-    *hi = floor((ur10_upper_[k] + 1e-12 - q) / 6.283185307179586);
+    *lo = UR10_IK_CEIL((ur10_lower_[k] - 1e-12 - q) / 6.283185307179586);
+    *hi = UR10_IK_FLOOR((ur10_upper_[k] + 1e-12 - q) / 6.283185307179586);
 }
 
 /* The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the copy
@@ -447,9 +483,9 @@ static double ur10_turn_(double q, double target, int k)
 {
     const double mid = 0.5 * (ur10_lower_[k] + ur10_upper_[k]);
     const double x = (target - q) / 6.283185307179586;
-    double m = floor(x);
+    double m = UR10_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && fabs(q + 6.283185307179586 * (m + 1.0) - mid) <= fabs(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (f == 0.5 && UR10_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= UR10_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;
@@ -500,12 +536,12 @@ int ur10_ik_nearest(const double pose[16], const double q_current[UR10_IK_DOF],
                    const double weights[UR10_IK_DOF], double q_out[UR10_IK_DOF])
 {
     double hint[2 * UR10_IK_DOF], sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
-    double best = HUGE_VAL;
-    int i, k, n;
+    double best = 0.0;
+    int i, k, n, found = 0;
     for (k = 0; k < UR10_IK_DOF; ++k) {
         if (!ur10_finite_(q_current[k]) || (weights && !ur10_finite_(weights[k]))) return -1;
-        hint[2 * k] = cos(q_current[k] + ur10_offset_[k]);
-        hint[2 * k + 1] = sin(q_current[k] + ur10_offset_[k]);
+        hint[2 * k] = UR10_IK_COS(q_current[k] + ur10_offset_[k]);
+        hint[2 * k + 1] = UR10_IK_SIN(q_current[k] + ur10_offset_[k]);
     }
     n = ur10_solve_(pose, hint, sol);
     if (n < 0) return -1;
@@ -528,14 +564,15 @@ int ur10_ik_nearest(const double pose[16], const double q_current[UR10_IK_DOF],
                 v = q + 6.283185307179586 * ur10_turn_(q, q_current[k], k);
             }
             cand[k] = v;
-            dist += (weights ? weights[k] : 1.0) * fabs(v - q_current[k]);
+            dist += (weights ? weights[k] : 1.0) * UR10_IK_FABS(v - q_current[k]);
         }
-        if (ok && dist < best) {
+        if (ok && (!found || dist < best)) {
+            found = 1;
             best = dist;
             for (k = 0; k < UR10_IK_DOF; ++k) q_out[k] = cand[k];
         }
     }
-    return best < HUGE_VAL ? 1 : 0;
+    return found;
 }
 
 void ur10_ik_batch(size_t n, const double *poses, double (*solutions)[UR10_IK_DOF], int *counts)
@@ -558,11 +595,11 @@ void ur10_fk(const double q[UR10_IK_DOF], double pose[16])
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
-    const double c1 = cos(q0);
-    const double s1 = sin(q0);
+    const double c1 = UR10_IK_COS(q0);
+    const double s1 = UR10_IK_SIN(q0);
     const double m1_23 = -c1;
-    const double c2 = cos(q1);
-    const double s2 = sin(q1);
+    const double c2 = UR10_IK_COS(q1);
+    const double s2 = UR10_IK_SIN(q1);
     const double m2_11 = c1*c2;
     const double m2_12 = -c1*s2;
     const double m2_14 = -0.612*c1*c2;
@@ -570,8 +607,8 @@ void ur10_fk(const double q[UR10_IK_DOF], double pose[16])
     const double m2_22 = -s1*s2;
     const double m2_24 = -0.612*c2*s1;
     const double m2_34 = 0.1273 - 0.612*s2;
-    const double c3 = cos(q2);
-    const double s3 = sin(q2);
+    const double c3 = UR10_IK_COS(q2);
+    const double s3 = UR10_IK_SIN(q2);
     const double m3_11 = c3*m2_11 + m2_12*s3;
     const double m3_12 = c3*m2_12 - m2_11*s3;
     const double m3_14 = -0.5723*c3*m2_11 - 0.5723*m2_12*s3 + m2_14;
@@ -581,8 +618,8 @@ void ur10_fk(const double q[UR10_IK_DOF], double pose[16])
     const double m3_31 = c2*s3 + c3*s2;
     const double m3_32 = c2*c3 - s2*s3;
     const double m3_34 = -0.5723*c2*s3 - 0.5723*c3*s2 + m2_34;
-    const double c4 = cos(q3);
-    const double s4 = sin(q3);
+    const double c4 = UR10_IK_COS(q3);
+    const double s4 = UR10_IK_SIN(q3);
     const double m4_11 = c4*m3_11 + m3_12*s4;
     const double m4_13 = -c4*m3_12 + m3_11*s4;
     const double m4_14 = m3_14 + 0.163941*s1;
@@ -591,8 +628,8 @@ void ur10_fk(const double q[UR10_IK_DOF], double pose[16])
     const double m4_24 = 0.163941*m1_23 + m3_24;
     const double m4_31 = c4*m3_31 + m3_32*s4;
     const double m4_33 = -c4*m3_32 + m3_31*s4;
-    const double c5 = cos(q4);
-    const double s5 = sin(q4);
+    const double c5 = UR10_IK_COS(q4);
+    const double s5 = UR10_IK_SIN(q4);
     const double m5_11 = c5*m4_11 + s1*s5;
     const double m5_12 = -m4_13;
     const double m5_13 = c5*s1 - m4_11*s5;
@@ -605,8 +642,8 @@ void ur10_fk(const double q[UR10_IK_DOF], double pose[16])
     const double m5_32 = -m4_33;
     const double m5_33 = -m4_31*s5;
     const double m5_34 = m3_34 + 0.1157*m4_33;
-    const double c6 = cos(q5);
-    const double s6 = sin(q5);
+    const double c6 = UR10_IK_COS(q5);
+    const double s6 = UR10_IK_SIN(q5);
     pose[0] = c6*m5_11 + m5_12*s6;
     pose[1] = c6*m5_12 - m5_11*s6;
     pose[2] = m5_13;

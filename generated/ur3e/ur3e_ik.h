@@ -25,6 +25,8 @@
 #ifndef UR3E_IK_H
 #define UR3E_IK_H
 
+/* C99 or later (or C++, through the extern "C" below); the solver's maths can be the build's own:
+   see the macros at the top of ur3e_ik.c */
 #include <stddef.h>
 
 #define UR3E_IK_DOF 6

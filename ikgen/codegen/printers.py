@@ -92,12 +92,24 @@ class PyPrinter(_Literals, PythonCodePrinter):
         return f"_atan2({self._print(expr.args[0])}, {self._print(expr.args[1])})"
 
 
+# the C library functions the generated C calls, each through a macro <NAME>_IK_<MACRO> that a
+# build may define to its own (the template defines the rest as these)
+C_MATH = {"SQRT": "sqrt", "FABS": "fabs", "SIN": "sin", "COS": "cos", "FLOOR": "floor", "CEIL": "ceil",
+          "COPYSIGN": "copysign"}
+
+
 class CPrinter(_Literals, C99CodePrinter):
-    """C99 that plain -std=c99 accepts: literals instead of M_PI constants, x*x for squares."""
+    """C99 that plain -std=c99 accepts: literals instead of M_PI constants, x*x for squares, and
+    the maths through the solver's overridable macros (``C_MATH``)."""
 
     def __init__(self, prefix: str = "") -> None:
         super().__init__()
         self.prefix = prefix
+        macro = {fn: f"{prefix.upper()}IK_{m}" for m, fn in C_MATH.items()}
+        self._SQRT = macro["sqrt"]
+        self.known_functions = {**self.known_functions, "Abs": macro["fabs"], "sin": macro["sin"],
+                                "cos": macro["cos"], "floor": macro["floor"], "ceiling": macro["ceil"],
+                                "sqrt": macro["sqrt"]}
 
     def _print_Piecewise(self, expr):
         # one line: (c1) ? a : (c2) ? b : ... (sympy's own spreads it over several)

@@ -26,6 +26,7 @@ from ..runtime import tolerances
 from . import escape
 from .backends import BACKENDS
 from .escape import Untrusted
+from .printers import C_MATH
 from .fk import fk_nodes
 from .ir import HINT, POSE, Assign, Program, Wrap, _node_exprs, _uses
 
@@ -146,6 +147,7 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         inputs=[str(s) for s in program.inputs],
         uses_atan2=any(any(e.has(sp.atan2) for e in _node_exprs(nd)) for nd in program.nodes),
         uses_wrap=any(any(e.has(Wrap) for e in _node_exprs(nd)) for nd in program.nodes),
+        math_macros=list(C_MATH.items()),
         hint0=[repr(v) for j in r.joints for v in (math.cos(j.offset), math.sin(j.offset))],
         offsets=[repr(j.offset) for j in r.joints],
         limited=[("1" if j.limits else "0") for j in r.joints],
