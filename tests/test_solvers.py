@@ -1245,3 +1245,23 @@ def test_the_c_builds_freestanding_on_maths_of_its_own(tmp_path, name):
         out = np.zeros((ordinary.max_solutions, robot.dof))
         n = getattr(c, f"{name}_ik")(pose.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
         np.testing.assert_array_equal(out[:n], ordinary.ik(pose))
+
+
+@needs_cc
+@pytest.mark.compiles
+def test_a_short_buffer_draws_a_warning_in_c_and_none_in_cpp(tmp_path):
+    """The header declares each array parameter's least length ([static N] in C99): passing a
+    solutions buffer of 4 rows where 8 are needed, or a 12-number pose, is a compiler warning; C++
+    (which has no such syntax) compiles the same call."""
+    src = solver(ikgen.load("ur5"), "c").path.parent
+    drv = tmp_path / "short.c"
+    drv.write_text('#include "ur5_ik.h"\nint short_call(void)\n{\n    double pose[12] = {0}, s[4][UR5_IK_DOF];\n'
+                   '    return ur5_ik(pose, s);\n}\n')
+    r = subprocess.run([CC, "-std=c99", "-O2", "-Wall", "-I", str(src), "-c", str(drv), "-o", str(tmp_path / "a.o")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "region of size 96" in r.stderr and "region of size 192" in r.stderr, r.stderr
+    cxx = shutil.which("c++") or shutil.which("g++")
+    if cxx:
+        r = subprocess.run([cxx, "-x", "c++", "-O2", "-Wall", "-Werror", "-I", str(src), "-c", str(drv), "-o",
+                            str(tmp_path / "b.o")], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr

@@ -520,7 +520,7 @@ def test_a_urdf_ur5_and_the_built_in_ur5_link_into_one_program(capsys, tmp_path)
                          "--out", gen)
     assert code == 0, err
     left = (gen / "left_arm_ik.c").read_text()
-    assert "int left_arm_ik(const double pose[16]" in left and "--prefix left_arm --lang c`" in left
+    assert "int left_arm_ik(const double pose[LEFT_ARM_IK_STATIC 16]" in left and "--prefix left_arm --lang c`" in left
     code, out, err = run(capsys, "generate", path, "--tip", "tool0", "--prefix", "Left-Arm", "--out", gen)
     assert code == 2 and "'left_arm'" in err and err.count("\n") == 1
     cc = shutil.which("cc") or shutil.which("gcc")

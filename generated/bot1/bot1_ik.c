@@ -332,7 +332,8 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
     return n;
 }
 
-int bot1_ik(const double pose[16], double solutions[][BOT1_IK_DOF])
+int bot1_ik(const double pose[BOT1_IK_STATIC 16],
+            double solutions[BOT1_IK_STATIC BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF])
 {
     return bot1_solve_(pose, bot1_hint0_, solutions);
 }
@@ -382,14 +383,15 @@ static int bot1_within_limits_(const double sol[][BOT1_IK_DOF], int n, double ou
     return m;
 }
 
-int bot1_ik_limited(const double pose[16], double solutions[][BOT1_IK_DOF])
+int bot1_ik_limited(const double pose[BOT1_IK_STATIC 16],
+                    double solutions[BOT1_IK_STATIC BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF])
 {
     double sol[BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF];
     const int n = bot1_solve_(pose, bot1_hint0_, sol);
     return n < 0 ? n : bot1_within_limits_((const double (*)[BOT1_IK_DOF])sol, n, solutions);
 }
 
-int bot1_ik_outcome(const double pose[16])
+int bot1_ik_outcome(const double pose[BOT1_IK_STATIC 16])
 {
     double sol[BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF], in[BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF];
     const int n = bot1_solve_(pose, bot1_hint0_, sol);
@@ -399,8 +401,9 @@ int bot1_ik_outcome(const double pose[16])
                                                                              : BOT1_IK_OUTSIDE_LIMITS;
 }
 
-int bot1_ik_nearest(const double pose[16], const double q_current[BOT1_IK_DOF],
-                   const double weights[BOT1_IK_DOF], double q_out[BOT1_IK_DOF])
+int bot1_ik_nearest(const double pose[BOT1_IK_STATIC 16],
+                    const double q_current[BOT1_IK_STATIC BOT1_IK_DOF],
+                    const double weights[BOT1_IK_DOF], double q_out[BOT1_IK_STATIC BOT1_IK_DOF])
 {
     double hint[2 * BOT1_IK_DOF], sol[BOT1_IK_MAX_SOLUTIONS][BOT1_IK_DOF];
     double best = 0.0;
@@ -454,7 +457,8 @@ void bot1_ik_batch(size_t n, const double *poses, double (*solutions)[BOT1_IK_DO
     }
 }
 
-void bot1_fk(const double q[BOT1_IK_DOF], double pose[16])
+void bot1_fk(const double q[BOT1_IK_STATIC BOT1_IK_DOF],
+             double pose[BOT1_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

@@ -486,7 +486,8 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     return n;
 }
 
-int bot2_ik(const double pose[16], double solutions[][BOT2_IK_DOF])
+int bot2_ik(const double pose[BOT2_IK_STATIC 16],
+            double solutions[BOT2_IK_STATIC BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF])
 {
     return bot2_solve_(pose, bot2_hint0_, solutions);
 }
@@ -536,14 +537,15 @@ static int bot2_within_limits_(const double sol[][BOT2_IK_DOF], int n, double ou
     return m;
 }
 
-int bot2_ik_limited(const double pose[16], double solutions[][BOT2_IK_DOF])
+int bot2_ik_limited(const double pose[BOT2_IK_STATIC 16],
+                    double solutions[BOT2_IK_STATIC BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF])
 {
     double sol[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF];
     const int n = bot2_solve_(pose, bot2_hint0_, sol);
     return n < 0 ? n : bot2_within_limits_((const double (*)[BOT2_IK_DOF])sol, n, solutions);
 }
 
-int bot2_ik_outcome(const double pose[16])
+int bot2_ik_outcome(const double pose[BOT2_IK_STATIC 16])
 {
     double sol[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF], in[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF];
     const int n = bot2_solve_(pose, bot2_hint0_, sol);
@@ -553,8 +555,9 @@ int bot2_ik_outcome(const double pose[16])
                                                                              : BOT2_IK_OUTSIDE_LIMITS;
 }
 
-int bot2_ik_nearest(const double pose[16], const double q_current[BOT2_IK_DOF],
-                   const double weights[BOT2_IK_DOF], double q_out[BOT2_IK_DOF])
+int bot2_ik_nearest(const double pose[BOT2_IK_STATIC 16],
+                    const double q_current[BOT2_IK_STATIC BOT2_IK_DOF],
+                    const double weights[BOT2_IK_DOF], double q_out[BOT2_IK_STATIC BOT2_IK_DOF])
 {
     double hint[2 * BOT2_IK_DOF], sol[BOT2_IK_MAX_SOLUTIONS][BOT2_IK_DOF];
     double best = 0.0;
@@ -608,7 +611,8 @@ void bot2_ik_batch(size_t n, const double *poses, double (*solutions)[BOT2_IK_DO
     }
 }
 
-void bot2_fk(const double q[BOT2_IK_DOF], double pose[16])
+void bot2_fk(const double q[BOT2_IK_STATIC BOT2_IK_DOF],
+             double pose[BOT2_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

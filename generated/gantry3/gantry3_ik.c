@@ -141,7 +141,8 @@ static int gantry3_solve_(const double pose[16], const double hint[2 * GANTRY3_I
     return n;
 }
 
-int gantry3_ik(const double pose[16], double solutions[][GANTRY3_IK_DOF])
+int gantry3_ik(const double pose[GANTRY3_IK_STATIC 16],
+               double solutions[GANTRY3_IK_STATIC GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF])
 {
     return gantry3_solve_(pose, gantry3_hint0_, solutions);
 }
@@ -191,14 +192,15 @@ static int gantry3_within_limits_(const double sol[][GANTRY3_IK_DOF], int n, dou
     return m;
 }
 
-int gantry3_ik_limited(const double pose[16], double solutions[][GANTRY3_IK_DOF])
+int gantry3_ik_limited(const double pose[GANTRY3_IK_STATIC 16],
+                       double solutions[GANTRY3_IK_STATIC GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF])
 {
     double sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
     const int n = gantry3_solve_(pose, gantry3_hint0_, sol);
     return n < 0 ? n : gantry3_within_limits_((const double (*)[GANTRY3_IK_DOF])sol, n, solutions);
 }
 
-int gantry3_ik_outcome(const double pose[16])
+int gantry3_ik_outcome(const double pose[GANTRY3_IK_STATIC 16])
 {
     double sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF], in[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
     const int n = gantry3_solve_(pose, gantry3_hint0_, sol);
@@ -208,8 +210,9 @@ int gantry3_ik_outcome(const double pose[16])
                                                                              : GANTRY3_IK_OUTSIDE_LIMITS;
 }
 
-int gantry3_ik_nearest(const double pose[16], const double q_current[GANTRY3_IK_DOF],
-                      const double weights[GANTRY3_IK_DOF], double q_out[GANTRY3_IK_DOF])
+int gantry3_ik_nearest(const double pose[GANTRY3_IK_STATIC 16],
+                       const double q_current[GANTRY3_IK_STATIC GANTRY3_IK_DOF],
+                       const double weights[GANTRY3_IK_DOF], double q_out[GANTRY3_IK_STATIC GANTRY3_IK_DOF])
 {
     double hint[2 * GANTRY3_IK_DOF], sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
     double best = 0.0;
@@ -263,7 +266,8 @@ void gantry3_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY3
     }
 }
 
-void gantry3_fk(const double q[GANTRY3_IK_DOF], double pose[16])
+void gantry3_fk(const double q[GANTRY3_IK_STATIC GANTRY3_IK_DOF],
+                double pose[GANTRY3_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

@@ -224,7 +224,8 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
     return n;
 }
 
-int gantry6_ik(const double pose[16], double solutions[][GANTRY6_IK_DOF])
+int gantry6_ik(const double pose[GANTRY6_IK_STATIC 16],
+               double solutions[GANTRY6_IK_STATIC GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF])
 {
     return gantry6_solve_(pose, gantry6_hint0_, solutions);
 }
@@ -274,14 +275,15 @@ static int gantry6_within_limits_(const double sol[][GANTRY6_IK_DOF], int n, dou
     return m;
 }
 
-int gantry6_ik_limited(const double pose[16], double solutions[][GANTRY6_IK_DOF])
+int gantry6_ik_limited(const double pose[GANTRY6_IK_STATIC 16],
+                       double solutions[GANTRY6_IK_STATIC GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF])
 {
     double sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
     const int n = gantry6_solve_(pose, gantry6_hint0_, sol);
     return n < 0 ? n : gantry6_within_limits_((const double (*)[GANTRY6_IK_DOF])sol, n, solutions);
 }
 
-int gantry6_ik_outcome(const double pose[16])
+int gantry6_ik_outcome(const double pose[GANTRY6_IK_STATIC 16])
 {
     double sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF], in[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
     const int n = gantry6_solve_(pose, gantry6_hint0_, sol);
@@ -291,8 +293,9 @@ int gantry6_ik_outcome(const double pose[16])
                                                                              : GANTRY6_IK_OUTSIDE_LIMITS;
 }
 
-int gantry6_ik_nearest(const double pose[16], const double q_current[GANTRY6_IK_DOF],
-                      const double weights[GANTRY6_IK_DOF], double q_out[GANTRY6_IK_DOF])
+int gantry6_ik_nearest(const double pose[GANTRY6_IK_STATIC 16],
+                       const double q_current[GANTRY6_IK_STATIC GANTRY6_IK_DOF],
+                       const double weights[GANTRY6_IK_DOF], double q_out[GANTRY6_IK_STATIC GANTRY6_IK_DOF])
 {
     double hint[2 * GANTRY6_IK_DOF], sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
     double best = 0.0;
@@ -346,7 +349,8 @@ void gantry6_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY6
     }
 }
 
-void gantry6_fk(const double q[GANTRY6_IK_DOF], double pose[16])
+void gantry6_fk(const double q[GANTRY6_IK_STATIC GANTRY6_IK_DOF],
+                double pose[GANTRY6_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

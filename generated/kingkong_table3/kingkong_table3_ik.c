@@ -465,7 +465,8 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
     return n;
 }
 
-int kingkong_table3_ik(const double pose[16], double solutions[][KINGKONG_TABLE3_IK_DOF])
+int kingkong_table3_ik(const double pose[KINGKONG_TABLE3_IK_STATIC 16],
+                       double solutions[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_MAX_SOLUTIONS][KINGKONG_TABLE3_IK_DOF])
 {
     return kingkong_table3_solve_(pose, kingkong_table3_hint0_, solutions);
 }
@@ -515,14 +516,15 @@ static int kingkong_table3_within_limits_(const double sol[][KINGKONG_TABLE3_IK_
     return m;
 }
 
-int kingkong_table3_ik_limited(const double pose[16], double solutions[][KINGKONG_TABLE3_IK_DOF])
+int kingkong_table3_ik_limited(const double pose[KINGKONG_TABLE3_IK_STATIC 16],
+                               double solutions[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_MAX_SOLUTIONS][KINGKONG_TABLE3_IK_DOF])
 {
     double sol[KINGKONG_TABLE3_IK_MAX_SOLUTIONS][KINGKONG_TABLE3_IK_DOF];
     const int n = kingkong_table3_solve_(pose, kingkong_table3_hint0_, sol);
     return n < 0 ? n : kingkong_table3_within_limits_((const double (*)[KINGKONG_TABLE3_IK_DOF])sol, n, solutions);
 }
 
-int kingkong_table3_ik_outcome(const double pose[16])
+int kingkong_table3_ik_outcome(const double pose[KINGKONG_TABLE3_IK_STATIC 16])
 {
     double sol[KINGKONG_TABLE3_IK_MAX_SOLUTIONS][KINGKONG_TABLE3_IK_DOF], in[KINGKONG_TABLE3_IK_MAX_SOLUTIONS][KINGKONG_TABLE3_IK_DOF];
     const int n = kingkong_table3_solve_(pose, kingkong_table3_hint0_, sol);
@@ -532,8 +534,9 @@ int kingkong_table3_ik_outcome(const double pose[16])
                                                                              : KINGKONG_TABLE3_IK_OUTSIDE_LIMITS;
 }
 
-int kingkong_table3_ik_nearest(const double pose[16], const double q_current[KINGKONG_TABLE3_IK_DOF],
-                              const double weights[KINGKONG_TABLE3_IK_DOF], double q_out[KINGKONG_TABLE3_IK_DOF])
+int kingkong_table3_ik_nearest(const double pose[KINGKONG_TABLE3_IK_STATIC 16],
+                               const double q_current[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_DOF],
+                               const double weights[KINGKONG_TABLE3_IK_DOF], double q_out[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_DOF])
 {
     double hint[2 * KINGKONG_TABLE3_IK_DOF], sol[KINGKONG_TABLE3_IK_MAX_SOLUTIONS][KINGKONG_TABLE3_IK_DOF];
     double best = 0.0;
@@ -587,7 +590,8 @@ void kingkong_table3_ik_batch(size_t n, const double *poses, double (*solutions)
     }
 }
 
-void kingkong_table3_fk(const double q[KINGKONG_TABLE3_IK_DOF], double pose[16])
+void kingkong_table3_fk(const double q[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_DOF],
+                        double pose[KINGKONG_TABLE3_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

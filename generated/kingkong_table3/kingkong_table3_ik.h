@@ -44,6 +44,16 @@
 #define KINGKONG_TABLE3_IK_OUT_OF_REACH 1   /* no solution at all: the pose is beyond the arm's reach */
 #define KINGKONG_TABLE3_IK_OUTSIDE_LIMITS 2 /* solutions, but none inside the joint limits */
 
+/* array parameters declare their least length where the language allows it (C99's [static N]:
+   gcc and clang then warn about a shorter buffer passed in); C++ has no such syntax */
+#ifndef KINGKONG_TABLE3_IK_STATIC
+#if defined(__cplusplus) || !defined(__STDC_VERSION__) || __STDC_VERSION__ < 199901L
+#define KINGKONG_TABLE3_IK_STATIC
+#else
+#define KINGKONG_TABLE3_IK_STATIC static
+#endif
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -61,20 +71,22 @@ extern "C" {
  * Check such input before calling (the Python wrappers refuse max |R^T R - I| > 1e-6,
  * det R <= 0 and a bottom row off by more than 1e-9).
  */
-int kingkong_table3_ik(const double pose[16], double solutions[][KINGKONG_TABLE3_IK_DOF]);
+int kingkong_table3_ik(const double pose[KINGKONG_TABLE3_IK_STATIC 16],
+                       double solutions[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_MAX_SOLUTIONS][KINGKONG_TABLE3_IK_DOF]);
 
 /*
  * The solutions inside the joint limits (same layout and return values as _ik). A joint whose
  * limits span more than 2 pi gets the in-range copy q + 2 pi m nearest its principal value.
  */
-int kingkong_table3_ik_limited(const double pose[16], double solutions[][KINGKONG_TABLE3_IK_DOF]);
+int kingkong_table3_ik_limited(const double pose[KINGKONG_TABLE3_IK_STATIC 16],
+                               double solutions[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_MAX_SOLUTIONS][KINGKONG_TABLE3_IK_DOF]);
 
 /*
  * Why a pose has no solution, for a controller to report after _ik_limited or _ik_nearest gave 0
  * (it solves the pose again): KINGKONG_TABLE3_IK_OK, KINGKONG_TABLE3_IK_OUT_OF_REACH, KINGKONG_TABLE3_IK_OUTSIDE_LIMITS
  * or KINGKONG_TABLE3_IK_INVALID. Every _ik function keeps returning its count.
  */
-int kingkong_table3_ik_outcome(const double pose[16]);
+int kingkong_table3_ik_outcome(const double pose[KINGKONG_TABLE3_IK_STATIC 16]);
 
 /*
  * The solution inside the limits nearest q_current (the paper's Equation 40: the smallest
@@ -88,15 +100,17 @@ int kingkong_table3_ik_outcome(const double pose[16]);
  * Returns 1, 0 when no solution is inside the limits, -1 when an input holds a NaN or an
  * infinity.
  */
-int kingkong_table3_ik_nearest(const double pose[16], const double q_current[KINGKONG_TABLE3_IK_DOF],
-                              const double weights[KINGKONG_TABLE3_IK_DOF], double q_out[KINGKONG_TABLE3_IK_DOF]);
+int kingkong_table3_ik_nearest(const double pose[KINGKONG_TABLE3_IK_STATIC 16],
+                               const double q_current[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_DOF],
+                               const double weights[KINGKONG_TABLE3_IK_DOF], double q_out[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_DOF]);
 
 /* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
    Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
 void kingkong_table3_ik_batch(size_t n, const double *poses, double (*solutions)[KINGKONG_TABLE3_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */
-void kingkong_table3_fk(const double q[KINGKONG_TABLE3_IK_DOF], double pose[16]);
+void kingkong_table3_fk(const double q[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_DOF],
+                        double pose[KINGKONG_TABLE3_IK_STATIC 16]);
 
 #ifdef __cplusplus
 }

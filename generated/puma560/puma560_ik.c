@@ -333,7 +333,8 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
     return n;
 }
 
-int puma560_ik(const double pose[16], double solutions[][PUMA560_IK_DOF])
+int puma560_ik(const double pose[PUMA560_IK_STATIC 16],
+               double solutions[PUMA560_IK_STATIC PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF])
 {
     return puma560_solve_(pose, puma560_hint0_, solutions);
 }
@@ -383,14 +384,15 @@ static int puma560_within_limits_(const double sol[][PUMA560_IK_DOF], int n, dou
     return m;
 }
 
-int puma560_ik_limited(const double pose[16], double solutions[][PUMA560_IK_DOF])
+int puma560_ik_limited(const double pose[PUMA560_IK_STATIC 16],
+                       double solutions[PUMA560_IK_STATIC PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF])
 {
     double sol[PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF];
     const int n = puma560_solve_(pose, puma560_hint0_, sol);
     return n < 0 ? n : puma560_within_limits_((const double (*)[PUMA560_IK_DOF])sol, n, solutions);
 }
 
-int puma560_ik_outcome(const double pose[16])
+int puma560_ik_outcome(const double pose[PUMA560_IK_STATIC 16])
 {
     double sol[PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF], in[PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF];
     const int n = puma560_solve_(pose, puma560_hint0_, sol);
@@ -400,8 +402,9 @@ int puma560_ik_outcome(const double pose[16])
                                                                              : PUMA560_IK_OUTSIDE_LIMITS;
 }
 
-int puma560_ik_nearest(const double pose[16], const double q_current[PUMA560_IK_DOF],
-                      const double weights[PUMA560_IK_DOF], double q_out[PUMA560_IK_DOF])
+int puma560_ik_nearest(const double pose[PUMA560_IK_STATIC 16],
+                       const double q_current[PUMA560_IK_STATIC PUMA560_IK_DOF],
+                       const double weights[PUMA560_IK_DOF], double q_out[PUMA560_IK_STATIC PUMA560_IK_DOF])
 {
     double hint[2 * PUMA560_IK_DOF], sol[PUMA560_IK_MAX_SOLUTIONS][PUMA560_IK_DOF];
     double best = 0.0;
@@ -455,7 +458,8 @@ void puma560_ik_batch(size_t n, const double *poses, double (*solutions)[PUMA560
     }
 }
 
-void puma560_fk(const double q[PUMA560_IK_DOF], double pose[16])
+void puma560_fk(const double q[PUMA560_IK_STATIC PUMA560_IK_DOF],
+                double pose[PUMA560_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

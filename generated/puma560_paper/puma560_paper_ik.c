@@ -332,7 +332,8 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
     return n;
 }
 
-int puma560_paper_ik(const double pose[16], double solutions[][PUMA560_PAPER_IK_DOF])
+int puma560_paper_ik(const double pose[PUMA560_PAPER_IK_STATIC 16],
+                     double solutions[PUMA560_PAPER_IK_STATIC PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF])
 {
     return puma560_paper_solve_(pose, puma560_paper_hint0_, solutions);
 }
@@ -382,14 +383,15 @@ static int puma560_paper_within_limits_(const double sol[][PUMA560_PAPER_IK_DOF]
     return m;
 }
 
-int puma560_paper_ik_limited(const double pose[16], double solutions[][PUMA560_PAPER_IK_DOF])
+int puma560_paper_ik_limited(const double pose[PUMA560_PAPER_IK_STATIC 16],
+                             double solutions[PUMA560_PAPER_IK_STATIC PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF])
 {
     double sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
     const int n = puma560_paper_solve_(pose, puma560_paper_hint0_, sol);
     return n < 0 ? n : puma560_paper_within_limits_((const double (*)[PUMA560_PAPER_IK_DOF])sol, n, solutions);
 }
 
-int puma560_paper_ik_outcome(const double pose[16])
+int puma560_paper_ik_outcome(const double pose[PUMA560_PAPER_IK_STATIC 16])
 {
     double sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF], in[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
     const int n = puma560_paper_solve_(pose, puma560_paper_hint0_, sol);
@@ -399,8 +401,9 @@ int puma560_paper_ik_outcome(const double pose[16])
                                                                              : PUMA560_PAPER_IK_OUTSIDE_LIMITS;
 }
 
-int puma560_paper_ik_nearest(const double pose[16], const double q_current[PUMA560_PAPER_IK_DOF],
-                            const double weights[PUMA560_PAPER_IK_DOF], double q_out[PUMA560_PAPER_IK_DOF])
+int puma560_paper_ik_nearest(const double pose[PUMA560_PAPER_IK_STATIC 16],
+                             const double q_current[PUMA560_PAPER_IK_STATIC PUMA560_PAPER_IK_DOF],
+                             const double weights[PUMA560_PAPER_IK_DOF], double q_out[PUMA560_PAPER_IK_STATIC PUMA560_PAPER_IK_DOF])
 {
     double hint[2 * PUMA560_PAPER_IK_DOF], sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
     double best = 0.0;
@@ -454,7 +457,8 @@ void puma560_paper_ik_batch(size_t n, const double *poses, double (*solutions)[P
     }
 }
 
-void puma560_paper_fk(const double q[PUMA560_PAPER_IK_DOF], double pose[16])
+void puma560_paper_fk(const double q[PUMA560_PAPER_IK_STATIC PUMA560_PAPER_IK_DOF],
+                      double pose[PUMA560_PAPER_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

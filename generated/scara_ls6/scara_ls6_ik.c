@@ -282,7 +282,8 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     return n;
 }
 
-int scara_ls6_ik(const double pose[16], double solutions[][SCARA_LS6_IK_DOF])
+int scara_ls6_ik(const double pose[SCARA_LS6_IK_STATIC 16],
+                 double solutions[SCARA_LS6_IK_STATIC SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF])
 {
     return scara_ls6_solve_(pose, scara_ls6_hint0_, solutions);
 }
@@ -332,14 +333,15 @@ static int scara_ls6_within_limits_(const double sol[][SCARA_LS6_IK_DOF], int n,
     return m;
 }
 
-int scara_ls6_ik_limited(const double pose[16], double solutions[][SCARA_LS6_IK_DOF])
+int scara_ls6_ik_limited(const double pose[SCARA_LS6_IK_STATIC 16],
+                         double solutions[SCARA_LS6_IK_STATIC SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF])
 {
     double sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
     const int n = scara_ls6_solve_(pose, scara_ls6_hint0_, sol);
     return n < 0 ? n : scara_ls6_within_limits_((const double (*)[SCARA_LS6_IK_DOF])sol, n, solutions);
 }
 
-int scara_ls6_ik_outcome(const double pose[16])
+int scara_ls6_ik_outcome(const double pose[SCARA_LS6_IK_STATIC 16])
 {
     double sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF], in[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
     const int n = scara_ls6_solve_(pose, scara_ls6_hint0_, sol);
@@ -349,8 +351,9 @@ int scara_ls6_ik_outcome(const double pose[16])
                                                                              : SCARA_LS6_IK_OUTSIDE_LIMITS;
 }
 
-int scara_ls6_ik_nearest(const double pose[16], const double q_current[SCARA_LS6_IK_DOF],
-                        const double weights[SCARA_LS6_IK_DOF], double q_out[SCARA_LS6_IK_DOF])
+int scara_ls6_ik_nearest(const double pose[SCARA_LS6_IK_STATIC 16],
+                         const double q_current[SCARA_LS6_IK_STATIC SCARA_LS6_IK_DOF],
+                         const double weights[SCARA_LS6_IK_DOF], double q_out[SCARA_LS6_IK_STATIC SCARA_LS6_IK_DOF])
 {
     double hint[2 * SCARA_LS6_IK_DOF], sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
     double best = 0.0;
@@ -404,7 +407,8 @@ void scara_ls6_ik_batch(size_t n, const double *poses, double (*solutions)[SCARA
     }
 }
 
-void scara_ls6_fk(const double q[SCARA_LS6_IK_DOF], double pose[16])
+void scara_ls6_fk(const double q[SCARA_LS6_IK_STATIC SCARA_LS6_IK_DOF],
+                  double pose[SCARA_LS6_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

@@ -289,7 +289,8 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     return n;
 }
 
-int stanford_ik(const double pose[16], double solutions[][STANFORD_IK_DOF])
+int stanford_ik(const double pose[STANFORD_IK_STATIC 16],
+                double solutions[STANFORD_IK_STATIC STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF])
 {
     return stanford_solve_(pose, stanford_hint0_, solutions);
 }
@@ -339,14 +340,15 @@ static int stanford_within_limits_(const double sol[][STANFORD_IK_DOF], int n, d
     return m;
 }
 
-int stanford_ik_limited(const double pose[16], double solutions[][STANFORD_IK_DOF])
+int stanford_ik_limited(const double pose[STANFORD_IK_STATIC 16],
+                        double solutions[STANFORD_IK_STATIC STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF])
 {
     double sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
     const int n = stanford_solve_(pose, stanford_hint0_, sol);
     return n < 0 ? n : stanford_within_limits_((const double (*)[STANFORD_IK_DOF])sol, n, solutions);
 }
 
-int stanford_ik_outcome(const double pose[16])
+int stanford_ik_outcome(const double pose[STANFORD_IK_STATIC 16])
 {
     double sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF], in[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
     const int n = stanford_solve_(pose, stanford_hint0_, sol);
@@ -356,8 +358,9 @@ int stanford_ik_outcome(const double pose[16])
                                                                              : STANFORD_IK_OUTSIDE_LIMITS;
 }
 
-int stanford_ik_nearest(const double pose[16], const double q_current[STANFORD_IK_DOF],
-                       const double weights[STANFORD_IK_DOF], double q_out[STANFORD_IK_DOF])
+int stanford_ik_nearest(const double pose[STANFORD_IK_STATIC 16],
+                        const double q_current[STANFORD_IK_STATIC STANFORD_IK_DOF],
+                        const double weights[STANFORD_IK_DOF], double q_out[STANFORD_IK_STATIC STANFORD_IK_DOF])
 {
     double hint[2 * STANFORD_IK_DOF], sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
     double best = 0.0;
@@ -411,7 +414,8 @@ void stanford_ik_batch(size_t n, const double *poses, double (*solutions)[STANFO
     }
 }
 
-void stanford_fk(const double q[STANFORD_IK_DOF], double pose[16])
+void stanford_fk(const double q[STANFORD_IK_STATIC STANFORD_IK_DOF],
+                 double pose[STANFORD_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

@@ -281,7 +281,8 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     return n;
 }
 
-int table7_ik(const double pose[16], double solutions[][TABLE7_IK_DOF])
+int table7_ik(const double pose[TABLE7_IK_STATIC 16],
+              double solutions[TABLE7_IK_STATIC TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF])
 {
     return table7_solve_(pose, table7_hint0_, solutions);
 }
@@ -331,14 +332,15 @@ static int table7_within_limits_(const double sol[][TABLE7_IK_DOF], int n, doubl
     return m;
 }
 
-int table7_ik_limited(const double pose[16], double solutions[][TABLE7_IK_DOF])
+int table7_ik_limited(const double pose[TABLE7_IK_STATIC 16],
+                      double solutions[TABLE7_IK_STATIC TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF])
 {
     double sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
     const int n = table7_solve_(pose, table7_hint0_, sol);
     return n < 0 ? n : table7_within_limits_((const double (*)[TABLE7_IK_DOF])sol, n, solutions);
 }
 
-int table7_ik_outcome(const double pose[16])
+int table7_ik_outcome(const double pose[TABLE7_IK_STATIC 16])
 {
     double sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF], in[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
     const int n = table7_solve_(pose, table7_hint0_, sol);
@@ -348,8 +350,9 @@ int table7_ik_outcome(const double pose[16])
                                                                              : TABLE7_IK_OUTSIDE_LIMITS;
 }
 
-int table7_ik_nearest(const double pose[16], const double q_current[TABLE7_IK_DOF],
-                     const double weights[TABLE7_IK_DOF], double q_out[TABLE7_IK_DOF])
+int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
+                      const double q_current[TABLE7_IK_STATIC TABLE7_IK_DOF],
+                      const double weights[TABLE7_IK_DOF], double q_out[TABLE7_IK_STATIC TABLE7_IK_DOF])
 {
     double hint[2 * TABLE7_IK_DOF], sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
     double best = 0.0;
@@ -403,7 +406,8 @@ void table7_ik_batch(size_t n, const double *poses, double (*solutions)[TABLE7_I
     }
 }
 
-void table7_fk(const double q[TABLE7_IK_DOF], double pose[16])
+void table7_fk(const double q[TABLE7_IK_STATIC TABLE7_IK_DOF],
+               double pose[TABLE7_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

@@ -40,6 +40,16 @@
 #define TABLE7_IK_OUT_OF_REACH 1   /* no solution at all: the pose is beyond the arm's reach */
 #define TABLE7_IK_OUTSIDE_LIMITS 2 /* solutions, but none inside the joint limits */
 
+/* array parameters declare their least length where the language allows it (C99's [static N]:
+   gcc and clang then warn about a shorter buffer passed in); C++ has no such syntax */
+#ifndef TABLE7_IK_STATIC
+#if defined(__cplusplus) || !defined(__STDC_VERSION__) || __STDC_VERSION__ < 199901L
+#define TABLE7_IK_STATIC
+#else
+#define TABLE7_IK_STATIC static
+#endif
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -57,20 +67,22 @@ extern "C" {
  * Check such input before calling (the Python wrappers refuse max |R^T R - I| > 1e-6,
  * det R <= 0 and a bottom row off by more than 1e-9).
  */
-int table7_ik(const double pose[16], double solutions[][TABLE7_IK_DOF]);
+int table7_ik(const double pose[TABLE7_IK_STATIC 16],
+              double solutions[TABLE7_IK_STATIC TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF]);
 
 /*
  * The solutions inside the joint limits (same layout and return values as _ik). A joint whose
  * limits span more than 2 pi gets the in-range copy q + 2 pi m nearest its principal value.
  */
-int table7_ik_limited(const double pose[16], double solutions[][TABLE7_IK_DOF]);
+int table7_ik_limited(const double pose[TABLE7_IK_STATIC 16],
+                      double solutions[TABLE7_IK_STATIC TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF]);
 
 /*
  * Why a pose has no solution, for a controller to report after _ik_limited or _ik_nearest gave 0
  * (it solves the pose again): TABLE7_IK_OK, TABLE7_IK_OUT_OF_REACH, TABLE7_IK_OUTSIDE_LIMITS
  * or TABLE7_IK_INVALID. Every _ik function keeps returning its count.
  */
-int table7_ik_outcome(const double pose[16]);
+int table7_ik_outcome(const double pose[TABLE7_IK_STATIC 16]);
 
 /*
  * The solution inside the limits nearest q_current (the paper's Equation 40: the smallest
@@ -84,15 +96,17 @@ int table7_ik_outcome(const double pose[16]);
  * Returns 1, 0 when no solution is inside the limits, -1 when an input holds a NaN or an
  * infinity.
  */
-int table7_ik_nearest(const double pose[16], const double q_current[TABLE7_IK_DOF],
-                     const double weights[TABLE7_IK_DOF], double q_out[TABLE7_IK_DOF]);
+int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
+                      const double q_current[TABLE7_IK_STATIC TABLE7_IK_DOF],
+                      const double weights[TABLE7_IK_DOF], double q_out[TABLE7_IK_STATIC TABLE7_IK_DOF]);
 
 /* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
    Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
 void table7_ik_batch(size_t n, const double *poses, double (*solutions)[TABLE7_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */
-void table7_fk(const double q[TABLE7_IK_DOF], double pose[16]);
+void table7_fk(const double q[TABLE7_IK_STATIC TABLE7_IK_DOF],
+               double pose[TABLE7_IK_STATIC 16]);
 
 #ifdef __cplusplus
 }

@@ -465,7 +465,8 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
     return n;
 }
 
-int ur10_ik(const double pose[16], double solutions[][UR10_IK_DOF])
+int ur10_ik(const double pose[UR10_IK_STATIC 16],
+            double solutions[UR10_IK_STATIC UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF])
 {
     return ur10_solve_(pose, ur10_hint0_, solutions);
 }
@@ -515,14 +516,15 @@ static int ur10_within_limits_(const double sol[][UR10_IK_DOF], int n, double ou
     return m;
 }
 
-int ur10_ik_limited(const double pose[16], double solutions[][UR10_IK_DOF])
+int ur10_ik_limited(const double pose[UR10_IK_STATIC 16],
+                    double solutions[UR10_IK_STATIC UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF])
 {
     double sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
     const int n = ur10_solve_(pose, ur10_hint0_, sol);
     return n < 0 ? n : ur10_within_limits_((const double (*)[UR10_IK_DOF])sol, n, solutions);
 }
 
-int ur10_ik_outcome(const double pose[16])
+int ur10_ik_outcome(const double pose[UR10_IK_STATIC 16])
 {
     double sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF], in[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
     const int n = ur10_solve_(pose, ur10_hint0_, sol);
@@ -532,8 +534,9 @@ int ur10_ik_outcome(const double pose[16])
                                                                              : UR10_IK_OUTSIDE_LIMITS;
 }
 
-int ur10_ik_nearest(const double pose[16], const double q_current[UR10_IK_DOF],
-                   const double weights[UR10_IK_DOF], double q_out[UR10_IK_DOF])
+int ur10_ik_nearest(const double pose[UR10_IK_STATIC 16],
+                    const double q_current[UR10_IK_STATIC UR10_IK_DOF],
+                    const double weights[UR10_IK_DOF], double q_out[UR10_IK_STATIC UR10_IK_DOF])
 {
     double hint[2 * UR10_IK_DOF], sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
     double best = 0.0;
@@ -587,7 +590,8 @@ void ur10_ik_batch(size_t n, const double *poses, double (*solutions)[UR10_IK_DO
     }
 }
 
-void ur10_fk(const double q[UR10_IK_DOF], double pose[16])
+void ur10_fk(const double q[UR10_IK_STATIC UR10_IK_DOF],
+             double pose[UR10_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

@@ -465,7 +465,8 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
     return n;
 }
 
-int ur10e_ik(const double pose[16], double solutions[][UR10E_IK_DOF])
+int ur10e_ik(const double pose[UR10E_IK_STATIC 16],
+             double solutions[UR10E_IK_STATIC UR10E_IK_MAX_SOLUTIONS][UR10E_IK_DOF])
 {
     return ur10e_solve_(pose, ur10e_hint0_, solutions);
 }
@@ -515,14 +516,15 @@ static int ur10e_within_limits_(const double sol[][UR10E_IK_DOF], int n, double 
     return m;
 }
 
-int ur10e_ik_limited(const double pose[16], double solutions[][UR10E_IK_DOF])
+int ur10e_ik_limited(const double pose[UR10E_IK_STATIC 16],
+                     double solutions[UR10E_IK_STATIC UR10E_IK_MAX_SOLUTIONS][UR10E_IK_DOF])
 {
     double sol[UR10E_IK_MAX_SOLUTIONS][UR10E_IK_DOF];
     const int n = ur10e_solve_(pose, ur10e_hint0_, sol);
     return n < 0 ? n : ur10e_within_limits_((const double (*)[UR10E_IK_DOF])sol, n, solutions);
 }
 
-int ur10e_ik_outcome(const double pose[16])
+int ur10e_ik_outcome(const double pose[UR10E_IK_STATIC 16])
 {
     double sol[UR10E_IK_MAX_SOLUTIONS][UR10E_IK_DOF], in[UR10E_IK_MAX_SOLUTIONS][UR10E_IK_DOF];
     const int n = ur10e_solve_(pose, ur10e_hint0_, sol);
@@ -532,8 +534,9 @@ int ur10e_ik_outcome(const double pose[16])
                                                                              : UR10E_IK_OUTSIDE_LIMITS;
 }
 
-int ur10e_ik_nearest(const double pose[16], const double q_current[UR10E_IK_DOF],
-                    const double weights[UR10E_IK_DOF], double q_out[UR10E_IK_DOF])
+int ur10e_ik_nearest(const double pose[UR10E_IK_STATIC 16],
+                     const double q_current[UR10E_IK_STATIC UR10E_IK_DOF],
+                     const double weights[UR10E_IK_DOF], double q_out[UR10E_IK_STATIC UR10E_IK_DOF])
 {
     double hint[2 * UR10E_IK_DOF], sol[UR10E_IK_MAX_SOLUTIONS][UR10E_IK_DOF];
     double best = 0.0;
@@ -587,7 +590,8 @@ void ur10e_ik_batch(size_t n, const double *poses, double (*solutions)[UR10E_IK_
     }
 }
 
-void ur10e_fk(const double q[UR10E_IK_DOF], double pose[16])
+void ur10e_fk(const double q[UR10E_IK_STATIC UR10E_IK_DOF],
+              double pose[UR10E_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

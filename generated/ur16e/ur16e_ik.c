@@ -465,7 +465,8 @@ static int ur16e_solve_(const double pose[16], const double hint[2 * UR16E_IK_DO
     return n;
 }
 
-int ur16e_ik(const double pose[16], double solutions[][UR16E_IK_DOF])
+int ur16e_ik(const double pose[UR16E_IK_STATIC 16],
+             double solutions[UR16E_IK_STATIC UR16E_IK_MAX_SOLUTIONS][UR16E_IK_DOF])
 {
     return ur16e_solve_(pose, ur16e_hint0_, solutions);
 }
@@ -515,14 +516,15 @@ static int ur16e_within_limits_(const double sol[][UR16E_IK_DOF], int n, double 
     return m;
 }
 
-int ur16e_ik_limited(const double pose[16], double solutions[][UR16E_IK_DOF])
+int ur16e_ik_limited(const double pose[UR16E_IK_STATIC 16],
+                     double solutions[UR16E_IK_STATIC UR16E_IK_MAX_SOLUTIONS][UR16E_IK_DOF])
 {
     double sol[UR16E_IK_MAX_SOLUTIONS][UR16E_IK_DOF];
     const int n = ur16e_solve_(pose, ur16e_hint0_, sol);
     return n < 0 ? n : ur16e_within_limits_((const double (*)[UR16E_IK_DOF])sol, n, solutions);
 }
 
-int ur16e_ik_outcome(const double pose[16])
+int ur16e_ik_outcome(const double pose[UR16E_IK_STATIC 16])
 {
     double sol[UR16E_IK_MAX_SOLUTIONS][UR16E_IK_DOF], in[UR16E_IK_MAX_SOLUTIONS][UR16E_IK_DOF];
     const int n = ur16e_solve_(pose, ur16e_hint0_, sol);
@@ -532,8 +534,9 @@ int ur16e_ik_outcome(const double pose[16])
                                                                              : UR16E_IK_OUTSIDE_LIMITS;
 }
 
-int ur16e_ik_nearest(const double pose[16], const double q_current[UR16E_IK_DOF],
-                    const double weights[UR16E_IK_DOF], double q_out[UR16E_IK_DOF])
+int ur16e_ik_nearest(const double pose[UR16E_IK_STATIC 16],
+                     const double q_current[UR16E_IK_STATIC UR16E_IK_DOF],
+                     const double weights[UR16E_IK_DOF], double q_out[UR16E_IK_STATIC UR16E_IK_DOF])
 {
     double hint[2 * UR16E_IK_DOF], sol[UR16E_IK_MAX_SOLUTIONS][UR16E_IK_DOF];
     double best = 0.0;
@@ -587,7 +590,8 @@ void ur16e_ik_batch(size_t n, const double *poses, double (*solutions)[UR16E_IK_
     }
 }
 
-void ur16e_fk(const double q[UR16E_IK_DOF], double pose[16])
+void ur16e_fk(const double q[UR16E_IK_STATIC UR16E_IK_DOF],
+              double pose[UR16E_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

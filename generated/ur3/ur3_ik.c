@@ -465,7 +465,8 @@ static int ur3_solve_(const double pose[16], const double hint[2 * UR3_IK_DOF],
     return n;
 }
 
-int ur3_ik(const double pose[16], double solutions[][UR3_IK_DOF])
+int ur3_ik(const double pose[UR3_IK_STATIC 16],
+           double solutions[UR3_IK_STATIC UR3_IK_MAX_SOLUTIONS][UR3_IK_DOF])
 {
     return ur3_solve_(pose, ur3_hint0_, solutions);
 }
@@ -515,14 +516,15 @@ static int ur3_within_limits_(const double sol[][UR3_IK_DOF], int n, double out[
     return m;
 }
 
-int ur3_ik_limited(const double pose[16], double solutions[][UR3_IK_DOF])
+int ur3_ik_limited(const double pose[UR3_IK_STATIC 16],
+                   double solutions[UR3_IK_STATIC UR3_IK_MAX_SOLUTIONS][UR3_IK_DOF])
 {
     double sol[UR3_IK_MAX_SOLUTIONS][UR3_IK_DOF];
     const int n = ur3_solve_(pose, ur3_hint0_, sol);
     return n < 0 ? n : ur3_within_limits_((const double (*)[UR3_IK_DOF])sol, n, solutions);
 }
 
-int ur3_ik_outcome(const double pose[16])
+int ur3_ik_outcome(const double pose[UR3_IK_STATIC 16])
 {
     double sol[UR3_IK_MAX_SOLUTIONS][UR3_IK_DOF], in[UR3_IK_MAX_SOLUTIONS][UR3_IK_DOF];
     const int n = ur3_solve_(pose, ur3_hint0_, sol);
@@ -532,8 +534,9 @@ int ur3_ik_outcome(const double pose[16])
                                                                              : UR3_IK_OUTSIDE_LIMITS;
 }
 
-int ur3_ik_nearest(const double pose[16], const double q_current[UR3_IK_DOF],
-                  const double weights[UR3_IK_DOF], double q_out[UR3_IK_DOF])
+int ur3_ik_nearest(const double pose[UR3_IK_STATIC 16],
+                   const double q_current[UR3_IK_STATIC UR3_IK_DOF],
+                   const double weights[UR3_IK_DOF], double q_out[UR3_IK_STATIC UR3_IK_DOF])
 {
     double hint[2 * UR3_IK_DOF], sol[UR3_IK_MAX_SOLUTIONS][UR3_IK_DOF];
     double best = 0.0;
@@ -587,7 +590,8 @@ void ur3_ik_batch(size_t n, const double *poses, double (*solutions)[UR3_IK_DOF]
     }
 }
 
-void ur3_fk(const double q[UR3_IK_DOF], double pose[16])
+void ur3_fk(const double q[UR3_IK_STATIC UR3_IK_DOF],
+            double pose[UR3_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

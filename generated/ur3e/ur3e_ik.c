@@ -465,7 +465,8 @@ static int ur3e_solve_(const double pose[16], const double hint[2 * UR3E_IK_DOF]
     return n;
 }
 
-int ur3e_ik(const double pose[16], double solutions[][UR3E_IK_DOF])
+int ur3e_ik(const double pose[UR3E_IK_STATIC 16],
+            double solutions[UR3E_IK_STATIC UR3E_IK_MAX_SOLUTIONS][UR3E_IK_DOF])
 {
     return ur3e_solve_(pose, ur3e_hint0_, solutions);
 }
@@ -515,14 +516,15 @@ static int ur3e_within_limits_(const double sol[][UR3E_IK_DOF], int n, double ou
     return m;
 }
 
-int ur3e_ik_limited(const double pose[16], double solutions[][UR3E_IK_DOF])
+int ur3e_ik_limited(const double pose[UR3E_IK_STATIC 16],
+                    double solutions[UR3E_IK_STATIC UR3E_IK_MAX_SOLUTIONS][UR3E_IK_DOF])
 {
     double sol[UR3E_IK_MAX_SOLUTIONS][UR3E_IK_DOF];
     const int n = ur3e_solve_(pose, ur3e_hint0_, sol);
     return n < 0 ? n : ur3e_within_limits_((const double (*)[UR3E_IK_DOF])sol, n, solutions);
 }
 
-int ur3e_ik_outcome(const double pose[16])
+int ur3e_ik_outcome(const double pose[UR3E_IK_STATIC 16])
 {
     double sol[UR3E_IK_MAX_SOLUTIONS][UR3E_IK_DOF], in[UR3E_IK_MAX_SOLUTIONS][UR3E_IK_DOF];
     const int n = ur3e_solve_(pose, ur3e_hint0_, sol);
@@ -532,8 +534,9 @@ int ur3e_ik_outcome(const double pose[16])
                                                                              : UR3E_IK_OUTSIDE_LIMITS;
 }
 
-int ur3e_ik_nearest(const double pose[16], const double q_current[UR3E_IK_DOF],
-                   const double weights[UR3E_IK_DOF], double q_out[UR3E_IK_DOF])
+int ur3e_ik_nearest(const double pose[UR3E_IK_STATIC 16],
+                    const double q_current[UR3E_IK_STATIC UR3E_IK_DOF],
+                    const double weights[UR3E_IK_DOF], double q_out[UR3E_IK_STATIC UR3E_IK_DOF])
 {
     double hint[2 * UR3E_IK_DOF], sol[UR3E_IK_MAX_SOLUTIONS][UR3E_IK_DOF];
     double best = 0.0;
@@ -587,7 +590,8 @@ void ur3e_ik_batch(size_t n, const double *poses, double (*solutions)[UR3E_IK_DO
     }
 }
 
-void ur3e_fk(const double q[UR3E_IK_DOF], double pose[16])
+void ur3e_fk(const double q[UR3E_IK_STATIC UR3E_IK_DOF],
+             double pose[UR3E_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

@@ -465,7 +465,8 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
     return n;
 }
 
-int ur5_ik(const double pose[16], double solutions[][UR5_IK_DOF])
+int ur5_ik(const double pose[UR5_IK_STATIC 16],
+           double solutions[UR5_IK_STATIC UR5_IK_MAX_SOLUTIONS][UR5_IK_DOF])
 {
     return ur5_solve_(pose, ur5_hint0_, solutions);
 }
@@ -515,14 +516,15 @@ static int ur5_within_limits_(const double sol[][UR5_IK_DOF], int n, double out[
     return m;
 }
 
-int ur5_ik_limited(const double pose[16], double solutions[][UR5_IK_DOF])
+int ur5_ik_limited(const double pose[UR5_IK_STATIC 16],
+                   double solutions[UR5_IK_STATIC UR5_IK_MAX_SOLUTIONS][UR5_IK_DOF])
 {
     double sol[UR5_IK_MAX_SOLUTIONS][UR5_IK_DOF];
     const int n = ur5_solve_(pose, ur5_hint0_, sol);
     return n < 0 ? n : ur5_within_limits_((const double (*)[UR5_IK_DOF])sol, n, solutions);
 }
 
-int ur5_ik_outcome(const double pose[16])
+int ur5_ik_outcome(const double pose[UR5_IK_STATIC 16])
 {
     double sol[UR5_IK_MAX_SOLUTIONS][UR5_IK_DOF], in[UR5_IK_MAX_SOLUTIONS][UR5_IK_DOF];
     const int n = ur5_solve_(pose, ur5_hint0_, sol);
@@ -532,8 +534,9 @@ int ur5_ik_outcome(const double pose[16])
                                                                              : UR5_IK_OUTSIDE_LIMITS;
 }
 
-int ur5_ik_nearest(const double pose[16], const double q_current[UR5_IK_DOF],
-                  const double weights[UR5_IK_DOF], double q_out[UR5_IK_DOF])
+int ur5_ik_nearest(const double pose[UR5_IK_STATIC 16],
+                   const double q_current[UR5_IK_STATIC UR5_IK_DOF],
+                   const double weights[UR5_IK_DOF], double q_out[UR5_IK_STATIC UR5_IK_DOF])
 {
     double hint[2 * UR5_IK_DOF], sol[UR5_IK_MAX_SOLUTIONS][UR5_IK_DOF];
     double best = 0.0;
@@ -587,7 +590,8 @@ void ur5_ik_batch(size_t n, const double *poses, double (*solutions)[UR5_IK_DOF]
     }
 }
 
-void ur5_fk(const double q[UR5_IK_DOF], double pose[16])
+void ur5_fk(const double q[UR5_IK_STATIC UR5_IK_DOF],
+            double pose[UR5_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];

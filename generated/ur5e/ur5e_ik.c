@@ -465,7 +465,8 @@ static int ur5e_solve_(const double pose[16], const double hint[2 * UR5E_IK_DOF]
     return n;
 }
 
-int ur5e_ik(const double pose[16], double solutions[][UR5E_IK_DOF])
+int ur5e_ik(const double pose[UR5E_IK_STATIC 16],
+            double solutions[UR5E_IK_STATIC UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF])
 {
     return ur5e_solve_(pose, ur5e_hint0_, solutions);
 }
@@ -515,14 +516,15 @@ static int ur5e_within_limits_(const double sol[][UR5E_IK_DOF], int n, double ou
     return m;
 }
 
-int ur5e_ik_limited(const double pose[16], double solutions[][UR5E_IK_DOF])
+int ur5e_ik_limited(const double pose[UR5E_IK_STATIC 16],
+                    double solutions[UR5E_IK_STATIC UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF])
 {
     double sol[UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF];
     const int n = ur5e_solve_(pose, ur5e_hint0_, sol);
     return n < 0 ? n : ur5e_within_limits_((const double (*)[UR5E_IK_DOF])sol, n, solutions);
 }
 
-int ur5e_ik_outcome(const double pose[16])
+int ur5e_ik_outcome(const double pose[UR5E_IK_STATIC 16])
 {
     double sol[UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF], in[UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF];
     const int n = ur5e_solve_(pose, ur5e_hint0_, sol);
@@ -532,8 +534,9 @@ int ur5e_ik_outcome(const double pose[16])
                                                                              : UR5E_IK_OUTSIDE_LIMITS;
 }
 
-int ur5e_ik_nearest(const double pose[16], const double q_current[UR5E_IK_DOF],
-                   const double weights[UR5E_IK_DOF], double q_out[UR5E_IK_DOF])
+int ur5e_ik_nearest(const double pose[UR5E_IK_STATIC 16],
+                    const double q_current[UR5E_IK_STATIC UR5E_IK_DOF],
+                    const double weights[UR5E_IK_DOF], double q_out[UR5E_IK_STATIC UR5E_IK_DOF])
 {
     double hint[2 * UR5E_IK_DOF], sol[UR5E_IK_MAX_SOLUTIONS][UR5E_IK_DOF];
     double best = 0.0;
@@ -587,7 +590,8 @@ void ur5e_ik_batch(size_t n, const double *poses, double (*solutions)[UR5E_IK_DO
     }
 }
 
-void ur5e_fk(const double q[UR5E_IK_DOF], double pose[16])
+void ur5e_fk(const double q[UR5E_IK_STATIC UR5E_IK_DOF],
+             double pose[UR5E_IK_STATIC 16])
 {
     const double q0 = q[0];
     const double q1 = q[1];
