@@ -1265,3 +1265,31 @@ def test_a_short_buffer_draws_a_warning_in_c_and_none_in_cpp(tmp_path):
         r = subprocess.run([cxx, "-x", "c++", "-O2", "-Wall", "-Werror", "-I", str(src), "-c", str(drv), "-o",
                             str(tmp_path / "b.o")], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
+
+
+STRICT_GCC = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wdouble-promotion", "-Wshadow",
+              "-Wfloat-equal", "-Wcast-qual", "-Wstrict-prototypes", "-Wmissing-prototypes", "-Wundef", "-Werror"]
+# clang's every warning but those about C99 itself (declarations after statements, in for) and
+# about this very pedantry (padding, unsafe-buffer advice meant for C++)
+STRICT_CLANG = ["-std=c99", "-Weverything", "-Wno-declaration-after-statement", "-Wno-padded",
+                "-Wno-unsafe-buffer-usage", "-Wno-unknown-warning-option", "-Werror"]
+
+
+@needs_cc
+@pytest.mark.compiles
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+def test_every_builtin_compiles_under_strict_warnings(tmp_path, compiler):
+    """Every built-in's C compiles with no warning under the flag sets firmware teams build with
+    (-Werror): gcc's -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion -Wshadow
+    -Wfloat-equal -Wcast-qual -Wstrict-prototypes -Wmissing-prototypes -Wundef, and clang's
+    -Weverything but its C99-declaration warnings (skipped where clang is not installed)."""
+    cc = shutil.which(compiler)
+    if cc is None:
+        pytest.skip(f"{compiler} is not installed")
+    flags = STRICT_GCC if compiler == "gcc" else STRICT_CLANG
+    for name in closed_form_builtins():
+        src = tmp_path / name
+        ikgen.generate(ikgen.load(name), "c", src)
+        r = subprocess.run([cc, *flags, "-O2", "-c", str(src / f"{name}_ik.c"), "-o", str(tmp_path / f"{name}.o")],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, f"{name}: {r.stderr[-3000:]}"

@@ -84,6 +84,9 @@ static const double bot1_changed_upper_[BOT1_CHANGED_IK_DOF] = { 1e300, 1e300, 1
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 BOT1_CHANGED_INLINE_ double bot1_changed_max_(double a, double b) { return a > b ? a : b; }
 BOT1_CHANGED_INLINE_ double bot1_changed_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+BOT1_CHANGED_INLINE_ int bot1_changed_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 BOT1_CHANGED_INLINE_ int bot1_changed_finite_(double x)
@@ -137,7 +140,7 @@ BOT1_CHANGED_INLINE_ double bot1_changed_atan2_(double y, double x)
     const double num = bot1_changed_sel_(sw, ax, ay), den = bot1_changed_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
     const double n2 = bot1_changed_sel_(k, num - den, num), d2 = bot1_changed_sel_(k, den + num, den);
-    const double t = n2 / bot1_changed_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
+    const double t = n2 / bot1_changed_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
@@ -194,11 +197,11 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
     const double nt3 = one3 + 2.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt3); ++k1) { /* the roots of 3 */
-        const double sg1 = ((nt3 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
-        if (one3 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        const double sg1 = ((bot1_changed_eq_(nt3, 2.0)) ? (1.0 - 2.0*k1) : ((k1 == 0) ? 0.0 : ((k1 == 1) ? 1.0 : -1.0)));
+        if (bot1_changed_eq_(one3, 1.0) && n > nb1 && !bot1_changed_eq_(sg1, 0.0)) continue; /* θ0 gave a solution */
         double cw3 = Cc3;
         double dw3 = sq3;
-        if (one3 == 1.0 && sg1 != 0.0) {
+        if (bot1_changed_eq_(one3, 1.0) && !bot1_changed_eq_(sg1, 0.0)) {
             const double dwm3 = bot1_changed_max_(2.6656007498500226e-07, sq3);
             const double rw3 = BOT1_CHANGED_IK_SQRT(bot1_changed_max_(0.0, 0.25 - dwm3*dwm3));
             dw3 = dwm3;
@@ -231,20 +234,20 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
-            const double sg2 = ((nt1 == 2.0) ? (1.0 - 2.0*k2) : ((k2 == 0.0) ? 0.0 : ((k2 == 1.0) ? 1.0 : -1.0)));
-            if (one1 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
+            const double sg2 = ((bot1_changed_eq_(nt1, 2.0)) ? (1.0 - 2.0*k2) : ((k2 == 0) ? 0.0 : ((k2 == 1) ? 1.0 : -1.0)));
+            if (bot1_changed_eq_(one1, 1.0) && n > nb2 && !bot1_changed_eq_(sg2, 0.0)) continue; /* θ0 gave a solution */
             double cw1 = Cc1;
             double dw1 = sq1;
-            if (one1 == 1.0 && sg2 != 0.0) {
+            if (bot1_changed_eq_(one1, 1.0) && !bot1_changed_eq_(sg2, 0.0)) {
                 const double dwm1 = bot1_changed_max_(sq1, 3.769728732309794e-07*BOT1_CHANGED_IK_SQRT(rho1));
                 const double rw1 = BOT1_CHANGED_IK_SQRT(bot1_changed_max_(0.0, -dwm1*dwm1 + rr1));
                 dw1 = dwm1;
                 const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
                 cw1 = cw1v;
             }
-            const double x1 = (deg1 == 0.0) ? cw1*wx - dw1*sg2*wy : hc1;
-            const double y1 = (deg1 == 0.0) ? cw1*wy + dw1*sg2*wx : hs1;
-            const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+            const double x1 = (bot1_changed_eq_(deg1, 0.0)) ? cw1*wx - dw1*sg2*wy : hc1;
+            const double y1 = (bot1_changed_eq_(deg1, 0.0)) ? cw1*wy + dw1*sg2*wx : hs1;
+            const double i1 = (bot1_changed_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
             const double a1 = bot1_changed_atan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;
@@ -252,7 +255,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
             double c2 = i1u*ux1*(Cc1 + 0.35);
             double s2 = -i1u*sg2*sq1*ux1;
             double a2 = bot1_changed_wrap_(a1r*sg2 - a1u);
-            if (deg1 == 1.0 || one1 == 1.0) {
+            if (bot1_changed_eq_(deg1, 1.0) || bot1_changed_eq_(one1, 1.0)) {
                 const double vx1 = 0.35*c1 + wx;
                 const double vy1 = 0.35*s1 + wy;
                 /* ψ = θ1 + θ2 (Equation 14) */
@@ -355,7 +358,7 @@ static double bot1_changed_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = BOT1_CHANGED_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && BOT1_CHANGED_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= BOT1_CHANGED_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (bot1_changed_eq_(f, 0.5) && BOT1_CHANGED_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= BOT1_CHANGED_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

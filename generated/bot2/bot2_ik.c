@@ -84,6 +84,9 @@ static const double bot2_upper_[BOT2_IK_DOF] = { 1e300, 1e300, 1e300, 1e300, 1e3
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 BOT2_INLINE_ double bot2_max_(double a, double b) { return a > b ? a : b; }
 BOT2_INLINE_ double bot2_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+BOT2_INLINE_ int bot2_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 BOT2_INLINE_ int bot2_finite_(double x)
@@ -137,7 +140,7 @@ BOT2_INLINE_ double bot2_atan2_(double y, double x)
     const double num = bot2_sel_(sw, ax, ay), den = bot2_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
     const double n2 = bot2_sel_(k, num - den, num), d2 = bot2_sel_(k, den + num, den);
-    const double t = n2 / bot2_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
+    const double t = n2 / bot2_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
@@ -214,9 +217,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double bw12 = BOT2_IK_SQRT(bot2_max_(0.0, brr12 - buc12*buc12));
         const double bws12 = (bv12 >= 0.0) ? bw12 : -bw12;
         /* the hint when it is in the band */
-        const double bx12v = (brr12 <= 1.94481e-23 || buc12 == bu12) ? bhc12 : (bB12*buc12 - bC12*bws12)/brr12;
+        const double bx12v = (brr12 <= 1.94481e-23 || bot2_eq_(buc12, bu12)) ? bhc12 : (bB12*buc12 - bC12*bws12)/brr12;
         bx12 = bx12v;
-        const double by12v = (brr12 <= 1.94481e-23 || buc12 == bu12) ? bhs12 : (bB12*bws12 + bC12*buc12)/brr12;
+        const double by12v = (brr12 <= 1.94481e-23 || bot2_eq_(buc12, bu12)) ? bhs12 : (bB12*bws12 + bC12*buc12)/brr12;
         by12 = by12v;
     }
     /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
@@ -288,9 +291,9 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double bw1 = BOT2_IK_SQRT(bot2_max_(0.0, brr1 - buc1*buc1));
             const double bws1 = (bv1 >= 0.0) ? bw1 : -bw1;
             /* the hint when it is in the band */
-            const double bx1v = (brr1 <= 1.94481e-23 || buc1 == bu1) ? hc1 : (bB1*buc1 - bC1*bws1)/brr1;
+            const double bx1v = (brr1 <= 1.94481e-23 || bot2_eq_(buc1, bu1)) ? hc1 : (bB1*buc1 - bC1*bws1)/brr1;
             bx1 = bx1v;
-            const double by1v = (brr1 <= 1.94481e-23 || buc1 == bu1) ? hs1 : (bB1*bws1 + bC1*buc1)/brr1;
+            const double by1v = (brr1 <= 1.94481e-23 || bot2_eq_(buc1, bu1)) ? hs1 : (bB1*bws1 + bC1*buc1)/brr1;
             by1 = by1v;
         }
         /* A cos φ + B sin φ = C for φ = θ1 */
@@ -312,20 +315,20 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
-            const double sg2 = ((nt1 == 2.0) ? (1.0 - 2.0*k2) : ((k2 == 0.0) ? 0.0 : ((k2 == 1.0) ? 1.0 : -1.0)));
-            if (one1 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
+            const double sg2 = ((bot2_eq_(nt1, 2.0)) ? (1.0 - 2.0*k2) : ((k2 == 0) ? 0.0 : ((k2 == 1) ? 1.0 : -1.0)));
+            if (bot2_eq_(one1, 1.0) && n > nb2 && !bot2_eq_(sg2, 0.0)) continue; /* θ0 gave a solution */
             double cw1 = Cc1;
             double dw1 = sq1;
-            if (one1 == 1.0 && sg2 != 0.0) {
+            if (bot2_eq_(one1, 1.0) && !bot2_eq_(sg2, 0.0)) {
                 const double dwm1 = bot2_max_(sq1, 4.88612688348751e-07*BOT2_IK_SQRT(rho1));
                 const double rw1 = BOT2_IK_SQRT(bot2_max_(0.0, -dwm1*dwm1 + rr1));
                 dw1 = dwm1;
                 const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
                 cw1 = cw1v;
             }
-            const double x1 = (deg1 == 0.0) ? A1*cw1 - B1*dw1*sg2 : bx1;
-            const double y1 = (deg1 == 0.0) ? A1*dw1*sg2 + B1*cw1 : by1;
-            const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+            const double x1 = (bot2_eq_(deg1, 0.0)) ? A1*cw1 - B1*dw1*sg2 : bx1;
+            const double y1 = (bot2_eq_(deg1, 0.0)) ? A1*dw1*sg2 + B1*cw1 : by1;
+            const double i1 = (bot2_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
             const double c1 = i1*x1;
             const double s1 = i1*y1;
             /* near the singular set: θ1 into the planar step's reach if the pose allows it */
@@ -335,13 +338,13 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             if (BOT2_IK_FABS(h1*h1 - lrr1) <= 4.4100000000000004e-08) {
                 const double nf1 = (c1*pUx1 + pKx1 + pWx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + (c1*pUy1 + pKy1 + pWy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
                 const double nfc1 = bot2_min_(0.2025, bot2_max_(0.0024999999999999988, nf1));
-                const double ndf1 = (nfc1 == nf1) ? 0.0 : 2.0*(c1*pWx1 - pUx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + 2.0*(c1*pWy1 - pUy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
+                const double ndf1 = (bot2_eq_(nfc1, nf1)) ? 0.0 : 2.0*(c1*pWx1 - pUx1*s1)*(c1*pUx1 + pKx1 + pWx1*s1) + 2.0*(c1*pWy1 - pUy1*s1)*(c1*pUy1 + pKy1 + pWy1*s1);
                 /* the turn that brings it inside */
-                const double nd1 = (ndf1 == 0.0) ? 0.0 : (-nf1 + nfc1)/ndf1;
+                const double nd1 = (bot2_eq_(ndf1, 0.0)) ? 0.0 : (-nf1 + nfc1)/ndf1;
                 /* it stays unless the pose lets it in */
-                const double nk1 = (nd1 == 0.0 || BOT2_IK_FABS(nd1) > 0.0001 || (0.5)*nd1*nd1*rho1 + sq1*BOT2_IK_FABS(nd1) > 2.1e-12) ? 1.0 : 0.0;
-                const double c1t = (nk1 == 1.0) ? c1 : c1*BOT2_IK_COS(nd1) - s1*BOT2_IK_SIN(nd1);
-                const double s1t = (nk1 == 1.0) ? s1 : c1*BOT2_IK_SIN(nd1) + s1*BOT2_IK_COS(nd1);
+                const double nk1 = (bot2_eq_(nd1, 0.0) || BOT2_IK_FABS(nd1) > 0.0001 || (0.5)*nd1*nd1*rho1 + sq1*BOT2_IK_FABS(nd1) > 2.1e-12) ? 1.0 : 0.0;
+                const double c1t = (bot2_eq_(nk1, 1.0)) ? c1 : c1*BOT2_IK_COS(nd1) - s1*BOT2_IK_SIN(nd1);
+                const double s1t = (bot2_eq_(nk1, 1.0)) ? s1 : c1*BOT2_IK_SIN(nd1) + s1*BOT2_IK_COS(nd1);
                 c1n = c1t;
                 s1n = s1t;
                 m1n = 1.0 - nk1;
@@ -359,7 +362,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double rho4 = BOT2_IK_SQRT(rr4);
             if (BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10) continue; /* out of reach */
             const double a1 = bot2_atan2_(y1, x1);
-            const double a1n = (m1n == 1.0) ? bot2_atan2_(s1n, c1n) : a1;
+            const double a1n = (bot2_eq_(m1n, 1.0)) ? bot2_atan2_(s1n, c1n) : a1;
             const double c2 = c12*c1n + s12*s1n;
             const double s2 = -c12*s1n + c1n*s12;
             const double deg4 = (rho4 > 2.1000000000000002e-10) ? 0.0 : 1.0;
@@ -371,20 +374,20 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0;
             const int nb3 = n;
             for (int k3 = 0; k3 < (int)(nt4); ++k3) { /* the roots of 4 */
-                const double sg3 = ((nt4 == 2.0) ? (1.0 - 2.0*k3) : ((k3 == 0.0) ? 0.0 : ((k3 == 1.0) ? 1.0 : -1.0)));
-                if (one4 == 1.0 && n > nb3 && sg3 != 0.0) continue; /* θ0 gave a solution */
+                const double sg3 = ((bot2_eq_(nt4, 2.0)) ? (1.0 - 2.0*k3) : ((k3 == 0) ? 0.0 : ((k3 == 1) ? 1.0 : -1.0)));
+                if (bot2_eq_(one4, 1.0) && n > nb3 && !bot2_eq_(sg3, 0.0)) continue; /* θ0 gave a solution */
                 double cw4 = Cc4;
                 double dw4 = sq4;
-                if (one4 == 1.0 && sg3 != 0.0) {
+                if (bot2_eq_(one4, 1.0) && !bot2_eq_(sg3, 0.0)) {
                     const double dwm4 = bot2_max_(sq4, 4.88612688348751e-07*BOT2_IK_SQRT(rho4));
                     const double rw4 = BOT2_IK_SQRT(bot2_max_(0.0, -dwm4*dwm4 + rr4));
                     dw4 = dwm4;
                     const double cw4v = (Cc4 >= 0.0) ? rw4 : -rw4;
                     cw4 = cw4v;
                 }
-                const double x4 = (deg4 == 0.0) ? cw4*qx4 - dw4*qy4*sg3 : hc4;
-                const double y4 = (deg4 == 0.0) ? cw4*qy4 + dw4*qx4*sg3 : hs4;
-                const double i4 = (deg4 == 0.0) ? 1.0/rr4 : 1.0;
+                const double x4 = (bot2_eq_(deg4, 0.0)) ? cw4*qx4 - dw4*qy4*sg3 : hc4;
+                const double y4 = (bot2_eq_(deg4, 0.0)) ? cw4*qy4 + dw4*qx4*sg3 : hs4;
+                const double i4 = (bot2_eq_(deg4, 0.0)) ? 1.0/rr4 : 1.0;
                 const double a4 = bot2_atan2_(y4, x4);
                 const double c4 = i4*x4;
                 const double s4 = i4*y4;
@@ -392,7 +395,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 double c45 = c4*(5.0*Cc4 - 1.25) + 5.0*s4*sg3*sq4;
                 double s45 = -5.0*c4*sg3*sq4 + s4*(5.0*Cc4 - 1.25);
                 double a45 = bot2_wrap_(a4 + a45r*sg3);
-                if (deg4 == 1.0 || one4 == 1.0) {
+                if (bot2_eq_(deg4, 1.0) || bot2_eq_(one4, 1.0)) {
                     /* θ4 + θ5 (Equation 14) */
                     const double u45ex = -0.25*c4 + qx4;
                     const double u45ey = qy4 - 0.25*s4;
@@ -507,7 +510,7 @@ static double bot2_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = BOT2_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && BOT2_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= BOT2_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (bot2_eq_(f, 0.5) && BOT2_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= BOT2_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

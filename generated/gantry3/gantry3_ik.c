@@ -80,6 +80,9 @@ static const double gantry3_upper_[GANTRY3_IK_DOF] = { 1.0, 1.0, 1.0 };
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 GANTRY3_INLINE_ double gantry3_max_(double a, double b) { return a > b ? a : b; }
 GANTRY3_INLINE_ double gantry3_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+GANTRY3_INLINE_ int gantry3_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 GANTRY3_INLINE_ int gantry3_finite_(double x)
@@ -162,7 +165,7 @@ static double gantry3_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = GANTRY3_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && GANTRY3_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= GANTRY3_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (gantry3_eq_(f, 0.5) && GANTRY3_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= GANTRY3_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

@@ -84,6 +84,9 @@ static const double gantry6_upper_[GANTRY6_IK_DOF] = { 1.0, 1.0, 1.0, 3.14159265
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 GANTRY6_INLINE_ double gantry6_max_(double a, double b) { return a > b ? a : b; }
 GANTRY6_INLINE_ double gantry6_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+GANTRY6_INLINE_ int gantry6_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 GANTRY6_INLINE_ int gantry6_finite_(double x)
@@ -137,7 +140,7 @@ GANTRY6_INLINE_ double gantry6_atan2_(double y, double x)
     const double num = gantry6_sel_(sw, ax, ay), den = gantry6_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
     const double n2 = gantry6_sel_(k, num - den, num), d2 = gantry6_sel_(k, den + num, den);
-    const double t = n2 / gantry6_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
+    const double t = n2 / gantry6_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
@@ -245,7 +248,7 @@ static double gantry6_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = GANTRY6_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && GANTRY6_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= GANTRY6_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (gantry6_eq_(f, 0.5) && GANTRY6_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= GANTRY6_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

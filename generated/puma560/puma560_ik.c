@@ -84,6 +84,9 @@ static const double puma560_upper_[PUMA560_IK_DOF] = { 2.792526803190927, 3.9269
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 PUMA560_INLINE_ double puma560_max_(double a, double b) { return a > b ? a : b; }
 PUMA560_INLINE_ double puma560_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+PUMA560_INLINE_ int puma560_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 PUMA560_INLINE_ int puma560_finite_(double x)
@@ -137,7 +140,7 @@ PUMA560_INLINE_ double puma560_atan2_(double y, double x)
     const double num = puma560_sel_(sw, ax, ay), den = puma560_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
     const double n2 = puma560_sel_(k, num - den, num), d2 = puma560_sel_(k, den + num, den);
-    const double t = n2 / puma560_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
+    const double t = n2 / puma560_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
@@ -197,20 +200,20 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
-        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
-        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        const double sg1 = ((puma560_eq_(nt1, 2.0)) ? (1.0 - 2.0*k1) : ((k1 == 0) ? 0.0 : ((k1 == 1) ? 1.0 : -1.0)));
+        if (puma560_eq_(one1, 1.0) && n > nb1 && !puma560_eq_(sg1, 0.0)) continue; /* θ0 gave a solution */
         double cw1 = Cc1;
         double dw1 = sq1;
-        if (one1 == 1.0 && sg1 != 0.0) {
+        if (puma560_eq_(one1, 1.0) && !puma560_eq_(sg1, 0.0)) {
             const double dwm1 = puma560_max_(sq1, 4.403688613523647e-07*PUMA560_IK_SQRT(rho1));
             const double rw1 = PUMA560_IK_SQRT(puma560_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
         }
-        const double x1 = (deg1 == 0.0) ? A1*cw1 - dw1*px*sg1 : hc1;
-        const double y1 = (deg1 == 0.0) ? A1*dw1*sg1 + cw1*px : hs1;
-        const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+        const double x1 = (puma560_eq_(deg1, 0.0)) ? A1*cw1 - dw1*px*sg1 : hc1;
+        const double y1 = (puma560_eq_(deg1, 0.0)) ? A1*dw1*sg1 + cw1*px : hs1;
+        const double i1 = (puma560_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double c1 = i1*x1;
         const double s1 = i1*y1;
         const double wx_1 = c1*px + py*s1;
@@ -237,20 +240,20 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
         const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt2); ++k2) { /* the roots of 2 */
-            const double sg2 = ((nt2 == 2.0) ? (1.0 - 2.0*k2) : ((k2 == 0.0) ? 0.0 : ((k2 == 1.0) ? 1.0 : -1.0)));
-            if (one2 == 1.0 && n > nb2 && sg2 != 0.0) continue; /* θ0 gave a solution */
+            const double sg2 = ((puma560_eq_(nt2, 2.0)) ? (1.0 - 2.0*k2) : ((k2 == 0) ? 0.0 : ((k2 == 1) ? 1.0 : -1.0)));
+            if (puma560_eq_(one2, 1.0) && n > nb2 && !puma560_eq_(sg2, 0.0)) continue; /* θ0 gave a solution */
             double cw2 = Cc2;
             double dw2 = sq2;
-            if (one2 == 1.0 && sg2 != 0.0) {
+            if (puma560_eq_(one2, 1.0) && !puma560_eq_(sg2, 0.0)) {
                 const double dwm2 = puma560_max_(sq2, 4.403688613523647e-07*PUMA560_IK_SQRT(rho2));
                 const double rw2 = PUMA560_IK_SQRT(puma560_max_(0.0, -dwm2*dwm2 + rr2));
                 dw2 = dwm2;
                 const double cw2v = (Cc2 >= 0.0) ? rw2 : -rw2;
                 cw2 = cw2v;
             }
-            const double x2 = (deg2 == 0.0) ? cw2*wx_1 - dw2*sg2*wy_1 : hc2;
-            const double y2 = (deg2 == 0.0) ? cw2*wy_1 + dw2*sg2*wx_1 : hs2;
-            const double i2 = (deg2 == 0.0) ? 1.0/rr2 : 1.0;
+            const double x2 = (puma560_eq_(deg2, 0.0)) ? cw2*wx_1 - dw2*sg2*wy_1 : hc2;
+            const double y2 = (puma560_eq_(deg2, 0.0)) ? cw2*wy_1 + dw2*sg2*wx_1 : hs2;
+            const double i2 = (puma560_eq_(deg2, 0.0)) ? 1.0/rr2 : 1.0;
             const double a2 = puma560_atan2_(y2, x2);
             const double c2 = i2*x2;
             const double s2 = i2*y2;
@@ -258,7 +261,7 @@ static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_I
             double c3 = 0.10863554663186188*Cc2 - 2.310779755450146*sg2*sq2 - 0.046908829035637964;
             double s3 = -2.310779755450146*Cc2 - 0.10863554663186188*sg2*sq2 + 0.9977946984033731;
             double a3 = puma560_wrap_(a2r*sg2 - 1.5238184104468135);
-            if (deg2 == 1.0 || one2 == 1.0) {
+            if (puma560_eq_(deg2, 1.0) || puma560_eq_(one2, 1.0)) {
                 const double vx2 = -0.4318*c2 + wx_1;
                 const double vy2 = -0.4318*s2 + wy_1;
                 /* ψ = θ2 + θ3 (Equation 14) */
@@ -354,7 +357,7 @@ static double puma560_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = PUMA560_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && PUMA560_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= PUMA560_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (puma560_eq_(f, 0.5) && PUMA560_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= PUMA560_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

@@ -83,6 +83,9 @@ static const double scara_ls6_upper_[SCARA_LS6_IK_DOF] = { 2.303834612632515, 2.
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 SCARA_LS6_INLINE_ double scara_ls6_max_(double a, double b) { return a > b ? a : b; }
 SCARA_LS6_INLINE_ double scara_ls6_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+SCARA_LS6_INLINE_ int scara_ls6_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 SCARA_LS6_INLINE_ int scara_ls6_finite_(double x)
@@ -136,7 +139,7 @@ SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
     const double num = scara_ls6_sel_(sw, ax, ay), den = scara_ls6_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
     const double n2 = scara_ls6_sel_(k, num - den, num), d2 = scara_ls6_sel_(k, den + num, den);
-    const double t = n2 / scara_ls6_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
+    const double t = n2 / scara_ls6_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
@@ -210,20 +213,20 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
-        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
-        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        const double sg1 = ((scara_ls6_eq_(nt1, 2.0)) ? (1.0 - 2.0*k1) : ((k1 == 0) ? 0.0 : ((k1 == 1) ? 1.0 : -1.0)));
+        if (scara_ls6_eq_(one1, 1.0) && n > nb1 && !scara_ls6_eq_(sg1, 0.0)) continue; /* θ0 gave a solution */
         double cw1 = Cc1;
         double dw1 = sq1;
-        if (one1 == 1.0 && sg1 != 0.0) {
+        if (scara_ls6_eq_(one1, 1.0) && !scara_ls6_eq_(sg1, 0.0)) {
             const double dwm1 = scara_ls6_max_(sq1, 3.1268303510198596e-07*SCARA_LS6_IK_SQRT(rho1));
             const double rw1 = SCARA_LS6_IK_SQRT(scara_ls6_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
         }
-        const double x1 = (deg1 == 0.0) ? cw1*px - dw1*py*sg1 : hc1;
-        const double y1 = (deg1 == 0.0) ? cw1*py + dw1*px*sg1 : hs1;
-        const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+        const double x1 = (scara_ls6_eq_(deg1, 0.0)) ? cw1*px - dw1*py*sg1 : hc1;
+        const double y1 = (scara_ls6_eq_(deg1, 0.0)) ? cw1*py + dw1*px*sg1 : hs1;
+        const double i1 = (scara_ls6_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double a1 = scara_ls6_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
@@ -231,7 +234,7 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         double c12 = c1*(3.6363636363636362*Cc1 - 1.1818181818181819) + 3.6363636363636362*s1*sg1*sq1;
         double s12 = -3.6363636363636362*c1*sg1*sq1 + s1*(3.6363636363636362*Cc1 - 1.1818181818181819);
         double a12 = scara_ls6_wrap_(a1 + a12r*sg1);
-        if (deg1 == 1.0 || one1 == 1.0) {
+        if (scara_ls6_eq_(deg1, 1.0) || scara_ls6_eq_(one1, 1.0)) {
             /* θ1 + θ2 (Equation 14) */
             const double u12ex = -0.325*c1 + px;
             const double u12ey = py - 0.325*s1;
@@ -303,7 +306,7 @@ static double scara_ls6_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = SCARA_LS6_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && SCARA_LS6_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= SCARA_LS6_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (scara_ls6_eq_(f, 0.5) && SCARA_LS6_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= SCARA_LS6_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

@@ -85,6 +85,9 @@ static const double stanford_upper_[STANFORD_IK_DOF] = { 2.9670597283903604, 2.9
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 STANFORD_INLINE_ double stanford_max_(double a, double b) { return a > b ? a : b; }
 STANFORD_INLINE_ double stanford_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+STANFORD_INLINE_ int stanford_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 STANFORD_INLINE_ int stanford_finite_(double x)
@@ -138,7 +141,7 @@ STANFORD_INLINE_ double stanford_atan2_(double y, double x)
     const double num = stanford_sel_(sw, ax, ay), den = stanford_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
     const double n2 = stanford_sel_(k, num - den, num), d2 = stanford_sel_(k, den + num, den);
-    const double t = n2 / stanford_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
+    const double t = n2 / stanford_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
@@ -192,20 +195,20 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
-        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
-        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        const double sg1 = ((stanford_eq_(nt1, 2.0)) ? (1.0 - 2.0*k1) : ((k1 == 0) ? 0.0 : ((k1 == 1) ? 1.0 : -1.0)));
+        if (stanford_eq_(one1, 1.0) && n > nb1 && !stanford_eq_(sg1, 0.0)) continue; /* θ0 gave a solution */
         double cw1 = Cc1;
         double dw1 = sq1;
-        if (one1 == 1.0 && sg1 != 0.0) {
+        if (stanford_eq_(one1, 1.0) && !stanford_eq_(sg1, 0.0)) {
             const double dwm1 = stanford_max_(sq1, 3.069957466663336e-07*STANFORD_IK_SQRT(rho1));
             const double rw1 = STANFORD_IK_SQRT(stanford_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
         }
-        const double x1 = (deg1 == 0.0) ? -B1*dw1*sg1 + cw1*wy : hc1;
-        const double y1 = (deg1 == 0.0) ? B1*cw1 + dw1*sg1*wy : hs1;
-        const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+        const double x1 = (stanford_eq_(deg1, 0.0)) ? -B1*dw1*sg1 + cw1*wy : hc1;
+        const double y1 = (stanford_eq_(deg1, 0.0)) ? B1*cw1 + dw1*sg1*wy : hs1;
+        const double i1 = (stanford_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double c1 = i1*x1;
         const double s1 = i1*y1;
         const double wx_1 = c1*wx + s1*wy;
@@ -310,7 +313,7 @@ static double stanford_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = STANFORD_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && STANFORD_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= STANFORD_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (stanford_eq_(f, 0.5) && STANFORD_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= STANFORD_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

@@ -80,6 +80,9 @@ static const double table7_upper_[TABLE7_IK_DOF] = { 1e300, 1e300, 1e300 };
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 TABLE7_INLINE_ double table7_max_(double a, double b) { return a > b ? a : b; }
 TABLE7_INLINE_ double table7_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+TABLE7_INLINE_ int table7_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 TABLE7_INLINE_ int table7_finite_(double x)
@@ -133,7 +136,7 @@ TABLE7_INLINE_ double table7_atan2_(double y, double x)
     const double num = table7_sel_(sw, ax, ay), den = table7_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
     const double n2 = table7_sel_(k, num - den, num), d2 = table7_sel_(k, den + num, den);
-    const double t = n2 / table7_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
+    const double t = n2 / table7_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
@@ -209,20 +212,20 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
-        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
-        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        const double sg1 = ((table7_eq_(nt1, 2.0)) ? (1.0 - 2.0*k1) : ((k1 == 0) ? 0.0 : ((k1 == 1) ? 1.0 : -1.0)));
+        if (table7_eq_(one1, 1.0) && n > nb1 && !table7_eq_(sg1, 0.0)) continue; /* θ0 gave a solution */
         double cw1 = Cc1;
         double dw1 = sq1;
-        if (one1 == 1.0 && sg1 != 0.0) {
+        if (table7_eq_(one1, 1.0) && !table7_eq_(sg1, 0.0)) {
             const double dwm1 = table7_max_(sq1, 3.198720899820027e-07*TABLE7_IK_SQRT(rho1));
             const double rw1 = TABLE7_IK_SQRT(table7_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
         }
-        const double x1 = (deg1 == 0.0) ? cw1*qx1 - dw1*qy1*sg1 : hc1;
-        const double y1 = (deg1 == 0.0) ? cw1*qy1 + dw1*qx1*sg1 : hs1;
-        const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+        const double x1 = (table7_eq_(deg1, 0.0)) ? cw1*qx1 - dw1*qy1*sg1 : hc1;
+        const double y1 = (table7_eq_(deg1, 0.0)) ? cw1*qy1 + dw1*qx1*sg1 : hs1;
+        const double i1 = (table7_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double a1 = table7_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
@@ -230,7 +233,7 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
         double c12 = c1*(0.5 - 5.0*Cc1) - 5.0*s1*sg1*sq1;
         double s12 = 5.0*c1*sg1*sq1 + s1*(0.5 - 5.0*Cc1);
         double a12 = table7_wrap_(a1 + a12r*sg1);
-        if (deg1 == 1.0 || one1 == 1.0) {
+        if (table7_eq_(deg1, 1.0) || table7_eq_(one1, 1.0)) {
             /* θ1 + θ2 (Equation 14) */
             const double u12ex = 0.1*c1 - qx1;
             const double u12ey = -qy1 + 0.1*s1;
@@ -302,7 +305,7 @@ static double table7_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = TABLE7_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && TABLE7_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= TABLE7_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (table7_eq_(f, 0.5) && TABLE7_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= TABLE7_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

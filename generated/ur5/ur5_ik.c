@@ -84,6 +84,9 @@ static const double ur5_upper_[UR5_IK_DOF] = { 6.283185307179586, 6.283185307179
 /* max and min of finite values: one comparison and a select (maxsd, minsd), not a call */
 UR5_INLINE_ double ur5_max_(double a, double b) { return a > b ? a : b; }
 UR5_INLINE_ double ur5_min_(double a, double b) { return a < b ? a : b; }
+/* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
+   (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
+UR5_INLINE_ int ur5_eq_(double a, double b) { return a <= b && a >= b; }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
 UR5_INLINE_ int ur5_finite_(double x)
@@ -137,7 +140,7 @@ UR5_INLINE_ double ur5_atan2_(double y, double x)
     const double num = ur5_sel_(sw, ax, ay), den = ur5_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
     const double n2 = ur5_sel_(k, num - den, num), d2 = ur5_sel_(k, den + num, den);
-    const double t = n2 / ur5_sel_(-(uint64_t)(d2 == 0.0), 1.0, d2);
+    const double t = n2 / ur5_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
     const double z = t * t, w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
@@ -199,20 +202,20 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
-        const double sg1 = ((nt1 == 2.0) ? (1.0 - 2.0*k1) : ((k1 == 0.0) ? 0.0 : ((k1 == 1.0) ? 1.0 : -1.0)));
-        if (one1 == 1.0 && n > nb1 && sg1 != 0.0) continue; /* θ0 gave a solution */
+        const double sg1 = ((ur5_eq_(nt1, 2.0)) ? (1.0 - 2.0*k1) : ((k1 == 0) ? 0.0 : ((k1 == 1) ? 1.0 : -1.0)));
+        if (ur5_eq_(one1, 1.0) && n > nb1 && !ur5_eq_(sg1, 0.0)) continue; /* θ0 gave a solution */
         double cw1 = Cc1;
         double dw1 = sq1;
-        if (one1 == 1.0 && sg1 != 0.0) {
+        if (ur5_eq_(one1, 1.0) && !ur5_eq_(sg1, 0.0)) {
             const double dwm1 = ur5_max_(sq1, 3.682018158083507e-07*UR5_IK_SQRT(rho1));
             const double rw1 = UR5_IK_SQRT(ur5_max_(0.0, -dwm1*dwm1 + rr1));
             dw1 = dwm1;
             const double cw1v = (Cc1 >= 0.0) ? rw1 : -rw1;
             cw1 = cw1v;
         }
-        const double x1 = (deg1 == 0.0) ? A1*cw1 - dw1*sg1*wx : hc1;
-        const double y1 = (deg1 == 0.0) ? A1*dw1*sg1 + cw1*wx : hs1;
-        const double i1 = (deg1 == 0.0) ? 1.0/rr1 : 1.0;
+        const double x1 = (ur5_eq_(deg1, 0.0)) ? A1*cw1 - dw1*sg1*wx : hc1;
+        const double y1 = (ur5_eq_(deg1, 0.0)) ? A1*dw1*sg1 + cw1*wx : hs1;
+        const double i1 = (ur5_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double a1 = ur5_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
@@ -246,9 +249,9 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
             const double bw234 = UR5_IK_SQRT(ur5_max_(0.0, brr234 - buc234*buc234));
             const double bws234 = (bv234 >= 0.0) ? bw234 : -bw234;
             /* the hint when it is in the band */
-            const double bx234v = (brr234 <= 2.0223050277299978e-24 || buc234 == bu234) ? bhc234 : (bB234*buc234 - bC234*bws234)/brr234;
+            const double bx234v = (brr234 <= 2.0223050277299978e-24 || ur5_eq_(buc234, bu234)) ? bhc234 : (bB234*buc234 - bC234*bws234)/brr234;
             bx234 = bx234v;
-            const double by234v = (brr234 <= 2.0223050277299978e-24 || buc234 == bu234) ? bhs234 : (bB234*bws234 + bC234*buc234)/brr234;
+            const double by234v = (brr234 <= 2.0223050277299978e-24 || ur5_eq_(buc234, bu234)) ? bhs234 : (bB234*bws234 + bC234*buc234)/brr234;
             by234 = by234v;
         }
         /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
@@ -298,21 +301,21 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
                 const double nub234 = ur5_min_(0.6678975625000001 - nA234, ur5_max_(nu234, 0.0010725625000000002 - nA234));
                 const double nrr234 = nB234*nB234 + nC234*nC234;
                 const double nuc234 = (nub234*nub234 > 1.000000001*nrr234) ? ((nub234 > 0.0) ? (UR5_IK_SQRT(nrr234)) : -UR5_IK_SQRT(nrr234)) : nub234;
-                const double nw234 = (nuc234 == nu234) ? 0.0 : UR5_IK_SQRT(ur5_max_(0.0, nrr234 - nuc234*nuc234));
+                const double nw234 = (ur5_eq_(nuc234, nu234)) ? 0.0 : UR5_IK_SQRT(ur5_max_(0.0, nrr234 - nuc234*nuc234));
                 const double nws234 = (nv234 >= 0.0) ? nw234 : -nw234;
                 /* it stays unless the pose lets it into the band */
-                const double nk234 = (nuc234 == nu234 || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*UR5_IK_FABS(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
-                const double c234t = (nk234 == 1.0) ? c234 : (nB234*nuc234 - nC234*nws234)/nrr234;
-                const double s234t = (nk234 == 1.0) ? s234 : (nB234*nws234 + nC234*nuc234)/nrr234;
+                const double nk234 = (ur5_eq_(nuc234, nu234) || nu234*nuc234 + nv234*nws234 <= 0.0 || sq5*UR5_IK_FABS(nu234*nws234 - nuc234*nv234) >= 1e-12*nrr234) ? 1.0 : 0.0;
+                const double c234t = (ur5_eq_(nk234, 1.0)) ? c234 : (nB234*nuc234 - nC234*nws234)/nrr234;
+                const double s234t = (ur5_eq_(nk234, 1.0)) ? s234 : (nB234*nws234 + nC234*nuc234)/nrr234;
                 c234n = c234t;
                 s234n = s234t;
                 m234n = 1.0 - nk234;
             }
-            const double a234n = (m234n == 1.0) ? ur5_atan2_(s234n, c234n) : a234;
+            const double a234n = (ur5_eq_(m234n, 1.0)) ? ur5_atan2_(s234n, c234n) : a234;
             /* Φ3 = what is left, from the new Φ1 */
             double c6n = c6;
             double s6n = s6;
-            if (m234n == 1.0) {
+            if (ur5_eq_(m234n, 1.0)) {
                 const double u6nx = c234n*r11_1*r33_1 + r31*r33_1*s234n + r31_1*s5;
                 const double u6ny = c234n*r31 - r11_1*s234n;
                 const double u6nr = 1.0/UR5_IK_SQRT(u6nx*u6nx + u6ny*u6ny);
@@ -341,7 +344,7 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
             double tdq5_2 = 0.0;
             double tdq6_2 = 0.0;
             double ta2_02 = a234n;
-            if (deg1 == 0.0 && sq1 <= 0.00011925090000000001 && sq5 > 0.0001 && UR5_IK_FABS(C2) > rho2 + 1.192509e-10 && m234n != 1.0) {
+            if (ur5_eq_(deg1, 0.0) && sq1 <= 0.00011925090000000001 && sq5 > 0.0001 && UR5_IK_FABS(C2) > rho2 + 1.192509e-10 && !ur5_eq_(m234n, 1.0)) {
                 const double r13_1_t1 = c1*r23 - r13*s1;
                 const double u234pxs_t1 = (u234pn2 > 1.0000000000000001e-20) ? -r13_1_t1 : 0.0;
                 const double u234pn_t1 = u234pxs*u234pxs_t1/u234pn;
@@ -359,7 +362,7 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
                 const double tdf2 = 2.0*qx2*qx2_t1 + 2.0*qy2*qy2_t1;
                 const double tfc2 = ur5_min_(0.6678975625000001, ur5_max_(0.0010725625000000002, rr2));
                 /* the turn that brings it inside */
-                const double tn2 = (tdf2 == 0.0) ? 0.0 : (-rr2 + tfc2)/tdf2;
+                const double tn2 = (ur5_eq_(tdf2, 0.0)) ? 0.0 : (-rr2 + tfc2)/tdf2;
                 const double r33_1_t1 = c1*r13 + r23*s1;
                 const double t10 = 1.0/(r33_1*r33_1 + sq5*sq5);
                 const double a5p_t1 = r33_1*sq5_t1*t10 - r33_1_t1*sq5*t10;
@@ -377,11 +380,11 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
                 const double t11 = 1.0/(u6pxs*u6pxs + u6pys*u6pys);
                 const double s6_t1 = s6p_t1*sg2;
                 const double a6p_t1 = t11*u6pxs*u6pys_t1 - t11*u6pxs_t1*u6pys;
-                const double a6n_t1 = (m234n == 1.0) ? -c6_t1*s6n/(c6n*c6n + s6n*s6n) + c6n*s6_t1/(c6n*c6n + s6n*s6n) : a6p_t1;
+                const double a6n_t1 = (ur5_eq_(m234n, 1.0)) ? -c6_t1*s6n/(c6n*c6n + s6n*s6n) + c6n*s6_t1/(c6n*c6n + s6n*s6n) : a6p_t1;
                 const double a234p_t1 = -u234pxs_t1*u234pys/(u234pxs*u234pxs + u234pys*u234pys);
-                const double a234n_t1 = (m234n == 1.0) ? -c234_t1*s234n/(c234n*c234n + s234n*s234n) + c234n*s234_t1/(c234n*c234n + s234n*s234n) : a234p_t1;
+                const double a234n_t1 = (ur5_eq_(m234n, 1.0)) ? -c234_t1*s234n/(c234n*c234n + s234n*s234n) + c234n*s234_t1/(c234n*c234n + s234n*s234n) : a234p_t1;
                 /* it stays unless the pose lets it in */
-                const double tk2 = (rho1*UR5_IK_FABS(tn2) <= (0.5)*sq1 && UR5_IK_FABS(tn2)*ur5_max_(ur5_max_(ur5_max_(ur5_max_(1.0, UR5_IK_FABS(a234n_t1)), UR5_IK_FABS(a5_t1)), UR5_IK_FABS(a6n_t1)), 0.8385680946642751*UR5_IK_SQRT(qx2_t1*qx2_t1 + qy2_t1*qy2_t1)) <= 1e-05 && (0.5)*rho1*tn2*tn2 + sq1*UR5_IK_FABS(tn2) <= 1.192509e-12 && tn2 != 0.0) ? 1.0 : 0.0;
+                const double tk2 = (rho1*UR5_IK_FABS(tn2) <= (0.5)*sq1 && UR5_IK_FABS(tn2)*ur5_max_(ur5_max_(ur5_max_(ur5_max_(1.0, UR5_IK_FABS(a234n_t1)), UR5_IK_FABS(a5_t1)), UR5_IK_FABS(a6n_t1)), 0.8385680946642751*UR5_IK_SQRT(qx2_t1*qx2_t1 + qy2_t1*qy2_t1)) <= 1e-05 && (0.5)*rho1*tn2*tn2 + sq1*UR5_IK_FABS(tn2) <= 1.192509e-12 && !ur5_eq_(tn2, 0.0)) ? 1.0 : 0.0;
                 const double tt2 = tk2*tn2;
                 tm2 = tk2;
                 td2 = tt2;
@@ -402,7 +405,7 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
             const double a5 = a5p*sg2;
             const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
             const double a6 = (sg2 > 0.0) ? a6p : a6f;
-            const double a6n = (m234n == 1.0) ? ur5_atan2_(s6n, c6n) : a6;
+            const double a6n = (ur5_eq_(m234n, 1.0)) ? ur5_atan2_(s6n, c6n) : a6;
             const double deg2 = (trho2 > 1.192509e-10) ? 0.0 : 1.0;
             const double Cc2 = ur5_min_(trho2, ur5_max_(tC2, -trho2));
             const double sq2 = UR5_IK_SQRT(ur5_max_(0.0, -Cc2*Cc2 + trr2));
@@ -411,7 +414,7 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
             double tdq1_2_q = a1;
             double tdq5_2_q = a5;
             double tdq6_2_q = a6n;
-            if (tm2 == 1.0) {
+            if (ur5_eq_(tm2, 1.0)) {
                 tdq1_2_q = ur5_wrap_(a1 + td2*tdq1_2);
                 tdq5_2_q = ur5_wrap_(a5 + td2*tdq5_2);
                 tdq6_2_q = ur5_wrap_(a6n + td2*tdq6_2);
@@ -421,26 +424,26 @@ static int ur5_solve_(const double pose[16], const double hint[2 * UR5_IK_DOF],
             const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
             const int nb3 = n;
             for (int k3 = 0; k3 < (int)(nt2); ++k3) { /* the roots of 2 */
-                const double sg3 = ((nt2 == 2.0) ? (1.0 - 2.0*k3) : ((k3 == 0.0) ? 0.0 : ((k3 == 1.0) ? 1.0 : -1.0)));
-                if (one2 == 1.0 && n > nb3 && sg3 != 0.0) continue; /* θ0 gave a solution */
+                const double sg3 = ((ur5_eq_(nt2, 2.0)) ? (1.0 - 2.0*k3) : ((k3 == 0) ? 0.0 : ((k3 == 1) ? 1.0 : -1.0)));
+                if (ur5_eq_(one2, 1.0) && n > nb3 && !ur5_eq_(sg3, 0.0)) continue; /* θ0 gave a solution */
                 double cw2 = Cc2;
                 double dw2 = sq2;
-                if (one2 == 1.0 && sg3 != 0.0) {
+                if (ur5_eq_(one2, 1.0) && !ur5_eq_(sg3, 0.0)) {
                     const double dwm2 = ur5_max_(sq2, 3.682018158083507e-07*UR5_IK_SQRT(trho2));
                     const double rw2 = UR5_IK_SQRT(ur5_max_(0.0, -dwm2*dwm2 + trr2));
                     dw2 = dwm2;
                     const double cw2v = (Cc2 >= 0.0) ? rw2 : -rw2;
                     cw2 = cw2v;
                 }
-                const double x2 = (deg2 == 0.0) ? cw2*tA2 - dw2*sg3*tB2 : hc2;
-                const double y2 = (deg2 == 0.0) ? cw2*tB2 + dw2*sg3*tA2 : hs2;
-                const double i2 = (deg2 == 0.0) ? 1.0/trr2 : 1.0;
+                const double x2 = (ur5_eq_(deg2, 0.0)) ? cw2*tA2 - dw2*sg3*tB2 : hc2;
+                const double y2 = (ur5_eq_(deg2, 0.0)) ? cw2*tB2 + dw2*sg3*tA2 : hs2;
+                const double i2 = (ur5_eq_(deg2, 0.0)) ? 1.0/trr2 : 1.0;
                 const double a2 = ur5_atan2_(y2, x2);
                 const double c2 = i2*x2;
                 const double s2 = i2*y2;
                 /* a free or double root: Equation 14 */
                 double a23 = ur5_wrap_(a2 + a23r*sg3);
-                if (deg2 == 1.0 || one2 == 1.0) {
+                if (ur5_eq_(deg2, 1.0) || ur5_eq_(one2, 1.0)) {
                     /* θ2 + θ3 (Equation 14) */
                     const double u23ex = -0.425*c2 - tA2;
                     const double u23ey = -0.425*s2 - tB2;
@@ -486,7 +489,7 @@ static double ur5_turn_(double q, double target, int k)
     const double x = (target - q) / 6.283185307179586;
     double m = UR5_IK_FLOOR(x);
     const double f = x - m;
-    if (f > 0.5 || (f == 0.5 && UR5_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= UR5_IK_FABS(q + 6.283185307179586 * m - mid))) {
+    if (f > 0.5 || (ur5_eq_(f, 0.5) && UR5_IK_FABS(q + 6.283185307179586 * (m + 1.0) - mid) <= UR5_IK_FABS(q + 6.283185307179586 * m - mid))) {
         m += 1.0;
     }
     return m;

@@ -120,6 +120,26 @@ class CPrinter(_Literals, C99CodePrinter):
             out = f"(({self._print(c)}) ? {self.parenthesize(e, precedence(expr))} : {out})"
         return out
 
+    # equality of doubles through the solver's eq_ (a <= b && a >= b, the same test, NaN unequal
+    # included), which -Wfloat-equal accepts: the solver compares exact values on purpose, flags
+    # it holds as 0.0 and 1.0 and a value a clamp left unchanged; an int loop index with an int
+    ints: frozenset = frozenset()  # names of the int variables (the loops' indices)
+
+    def _equal(self, expr) -> str:
+        a, b = expr.args
+        if isinstance(a, sp.Symbol) and str(a) in self.ints and b.is_Integer:
+            return f"{a} == {int(b)}"
+        return f"{self.prefix}eq_({self._print(a)}, {self._print(b)})"
+
+    def _print_Equality(self, expr):
+        return self._equal(expr)
+
+    def _print_Unequality(self, expr):
+        a, b = expr.args
+        if isinstance(a, sp.Symbol) and str(a) in self.ints and b.is_Integer:
+            return f"{a} != {int(b)}"
+        return f"!{self._equal(expr)}"
+
     def _print_Or(self, expr):
         # && inside || in parentheses, as -Wparentheses (in -Wall) asks
         from sympy.printing.precedence import precedence

@@ -127,6 +127,7 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
     spec = BACKENDS[lang]
     r = program.robot
     printer = spec.printer_class()(f"{r.name}_")
+    printer.ints = frozenset(nd.index for nd in program.nodes if getattr(nd, "index", ""))
     identity = tuple(tuple(float(i == j) for j in range(4)) for i in range(4))
     ctx = dict(
         version=__version__,
