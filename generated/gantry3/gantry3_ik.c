@@ -31,9 +31,6 @@
 #ifndef GANTRY3_IK_NO_MATH_H
 #include <math.h>
 #endif
-#ifndef GANTRY3_IK_SQRT
-#define GANTRY3_IK_SQRT sqrt
-#endif
 #ifndef GANTRY3_IK_FABS
 #define GANTRY3_IK_FABS fabs
 #endif
@@ -48,9 +45,6 @@
 #endif
 #ifndef GANTRY3_IK_CEIL
 #define GANTRY3_IK_CEIL ceil
-#endif
-#ifndef GANTRY3_IK_COPYSIGN
-#define GANTRY3_IK_COPYSIGN copysign
 #endif
 /* the bits of a double, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)

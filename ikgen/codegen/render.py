@@ -164,5 +164,16 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         far=printer.constant(tolerances.far(r)),
     )
     env = _env(spec.text_escaper())
-    return {pat.format(name=r.name): env.get_template(f"{spec.templates}/{tpl}").render(**ctx)
+    return {pat.format(name=r.name): _unused_math_dropped(env.get_template(f"{spec.templates}/{tpl}").render(**ctx),
+                                                          r.name.upper())
             for tpl, pat in spec.files}
+
+
+def _unused_math_dropped(text: str, upper: str) -> str:
+    """The C maths macros that nothing below them calls, left out (clang's -Wunused-macros)."""
+    for macro in C_MATH:
+        name = f"{upper}_IK_{macro}"
+        block = f"#ifndef {name}\n#define {name} {C_MATH[macro]}\n#endif\n"
+        if block in text and text.count(name) == 2:
+            text = text.replace(block, "")
+    return text
