@@ -137,3 +137,31 @@ def test_the_hand_written_anchors_find_ikgens_solutions(tmp_path):
             assert not anchors._disagree(wrapped, k, mine, len(mine)), (name, q)
             assert not anchors._disagree(mine, len(mine), wrapped, k), (name, q)
             assert not anchors._disagree(q[None], 1, wrapped, k), (name, q)
+
+
+def test_the_c_cross_compiles_for_cortex_m():
+    """Every closed-form built-in's solver builds freestanding for a Cortex-M7 (double FPU) and a
+    Cortex-M4F (single FPU: doubles in software) with -Wall -Wextra -Werror, with the zig toolchain
+    from PyPI; skipped where it is not installed."""
+    import tempfile
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import firmware
+
+    try:
+        firmware.zig_cc()
+    except firmware.NoToolchain as e:
+        pytest.skip(str(e))
+    names = [n for n in ikgen_builtin_names() if firmware._closed_form(n)]
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            for target in firmware.TARGETS:
+                r = firmware.cross_compile(name, target, Path(tmp))
+                assert 1000 < r["text"] < 40000, (name, target, r)
+                assert 0 < r["stack"][f"{name}_ik"] < 2048, (name, target, r)
+
+
+def ikgen_builtin_names():
+    from ikgen.robotfile import builtin_names
+
+    return builtin_names()

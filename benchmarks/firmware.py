@@ -1,0 +1,123 @@
+"""The generated C cross-compiled for microcontrollers: code size and stack per robot.
+
+Builds every closed-form built-in's solver, freestanding (no C library header: the maths through
+the solver's macros, mapped to the compiler's builtins), -O2 -Wall -Wextra -Werror, with the zig
+toolchain from PyPI (``pip install ziglang``: clang and every target in one wheel) for
+
+- **Cortex-M7** with its double-precision FPU (``-mcpu=cortex_m7+fp_armv8d16``, hard float), and
+- **Cortex-M4F**, whose FPU is single precision: every double operation is a call into the
+  compiler's soft-float library (``__aeabi_dadd`` ...), linked by the firmware's toolchain;
+
+and prints, per robot and target, the code size (.text bytes) and the largest stack frame of its
+entry points (the compiler's own figures, ``-Wframe-larger-than=0``: each entry point's frame plus
+the solver's, which all but _fk call).
+
+    python benchmarks/firmware.py            # every built-in, both targets
+    python benchmarks/firmware.py ur5 puma560
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import re
+import struct
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
+
+import ikgen  # noqa: E402
+from ikgen.codegen.printers import C_MATH  # noqa: E402
+
+TARGETS = {
+    "cortex-m7": ["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m7+fp_armv8d16"],
+    "cortex-m4f": ["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m4"],
+}
+FLAGS = ["-std=c99", "-O2", "-ffreestanding", "-fno-math-errno", "-fno-unwind-tables",
+         "-fno-asynchronous-unwind-tables", "-Wall", "-Wextra", "-Werror"]
+
+
+class NoToolchain(Exception):
+    """The cross compiler is not installed."""
+
+
+def zig_cc() -> list[str]:
+    """The command of zig's C compiler, from the ziglang wheel."""
+    if importlib.util.find_spec("ziglang") is None:
+        raise NoToolchain("the zig toolchain is not installed (pip install ziglang)")
+    return [sys.executable, "-m", "ziglang", "cc"]
+
+
+def elf_text_size(path: Path) -> int:
+    """Bytes of code (the executable sections) in a 32-bit little-endian ELF object."""
+    data = path.read_bytes()
+    if data[:4] != b"\x7fELF" or data[4] != 1:
+        raise ValueError(f"{path}: not a 32-bit ELF object")
+    shoff, = struct.unpack_from("<I", data, 0x20)
+    shentsize, shnum = struct.unpack_from("<HH", data, 0x2E)
+    total = 0
+    for i in range(shnum):
+        _, _, flags, _, _, size = struct.unpack_from("<IIIIII", data, shoff + i * shentsize)
+        if flags & 0x4:  # SHF_EXECINSTR
+            total += size
+    return total
+
+
+def cross_compile(name: str, target: str, work: Path) -> dict:
+    """Build built-in ``name``'s solver for ``target``: {text, stack}; raises
+    CalledProcessError (with the compiler's messages) where it does not build cleanly."""
+    src = work / name
+    ikgen.generate(ikgen.load(name), "c", src)
+    upper = name.upper()
+    macros = [f"-D{upper}_IK_NO_MATH_H", *(f"-D{upper}_IK_{m}=__builtin_{fn}" for m, fn in C_MATH.items())]
+    obj = work / f"{name}-{target}.o"
+    r = subprocess.run([*zig_cc(), *TARGETS[target], *FLAGS, *macros, "-Wno-error=frame-larger-than",
+                        "-Wframe-larger-than=0", "-c", str(src / f"{name}_ik.c"), "-o", str(obj)],
+                       capture_output=True, text=True)
+    other = [ln for ln in r.stderr.splitlines() if "warning:" in ln and "frame-larger-than" not in ln]
+    if r.returncode != 0 or other:
+        raise subprocess.CalledProcessError(r.returncode or 1, r.args, r.stdout, r.stderr)
+    frames = {m.group(2): int(m.group(1))
+              for m in re.finditer(r"stack frame size \((\d+)\) exceeds limit \(0\) in '(\w+)'", r.stderr)}
+    solve = frames.get(f"{name}_solve_", 0)
+    # every entry point but _fk calls the solver (its own frame, where the compiler kept it apart)
+    stack = {fn: frames.get(fn, 0) + (solve if fn != f"{name}_fk" else 0)
+             for fn in (f"{name}_ik", f"{name}_ik_limited", f"{name}_ik_nearest", f"{name}_fk")}
+    return {"text": elf_text_size(obj), "stack": stack}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("robots", nargs="*", help="built-in robots (default: every closed-form one)")
+    args = p.parse_args(argv)
+    names = args.robots or [n for n in ikgen.robotfile.builtin_names() if _closed_form(n)]
+    try:
+        zig_cc()
+    except NoToolchain as e:
+        print(f"not measured: {e}")
+        return 0
+    print(f"{'robot':<16} {'target':<11} {'.text bytes':>11} {'stack _ik':>10} {'_ik_limited':>11} "
+          f"{'_ik_nearest':>11} {'_fk':>5}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            for target in TARGETS:
+                r = cross_compile(name, target, Path(tmp))
+                s = r["stack"]
+                print(f"{name:<16} {target:<11} {r['text']:>11} {s[f'{name}_ik']:>10} {s[f'{name}_ik_limited']:>11} "
+                      f"{s[f'{name}_ik_nearest']:>11} {s[f'{name}_fk']:>5}")
+    return 0
+
+
+def _closed_form(name: str) -> bool:
+    try:
+        ikgen.classify(ikgen.load(name))
+        return True
+    except ikgen.NoClosedForm:
+        return False
+
+
+if __name__ == "__main__":
+    sys.exit(main())
