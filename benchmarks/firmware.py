@@ -8,19 +8,26 @@ toolchain from PyPI (``pip install ziglang``: clang and every target in one whee
 - **Cortex-M4F**, whose FPU is single precision: every double operation is a call into the
   compiler's soft-float library (``__aeabi_dadd`` ...), linked by the firmware's toolchain;
 
-and prints, per robot and target, the code size (.text bytes) and the largest stack frame of its
+and prints, per robot and target, the code size (.text bytes) and the deepest stack of its
 entry points (the compiler's own figures, ``-Wframe-larger-than=0``: each entry point's frame plus
 the solver's, which all but _fk call).
 
+With ``--instructions`` (and valgrind), also the x86-64 instructions of every single ``_ik``
+call (host gcc -O2, callgrind dumping after each call) on 1,000 random configurations' poses
+and, for six-joint arms, on 1,000 where det J = 0 and the same moved 1e-9 rad off it (where the
+solver's rare-case blocks run): mean and largest per call, the figure a real-time budget needs.
+
     python benchmarks/firmware.py            # every built-in, both targets
-    python benchmarks/firmware.py ur5 puma560
+    python benchmarks/firmware.py ur5 puma560 --instructions
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import math
 import re
+import shutil
 import struct
 import subprocess
 import sys
@@ -89,11 +96,86 @@ def cross_compile(name: str, target: str, work: Path) -> dict:
     return {"text": elf_text_size(obj), "stack": stack}
 
 
+DRIVER = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "{n}_ik.h"
+int main(int argc, char **argv)
+{{
+    const long n = argc > 2 ? atol(argv[2]) : 0;
+    double *p = malloc(16 * (size_t)n * sizeof(double)), s[{N}_IK_MAX_SOLUTIONS][{N}_IK_DOF];
+    FILE *f = fopen(argv[1], "rb");
+    long i, total = 0;
+    if (!p || !f || fread(p, sizeof(double), 16 * (size_t)n, f) != 16 * (size_t)n) return 1;
+    for (i = 0; i < n; ++i) total += {n}_ik(p + 16 * i, s);
+    printf("%ld\\n", total);
+    return 0;
+}}
+"""
+
+
+def instructions_per_call(name: str, poses, work: Path) -> list[int]:
+    """x86-64 instructions of each ``<name>_ik`` call on ``poses`` (N, 4, 4), under callgrind."""
+    import numpy as np
+
+    src = work / f"host-{name}"
+    ikgen.generate(ikgen.load(name), "c", src)
+    (src / "drv.c").write_text(DRIVER.format(n=name, N=name.upper()))
+    exe = src / "drv"
+    subprocess.run(["cc", "-std=c99", "-O2", "-I", str(src), str(src / "drv.c"), str(src / f"{name}_ik.c"), "-o",
+                    str(exe), "-lm"], check=True, capture_output=True)
+    np.ascontiguousarray(poses, dtype=np.float64).tofile(src / "poses.bin")
+    dumps = src / "dumps"
+    dumps.mkdir()
+    subprocess.run(["valgrind", "--tool=callgrind", f"--dump-after={name}_ik", f"--toggle-collect={name}_ik",
+                    "--dump-instr=no", f"--callgrind-out-file={dumps / 'out'}", str(exe), str(src / "poses.bin"),
+                    str(len(poses))], check=True, capture_output=True)
+    counts = []
+    for f in dumps.iterdir():
+        m = re.search(r"^summary: (\d+)", f.read_text(), flags=re.M)
+        if m and int(m.group(1)) > 0:
+            counts.append(int(m.group(1)))
+    return counts
+
+
+def instruction_rows(names: list[str], n: int = 1000) -> list[list[str]]:
+    """Per robot: mean and largest instructions per _ik call on random and near-singular poses."""
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import singular
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            robot = ikgen.load(name)
+            q = np.random.default_rng(0).uniform(-math.pi, math.pi, (n, robot.dof))
+            sets = {"random": robot.fk(q)}
+            if robot.dof == 6 and not any(j.prismatic for j in robot.joints):
+                qs, k = singular.det_configs(robot, n, np.random.default_rng(1))
+                near = qs.copy()
+                near[np.arange(len(qs)), k] += 1e-9
+                sets["det J = 0, and 1e-9 off"] = robot.fk(np.concatenate([qs, near]))
+            for label, poses in sets.items():
+                c = instructions_per_call(name, poses, Path(tmp) / label.replace(" ", "_").replace(",", ""))
+                rows.append([name, label, f"{np.mean(c):.0f}", f"{max(c)}"])
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("robots", nargs="*", help="built-in robots (default: every closed-form one)")
+    p.add_argument("--instructions", action="store_true",
+                   help="also x86-64 instructions per _ik call, mean and largest (needs valgrind)")
     args = p.parse_args(argv)
     names = args.robots or [n for n in ikgen.robotfile.builtin_names() if _closed_form(n)]
+    if args.instructions:
+        if shutil.which("valgrind") is None:
+            print("instructions not measured: valgrind is not installed")
+        else:
+            print(f"{'robot':<16} {'poses':<26} {'mean':>6} {'largest':>8}   (x86-64 instructions per _ik call)")
+            for r in instruction_rows(names):
+                print(f"{r[0]:<16} {r[1]:<26} {r[2]:>6} {r[3]:>8}")
     try:
         zig_cc()
     except NoToolchain as e:

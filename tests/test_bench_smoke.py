@@ -165,3 +165,24 @@ def ikgen_builtin_names():
     from ikgen.robotfile import builtin_names
 
     return builtin_names()
+
+
+def test_the_instructions_of_every_call_are_counted():
+    """benchmarks/firmware.py's per-call instruction count (callgrind, a dump after every _ik call):
+    one count per pose, the same for a straight-line solver on every pose; skipped without valgrind."""
+    import tempfile
+
+    import numpy as np
+
+    if shutil.which("valgrind") is None or (shutil.which("cc") is None and shutil.which("gcc") is None):
+        pytest.skip("needs valgrind and a C compiler")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import firmware
+
+    import ikgen
+
+    robot = ikgen.load("gantry3")
+    poses = robot.fk(np.random.default_rng(0).uniform(-0.5, 0.5, (20, robot.dof)))
+    with tempfile.TemporaryDirectory() as tmp:
+        counts = firmware.instructions_per_call("gantry3", poses, Path(tmp))
+    assert len(counts) == 20 and min(counts) > 50 and max(counts) - min(counts) < 20
