@@ -856,10 +856,11 @@ def test_generated_c_compiles_strictly_and_round_trips(tmp_path, key):
     robot = _c_robot(key)
     obj, _ = build_and_run(robot, tmp_path, STRICT)
     src = solver(robot, "c").path.parent
-    # includes: only the C99 standard library's <math.h> (+ <stddef.h>, <stdint.h>, <string.h>) and its own header
+    # includes: only the C99 standard library's <math.h> (+ <stdbool.h>, <stddef.h>, <stdint.h>, <string.h>) and
+    # its own header
     for fname in (f"{robot.name}_ik.c", f"{robot.name}_ik.h"):
         incs = set(re.findall(r'^\s*#\s*include\s+([<"][^>"]+[>"])', (src / fname).read_text(), re.M))
-        allowed = {"<math.h>", "<stddef.h>", "<stdint.h>", "<string.h>", f'"{robot.name}_ik.h"'}
+        allowed = {"<math.h>", "<stdbool.h>", "<stddef.h>", "<stdint.h>", "<string.h>", f'"{robot.name}_ik.h"'}
         assert incs <= allowed, f"{fname} includes {incs - allowed}"
     # no mutable globals, and every exported symbol carries the robot's prefix
     nm = shutil.which("nm")

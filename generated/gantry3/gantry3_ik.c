@@ -18,6 +18,7 @@
  *     1. d1, d2, d3 by P.1 (translation, leading prismatic joints, linear in the translation), 1 branch
  *     at most 1 solution
  */
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "gantry3_ik.h"
@@ -48,10 +49,10 @@
 #endif
 /* the bits of a double, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
-#define GANTRY3_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#define GANTRY3_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else
 #include <string.h>
-#define GANTRY3_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#define GANTRY3_IK_BITS_(to, from) (void)memcpy(&(to), &(from), sizeof(to))
 #endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
@@ -76,10 +77,10 @@ GANTRY3_INLINE_ double gantry3_max_(double a, double b) { return a > b ? a : b; 
 GANTRY3_INLINE_ double gantry3_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
-GANTRY3_INLINE_ int gantry3_eq_(double a, double b) { return a <= b && a >= b; }
+GANTRY3_INLINE_ bool gantry3_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-GANTRY3_INLINE_ int gantry3_finite_(double x)
+GANTRY3_INLINE_ bool gantry3_finite_(double x)
 {
     uint64_t b;
     GANTRY3_IK_BITS_(b, x);
@@ -87,15 +88,16 @@ GANTRY3_INLINE_ int gantry3_finite_(double x)
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
    all ones, so one test at the end, not one jump per value */
-GANTRY3_INLINE_ int gantry3_all_finite_(const double *x, int n)
+GANTRY3_INLINE_ bool gantry3_all_finite_(const double *x, int n)
 {
-    uint64_t b, any = 0;
+    uint64_t b;
+    uint64_t any = 0u;
     int i;
     for (i = 0; i < n; ++i) {
         GANTRY3_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
-    return any == 0;
+    return any == 0u;
 }
 
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
@@ -169,19 +171,24 @@ static double gantry3_turn_(double q, double target, int k)
    2 pi as its in-range copy nearest its principal value); returns how many. */
 static int gantry3_within_limits_(const double sol[][GANTRY3_IK_DOF], int n, double out[][GANTRY3_IK_DOF])
 {
-    int i, k, m = 0;
+    int i;
+    int k;
+    int m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < GANTRY3_IK_DOF; ++k) {
             out[m][k] = sol[i][k];
-            if (gantry3_sliding_[k]) {
-                if (gantry3_limited_[k] && !(sol[i][k] >= gantry3_lower_[k] - 1e-12
+            if (gantry3_sliding_[k] != 0) {
+                if ((gantry3_limited_[k] != 0) && !(sol[i][k] >= gantry3_lower_[k] - 1e-12
                                                && sol[i][k] <= gantry3_upper_[k] + 1e-12)) { ok = 0; break; }
-            } else if (gantry3_limited_[k]) {
-                double lo, hi;
+            } else if (gantry3_limited_[k] != 0) {
+                double lo;
+                double hi;
                 gantry3_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 out[m][k] = sol[i][k] + 6.283185307179586 * gantry3_min_(gantry3_max_(0.0, lo), hi);
+            } else {
+                /* a joint without limits: its principal value, as it is */
             }
         }
         m += ok;
@@ -199,7 +206,8 @@ int gantry3_ik_limited(const double pose[GANTRY3_IK_STATIC 16],
 
 int gantry3_ik_outcome(const double pose[GANTRY3_IK_STATIC 16])
 {
-    double sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF], in[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
+    double sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
+    double in[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
     const int n = gantry3_solve_(pose, gantry3_hint0_, sol);
     if (n < 0) return GANTRY3_IK_INVALID;
     if (n == 0) return GANTRY3_IK_OUT_OF_REACH;
@@ -211,9 +219,13 @@ int gantry3_ik_nearest(const double pose[GANTRY3_IK_STATIC 16],
                        const double q_current[GANTRY3_IK_STATIC GANTRY3_IK_DOF],
                        const double weights[GANTRY3_IK_DOF], double q_out[GANTRY3_IK_STATIC GANTRY3_IK_DOF])
 {
-    double hint[2 * GANTRY3_IK_DOF], sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
+    double hint[2 * GANTRY3_IK_DOF];
+    double sol[GANTRY3_IK_MAX_SOLUTIONS][GANTRY3_IK_DOF];
     double best = 0.0;
-    int i, k, n, found = 0;
+    int i;
+    int k;
+    int n;
+    int found = 0;
     for (k = 0; k < GANTRY3_IK_DOF; ++k) {
         if (!gantry3_finite_(q_current[k]) || (weights && !gantry3_finite_(weights[k]))) return -1;
         hint[2 * k] = GANTRY3_IK_COS(q_current[k] + gantry3_offset_[k]);
@@ -222,17 +234,19 @@ int gantry3_ik_nearest(const double pose[GANTRY3_IK_STATIC 16],
     n = gantry3_solve_(pose, hint, sol);
     if (n < 0) return -1;
     for (i = 0; i < n; ++i) {
-        double cand[GANTRY3_IK_DOF], dist = 0.0;
+        double cand[GANTRY3_IK_DOF];
+        double dist = 0.0;
         int ok = 1;
         for (k = 0; k < GANTRY3_IK_DOF; ++k) {
             const double q = sol[i][k];
             double v;
-            if (gantry3_sliding_[k]) {
-                if (gantry3_limited_[k] && !(q >= gantry3_lower_[k] - 1e-12
+            if (gantry3_sliding_[k] != 0) {
+                if ((gantry3_limited_[k] != 0) && !(q >= gantry3_lower_[k] - 1e-12
                                                && q <= gantry3_upper_[k] + 1e-12)) { ok = 0; break; }
                 v = q;
-            } else if (gantry3_limited_[k]) {
-                double lo, hi;
+            } else if (gantry3_limited_[k] != 0) {
+                double lo;
+                double hi;
                 gantry3_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 v = q + 6.283185307179586 * gantry3_min_(gantry3_max_(gantry3_turn_(q, q_current[k], k), lo), hi);
@@ -245,7 +259,9 @@ int gantry3_ik_nearest(const double pose[GANTRY3_IK_STATIC 16],
         if (ok && (!found || dist < best)) {
             found = 1;
             best = dist;
-            for (k = 0; k < GANTRY3_IK_DOF; ++k) q_out[k] = cand[k];
+            for (k = 0; k < GANTRY3_IK_DOF; ++k) {
+                q_out[k] = cand[k];
+            }
         }
     }
     return found;

@@ -22,6 +22,7 @@
  *     2. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     at most 2 solutions
  */
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "gantry6_ik.h"
@@ -58,10 +59,10 @@
 #endif
 /* the bits of a double, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
-#define GANTRY6_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#define GANTRY6_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else
 #include <string.h>
-#define GANTRY6_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#define GANTRY6_IK_BITS_(to, from) (void)memcpy(&(to), &(from), sizeof(to))
 #endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
@@ -86,10 +87,10 @@ GANTRY6_INLINE_ double gantry6_max_(double a, double b) { return a > b ? a : b; 
 GANTRY6_INLINE_ double gantry6_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
-GANTRY6_INLINE_ int gantry6_eq_(double a, double b) { return a <= b && a >= b; }
+GANTRY6_INLINE_ bool gantry6_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-GANTRY6_INLINE_ int gantry6_finite_(double x)
+GANTRY6_INLINE_ bool gantry6_finite_(double x)
 {
     uint64_t b;
     GANTRY6_IK_BITS_(b, x);
@@ -97,15 +98,16 @@ GANTRY6_INLINE_ int gantry6_finite_(double x)
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
    all ones, so one test at the end, not one jump per value */
-GANTRY6_INLINE_ int gantry6_all_finite_(const double *x, int n)
+GANTRY6_INLINE_ bool gantry6_all_finite_(const double *x, int n)
 {
-    uint64_t b, any = 0;
+    uint64_t b;
+    uint64_t any = 0u;
     int i;
     for (i = 0; i < n; ++i) {
         GANTRY6_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
-    return any == 0;
+    return any == 0u;
 }
 
 /*
@@ -120,7 +122,8 @@ GANTRY6_INLINE_ int gantry6_all_finite_(const double *x, int n)
  */
 GANTRY6_INLINE_ double gantry6_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
-    uint64_t ia, ib;
+    uint64_t ia;
+    uint64_t ib;
     GANTRY6_IK_BITS_(ia, a);
     GANTRY6_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
@@ -135,13 +138,17 @@ GANTRY6_INLINE_ double gantry6_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = GANTRY6_IK_FABS(x), ay = GANTRY6_IK_FABS(y);
+    const double ax = GANTRY6_IK_FABS(x);
+    const double ay = GANTRY6_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = gantry6_sel_(sw, ax, ay), den = gantry6_sel_(sw, ay, ax);
+    const double num = gantry6_sel_(sw, ax, ay);
+    const double den = gantry6_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = gantry6_sel_(k, num - den, num), d2 = gantry6_sel_(k, den + num, den);
+    const double n2 = gantry6_sel_(k, num - den, num);
+    const double d2 = gantry6_sel_(k, den + num, den);
     const double t = n2 / gantry6_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
-    const double z = t * t, w = z * z;
+    const double z = t * t;
+    const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
     const double p = t * (s1 + s2);
@@ -208,7 +215,7 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
     const double u6pys = (u6pn2 > 1e-24) ? u6py : hs6;
     const double a6p = gantry6_atan2_(u6pys, u6pxs);
     for (int b1 = 0; b1 < 2; ++b1) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
-        const double sg1 = b1 ? -1.0 : 1.0;
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
         if (sq5 <= 1e-10 && sg1 < 0.0) continue; /* singular wrist: one solution */
         const double a5 = a5p*sg1;
         const double a4f = (a4p >= 0.0) ? a4p - 3.141592653589793 : a4p + 3.141592653589793;
@@ -258,19 +265,24 @@ static double gantry6_turn_(double q, double target, int k)
    2 pi as its in-range copy nearest its principal value); returns how many. */
 static int gantry6_within_limits_(const double sol[][GANTRY6_IK_DOF], int n, double out[][GANTRY6_IK_DOF])
 {
-    int i, k, m = 0;
+    int i;
+    int k;
+    int m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < GANTRY6_IK_DOF; ++k) {
             out[m][k] = sol[i][k];
-            if (gantry6_sliding_[k]) {
-                if (gantry6_limited_[k] && !(sol[i][k] >= gantry6_lower_[k] - 1e-12
+            if (gantry6_sliding_[k] != 0) {
+                if ((gantry6_limited_[k] != 0) && !(sol[i][k] >= gantry6_lower_[k] - 1e-12
                                                && sol[i][k] <= gantry6_upper_[k] + 1e-12)) { ok = 0; break; }
-            } else if (gantry6_limited_[k]) {
-                double lo, hi;
+            } else if (gantry6_limited_[k] != 0) {
+                double lo;
+                double hi;
                 gantry6_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 out[m][k] = sol[i][k] + 6.283185307179586 * gantry6_min_(gantry6_max_(0.0, lo), hi);
+            } else {
+                /* a joint without limits: its principal value, as it is */
             }
         }
         m += ok;
@@ -288,7 +300,8 @@ int gantry6_ik_limited(const double pose[GANTRY6_IK_STATIC 16],
 
 int gantry6_ik_outcome(const double pose[GANTRY6_IK_STATIC 16])
 {
-    double sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF], in[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
+    double sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
+    double in[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
     const int n = gantry6_solve_(pose, gantry6_hint0_, sol);
     if (n < 0) return GANTRY6_IK_INVALID;
     if (n == 0) return GANTRY6_IK_OUT_OF_REACH;
@@ -300,9 +313,13 @@ int gantry6_ik_nearest(const double pose[GANTRY6_IK_STATIC 16],
                        const double q_current[GANTRY6_IK_STATIC GANTRY6_IK_DOF],
                        const double weights[GANTRY6_IK_DOF], double q_out[GANTRY6_IK_STATIC GANTRY6_IK_DOF])
 {
-    double hint[2 * GANTRY6_IK_DOF], sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
+    double hint[2 * GANTRY6_IK_DOF];
+    double sol[GANTRY6_IK_MAX_SOLUTIONS][GANTRY6_IK_DOF];
     double best = 0.0;
-    int i, k, n, found = 0;
+    int i;
+    int k;
+    int n;
+    int found = 0;
     for (k = 0; k < GANTRY6_IK_DOF; ++k) {
         if (!gantry6_finite_(q_current[k]) || (weights && !gantry6_finite_(weights[k]))) return -1;
         hint[2 * k] = GANTRY6_IK_COS(q_current[k] + gantry6_offset_[k]);
@@ -311,17 +328,19 @@ int gantry6_ik_nearest(const double pose[GANTRY6_IK_STATIC 16],
     n = gantry6_solve_(pose, hint, sol);
     if (n < 0) return -1;
     for (i = 0; i < n; ++i) {
-        double cand[GANTRY6_IK_DOF], dist = 0.0;
+        double cand[GANTRY6_IK_DOF];
+        double dist = 0.0;
         int ok = 1;
         for (k = 0; k < GANTRY6_IK_DOF; ++k) {
             const double q = sol[i][k];
             double v;
-            if (gantry6_sliding_[k]) {
-                if (gantry6_limited_[k] && !(q >= gantry6_lower_[k] - 1e-12
+            if (gantry6_sliding_[k] != 0) {
+                if ((gantry6_limited_[k] != 0) && !(q >= gantry6_lower_[k] - 1e-12
                                                && q <= gantry6_upper_[k] + 1e-12)) { ok = 0; break; }
                 v = q;
-            } else if (gantry6_limited_[k]) {
-                double lo, hi;
+            } else if (gantry6_limited_[k] != 0) {
+                double lo;
+                double hi;
                 gantry6_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 v = q + 6.283185307179586 * gantry6_min_(gantry6_max_(gantry6_turn_(q, q_current[k], k), lo), hi);
@@ -334,7 +353,9 @@ int gantry6_ik_nearest(const double pose[GANTRY6_IK_STATIC 16],
         if (ok && (!found || dist < best)) {
             found = 1;
             best = dist;
-            for (k = 0; k < GANTRY6_IK_DOF; ++k) q_out[k] = cand[k];
+            for (k = 0; k < GANTRY6_IK_DOF; ++k) {
+                q_out[k] = cand[k];
+            }
         }
     }
     return found;

@@ -22,6 +22,7 @@
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     at most 8 solutions
  */
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "puma560_paper_ik.h"
@@ -58,10 +59,10 @@
 #endif
 /* the bits of a double, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
-#define PUMA560_PAPER_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#define PUMA560_PAPER_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else
 #include <string.h>
-#define PUMA560_PAPER_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#define PUMA560_PAPER_IK_BITS_(to, from) (void)memcpy(&(to), &(from), sizeof(to))
 #endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
@@ -86,10 +87,10 @@ PUMA560_PAPER_INLINE_ double puma560_paper_max_(double a, double b) { return a >
 PUMA560_PAPER_INLINE_ double puma560_paper_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
-PUMA560_PAPER_INLINE_ int puma560_paper_eq_(double a, double b) { return a <= b && a >= b; }
+PUMA560_PAPER_INLINE_ bool puma560_paper_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-PUMA560_PAPER_INLINE_ int puma560_paper_finite_(double x)
+PUMA560_PAPER_INLINE_ bool puma560_paper_finite_(double x)
 {
     uint64_t b;
     PUMA560_PAPER_IK_BITS_(b, x);
@@ -97,15 +98,16 @@ PUMA560_PAPER_INLINE_ int puma560_paper_finite_(double x)
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
    all ones, so one test at the end, not one jump per value */
-PUMA560_PAPER_INLINE_ int puma560_paper_all_finite_(const double *x, int n)
+PUMA560_PAPER_INLINE_ bool puma560_paper_all_finite_(const double *x, int n)
 {
-    uint64_t b, any = 0;
+    uint64_t b;
+    uint64_t any = 0u;
     int i;
     for (i = 0; i < n; ++i) {
         PUMA560_PAPER_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
-    return any == 0;
+    return any == 0u;
 }
 
 /*
@@ -120,7 +122,8 @@ PUMA560_PAPER_INLINE_ int puma560_paper_all_finite_(const double *x, int n)
  */
 PUMA560_PAPER_INLINE_ double puma560_paper_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
-    uint64_t ia, ib;
+    uint64_t ia;
+    uint64_t ib;
     PUMA560_PAPER_IK_BITS_(ia, a);
     PUMA560_PAPER_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
@@ -135,13 +138,17 @@ PUMA560_PAPER_INLINE_ double puma560_paper_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = PUMA560_PAPER_IK_FABS(x), ay = PUMA560_PAPER_IK_FABS(y);
+    const double ax = PUMA560_PAPER_IK_FABS(x);
+    const double ay = PUMA560_PAPER_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = puma560_paper_sel_(sw, ax, ay), den = puma560_paper_sel_(sw, ay, ax);
+    const double num = puma560_paper_sel_(sw, ax, ay);
+    const double den = puma560_paper_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = puma560_paper_sel_(k, num - den, num), d2 = puma560_paper_sel_(k, den + num, den);
+    const double n2 = puma560_paper_sel_(k, num - den, num);
+    const double d2 = puma560_paper_sel_(k, den + num, den);
     const double t = n2 / puma560_paper_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
-    const double z = t * t, w = z * z;
+    const double z = t * t;
+    const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
     const double p = t * (s1 + s2);
@@ -153,9 +160,8 @@ PUMA560_PAPER_INLINE_ double puma560_paper_atan2_(double y, double x)
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double puma560_paper_wrap_(double x)
 {
-    if (x > 3.141592653589793) return x - 6.283185307179586;
-    if (x < -3.141592653589793) return x + 6.283185307179586;
-    return x;
+    return (x > 3.141592653589793) ? (x - 6.283185307179586)
+                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
 }
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
@@ -314,7 +320,7 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
             const double u6pys = (u6pn2 > 1e-24) ? u6py : hs6;
             const double a6p = puma560_paper_atan2_(u6pys, u6pxs);
             for (int b3 = 0; b3 < 2; ++b3) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
-                const double sg3 = b3 ? -1.0 : 1.0;
+                const double sg3 = (b3 != 0) ? -1.0 : 1.0;
                 if (sq5 <= 1e-10 && sg3 < 0.0) continue; /* singular wrist: one solution */
                 const double a5 = a5p*sg3;
                 const double a4f = (a4p >= 0.0) ? a4p - 3.141592653589793 : a4p + 3.141592653589793;
@@ -366,19 +372,24 @@ static double puma560_paper_turn_(double q, double target, int k)
    2 pi as its in-range copy nearest its principal value); returns how many. */
 static int puma560_paper_within_limits_(const double sol[][PUMA560_PAPER_IK_DOF], int n, double out[][PUMA560_PAPER_IK_DOF])
 {
-    int i, k, m = 0;
+    int i;
+    int k;
+    int m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) {
             out[m][k] = sol[i][k];
-            if (puma560_paper_sliding_[k]) {
-                if (puma560_paper_limited_[k] && !(sol[i][k] >= puma560_paper_lower_[k] - 1e-12
+            if (puma560_paper_sliding_[k] != 0) {
+                if ((puma560_paper_limited_[k] != 0) && !(sol[i][k] >= puma560_paper_lower_[k] - 1e-12
                                                && sol[i][k] <= puma560_paper_upper_[k] + 1e-12)) { ok = 0; break; }
-            } else if (puma560_paper_limited_[k]) {
-                double lo, hi;
+            } else if (puma560_paper_limited_[k] != 0) {
+                double lo;
+                double hi;
                 puma560_paper_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 out[m][k] = sol[i][k] + 6.283185307179586 * puma560_paper_min_(puma560_paper_max_(0.0, lo), hi);
+            } else {
+                /* a joint without limits: its principal value, as it is */
             }
         }
         m += ok;
@@ -396,7 +407,8 @@ int puma560_paper_ik_limited(const double pose[PUMA560_PAPER_IK_STATIC 16],
 
 int puma560_paper_ik_outcome(const double pose[PUMA560_PAPER_IK_STATIC 16])
 {
-    double sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF], in[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
+    double sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
+    double in[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
     const int n = puma560_paper_solve_(pose, puma560_paper_hint0_, sol);
     if (n < 0) return PUMA560_PAPER_IK_INVALID;
     if (n == 0) return PUMA560_PAPER_IK_OUT_OF_REACH;
@@ -408,9 +420,13 @@ int puma560_paper_ik_nearest(const double pose[PUMA560_PAPER_IK_STATIC 16],
                              const double q_current[PUMA560_PAPER_IK_STATIC PUMA560_PAPER_IK_DOF],
                              const double weights[PUMA560_PAPER_IK_DOF], double q_out[PUMA560_PAPER_IK_STATIC PUMA560_PAPER_IK_DOF])
 {
-    double hint[2 * PUMA560_PAPER_IK_DOF], sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
+    double hint[2 * PUMA560_PAPER_IK_DOF];
+    double sol[PUMA560_PAPER_IK_MAX_SOLUTIONS][PUMA560_PAPER_IK_DOF];
     double best = 0.0;
-    int i, k, n, found = 0;
+    int i;
+    int k;
+    int n;
+    int found = 0;
     for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) {
         if (!puma560_paper_finite_(q_current[k]) || (weights && !puma560_paper_finite_(weights[k]))) return -1;
         hint[2 * k] = PUMA560_PAPER_IK_COS(q_current[k] + puma560_paper_offset_[k]);
@@ -419,17 +435,19 @@ int puma560_paper_ik_nearest(const double pose[PUMA560_PAPER_IK_STATIC 16],
     n = puma560_paper_solve_(pose, hint, sol);
     if (n < 0) return -1;
     for (i = 0; i < n; ++i) {
-        double cand[PUMA560_PAPER_IK_DOF], dist = 0.0;
+        double cand[PUMA560_PAPER_IK_DOF];
+        double dist = 0.0;
         int ok = 1;
         for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) {
             const double q = sol[i][k];
             double v;
-            if (puma560_paper_sliding_[k]) {
-                if (puma560_paper_limited_[k] && !(q >= puma560_paper_lower_[k] - 1e-12
+            if (puma560_paper_sliding_[k] != 0) {
+                if ((puma560_paper_limited_[k] != 0) && !(q >= puma560_paper_lower_[k] - 1e-12
                                                && q <= puma560_paper_upper_[k] + 1e-12)) { ok = 0; break; }
                 v = q;
-            } else if (puma560_paper_limited_[k]) {
-                double lo, hi;
+            } else if (puma560_paper_limited_[k] != 0) {
+                double lo;
+                double hi;
                 puma560_paper_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 v = q + 6.283185307179586 * puma560_paper_min_(puma560_paper_max_(puma560_paper_turn_(q, q_current[k], k), lo), hi);
@@ -442,7 +460,9 @@ int puma560_paper_ik_nearest(const double pose[PUMA560_PAPER_IK_STATIC 16],
         if (ok && (!found || dist < best)) {
             found = 1;
             best = dist;
-            for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) q_out[k] = cand[k];
+            for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) {
+                q_out[k] = cand[k];
+            }
         }
     }
     return found;

@@ -21,6 +21,7 @@
  *     3. d3 by P.3 (sub-chains, linear, along axis 1 once the rest is known), 1 branch
  *     at most 2 solutions
  */
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "scara_ls6_ik.h"
@@ -57,10 +58,10 @@
 #endif
 /* the bits of a double, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
-#define SCARA_LS6_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#define SCARA_LS6_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else
 #include <string.h>
-#define SCARA_LS6_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#define SCARA_LS6_IK_BITS_(to, from) (void)memcpy(&(to), &(from), sizeof(to))
 #endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
@@ -85,10 +86,10 @@ SCARA_LS6_INLINE_ double scara_ls6_max_(double a, double b) { return a > b ? a :
 SCARA_LS6_INLINE_ double scara_ls6_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
-SCARA_LS6_INLINE_ int scara_ls6_eq_(double a, double b) { return a <= b && a >= b; }
+SCARA_LS6_INLINE_ bool scara_ls6_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-SCARA_LS6_INLINE_ int scara_ls6_finite_(double x)
+SCARA_LS6_INLINE_ bool scara_ls6_finite_(double x)
 {
     uint64_t b;
     SCARA_LS6_IK_BITS_(b, x);
@@ -96,15 +97,16 @@ SCARA_LS6_INLINE_ int scara_ls6_finite_(double x)
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
    all ones, so one test at the end, not one jump per value */
-SCARA_LS6_INLINE_ int scara_ls6_all_finite_(const double *x, int n)
+SCARA_LS6_INLINE_ bool scara_ls6_all_finite_(const double *x, int n)
 {
-    uint64_t b, any = 0;
+    uint64_t b;
+    uint64_t any = 0u;
     int i;
     for (i = 0; i < n; ++i) {
         SCARA_LS6_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
-    return any == 0;
+    return any == 0u;
 }
 
 /*
@@ -119,7 +121,8 @@ SCARA_LS6_INLINE_ int scara_ls6_all_finite_(const double *x, int n)
  */
 SCARA_LS6_INLINE_ double scara_ls6_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
-    uint64_t ia, ib;
+    uint64_t ia;
+    uint64_t ib;
     SCARA_LS6_IK_BITS_(ia, a);
     SCARA_LS6_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
@@ -134,13 +137,17 @@ SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = SCARA_LS6_IK_FABS(x), ay = SCARA_LS6_IK_FABS(y);
+    const double ax = SCARA_LS6_IK_FABS(x);
+    const double ay = SCARA_LS6_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = scara_ls6_sel_(sw, ax, ay), den = scara_ls6_sel_(sw, ay, ax);
+    const double num = scara_ls6_sel_(sw, ax, ay);
+    const double den = scara_ls6_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = scara_ls6_sel_(k, num - den, num), d2 = scara_ls6_sel_(k, den + num, den);
+    const double n2 = scara_ls6_sel_(k, num - den, num);
+    const double d2 = scara_ls6_sel_(k, den + num, den);
     const double t = n2 / scara_ls6_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
-    const double z = t * t, w = z * z;
+    const double z = t * t;
+    const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
     const double p = t * (s1 + s2);
@@ -152,9 +159,8 @@ SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double scara_ls6_wrap_(double x)
 {
-    if (x > 3.141592653589793) return x - 6.283185307179586;
-    if (x < -3.141592653589793) return x + 6.283185307179586;
-    return x;
+    return (x > 3.141592653589793) ? (x - 6.283185307179586)
+                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
 }
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
@@ -316,19 +322,24 @@ static double scara_ls6_turn_(double q, double target, int k)
    2 pi as its in-range copy nearest its principal value); returns how many. */
 static int scara_ls6_within_limits_(const double sol[][SCARA_LS6_IK_DOF], int n, double out[][SCARA_LS6_IK_DOF])
 {
-    int i, k, m = 0;
+    int i;
+    int k;
+    int m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < SCARA_LS6_IK_DOF; ++k) {
             out[m][k] = sol[i][k];
-            if (scara_ls6_sliding_[k]) {
-                if (scara_ls6_limited_[k] && !(sol[i][k] >= scara_ls6_lower_[k] - 1e-12
+            if (scara_ls6_sliding_[k] != 0) {
+                if ((scara_ls6_limited_[k] != 0) && !(sol[i][k] >= scara_ls6_lower_[k] - 1e-12
                                                && sol[i][k] <= scara_ls6_upper_[k] + 1e-12)) { ok = 0; break; }
-            } else if (scara_ls6_limited_[k]) {
-                double lo, hi;
+            } else if (scara_ls6_limited_[k] != 0) {
+                double lo;
+                double hi;
                 scara_ls6_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 out[m][k] = sol[i][k] + 6.283185307179586 * scara_ls6_min_(scara_ls6_max_(0.0, lo), hi);
+            } else {
+                /* a joint without limits: its principal value, as it is */
             }
         }
         m += ok;
@@ -346,7 +357,8 @@ int scara_ls6_ik_limited(const double pose[SCARA_LS6_IK_STATIC 16],
 
 int scara_ls6_ik_outcome(const double pose[SCARA_LS6_IK_STATIC 16])
 {
-    double sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF], in[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
+    double sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
+    double in[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
     const int n = scara_ls6_solve_(pose, scara_ls6_hint0_, sol);
     if (n < 0) return SCARA_LS6_IK_INVALID;
     if (n == 0) return SCARA_LS6_IK_OUT_OF_REACH;
@@ -358,9 +370,13 @@ int scara_ls6_ik_nearest(const double pose[SCARA_LS6_IK_STATIC 16],
                          const double q_current[SCARA_LS6_IK_STATIC SCARA_LS6_IK_DOF],
                          const double weights[SCARA_LS6_IK_DOF], double q_out[SCARA_LS6_IK_STATIC SCARA_LS6_IK_DOF])
 {
-    double hint[2 * SCARA_LS6_IK_DOF], sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
+    double hint[2 * SCARA_LS6_IK_DOF];
+    double sol[SCARA_LS6_IK_MAX_SOLUTIONS][SCARA_LS6_IK_DOF];
     double best = 0.0;
-    int i, k, n, found = 0;
+    int i;
+    int k;
+    int n;
+    int found = 0;
     for (k = 0; k < SCARA_LS6_IK_DOF; ++k) {
         if (!scara_ls6_finite_(q_current[k]) || (weights && !scara_ls6_finite_(weights[k]))) return -1;
         hint[2 * k] = SCARA_LS6_IK_COS(q_current[k] + scara_ls6_offset_[k]);
@@ -369,17 +385,19 @@ int scara_ls6_ik_nearest(const double pose[SCARA_LS6_IK_STATIC 16],
     n = scara_ls6_solve_(pose, hint, sol);
     if (n < 0) return -1;
     for (i = 0; i < n; ++i) {
-        double cand[SCARA_LS6_IK_DOF], dist = 0.0;
+        double cand[SCARA_LS6_IK_DOF];
+        double dist = 0.0;
         int ok = 1;
         for (k = 0; k < SCARA_LS6_IK_DOF; ++k) {
             const double q = sol[i][k];
             double v;
-            if (scara_ls6_sliding_[k]) {
-                if (scara_ls6_limited_[k] && !(q >= scara_ls6_lower_[k] - 1e-12
+            if (scara_ls6_sliding_[k] != 0) {
+                if ((scara_ls6_limited_[k] != 0) && !(q >= scara_ls6_lower_[k] - 1e-12
                                                && q <= scara_ls6_upper_[k] + 1e-12)) { ok = 0; break; }
                 v = q;
-            } else if (scara_ls6_limited_[k]) {
-                double lo, hi;
+            } else if (scara_ls6_limited_[k] != 0) {
+                double lo;
+                double hi;
                 scara_ls6_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 v = q + 6.283185307179586 * scara_ls6_min_(scara_ls6_max_(scara_ls6_turn_(q, q_current[k], k), lo), hi);
@@ -392,7 +410,9 @@ int scara_ls6_ik_nearest(const double pose[SCARA_LS6_IK_STATIC 16],
         if (ok && (!found || dist < best)) {
             found = 1;
             best = dist;
-            for (k = 0; k < SCARA_LS6_IK_DOF; ++k) q_out[k] = cand[k];
+            for (k = 0; k < SCARA_LS6_IK_DOF; ++k) {
+                q_out[k] = cand[k];
+            }
         }
     }
     return found;

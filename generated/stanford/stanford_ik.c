@@ -23,6 +23,7 @@
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     at most 8 solutions
  */
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "stanford_ik.h"
@@ -59,10 +60,10 @@
 #endif
 /* the bits of a double, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
-#define STANFORD_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#define STANFORD_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else
 #include <string.h>
-#define STANFORD_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#define STANFORD_IK_BITS_(to, from) (void)memcpy(&(to), &(from), sizeof(to))
 #endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
@@ -87,10 +88,10 @@ STANFORD_INLINE_ double stanford_max_(double a, double b) { return a > b ? a : b
 STANFORD_INLINE_ double stanford_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
-STANFORD_INLINE_ int stanford_eq_(double a, double b) { return a <= b && a >= b; }
+STANFORD_INLINE_ bool stanford_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-STANFORD_INLINE_ int stanford_finite_(double x)
+STANFORD_INLINE_ bool stanford_finite_(double x)
 {
     uint64_t b;
     STANFORD_IK_BITS_(b, x);
@@ -98,15 +99,16 @@ STANFORD_INLINE_ int stanford_finite_(double x)
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
    all ones, so one test at the end, not one jump per value */
-STANFORD_INLINE_ int stanford_all_finite_(const double *x, int n)
+STANFORD_INLINE_ bool stanford_all_finite_(const double *x, int n)
 {
-    uint64_t b, any = 0;
+    uint64_t b;
+    uint64_t any = 0u;
     int i;
     for (i = 0; i < n; ++i) {
         STANFORD_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
-    return any == 0;
+    return any == 0u;
 }
 
 /*
@@ -121,7 +123,8 @@ STANFORD_INLINE_ int stanford_all_finite_(const double *x, int n)
  */
 STANFORD_INLINE_ double stanford_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
-    uint64_t ia, ib;
+    uint64_t ia;
+    uint64_t ib;
     STANFORD_IK_BITS_(ia, a);
     STANFORD_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
@@ -136,13 +139,17 @@ STANFORD_INLINE_ double stanford_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = STANFORD_IK_FABS(x), ay = STANFORD_IK_FABS(y);
+    const double ax = STANFORD_IK_FABS(x);
+    const double ay = STANFORD_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = stanford_sel_(sw, ax, ay), den = stanford_sel_(sw, ay, ax);
+    const double num = stanford_sel_(sw, ax, ay);
+    const double den = stanford_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = stanford_sel_(k, num - den, num), d2 = stanford_sel_(k, den + num, den);
+    const double n2 = stanford_sel_(k, num - den, num);
+    const double d2 = stanford_sel_(k, den + num, den);
     const double t = n2 / stanford_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
-    const double z = t * t, w = z * z;
+    const double z = t * t;
+    const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
     const double p = t * (s1 + s2);
@@ -226,7 +233,7 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
         const double r33_1 = c1*r23 - r13*s1;
         const double sq3 = STANFORD_IK_SQRT(stanford_max_(0.0, disc3));
         for (int b2 = 0; b2 < 2; ++b2) { /* the two roots of the slide 3 */
-            const double sg2 = b2 ? -1.0 : 1.0;
+            const double sg2 = (b2 != 0) ? -1.0 : 1.0;
             if (sq3 <= 8.29e-08 && sg2 < 0.0) continue; /* a single root */
             const double q3 = (0.5)*sg2*sq3;
             const double fy3 = -q3;
@@ -271,7 +278,7 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
             const double u6pys = (u6pn2 > 1e-24) ? u6py : hs6;
             const double a6p = stanford_atan2_(u6pys, u6pxs);
             for (int b3 = 0; b3 < 2; ++b3) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
-                const double sg3 = b3 ? -1.0 : 1.0;
+                const double sg3 = (b3 != 0) ? -1.0 : 1.0;
                 if (sq5 <= 1e-10 && sg3 < 0.0) continue; /* singular wrist: one solution */
                 const double a5 = a5p*sg3;
                 const double a4f = (a4p >= 0.0) ? a4p - 3.141592653589793 : a4p + 3.141592653589793;
@@ -323,19 +330,24 @@ static double stanford_turn_(double q, double target, int k)
    2 pi as its in-range copy nearest its principal value); returns how many. */
 static int stanford_within_limits_(const double sol[][STANFORD_IK_DOF], int n, double out[][STANFORD_IK_DOF])
 {
-    int i, k, m = 0;
+    int i;
+    int k;
+    int m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < STANFORD_IK_DOF; ++k) {
             out[m][k] = sol[i][k];
-            if (stanford_sliding_[k]) {
-                if (stanford_limited_[k] && !(sol[i][k] >= stanford_lower_[k] - 1e-12
+            if (stanford_sliding_[k] != 0) {
+                if ((stanford_limited_[k] != 0) && !(sol[i][k] >= stanford_lower_[k] - 1e-12
                                                && sol[i][k] <= stanford_upper_[k] + 1e-12)) { ok = 0; break; }
-            } else if (stanford_limited_[k]) {
-                double lo, hi;
+            } else if (stanford_limited_[k] != 0) {
+                double lo;
+                double hi;
                 stanford_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 out[m][k] = sol[i][k] + 6.283185307179586 * stanford_min_(stanford_max_(0.0, lo), hi);
+            } else {
+                /* a joint without limits: its principal value, as it is */
             }
         }
         m += ok;
@@ -353,7 +365,8 @@ int stanford_ik_limited(const double pose[STANFORD_IK_STATIC 16],
 
 int stanford_ik_outcome(const double pose[STANFORD_IK_STATIC 16])
 {
-    double sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF], in[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
+    double sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
+    double in[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
     const int n = stanford_solve_(pose, stanford_hint0_, sol);
     if (n < 0) return STANFORD_IK_INVALID;
     if (n == 0) return STANFORD_IK_OUT_OF_REACH;
@@ -365,9 +378,13 @@ int stanford_ik_nearest(const double pose[STANFORD_IK_STATIC 16],
                         const double q_current[STANFORD_IK_STATIC STANFORD_IK_DOF],
                         const double weights[STANFORD_IK_DOF], double q_out[STANFORD_IK_STATIC STANFORD_IK_DOF])
 {
-    double hint[2 * STANFORD_IK_DOF], sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
+    double hint[2 * STANFORD_IK_DOF];
+    double sol[STANFORD_IK_MAX_SOLUTIONS][STANFORD_IK_DOF];
     double best = 0.0;
-    int i, k, n, found = 0;
+    int i;
+    int k;
+    int n;
+    int found = 0;
     for (k = 0; k < STANFORD_IK_DOF; ++k) {
         if (!stanford_finite_(q_current[k]) || (weights && !stanford_finite_(weights[k]))) return -1;
         hint[2 * k] = STANFORD_IK_COS(q_current[k] + stanford_offset_[k]);
@@ -376,17 +393,19 @@ int stanford_ik_nearest(const double pose[STANFORD_IK_STATIC 16],
     n = stanford_solve_(pose, hint, sol);
     if (n < 0) return -1;
     for (i = 0; i < n; ++i) {
-        double cand[STANFORD_IK_DOF], dist = 0.0;
+        double cand[STANFORD_IK_DOF];
+        double dist = 0.0;
         int ok = 1;
         for (k = 0; k < STANFORD_IK_DOF; ++k) {
             const double q = sol[i][k];
             double v;
-            if (stanford_sliding_[k]) {
-                if (stanford_limited_[k] && !(q >= stanford_lower_[k] - 1e-12
+            if (stanford_sliding_[k] != 0) {
+                if ((stanford_limited_[k] != 0) && !(q >= stanford_lower_[k] - 1e-12
                                                && q <= stanford_upper_[k] + 1e-12)) { ok = 0; break; }
                 v = q;
-            } else if (stanford_limited_[k]) {
-                double lo, hi;
+            } else if (stanford_limited_[k] != 0) {
+                double lo;
+                double hi;
                 stanford_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 v = q + 6.283185307179586 * stanford_min_(stanford_max_(stanford_turn_(q, q_current[k], k), lo), hi);
@@ -399,7 +418,9 @@ int stanford_ik_nearest(const double pose[STANFORD_IK_STATIC 16],
         if (ok && (!found || dist < best)) {
             found = 1;
             best = dist;
-            for (k = 0; k < STANFORD_IK_DOF; ++k) q_out[k] = cand[k];
+            for (k = 0; k < STANFORD_IK_DOF; ++k) {
+                q_out[k] = cand[k];
+            }
         }
     }
     return found;

@@ -18,6 +18,7 @@
  *     2. θ1, θ2, θ3 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
  *     at most 2 solutions
  */
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "table7_ik.h"
@@ -54,10 +55,10 @@
 #endif
 /* the bits of a double, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
-#define TABLE7_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#define TABLE7_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else
 #include <string.h>
-#define TABLE7_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#define TABLE7_IK_BITS_(to, from) (void)memcpy(&(to), &(from), sizeof(to))
 #endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
@@ -82,10 +83,10 @@ TABLE7_INLINE_ double table7_max_(double a, double b) { return a > b ? a : b; }
 TABLE7_INLINE_ double table7_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
-TABLE7_INLINE_ int table7_eq_(double a, double b) { return a <= b && a >= b; }
+TABLE7_INLINE_ bool table7_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-TABLE7_INLINE_ int table7_finite_(double x)
+TABLE7_INLINE_ bool table7_finite_(double x)
 {
     uint64_t b;
     TABLE7_IK_BITS_(b, x);
@@ -93,15 +94,16 @@ TABLE7_INLINE_ int table7_finite_(double x)
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
    all ones, so one test at the end, not one jump per value */
-TABLE7_INLINE_ int table7_all_finite_(const double *x, int n)
+TABLE7_INLINE_ bool table7_all_finite_(const double *x, int n)
 {
-    uint64_t b, any = 0;
+    uint64_t b;
+    uint64_t any = 0u;
     int i;
     for (i = 0; i < n; ++i) {
         TABLE7_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
-    return any == 0;
+    return any == 0u;
 }
 
 /*
@@ -116,7 +118,8 @@ TABLE7_INLINE_ int table7_all_finite_(const double *x, int n)
  */
 TABLE7_INLINE_ double table7_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
-    uint64_t ia, ib;
+    uint64_t ia;
+    uint64_t ib;
     TABLE7_IK_BITS_(ia, a);
     TABLE7_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
@@ -131,13 +134,17 @@ TABLE7_INLINE_ double table7_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = TABLE7_IK_FABS(x), ay = TABLE7_IK_FABS(y);
+    const double ax = TABLE7_IK_FABS(x);
+    const double ay = TABLE7_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = table7_sel_(sw, ax, ay), den = table7_sel_(sw, ay, ax);
+    const double num = table7_sel_(sw, ax, ay);
+    const double den = table7_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = table7_sel_(k, num - den, num), d2 = table7_sel_(k, den + num, den);
+    const double n2 = table7_sel_(k, num - den, num);
+    const double d2 = table7_sel_(k, den + num, den);
     const double t = n2 / table7_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
-    const double z = t * t, w = z * z;
+    const double z = t * t;
+    const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
     const double p = t * (s1 + s2);
@@ -149,9 +156,8 @@ TABLE7_INLINE_ double table7_atan2_(double y, double x)
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double table7_wrap_(double x)
 {
-    if (x > 3.141592653589793) return x - 6.283185307179586;
-    if (x < -3.141592653589793) return x + 6.283185307179586;
-    return x;
+    return (x > 3.141592653589793) ? (x - 6.283185307179586)
+                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
 }
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
@@ -315,19 +321,24 @@ static double table7_turn_(double q, double target, int k)
    2 pi as its in-range copy nearest its principal value); returns how many. */
 static int table7_within_limits_(const double sol[][TABLE7_IK_DOF], int n, double out[][TABLE7_IK_DOF])
 {
-    int i, k, m = 0;
+    int i;
+    int k;
+    int m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < TABLE7_IK_DOF; ++k) {
             out[m][k] = sol[i][k];
-            if (table7_sliding_[k]) {
-                if (table7_limited_[k] && !(sol[i][k] >= table7_lower_[k] - 1e-12
+            if (table7_sliding_[k] != 0) {
+                if ((table7_limited_[k] != 0) && !(sol[i][k] >= table7_lower_[k] - 1e-12
                                                && sol[i][k] <= table7_upper_[k] + 1e-12)) { ok = 0; break; }
-            } else if (table7_limited_[k]) {
-                double lo, hi;
+            } else if (table7_limited_[k] != 0) {
+                double lo;
+                double hi;
                 table7_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 out[m][k] = sol[i][k] + 6.283185307179586 * table7_min_(table7_max_(0.0, lo), hi);
+            } else {
+                /* a joint without limits: its principal value, as it is */
             }
         }
         m += ok;
@@ -345,7 +356,8 @@ int table7_ik_limited(const double pose[TABLE7_IK_STATIC 16],
 
 int table7_ik_outcome(const double pose[TABLE7_IK_STATIC 16])
 {
-    double sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF], in[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
+    double sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
+    double in[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
     const int n = table7_solve_(pose, table7_hint0_, sol);
     if (n < 0) return TABLE7_IK_INVALID;
     if (n == 0) return TABLE7_IK_OUT_OF_REACH;
@@ -357,9 +369,13 @@ int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
                       const double q_current[TABLE7_IK_STATIC TABLE7_IK_DOF],
                       const double weights[TABLE7_IK_DOF], double q_out[TABLE7_IK_STATIC TABLE7_IK_DOF])
 {
-    double hint[2 * TABLE7_IK_DOF], sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
+    double hint[2 * TABLE7_IK_DOF];
+    double sol[TABLE7_IK_MAX_SOLUTIONS][TABLE7_IK_DOF];
     double best = 0.0;
-    int i, k, n, found = 0;
+    int i;
+    int k;
+    int n;
+    int found = 0;
     for (k = 0; k < TABLE7_IK_DOF; ++k) {
         if (!table7_finite_(q_current[k]) || (weights && !table7_finite_(weights[k]))) return -1;
         hint[2 * k] = TABLE7_IK_COS(q_current[k] + table7_offset_[k]);
@@ -368,17 +384,19 @@ int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
     n = table7_solve_(pose, hint, sol);
     if (n < 0) return -1;
     for (i = 0; i < n; ++i) {
-        double cand[TABLE7_IK_DOF], dist = 0.0;
+        double cand[TABLE7_IK_DOF];
+        double dist = 0.0;
         int ok = 1;
         for (k = 0; k < TABLE7_IK_DOF; ++k) {
             const double q = sol[i][k];
             double v;
-            if (table7_sliding_[k]) {
-                if (table7_limited_[k] && !(q >= table7_lower_[k] - 1e-12
+            if (table7_sliding_[k] != 0) {
+                if ((table7_limited_[k] != 0) && !(q >= table7_lower_[k] - 1e-12
                                                && q <= table7_upper_[k] + 1e-12)) { ok = 0; break; }
                 v = q;
-            } else if (table7_limited_[k]) {
-                double lo, hi;
+            } else if (table7_limited_[k] != 0) {
+                double lo;
+                double hi;
                 table7_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 v = q + 6.283185307179586 * table7_min_(table7_max_(table7_turn_(q, q_current[k], k), lo), hi);
@@ -391,7 +409,9 @@ int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
         if (ok && (!found || dist < best)) {
             found = 1;
             best = dist;
-            for (k = 0; k < TABLE7_IK_DOF; ++k) q_out[k] = cand[k];
+            for (k = 0; k < TABLE7_IK_DOF; ++k) {
+                q_out[k] = cand[k];
+            }
         }
     }
     return found;

@@ -22,6 +22,7 @@
  *     3. θ2, θ3, θ4 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
  *     at most 8 solutions
  */
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "ur10_ik.h"
@@ -58,10 +59,10 @@
 #endif
 /* the bits of a double, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
-#define UR10_IK_BITS_(to, from) __builtin_memcpy(&(to), &(from), sizeof(to))
+#define UR10_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else
 #include <string.h>
-#define UR10_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))
+#define UR10_IK_BITS_(to, from) (void)memcpy(&(to), &(from), sizeof(to))
 #endif
 
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
@@ -86,10 +87,10 @@ UR10_INLINE_ double ur10_max_(double a, double b) { return a > b ? a : b; }
 UR10_INLINE_ double ur10_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
-UR10_INLINE_ int ur10_eq_(double a, double b) { return a <= b && a >= b; }
+UR10_INLINE_ bool ur10_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
    -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-UR10_INLINE_ int ur10_finite_(double x)
+UR10_INLINE_ bool ur10_finite_(double x)
 {
     uint64_t b;
     UR10_IK_BITS_(b, x);
@@ -97,15 +98,16 @@ UR10_INLINE_ int ur10_finite_(double x)
 }
 /* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
    all ones, so one test at the end, not one jump per value */
-UR10_INLINE_ int ur10_all_finite_(const double *x, int n)
+UR10_INLINE_ bool ur10_all_finite_(const double *x, int n)
 {
-    uint64_t b, any = 0;
+    uint64_t b;
+    uint64_t any = 0u;
     int i;
     for (i = 0; i < n; ++i) {
         UR10_IK_BITS_(b, x[i]);
         any |= (((b >> 52) & 0x7ffu) + 1u) & 0x800u;
     }
-    return any == 0;
+    return any == 0u;
 }
 
 /*
@@ -120,7 +122,8 @@ UR10_INLINE_ int ur10_all_finite_(const double *x, int n)
  */
 UR10_INLINE_ double ur10_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
 {
-    uint64_t ia, ib;
+    uint64_t ia;
+    uint64_t ib;
     UR10_IK_BITS_(ia, a);
     UR10_IK_BITS_(ib, b);
     ia = (ia & m) | (ib & ~m);
@@ -135,13 +138,17 @@ UR10_INLINE_ double ur10_atan2_(double y, double x)
         -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
         6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
-    const double ax = UR10_IK_FABS(x), ay = UR10_IK_FABS(y);
+    const double ax = UR10_IK_FABS(x);
+    const double ay = UR10_IK_FABS(y);
     const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = ur10_sel_(sw, ax, ay), den = ur10_sel_(sw, ay, ax);
+    const double num = ur10_sel_(sw, ax, ay);
+    const double den = ur10_sel_(sw, ay, ax);
     const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = ur10_sel_(k, num - den, num), d2 = ur10_sel_(k, den + num, den);
+    const double n2 = ur10_sel_(k, num - den, num);
+    const double d2 = ur10_sel_(k, den + num, den);
     const double t = n2 / ur10_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
-    const double z = t * t, w = z * z;
+    const double z = t * t;
+    const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
     const double p = t * (s1 + s2);
@@ -153,9 +160,8 @@ UR10_INLINE_ double ur10_atan2_(double y, double x)
 /* x in (-3 pi, 3 pi) brought into [-pi, pi] */
 static double ur10_wrap_(double x)
 {
-    if (x > 3.141592653589793) return x - 6.283185307179586;
-    if (x < -3.141592653589793) return x + 6.283185307179586;
-    return x;
+    return (x > 3.141592653589793) ? (x - 6.283185307179586)
+                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
 }
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
@@ -279,7 +285,7 @@ static int ur10_solve_(const double pose[16], const double hint[2 * UR10_IK_DOF]
         const double c6p = t4*u6pxs;
         const double s6p = t4*u6pys;
         for (int b2 = 0; b2 < 2; ++b2) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
-            const double sg2 = b2 ? -1.0 : 1.0;
+            const double sg2 = (b2 != 0) ? -1.0 : 1.0;
             if (sq5 <= 1e-10 && sg2 < 0.0) continue; /* singular wrist: one solution */
             const double s5 = sg2*sq5;
             const double c234 = c234p*sg2;
@@ -499,19 +505,24 @@ static double ur10_turn_(double q, double target, int k)
    2 pi as its in-range copy nearest its principal value); returns how many. */
 static int ur10_within_limits_(const double sol[][UR10_IK_DOF], int n, double out[][UR10_IK_DOF])
 {
-    int i, k, m = 0;
+    int i;
+    int k;
+    int m = 0;
     for (i = 0; i < n; ++i) {
         int ok = 1;
         for (k = 0; k < UR10_IK_DOF; ++k) {
             out[m][k] = sol[i][k];
-            if (ur10_sliding_[k]) {
-                if (ur10_limited_[k] && !(sol[i][k] >= ur10_lower_[k] - 1e-12
+            if (ur10_sliding_[k] != 0) {
+                if ((ur10_limited_[k] != 0) && !(sol[i][k] >= ur10_lower_[k] - 1e-12
                                                && sol[i][k] <= ur10_upper_[k] + 1e-12)) { ok = 0; break; }
-            } else if (ur10_limited_[k]) {
-                double lo, hi;
+            } else if (ur10_limited_[k] != 0) {
+                double lo;
+                double hi;
                 ur10_turns_(sol[i][k], k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 out[m][k] = sol[i][k] + 6.283185307179586 * ur10_min_(ur10_max_(0.0, lo), hi);
+            } else {
+                /* a joint without limits: its principal value, as it is */
             }
         }
         m += ok;
@@ -529,7 +540,8 @@ int ur10_ik_limited(const double pose[UR10_IK_STATIC 16],
 
 int ur10_ik_outcome(const double pose[UR10_IK_STATIC 16])
 {
-    double sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF], in[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
+    double sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
+    double in[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
     const int n = ur10_solve_(pose, ur10_hint0_, sol);
     if (n < 0) return UR10_IK_INVALID;
     if (n == 0) return UR10_IK_OUT_OF_REACH;
@@ -541,9 +553,13 @@ int ur10_ik_nearest(const double pose[UR10_IK_STATIC 16],
                     const double q_current[UR10_IK_STATIC UR10_IK_DOF],
                     const double weights[UR10_IK_DOF], double q_out[UR10_IK_STATIC UR10_IK_DOF])
 {
-    double hint[2 * UR10_IK_DOF], sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
+    double hint[2 * UR10_IK_DOF];
+    double sol[UR10_IK_MAX_SOLUTIONS][UR10_IK_DOF];
     double best = 0.0;
-    int i, k, n, found = 0;
+    int i;
+    int k;
+    int n;
+    int found = 0;
     for (k = 0; k < UR10_IK_DOF; ++k) {
         if (!ur10_finite_(q_current[k]) || (weights && !ur10_finite_(weights[k]))) return -1;
         hint[2 * k] = UR10_IK_COS(q_current[k] + ur10_offset_[k]);
@@ -552,17 +568,19 @@ int ur10_ik_nearest(const double pose[UR10_IK_STATIC 16],
     n = ur10_solve_(pose, hint, sol);
     if (n < 0) return -1;
     for (i = 0; i < n; ++i) {
-        double cand[UR10_IK_DOF], dist = 0.0;
+        double cand[UR10_IK_DOF];
+        double dist = 0.0;
         int ok = 1;
         for (k = 0; k < UR10_IK_DOF; ++k) {
             const double q = sol[i][k];
             double v;
-            if (ur10_sliding_[k]) {
-                if (ur10_limited_[k] && !(q >= ur10_lower_[k] - 1e-12
+            if (ur10_sliding_[k] != 0) {
+                if ((ur10_limited_[k] != 0) && !(q >= ur10_lower_[k] - 1e-12
                                                && q <= ur10_upper_[k] + 1e-12)) { ok = 0; break; }
                 v = q;
-            } else if (ur10_limited_[k]) {
-                double lo, hi;
+            } else if (ur10_limited_[k] != 0) {
+                double lo;
+                double hi;
                 ur10_turns_(q, k, &lo, &hi);
                 if (lo > hi) { ok = 0; break; }
                 v = q + 6.283185307179586 * ur10_min_(ur10_max_(ur10_turn_(q, q_current[k], k), lo), hi);
@@ -575,7 +593,9 @@ int ur10_ik_nearest(const double pose[UR10_IK_STATIC 16],
         if (ok && (!found || dist < best)) {
             found = 1;
             best = dist;
-            for (k = 0; k < UR10_IK_DOF; ++k) q_out[k] = cand[k];
+            for (k = 0; k < UR10_IK_DOF; ++k) {
+                q_out[k] = cand[k];
+            }
         }
     }
     return found;
