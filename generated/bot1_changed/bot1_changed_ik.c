@@ -237,6 +237,7 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
         const double a1r = bot1_changed_atan2_(-sq1, t2);
         const double a1u = bot1_changed_atan2_(0.0, ux1);
         const double i1u = 1.0/BOT1_CHANGED_IK_SQRT(ux1*ux1*(sq1*sq1 + t2*t2));
+        const double i1 = (bot1_changed_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
@@ -253,7 +254,6 @@ static int bot1_changed_solve_(const double pose[16], const double hint[2 * BOT1
             }
             const double x1 = (bot1_changed_eq_(deg1, 0.0)) ? cw1*wx - dw1*sg2*wy : hc1;
             const double y1 = (bot1_changed_eq_(deg1, 0.0)) ? cw1*wy + dw1*sg2*wx : hs1;
-            const double i1 = (bot1_changed_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
             const double a1 = bot1_changed_atan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;

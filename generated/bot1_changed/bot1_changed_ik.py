@@ -180,6 +180,7 @@ def _solve(pose, hint, out):
         a1r = _atan2(-sq1, t2)
         a1u = _atan2(0.0, ux1)
         i1u = 1.0/math.sqrt(ux1*ux1*(sq1*sq1 + t2*t2))
+        i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
         nb2 = n
         for k2 in range(int(nt1)):  # the roots of 1
@@ -196,7 +197,6 @@ def _solve(pose, hint, out):
                 cw1 = cw1v
             x1 = cw1*wx - dw1*sg2*wy if (deg1 == 0.0) else hc1
             y1 = cw1*wy + dw1*sg2*wx if (deg1 == 0.0) else hs1
-            i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
             a1 = _atan2(y1, x1)
             c1 = i1*x1
             s1 = i1*y1

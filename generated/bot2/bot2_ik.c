@@ -318,6 +318,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double Cc1 = bot2_min_(rho1, bot2_max_(h1, -rho1));
         const double sq1 = BOT2_IK_SQRT(bot2_max_(0.0, -Cc1*Cc1 + rr1));
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+        const double i1 = (bot2_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt1); ++k2) { /* the roots of 1 */
@@ -334,7 +335,6 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             }
             const double x1 = (bot2_eq_(deg1, 0.0)) ? A1*cw1 - B1*dw1*sg2 : bx1;
             const double y1 = (bot2_eq_(deg1, 0.0)) ? A1*dw1*sg2 + B1*cw1 : by1;
-            const double i1 = (bot2_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
             const double c1 = i1*x1;
             const double s1 = i1*y1;
             /* near the singular set: θ1 into the planar step's reach if the pose allows it */
@@ -377,6 +377,7 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double one4 = (sq4 <= 4.4444444444444444e-07*rho4 || -Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) ? 1.0 : 0.0;
             /* the second link's turn from the first at the first root (at the other, minus it) */
             const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+            const double i4 = (bot2_eq_(deg4, 0.0)) ? 1.0/rr4 : 1.0;
             const double nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0;
             const int nb3 = n;
             for (int k3 = 0; k3 < (int)(nt4); ++k3) { /* the roots of 4 */
@@ -393,7 +394,6 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
                 }
                 const double x4 = (bot2_eq_(deg4, 0.0)) ? cw4*qx4 - dw4*qy4*sg3 : hc4;
                 const double y4 = (bot2_eq_(deg4, 0.0)) ? cw4*qy4 + dw4*qx4*sg3 : hs4;
-                const double i4 = (bot2_eq_(deg4, 0.0)) ? 1.0/rr4 : 1.0;
                 const double a4 = bot2_atan2_(y4, x4);
                 const double c4 = i4*x4;
                 const double s4 = i4*y4;

@@ -257,6 +257,7 @@ def _solve(pose, hint, out):
         Cc1 = min(rho1, max(h1, -rho1))
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
         one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+        i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
         nb2 = n
         for k2 in range(int(nt1)):  # the roots of 1
@@ -273,7 +274,6 @@ def _solve(pose, hint, out):
                 cw1 = cw1v
             x1 = A1*cw1 - B1*dw1*sg2 if (deg1 == 0.0) else bx1
             y1 = A1*dw1*sg2 + B1*cw1 if (deg1 == 0.0) else by1
-            i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
             c1 = i1*x1
             s1 = i1*y1
             # near the singular set: θ1 into the planar step's reach if the pose allows it
@@ -316,6 +316,7 @@ def _solve(pose, hint, out):
             one4 = 1.0 if (sq4 <= 4.4444444444444444e-07*rho4) or (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) else 0.0
             # the second link's turn from the first at the first root (at the other, minus it)
             a45r = _atan2(-sq4, Cc4 - 0.25)
+            i4 = 1.0/rr4 if (deg4 == 0.0) else 1.0
             nt4 = (1.0 - deg4)*(one4 + 1.0) + 1.0
             nb3 = n
             for k3 in range(int(nt4)):  # the roots of 4
@@ -332,7 +333,6 @@ def _solve(pose, hint, out):
                     cw4 = cw4v
                 x4 = cw4*qx4 - dw4*qy4*sg3 if (deg4 == 0.0) else hc4
                 y4 = cw4*qy4 + dw4*qx4*sg3 if (deg4 == 0.0) else hs4
-                i4 = 1.0/rr4 if (deg4 == 0.0) else 1.0
                 a4 = _atan2(y4, x4)
                 c4 = i4*x4
                 s4 = i4*y4

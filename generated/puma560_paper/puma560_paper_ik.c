@@ -203,6 +203,7 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
     const double Cc1 = puma560_paper_min_(rho1, puma560_paper_max_(0.15003, -rho1));
     const double sq1 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const double i1 = (puma560_paper_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
@@ -219,7 +220,6 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
         }
         const double x1 = (puma560_paper_eq_(deg1, 0.0)) ? A1*cw1 - dw1*px*sg1 : hc1;
         const double y1 = (puma560_paper_eq_(deg1, 0.0)) ? A1*dw1*sg1 + cw1*px : hs1;
-        const double i1 = (puma560_paper_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double c1 = i1*x1;
         const double s1 = i1*y1;
         const double wx_1 = c1*px + py*s1;
@@ -242,6 +242,7 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
         const double one2 = (sq2 <= 5.002759670788737e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2) ? 1.0 : 0.0;
         /* the second link's turn from the first at the first root (at the other, minus it) */
         const double a2r = puma560_paper_atan2_(-sq2, Cc2 - 0.4318);
+        const double i2 = (puma560_paper_eq_(deg2, 0.0)) ? 1.0/rr2 : 1.0;
         const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
         const int nb2 = n;
         for (int k2 = 0; k2 < (int)(nt2); ++k2) { /* the roots of 2 */
@@ -258,7 +259,6 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
             }
             const double x2 = (puma560_paper_eq_(deg2, 0.0)) ? cw2*wx_1 - dw2*pz*sg2 : hc2;
             const double y2 = (puma560_paper_eq_(deg2, 0.0)) ? cw2*pz + dw2*sg2*wx_1 : hs2;
-            const double i2 = (puma560_paper_eq_(deg2, 0.0)) ? 1.0/rr2 : 1.0;
             const double a2 = puma560_paper_atan2_(y2, x2);
             const double c2 = i2*x2;
             const double s2 = i2*y2;

@@ -145,6 +145,7 @@ def _solve(pose, hint, out):
     Cc1 = min(rho1, max(0.15003, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+    i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
     for k1 in range(int(nt1)):  # the roots of 1
@@ -161,7 +162,6 @@ def _solve(pose, hint, out):
             cw1 = cw1v
         x1 = A1*cw1 - dw1*px*sg1 if (deg1 == 0.0) else hc1
         y1 = A1*dw1*sg1 + cw1*px if (deg1 == 0.0) else hs1
-        i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         c1 = i1*x1
         s1 = i1*y1
         wx_1 = c1*px + py*s1
@@ -185,6 +185,7 @@ def _solve(pose, hint, out):
         one2 = 1.0 if (sq2 <= 5.002759670788737e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2) else 0.0
         # the second link's turn from the first at the first root (at the other, minus it)
         a2r = _atan2(-sq2, Cc2 - 0.4318)
+        i2 = 1.0/rr2 if (deg2 == 0.0) else 1.0
         nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0
         nb2 = n
         for k2 in range(int(nt2)):  # the roots of 2
@@ -201,7 +202,6 @@ def _solve(pose, hint, out):
                 cw2 = cw2v
             x2 = cw2*wx_1 - dw2*pz*sg2 if (deg2 == 0.0) else hc2
             y2 = cw2*pz + dw2*sg2*wx_1 if (deg2 == 0.0) else hs2
-            i2 = 1.0/rr2 if (deg2 == 0.0) else 1.0
             a2 = _atan2(y2, x2)
             c2 = i2*x2
             s2 = i2*y2

@@ -216,6 +216,7 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     const double one1 = (sq1 <= 4.583333333333333e-07*rho1 || -Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) ? 1.0 : 0.0;
     /* the second link's turn from the first at the first root (at the other, minus it) */
     const double a12r = scara_ls6_atan2_(-sq1, Cc1 - 0.325);
+    const double i1 = (scara_ls6_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
@@ -232,7 +233,6 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
         }
         const double x1 = (scara_ls6_eq_(deg1, 0.0)) ? cw1*px - dw1*py*sg1 : hc1;
         const double y1 = (scara_ls6_eq_(deg1, 0.0)) ? cw1*py + dw1*px*sg1 : hs1;
-        const double i1 = (scara_ls6_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double a1 = scara_ls6_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;

@@ -158,6 +158,7 @@ def _solve(pose, hint, out):
     one1 = 1.0 if (sq1 <= 4.583333333333333e-07*rho1) or (-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) else 0.0
     # the second link's turn from the first at the first root (at the other, minus it)
     a12r = _atan2(-sq1, Cc1 - 0.325)
+    i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
     for k1 in range(int(nt1)):  # the roots of 1
@@ -174,7 +175,6 @@ def _solve(pose, hint, out):
             cw1 = cw1v
         x1 = cw1*px - dw1*py*sg1 if (deg1 == 0.0) else hc1
         y1 = cw1*py + dw1*px*sg1 if (deg1 == 0.0) else hs1
-        i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         a1 = _atan2(y1, x1)
         c1 = i1*x1
         s1 = i1*y1

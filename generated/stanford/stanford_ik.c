@@ -199,6 +199,7 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     const double Cc1 = stanford_min_(rho1, stanford_max_(0.154, -rho1));
     const double sq1 = STANFORD_IK_SQRT(stanford_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const double i1 = (stanford_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
@@ -215,7 +216,6 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
         }
         const double x1 = (stanford_eq_(deg1, 0.0)) ? -B1*dw1*sg1 + cw1*wy : hc1;
         const double y1 = (stanford_eq_(deg1, 0.0)) ? B1*cw1 + dw1*sg1*wy : hs1;
-        const double i1 = (stanford_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double c1 = i1*x1;
         const double s1 = i1*y1;
         const double wx_1 = c1*wx + s1*wy;

@@ -147,6 +147,7 @@ def _solve(pose, hint, out):
     Cc1 = min(rho1, max(0.154, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+    i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
     for k1 in range(int(nt1)):  # the roots of 1
@@ -163,7 +164,6 @@ def _solve(pose, hint, out):
             cw1 = cw1v
         x1 = -B1*dw1*sg1 + cw1*wy if (deg1 == 0.0) else hc1
         y1 = B1*cw1 + dw1*sg1*wy if (deg1 == 0.0) else hs1
-        i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         c1 = i1*x1
         s1 = i1*y1
         wx_1 = c1*wx + s1*wy

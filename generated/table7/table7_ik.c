@@ -215,6 +215,7 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double one1 = (sq1 <= 6.666666666666666e-07*rho1 || -Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) ? 1.0 : 0.0;
     /* the second link's turn from the first at the first root (at the other, minus it) */
     const double a12r = table7_atan2_(sq1, 0.1 - Cc1);
+    const double i1 = (table7_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
@@ -231,7 +232,6 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
         }
         const double x1 = (table7_eq_(deg1, 0.0)) ? cw1*qx1 - dw1*qy1*sg1 : hc1;
         const double y1 = (table7_eq_(deg1, 0.0)) ? cw1*qy1 + dw1*qx1*sg1 : hs1;
-        const double i1 = (table7_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double a1 = table7_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;

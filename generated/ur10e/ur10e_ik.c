@@ -205,6 +205,7 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
     const double Cc1 = ur10e_min_(rho1, ur10e_max_(0.17415, -rho1));
     const double sq1 = UR10E_IK_SQRT(ur10e_max_(0.0, -Cc1*Cc1 + rr1));
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
+    const double i1 = (ur10e_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
     const int nb1 = n;
     for (int k1 = 0; k1 < (int)(nt1); ++k1) { /* the roots of 1 */
@@ -221,7 +222,6 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
         }
         const double x1 = (ur10e_eq_(deg1, 0.0)) ? A1*cw1 - dw1*sg1*wx : hc1;
         const double y1 = (ur10e_eq_(deg1, 0.0)) ? A1*dw1*sg1 + cw1*wx : hs1;
-        const double i1 = (ur10e_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double a1 = ur10e_atan2_(y1, x1);
         const double c1 = i1*x1;
         const double s1 = i1*y1;
@@ -427,6 +427,7 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
             }
             /* the second link's turn from the first at the first root (at the other, minus it) */
             const double a23r = ur10e_atan2_(sq2, -Cc2 - 0.6127);
+            const double i2 = (ur10e_eq_(deg2, 0.0)) ? 1.0/trr2 : 1.0;
             const double nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0;
             const int nb3 = n;
             for (int k3 = 0; k3 < (int)(nt2); ++k3) { /* the roots of 2 */
@@ -443,7 +444,6 @@ static int ur10e_solve_(const double pose[16], const double hint[2 * UR10E_IK_DO
                 }
                 const double x2 = (ur10e_eq_(deg2, 0.0)) ? cw2*tA2 - dw2*sg3*tB2 : hc2;
                 const double y2 = (ur10e_eq_(deg2, 0.0)) ? cw2*tB2 + dw2*sg3*tA2 : hs2;
-                const double i2 = (ur10e_eq_(deg2, 0.0)) ? 1.0/trr2 : 1.0;
                 const double a2 = ur10e_atan2_(y2, x2);
                 const double c2 = i2*x2;
                 const double s2 = i2*y2;

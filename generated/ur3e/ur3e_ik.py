@@ -147,6 +147,7 @@ def _solve(pose, hint, out):
     Cc1 = min(rho1, max(0.13105, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
+    i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
     nb1 = n
     for k1 in range(int(nt1)):  # the roots of 1
@@ -163,7 +164,6 @@ def _solve(pose, hint, out):
             cw1 = cw1v
         x1 = A1*cw1 - dw1*sg1*wx if (deg1 == 0.0) else hc1
         y1 = A1*dw1*sg1 + cw1*wx if (deg1 == 0.0) else hs1
-        i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         a1 = _atan2(y1, x1)
         c1 = i1*x1
         s1 = i1*y1
@@ -365,6 +365,7 @@ def _solve(pose, hint, out):
                 tdq6_2_q = _wrap(a6n + td2*tdq6_2)
             # the second link's turn from the first at the first root (at the other, minus it)
             a23r = _atan2(sq2, -Cc2 - 0.24355)
+            i2 = 1.0/trr2 if (deg2 == 0.0) else 1.0
             nt2 = (1.0 - deg2)*(one2 + 1.0) + 1.0
             nb3 = n
             for k3 in range(int(nt2)):  # the roots of 2
@@ -381,7 +382,6 @@ def _solve(pose, hint, out):
                     cw2 = cw2v
                 x2 = cw2*tA2 - dw2*sg3*tB2 if (deg2 == 0.0) else hc2
                 y2 = cw2*tB2 + dw2*sg3*tA2 if (deg2 == 0.0) else hs2
-                i2 = 1.0/trr2 if (deg2 == 0.0) else 1.0
                 a2 = _atan2(y2, x2)
                 c2 = i2*x2
                 s2 = i2*y2

@@ -329,6 +329,8 @@ class Lowerer:
         roots = self.roots[name] = Roots(cc, disc, rho, deg, one, ab=(A, B))
         if before_loop is not None:  # what the caller works out once for both roots
             roots.before = before_loop(roots)
+        inv = sp.Symbol(f"i{name}")  # (the same for every root: once, before their loop)
+        self.nodes.append(Select(inv, sp.Eq(deg, 0), 1 / rho2, sp.Integer(1)))
         trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
         sg, before = self.branch(f"the roots of {name}", count=True, trips=trips,
                                  sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (0, sp.Eq(k, 0)),
@@ -348,8 +350,6 @@ class Lowerer:
         xs, ys = sp.Symbol(f"x{name}"), sp.Symbol(f"y{name}")
         self.nodes.append(Select(xs, sp.Eq(deg, 0), A * cw - sg * B * dw, hint[0]))
         self.nodes.append(Select(ys, sp.Eq(deg, 0), B * cw + sg * A * dw, hint[1]))
-        inv = sp.Symbol(f"i{name}")
-        self.nodes.append(Select(inv, sp.Eq(deg, 0), 1 / rho2, sp.Integer(1)))
         roots.cs = self._pair(name, xs, ys, inv)
         return roots.cs
 
