@@ -31,7 +31,7 @@ NAME = st.lists(st.one_of(st.sampled_from(HOSTILE), st.sampled_from(["ur", "5", 
 
 UR5_ROWS = [(0.089159, 0.0, 90), (0.0, -0.425, 0), (0.0, -0.39225, 0), (0.10915, 0.0, 90), (0.09465, 0.0, -90),
             (0.0823, 0.0, 0)]
-C_SYMBOLS = {"ik", "ik_limited", "ik_nearest", "ik_batch", "fk"}
+C_SYMBOLS = {"ik", "ik_limited", "ik_nearest", "ik_outcome", "ik_batch", "fk"}
 PY_TOP = {"ik", "ik_limited", "ik_nearest", "ik_batch", "fk"}
 
 
