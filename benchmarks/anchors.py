@@ -255,7 +255,7 @@ def measure_group(args, exe: Path, work: Path, group: str, robot: Robot, count: 
             row["only_theirs"] = sum(_disagree(mine[i], counts[s][i], ours[i], counts[0][i]) for i in range(n))
             row["only_ikgen"] = sum(_disagree(ours[i], counts[0][i], mine[i], counts[s][i]) for i in range(n))
         if count:
-            k = min(n, 2000)
+            k = min(n, 500)
             row["instructions"], row["mispredicts"] = _instructions(
                 exe, name, files[1] if name == "ur_kin" else files[0], k)
         res["solvers"].append(row)
@@ -303,7 +303,7 @@ def bench_anchors(args) -> dict:
     notes[:0] = [f"{n} random poses per arm (seed 0), {args.anchor_passes} passes in blocks of 100, each block "
                  "timed by one clock pair per solver (the order rotating); O2: gcc/g++ -O2, O3-native: -O3 "
                  "-march=native; ÷ ikgen: median over ikgen's median from the same run",
-                 "instr, mispred: instructions and mispredicted branches per call (cachegrind, 2,000 poses, "
+                 "instr, mispred: instructions and mispredicted branches per call (cachegrind, 500 poses, "
                  "the loop's own cost subtracted; -O2 only); differ: poses where some of the solver's solutions is none of "
                  "ikgen's / some of ikgen's is none of the solver's (every joint within 1e-6 rad, wrapped)",
                  "every solution is checked by the FK of ikgen's robot; only those off by more than 1e-9 are "
