@@ -334,15 +334,13 @@ def free_sum_before_projected(lw: "Lowerer", proj: Step) -> None:
                 left = lw.assign(f"l{name}{it}", sp.Piecewise((1, v1 < v2), (0, True)))
                 a_ = turned(f"ga{it}", lo_end, (1 - g) * L)
                 b_ = turned(f"gb{it}", x1, g * L)
-                p = tuple(lw.assign(f"{v}{name}p{it}", sp.Piecewise((n, sp.Eq(left, 1)), (o, True)))
-                          for v, n, o in zip("cs", a_, b_))
+                p = pick(f"{name}p{it}", sp.Eq(left, 1), a_, b_)
                 okp, vp = reaches(f"p{it}", p)
                 hit = pick(f"{name}h{it + 1}", sp.And(okp, sp.Eq(hit[2], 0)), (*p, sp.Integer(1)), hit)
-                lo_end, x1, v1, x2, v2 = (
-                    tuple(lw.assign(f"{v}{name}{k}{it}", sp.Piecewise((n, sp.Eq(left, 1)), (o, True)))
-                          for v, n, o in zip("cs", nn, oo)) if isinstance(nn, tuple) else
-                    lw.assign(f"v{name}{k}{it}", sp.Piecewise((nn, sp.Eq(left, 1)), (oo, True)))
-                    for k, nn, oo in (("e", lo_end, x1), ("u", p, x2), ("u", vp, v2), ("w", x1, p), ("w", v1, vp)))
+                # the bracket's left end and its two probes, as the comparison left them
+                lo_end, (*x1, v1), (*x2, v2) = (pick(f"{name}e{it}", sp.Eq(left, 1), lo_end, x1),
+                                                pick(f"{name}u{it}", sp.Eq(left, 1), (*p, vp), (*x2, v2)),
+                                                pick(f"{name}w{it}", sp.Eq(left, 1), (*x1, v1), (*p, vp)))
             lw.set_output(hm, hit[2])
             lw.set_output(hx, hit[0])
             lw.set_output(hy, hit[1])
