@@ -125,20 +125,18 @@ class CPrinter(_Literals, C99CodePrinter):
     # it holds as 0.0 and 1.0 and a value a clamp left unchanged; an int loop index with an int
     ints: frozenset = frozenset()  # names of the int variables (the loops' indices)
 
-    def _equal(self, expr) -> str:
+    def _equal(self, expr, op: str) -> str:
         a, b = expr.args
         if isinstance(a, sp.Symbol) and str(a) in self.ints and b.is_Integer:
-            return f"{a} == {int(b)}"
-        return f"{self.prefix}eq_({self._print(a)}, {self._print(b)})"
+            return f"{a} {op} {int(b)}"
+        eq = f"{self.prefix}eq_({self._print(a)}, {self._print(b)})"
+        return eq if op == "==" else f"!{eq}"
 
     def _print_Equality(self, expr):
-        return self._equal(expr)
+        return self._equal(expr, "==")
 
     def _print_Unequality(self, expr):
-        a, b = expr.args
-        if isinstance(a, sp.Symbol) and str(a) in self.ints and b.is_Integer:
-            return f"{a} != {int(b)}"
-        return f"!{self._equal(expr)}"
+        return self._equal(expr, "!=")
 
     def _print_Or(self, expr):
         # && inside || in parentheses, as -Wparentheses (in -Wall) asks
