@@ -88,16 +88,10 @@ BOT2_INLINE_ double bot2_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
 BOT2_INLINE_ bool bot2_eq_(double a, double b) { return (a <= b) && (a >= b); }
-/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
-   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-BOT2_INLINE_ bool bot2_finite_(double x)
-{
-    uint64_t b;
-    BOT2_IK_BITS_(b, x);
-    return ((b >> 52) & 0x7ffu) != 0x7ffu;
-}
-/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
-   all ones, so one test at the end, not one jump per value */
+/* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
+   folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
+   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
+   the end, not one jump per value */
 BOT2_INLINE_ bool bot2_all_finite_(const double *x, int n)
 {
     uint64_t b;
@@ -581,8 +575,9 @@ int bot2_ik_nearest(const double pose[BOT2_IK_STATIC 16],
     int k;
     int n;
     int found = 0;
+    if (!bot2_all_finite_(q_current, BOT2_IK_DOF)
+        || ((weights != NULL) && !bot2_all_finite_(weights, BOT2_IK_DOF))) return -1;
     for (k = 0; k < BOT2_IK_DOF; ++k) {
-        if (!bot2_finite_(q_current[k]) || (weights && !bot2_finite_(weights[k]))) return -1;
         hint[2 * k] = BOT2_IK_COS(q_current[k] + bot2_offset_[k]);
         hint[2 * k + 1] = BOT2_IK_SIN(q_current[k] + bot2_offset_[k]);
     }

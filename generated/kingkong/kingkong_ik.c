@@ -88,16 +88,10 @@ KINGKONG_INLINE_ double kingkong_min_(double a, double b) { return a < b ? a : b
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
 KINGKONG_INLINE_ bool kingkong_eq_(double a, double b) { return (a <= b) && (a >= b); }
-/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
-   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-KINGKONG_INLINE_ bool kingkong_finite_(double x)
-{
-    uint64_t b;
-    KINGKONG_IK_BITS_(b, x);
-    return ((b >> 52) & 0x7ffu) != 0x7ffu;
-}
-/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
-   all ones, so one test at the end, not one jump per value */
+/* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
+   folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
+   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
+   the end, not one jump per value */
 KINGKONG_INLINE_ bool kingkong_all_finite_(const double *x, int n)
 {
     uint64_t b;
@@ -560,8 +554,9 @@ int kingkong_ik_nearest(const double pose[KINGKONG_IK_STATIC 16],
     int k;
     int n;
     int found = 0;
+    if (!kingkong_all_finite_(q_current, KINGKONG_IK_DOF)
+        || ((weights != NULL) && !kingkong_all_finite_(weights, KINGKONG_IK_DOF))) return -1;
     for (k = 0; k < KINGKONG_IK_DOF; ++k) {
-        if (!kingkong_finite_(q_current[k]) || (weights && !kingkong_finite_(weights[k]))) return -1;
         hint[2 * k] = KINGKONG_IK_COS(q_current[k] + kingkong_offset_[k]);
         hint[2 * k + 1] = KINGKONG_IK_SIN(q_current[k] + kingkong_offset_[k]);
     }

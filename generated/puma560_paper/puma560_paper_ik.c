@@ -88,16 +88,10 @@ PUMA560_PAPER_INLINE_ double puma560_paper_min_(double a, double b) { return a <
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
 PUMA560_PAPER_INLINE_ bool puma560_paper_eq_(double a, double b) { return (a <= b) && (a >= b); }
-/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
-   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-PUMA560_PAPER_INLINE_ bool puma560_paper_finite_(double x)
-{
-    uint64_t b;
-    PUMA560_PAPER_IK_BITS_(b, x);
-    return ((b >> 52) & 0x7ffu) != 0x7ffu;
-}
-/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
-   all ones, so one test at the end, not one jump per value */
+/* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
+   folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
+   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
+   the end, not one jump per value */
 PUMA560_PAPER_INLINE_ bool puma560_paper_all_finite_(const double *x, int n)
 {
     uint64_t b;
@@ -427,8 +421,9 @@ int puma560_paper_ik_nearest(const double pose[PUMA560_PAPER_IK_STATIC 16],
     int k;
     int n;
     int found = 0;
+    if (!puma560_paper_all_finite_(q_current, PUMA560_PAPER_IK_DOF)
+        || ((weights != NULL) && !puma560_paper_all_finite_(weights, PUMA560_PAPER_IK_DOF))) return -1;
     for (k = 0; k < PUMA560_PAPER_IK_DOF; ++k) {
-        if (!puma560_paper_finite_(q_current[k]) || (weights && !puma560_paper_finite_(weights[k]))) return -1;
         hint[2 * k] = PUMA560_PAPER_IK_COS(q_current[k] + puma560_paper_offset_[k]);
         hint[2 * k + 1] = PUMA560_PAPER_IK_SIN(q_current[k] + puma560_paper_offset_[k]);
     }

@@ -87,16 +87,10 @@ SCARA_LS6_INLINE_ double scara_ls6_min_(double a, double b) { return a < b ? a :
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
 SCARA_LS6_INLINE_ bool scara_ls6_eq_(double a, double b) { return (a <= b) && (a >= b); }
-/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
-   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-SCARA_LS6_INLINE_ bool scara_ls6_finite_(double x)
-{
-    uint64_t b;
-    SCARA_LS6_IK_BITS_(b, x);
-    return ((b >> 52) & 0x7ffu) != 0x7ffu;
-}
-/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
-   all ones, so one test at the end, not one jump per value */
+/* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
+   folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
+   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
+   the end, not one jump per value */
 SCARA_LS6_INLINE_ bool scara_ls6_all_finite_(const double *x, int n)
 {
     uint64_t b;
@@ -377,8 +371,9 @@ int scara_ls6_ik_nearest(const double pose[SCARA_LS6_IK_STATIC 16],
     int k;
     int n;
     int found = 0;
+    if (!scara_ls6_all_finite_(q_current, SCARA_LS6_IK_DOF)
+        || ((weights != NULL) && !scara_ls6_all_finite_(weights, SCARA_LS6_IK_DOF))) return -1;
     for (k = 0; k < SCARA_LS6_IK_DOF; ++k) {
-        if (!scara_ls6_finite_(q_current[k]) || (weights && !scara_ls6_finite_(weights[k]))) return -1;
         hint[2 * k] = SCARA_LS6_IK_COS(q_current[k] + scara_ls6_offset_[k]);
         hint[2 * k + 1] = SCARA_LS6_IK_SIN(q_current[k] + scara_ls6_offset_[k]);
     }

@@ -89,16 +89,10 @@ STANFORD_INLINE_ double stanford_min_(double a, double b) { return a < b ? a : b
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
 STANFORD_INLINE_ bool stanford_eq_(double a, double b) { return (a <= b) && (a >= b); }
-/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
-   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-STANFORD_INLINE_ bool stanford_finite_(double x)
-{
-    uint64_t b;
-    STANFORD_IK_BITS_(b, x);
-    return ((b >> 52) & 0x7ffu) != 0x7ffu;
-}
-/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
-   all ones, so one test at the end, not one jump per value */
+/* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
+   folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
+   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
+   the end, not one jump per value */
 STANFORD_INLINE_ bool stanford_all_finite_(const double *x, int n)
 {
     uint64_t b;
@@ -385,8 +379,9 @@ int stanford_ik_nearest(const double pose[STANFORD_IK_STATIC 16],
     int k;
     int n;
     int found = 0;
+    if (!stanford_all_finite_(q_current, STANFORD_IK_DOF)
+        || ((weights != NULL) && !stanford_all_finite_(weights, STANFORD_IK_DOF))) return -1;
     for (k = 0; k < STANFORD_IK_DOF; ++k) {
-        if (!stanford_finite_(q_current[k]) || (weights && !stanford_finite_(weights[k]))) return -1;
         hint[2 * k] = STANFORD_IK_COS(q_current[k] + stanford_offset_[k]);
         hint[2 * k + 1] = STANFORD_IK_SIN(q_current[k] + stanford_offset_[k]);
     }

@@ -84,16 +84,10 @@ TABLE7_INLINE_ double table7_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
 TABLE7_INLINE_ bool table7_eq_(double a, double b) { return (a <= b) && (a >= b); }
-/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
-   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-TABLE7_INLINE_ bool table7_finite_(double x)
-{
-    uint64_t b;
-    TABLE7_IK_BITS_(b, x);
-    return ((b >> 52) & 0x7ffu) != 0x7ffu;
-}
-/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
-   all ones, so one test at the end, not one jump per value */
+/* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
+   folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
+   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
+   the end, not one jump per value */
 TABLE7_INLINE_ bool table7_all_finite_(const double *x, int n)
 {
     uint64_t b;
@@ -376,8 +370,9 @@ int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
     int k;
     int n;
     int found = 0;
+    if (!table7_all_finite_(q_current, TABLE7_IK_DOF)
+        || ((weights != NULL) && !table7_all_finite_(weights, TABLE7_IK_DOF))) return -1;
     for (k = 0; k < TABLE7_IK_DOF; ++k) {
-        if (!table7_finite_(q_current[k]) || (weights && !table7_finite_(weights[k]))) return -1;
         hint[2 * k] = TABLE7_IK_COS(q_current[k] + table7_offset_[k]);
         hint[2 * k + 1] = TABLE7_IK_SIN(q_current[k] + table7_offset_[k]);
     }

@@ -88,16 +88,10 @@ UR3E_INLINE_ double ur3e_min_(double a, double b) { return a < b ? a : b; }
 /* a == b, written so that -Wfloat-equal accepts it: the solver compares exact values on purpose
    (the 0.0 and 1.0 of its flags, a value a clamp left unchanged); NaN equals nothing, as with == */
 UR3E_INLINE_ bool ur3e_eq_(double a, double b) { return (a <= b) && (a >= b); }
-/* x is neither NaN nor infinite, read from its bits: isfinite() is folded to "true" under
-   -ffast-math, -Ofast and -ffinite-math-only, which controllers are often built with */
-UR3E_INLINE_ bool ur3e_finite_(double x)
-{
-    uint64_t b;
-    UR3E_IK_BITS_(b, x);
-    return ((b >> 52) & 0x7ffu) != 0x7ffu;
-}
-/* the first n values of x are all finite: the exponent plus one reaches bit 11 only where it is
-   all ones, so one test at the end, not one jump per value */
+/* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
+   folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
+   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
+   the end, not one jump per value */
 UR3E_INLINE_ bool ur3e_all_finite_(const double *x, int n)
 {
     uint64_t b;
@@ -560,8 +554,9 @@ int ur3e_ik_nearest(const double pose[UR3E_IK_STATIC 16],
     int k;
     int n;
     int found = 0;
+    if (!ur3e_all_finite_(q_current, UR3E_IK_DOF)
+        || ((weights != NULL) && !ur3e_all_finite_(weights, UR3E_IK_DOF))) return -1;
     for (k = 0; k < UR3E_IK_DOF; ++k) {
-        if (!ur3e_finite_(q_current[k]) || (weights && !ur3e_finite_(weights[k]))) return -1;
         hint[2 * k] = UR3E_IK_COS(q_current[k] + ur3e_offset_[k]);
         hint[2 * k + 1] = UR3E_IK_SIN(q_current[k] + ur3e_offset_[k]);
     }
