@@ -39,6 +39,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 import ikgen  # noqa: E402
 from ikgen.codegen.printers import C_MATH  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from peers import _cc  # noqa: E402  (the host C compiler, as the other benchmarks find it)
+
 TARGETS = {
     "cortex-m7": ["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m7+fp_armv8d16"],
     "cortex-m4f": ["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m4"],
@@ -122,7 +125,7 @@ def instructions_per_call(name: str, poses, work: Path) -> list[int]:
     ikgen.generate(ikgen.load(name), "c", src)
     (src / "drv.c").write_text(DRIVER.format(n=name, N=name.upper()))
     exe = src / "drv"
-    subprocess.run(["cc", "-std=c99", "-O2", "-I", str(src), str(src / "drv.c"), str(src / f"{name}_ik.c"), "-o",
+    subprocess.run([_cc(), "-std=c99", "-O2", "-I", str(src), str(src / "drv.c"), str(src / f"{name}_ik.c"), "-o",
                     str(exe), "-lm"], check=True, capture_output=True)
     np.ascontiguousarray(poses, dtype=np.float64).tofile(src / "poses.bin")
     dumps = src / "dumps"
@@ -142,7 +145,6 @@ def instruction_rows(names: list[str], n: int = 1000) -> list[list[str]]:
     """Per robot: mean and largest instructions per _ik call on random and near-singular poses."""
     import numpy as np
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     import singular
 
     rows = []

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from _oracle import closed_form_builtins
+
 pytestmark = pytest.mark.compiles  # the benchmark builds and times solvers
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -152,7 +154,7 @@ def test_the_c_cross_compiles_for_cortex_m():
         firmware.zig_cc()
     except firmware.NoToolchain as e:
         pytest.skip(str(e))
-    names = [n for n in ikgen_builtin_names() if firmware._closed_form(n)]
+    names = closed_form_builtins()
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             for target in firmware.TARGETS:
@@ -160,11 +162,6 @@ def test_the_c_cross_compiles_for_cortex_m():
                 assert 1000 < r["text"] < 40000, (name, target, r)
                 assert 0 < r["stack"][f"{name}_ik"] < 2048, (name, target, r)
 
-
-def ikgen_builtin_names():
-    from ikgen.robotfile import builtin_names
-
-    return builtin_names()
 
 
 def test_the_instructions_of_every_call_are_counted():

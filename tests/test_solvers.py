@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ast
 import ctypes
+import dataclasses
 import math
 import re
 import shutil
@@ -1075,7 +1076,7 @@ def test_the_outcome_says_why_a_pose_has_no_solution(tmp_path):
     (both 0 from _ik_limited and _ik_nearest) and from an invalid one; the counts keep their meaning."""
     ur5 = ikgen.load("ur5")
     # the shoulder limited to [-10°, 10°]: the pose of θ1 = 90° has its two θ1 roots outside
-    joints = [ur5.joints[0].__class__(**{**vars(ur5.joints[0]), "limits": (-0.17, 0.17)}), *ur5.joints[1:]]
+    joints = [dataclasses.replace(ur5.joints[0], limits=(-0.17, 0.17)), *ur5.joints[1:]]
     robot = ur5.replace(name="arm", joints=joints)
     src = tmp_path / "gen"
     ikgen.generate(robot, "c", src)
