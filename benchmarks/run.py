@@ -27,6 +27,10 @@ Sections:
              (libm's atan2 and ikgen's), OPW on the KR6, IRB 140 and Puma 560: ns per call,
              p99, ratio, instructions and mispredicts per call (--anchor-instructions,
              valgrind), at -O2 and -O3 -march=native; whether the solutions agree.
+  exact      solvers refined on calibrated kinematics (benchmarks/exact.py): every built-in 6R
+             arm with random calibrations of 1e-6, 1e-4 and 1e-3 (rad, m): configurations
+             recovered, FK residual, solutions lost or gained against the nominal robot, ns per
+             pose against the nominal solver and the Toolbox's ik_LM.
 
 Adding a section: write ``def bench_<name>(args) -> dict`` returning
 ``{"title": ..., "columns": [...], "rows": [[...], ...], "notes": [...], ...}`` (anything else
@@ -60,6 +64,7 @@ sys.path.insert(1, str(Path(__file__).resolve().parents[1] / "tests"))
 import compare  # noqa: E402  (the speed, agreement and generation sections)
 import singular  # noqa: E402  (the singular section)
 import anchors  # noqa: E402  (the anchors section)
+import exact  # noqa: E402  (the exact section)
 from grammar import random_table  # noqa: E402
 import report  # noqa: E402  (what the scripts print)
 
@@ -161,6 +166,7 @@ SECTIONS: dict[str, tuple[Callable, str, Callable[[argparse.ArgumentParser], Non
     **compare.SECTIONS,
     **singular.SECTIONS,
     **anchors.SECTIONS,
+    **exact.SECTIONS,
 }
 
 

@@ -17,7 +17,7 @@ import sys as _sys
 import types as _types
 
 from .errors import IkgenError, MotionError, NoClosedForm, RobotError
-from .robot.model import Joint, Robot, normalize_name, transform
+from .robot.model import Calibration, Joint, Robot, normalize_name, transform
 from .robot.robotfile import load
 from .method.classify import Plan, Step, classify
 from .codegen.generate import generate
@@ -91,6 +91,6 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'ikgen' has no attribute {name!r}")
 
 
-__all__ = ["IkgenError", "MotionError", "NoClosedForm", "RobotError", "Joint", "Robot", "normalize_name",
+__all__ = ["IkgenError", "MotionError", "NoClosedForm", "RobotError", "Calibration", "Joint", "Robot", "normalize_name",
            "transform", "load", "Plan", "Step", "classify", "generate", "compile", "nearest_pose", "Tolerance",
            "Trajectory", "follow", "__version__"]

@@ -346,10 +346,13 @@ def test_base_and_tool_do_not_matter():
 
 
 # -- tolerance -----------------------------------------------------------------------------------
-def test_default_tolerance_is_small_and_carried_in_the_plan():
+def test_default_tolerance_takes_calibrated_arms_and_is_carried_in_the_plan():
     plan = classify(load("ur5"))
     assert plan.tolerance == Tolerance() == Tolerance(DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL)
-    assert 0 < DEFAULT_ANGLE_TOL <= 1e-6 and 0 < DEFAULT_LENGTH_TOL <= 1e-6
+    # loose enough for a calibrated arm's deviations (about 1e-3 rad and 1 mm), which the
+    # solver then refines its answers on; an exactly structured arm has no deviation at all
+    assert DEFAULT_ANGLE_TOL == 1e-3 and DEFAULT_LENGTH_TOL == 1e-3
+    assert plan.deviation is None and not plan.refined
     tol = Tolerance(angle=1e-4, length=1e-5)
     plan = classify(load("ur5"), tol)
     assert plan.tolerance == tol
@@ -361,10 +364,11 @@ def test_alpha_within_the_tolerance_counts_as_the_ideal_value(k):
     ur5 = load("ur5")
     near = with_row(ur5, k, alpha=math.degrees(ur5.joints[k].alpha + 0.5 * DEFAULT_ANGLE_TOL))
     assert near.joints[k].alpha != ur5.joints[k].alpha
-    assert steps(classify(near)) == UR_STEPS
+    plan = classify(near)
+    assert steps(plan) == UR_STEPS and plan.refined  # the exact alpha is the answer's
     off = 1e-6
     far = with_row(ur5, k, alpha=math.degrees(ur5.joints[k].alpha - off))
-    e = no_closed_form(far)
+    e = no_closed_form(far, Tolerance(angle=1e-7))
     assert f"alpha{k + 1} (joint {k + 1})" in e.reason and f"axes {k + 1} and {k + 2}" in e.reason
     assert "1e-06 rad from" in e.reason  # how far, so the value never reads as the ideal one
     plan = classify(far, Tolerance(angle=1e-5))
@@ -390,9 +394,11 @@ def test_length_within_the_tolerance_counts_as_zero():
     tiny = with_row(ur5, 4, a=1e-12)  # a5: 3.2.1 needs it 0
     assert steps(classify(tiny)) == UR_STEPS
     small = with_row(ur5, 4, a=1e-4)
-    e = no_closed_form(small)
+    e = no_closed_form(small, Tolerance(length=1e-5))
     assert "a5" in e.reason
-    assert steps(classify(small, Tolerance(length=1e-3))) == UR_STEPS
+    assert steps(classify(small)) == UR_STEPS
+    e = no_closed_form(with_row(ur5, 4, a=2e-3))  # beyond the default
+    assert "a5" in e.reason
 
 
 def test_length_tolerance_never_hides_a_degenerate_robot():

@@ -36,7 +36,7 @@ def test_classify_ur5(capsys):
     assert lines[2].startswith("2. θ2+θ3+θ4, θ5, θ6 by 3.3.1 (rotation")
     assert lines[3].startswith("3. θ2, θ3, θ4 by 3.4.2 (sub-chains")
     assert "at most 8 solutions" in lines
-    assert lines[-1] == "(alpha tolerance 1e-09 rad, length tolerance 1e-09 m)"
+    assert lines[-1] == "(alpha tolerance 0.001 rad, length tolerance 0.001 m)"
 
 
 @pytest.mark.parametrize("name,problems,bound", [
@@ -88,14 +88,17 @@ def test_classify_json_no_closed_form(capsys):
 
 def test_classify_angle_tolerance(capsys, tmp_path):
     path = write_arm(tmp_path, math.pi / 2 + 1e-6)
-    code, out, _ = run(capsys, "classify", path)
+    code, out, _ = run(capsys, "classify", path, "--angle-tol", "1e-7")
     assert code == 3 and "alpha1 (joint 1)" in out and "1e-06 rad from 90°" in out
     code, out, _ = run(capsys, "classify", path, "--angle-tol", "1e-5")
     assert code == 0 and "at most 8 solutions" in out
-    assert "(alpha tolerance 1e-05 rad, length tolerance 1e-09 m)" in out
+    assert "(alpha tolerance 1e-05 rad, length tolerance 0.001 m)" in out
+    # planned on the ideal 90°, answered on the exact alpha
+    assert "every closed-form solution is refined on them" in out
     code, out, _ = run(capsys, "classify", path, "--angle-tol", "1e-5", "--json")
     d = json.loads(out)
-    assert code == 0 and d["tolerance"] == {"angle": 1e-5, "length": 1e-9}
+    assert code == 0 and d["tolerance"] == {"angle": 1e-5, "length": 1e-3}
+    assert d["exact_model"]["refined"] is True and 0 < d["exact_model"]["rotation"] < 1e-5
 
 
 def test_classify_length_tolerance(capsys, tmp_path):
@@ -104,10 +107,10 @@ def test_classify_length_tolerance(capsys, tmp_path):
                    for k, j in enumerate(ur5.joints))
     p = tmp_path / "arm.toml"
     p.write_text(f'name = "arm"\nconvention = "standard"\nlength_unit = "m"\nangle_unit = "rad"\n{rows}')
-    code, out, _ = run(capsys, "classify", str(p))
+    code, out, _ = run(capsys, "classify", str(p), "--length-tol", "1e-5")
     assert code == 3 and "a5" in out
-    code, out, _ = run(capsys, "classify", str(p), "--length-tol", "1e-3")
-    assert code == 0 and "length tolerance 0.001 m" in out
+    code, out, _ = run(capsys, "classify", str(p))
+    assert code == 0 and "length tolerance 0.001 m" in out and "refined" in out
 
 
 @pytest.mark.parametrize("argv,part", [

@@ -279,34 +279,34 @@ def test_near_perpendicular_axes_are_reported_with_a_tolerance(tmp_path):
     for j in js:
         j.rpy = tuple(1.5708 if abs(v - PI / 2) < 1e-9 else v for v in j.rpy)
     conv = urdf.convert(urdf.read(write(tmp_path, "ur5_rounded", js)).chain(tip_link="tool0"))
-    assert_fk_agrees(conv.robot, js, "base_link", "tool0")
+    assert_fk_agrees(conv.robot.nominal, js, "base_link", "tool0")  # the DH table itself
     devs = [p.deviation for p in conv.pairs]
     assert max(devs) == pytest.approx(1.5708 - PI / 2, rel=1e-6)
     text = conv.text()
-    assert "3.7e-06" in text and "--angle-tol 4e-06" in text
+    assert "3.7e-06" in text and "no --angle-tol needed" in text  # within the default tolerance
     with pytest.raises(ikgen.NoClosedForm):
-        ikgen.classify(conv.robot)
-    plan = ikgen.classify(conv.robot, ikgen.Tolerance(angle=4e-6))
-    assert plan_of(conv.robot, ikgen.Tolerance(angle=4e-6)) == plan_of(load("ur5"))
-    assert plan.max_solutions == 8
+        ikgen.classify(conv.robot, ikgen.Tolerance(angle=1e-6))
+    plan = ikgen.classify(conv.robot)
+    assert plan_of(conv.robot) == plan_of(load("ur5"))
+    assert plan.max_solutions == 8 and plan.refined  # planned on 90°, answered on the URDF
 
 
 def test_calibrated_near_parallel_axes(tmp_path):
-    """A calibrated arm: elbow axis 1e-3 rad off parallel. The exact conversion puts the common normal far
-    away; the report says so and what converting as parallel (--parallel-tol) costs instead."""
+    """A calibrated arm: elbow axis 1e-3 rad off parallel. The exact conversion (--parallel-tol 1e-9) puts
+    the common normal far away; the default one makes the pair parallel and keeps the URDF as the exact model."""
     js = ur5_joints()
     js[3].rpy = (0.0, 1e-3, 0.0)  # elbow_joint tilted out of the arm's plane
     chain = urdf.read(write(tmp_path, "ur5_cal", js)).chain(tip_link="tool0")
-    exact = urdf.convert(chain)
-    assert_fk_agrees(exact.robot, js, "base_link", "tool0", tol=1e-9)  # far normal: ~100 m lever arms
+    exact = urdf.convert(chain, parallel_tol=1e-9)
+    assert_fk_agrees(exact.robot.nominal, js, "base_link", "tool0", tol=1e-9)  # far normal: ~100 m lever arms
     assert max(abs(exact.robot.d)) > 10
     pair = exact.pairs[1]
     assert pair.deviation == pytest.approx(1e-3) and not pair.made_parallel
-    text = exact.text()
-    assert "note: axes 2 and 3 are 0.001 rad from parallel: their exact common normal lies 425 m along axis 2" in text
-    assert "--parallel-tol 0.001) costs 0.00097 m" in text
-    nominal = urdf.convert(chain, parallel_tol=2e-3)
-    assert nominal.pairs[1].made_parallel
+    # within the default angle tolerance: no advice, and the default conversion makes them parallel
+    assert "no --angle-tol needed" in exact.text()
+    nominal = urdf.convert(chain)  # the default: made parallel, the URDF kept as the exact model
+    assert nominal.pairs[1].made_parallel and nominal.parallel_tol == 1e-3
+    assert_fk_agrees(nominal.robot, js, "base_link", "tool0")
     assert max(abs(nominal.robot.d)) < 0.2
     assert 1e-5 < nominal.fk_position_error < 2e-3  # about the tilt times the arm's length
     assert "(made parallel)" in nominal.text() and "not exact, pair 2-3 made parallel" in nominal.text()
@@ -314,15 +314,15 @@ def test_calibrated_near_parallel_axes(tmp_path):
 
 
 def test_report_lists_each_tolerance_level(tmp_path):
-    """Three pairs off by 3e-4, 9.4e-4 and 1e-3 rad: one --angle-tol per level, each clear of the next."""
+    """Three pairs off by 3e-3, 9.4e-3 and 1e-2 rad: one --angle-tol per level, each clear of the next."""
     js = ur5_joints()
-    js[2].rpy = (PI / 2 + 3e-4, 2e-4, 0.0)
-    js[3].rpy = (0.0, 1e-3, 0.0)
-    js[4].rpy = (-8e-4, 5e-4, 0.0)
+    js[2].rpy = (PI / 2 + 3e-3, 2e-3, 0.0)
+    js[3].rpy = (0.0, 1e-2, 0.0)
+    js[4].rpy = (-8e-3, 5e-3, 0.0)
     conv = urdf.convert(urdf.read(write(tmp_path, "ur_cal3", js)).chain(tip_link="tool0"))
-    assert_fk_agrees(conv.robot, js, "base_link", "tool0", tol=1e-9)
+    assert_fk_agrees(conv.robot.nominal, js, "base_link", "tool0", tol=1e-9)
     levels = [line for line in conv.text().splitlines() if line.startswith("--angle-tol")]
-    assert [line.split()[1] for line in levels] == ["0.0003", "0.00095", "0.002"]
+    assert [line.split()[1] for line in levels] == ["0.003", "0.0095", "0.01"]
     assert "pair 1-2 counts as ideal" in levels[0] and "pairs 1-2, 3-4 count as ideal" in levels[1]
     for line in levels:
         tol = float(line.split()[1])
@@ -424,7 +424,7 @@ def test_the_urdf_module_is_part_of_the_package():
 
     out = subprocess.run([sys.executable, "-c", "import ikgen; print(ikgen.urdf.DEFAULT_PARALLEL_TOL)"],
                          capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "1e-09"
+    assert out.strip() == "0.001"
 
 
 def test_files_that_are_not_urdfs(tmp_path):

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate bot1 --lang c`.
  *
- * Robot bot1 (Paper Bot1 (Table 10): z1 ∥ z2 ⊥ z3 ∥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6), robot hash b1a2e6beb3ed91ad.
+ * Robot bot1 (Paper Bot1 (Table 10): z1 ∥ z2 ⊥ z3 ∥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6), robot hash 3e13e2d083be7667.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -16,7 +16,7 @@
  *         6          0.1          0.1          0          0  revolute
  *
  * Axes: z1 ∥ z2 ⊥ z3 ∥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. θ3 by 3.2.2 (translation, θ3 from the translation along axis 1), 2 branches
  *     2. θ1, θ2 by 3.2.2 (translation, planar two-link, law of cosines), 2 branches
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
@@ -35,7 +35,7 @@
    base, tool and tolerances; also in the opening comment and the Python module's docstring):
    compare them at start-up against what the controller expects */
 #define BOT1_IK_VERSION "0.1.0"
-#define BOT1_IK_ROBOT_HASH "b1a2e6beb3ed91ad"
+#define BOT1_IK_ROBOT_HASH "3e13e2d083be7667"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define BOT1_IK_INVALID (-1)
 /* what bot1_ik_outcome() says of a pose, besides BOT1_IK_INVALID: why _ik_limited or

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate bot2 --lang c`.
  *
- * Robot bot2 (Paper Bot2 (Table 14): z1 ∥ z2 ⊥ z3 ⊥ z4 ∥ z5 ∥ z6), robot hash 98b4af90700cddea.
+ * Robot bot2 (Paper Bot2 (Table 14): z1 ∥ z2 ⊥ z3 ⊥ z4 ∥ z5 ∥ z6), robot hash 163cfc09a50b42fe.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -16,7 +16,7 @@
  *         6          0.1          0.1          0          0  revolute
  *
  * Axes: z1 ∥ z2 ⊥ z3 ⊥ z4 ∥ z5 ∥ z6
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. θ1+θ2, θ3, θ4+θ5+θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     2. θ1, θ2 by 3.4.6 (sub-chains, translation along axis 4), 2 branches
  *     3. θ4, θ5, θ6 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
@@ -160,7 +160,7 @@ static double bot2_wrap_(double x)
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
 static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF],
-                         double sol[][BOT2_IK_DOF])
+                 double sol[][BOT2_IK_DOF])
 {
     int n = 0;
     if (!bot2_all_finite_(pose, 12)) return -1;

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate gantry3 --lang c`.
  *
- * Robot gantry3 (Cartesian gantry (PPP), 1 m strokes), robot hash 9ebbed1bbe65eea6.
+ * Robot gantry3 (Cartesian gantry (PPP), 1 m strokes), robot hash a9a24b596e56111a.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -14,7 +14,7 @@
  *     (a prismatic joint slides: q is added to its d, and its theta is fixed at the offset)
  *
  * Axes: z1ᵃᴾ ⊥ z2ᵃᴾ ⊥ z3ᴾ
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. d1, d2, d3 by P.1 (translation, leading prismatic joints, linear in the translation), 1 branch
  *     at most 1 solution
  */
@@ -97,7 +97,7 @@ GANTRY3_INLINE_ bool gantry3_all_finite_(const double *x, int n)
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
 static int gantry3_solve_(const double pose[16], const double hint[2 * GANTRY3_IK_DOF],
-                            double sol[][GANTRY3_IK_DOF])
+                    double sol[][GANTRY3_IK_DOF])
 {
     int n = 0;
     if (!gantry3_all_finite_(pose, 12)) return -1;

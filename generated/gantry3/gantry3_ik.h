@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate gantry3 --lang c`.
  *
- * Robot gantry3 (Cartesian gantry (PPP), 1 m strokes), robot hash 9ebbed1bbe65eea6.
+ * Robot gantry3 (Cartesian gantry (PPP), 1 m strokes), robot hash a9a24b596e56111a.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -14,7 +14,7 @@
  *     (a prismatic joint slides: q is added to its d, and its theta is fixed at the offset)
  *
  * Axes: z1ᵃᴾ ⊥ z2ᵃᴾ ⊥ z3ᴾ
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. d1, d2, d3 by P.1 (translation, leading prismatic joints, linear in the translation), 1 branch
  *     at most 1 solution
  */
@@ -31,7 +31,7 @@
    base, tool and tolerances; also in the opening comment and the Python module's docstring):
    compare them at start-up against what the controller expects */
 #define GANTRY3_IK_VERSION "0.1.0"
-#define GANTRY3_IK_ROBOT_HASH "9ebbed1bbe65eea6"
+#define GANTRY3_IK_ROBOT_HASH "a9a24b596e56111a"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define GANTRY3_IK_INVALID (-1)
 /* what gantry3_ik_outcome() says of a pose, besides GANTRY3_IK_INVALID: why _ik_limited or

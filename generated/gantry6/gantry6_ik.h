@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate gantry6 --lang c`.
  *
- * Robot gantry6 (Cartesian gantry with a spherical wrist (PPPRRR)), robot hash 6caf200f9585caf4.
+ * Robot gantry6 (Cartesian gantry with a spherical wrist (PPPRRR)), robot hash 47832eac371e705c.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -17,7 +17,7 @@
  *     (a prismatic joint slides: q is added to its d, and its theta is fixed at the offset)
  *
  * Axes: z1ᵃᴾ ⊥ z2ᵃᴾ ⊥ z3ᵃᴾ ∥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. d1, d2, d3 by P.1 (translation, leading prismatic joints, linear in the translation), 1 branch
  *     2. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     at most 2 solutions
@@ -35,7 +35,7 @@
    base, tool and tolerances; also in the opening comment and the Python module's docstring):
    compare them at start-up against what the controller expects */
 #define GANTRY6_IK_VERSION "0.1.0"
-#define GANTRY6_IK_ROBOT_HASH "6caf200f9585caf4"
+#define GANTRY6_IK_ROBOT_HASH "47832eac371e705c"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define GANTRY6_IK_INVALID (-1)
 /* what gantry6_ik_outcome() says of a pose, besides GANTRY6_IK_INVALID: why _ik_limited or

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate puma560 --lang c`.
  *
- * Robot puma560 (Unimation Puma 560 as in Corke's Robotics Toolbox (Python), with its joint limits), robot hash f8050fd78231521a.
+ * Robot puma560 (Unimation Puma 560 as in Corke's Robotics Toolbox (Python), with its joint limits), robot hash ecec2c053b2ef8bb.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -16,7 +16,7 @@
  *         6            0            0          0          0  revolute
  *
  * Axes: z1ᵃ ⊥ z2 ∥ z3 ⊥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. θ1 by 3.2.1 (translation, D = d2+d3), 2 branches
  *     2. θ2, θ3 by 3.2.2 (translation, planar two-link, law of cosines), 2 branches
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
@@ -160,7 +160,7 @@ static double puma560_wrap_(double x)
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
 static int puma560_solve_(const double pose[16], const double hint[2 * PUMA560_IK_DOF],
-                            double sol[][PUMA560_IK_DOF])
+                    double sol[][PUMA560_IK_DOF])
 {
     int n = 0;
     if (!puma560_all_finite_(pose, 12)) return -1;

@@ -2,7 +2,7 @@
 
 DO NOT EDIT: regenerate with `ikgen generate puma560_paper --lang python`.
 
-Robot puma560_paper (Paper Puma560 (Table 16) in metres: a2 = d4 = 0.4318, d3 = 0.15003, a3 = 0.0203), robot hash 46d5cfc0700f14ec.
+Robot puma560_paper (Paper Puma560 (Table 16) in metres: a2 = d4 = 0.4318, d3 = 0.15003, a3 = 0.0203), robot hash 3f938eeb489879fb.
 Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
 metres and degrees:
 
@@ -15,7 +15,7 @@ metres and degrees:
         6            0            0          0          0  revolute
 
 Axes: z1ᵃᵈ ⊥ z2 ∥ z3 ⊥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6
-Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
     1. θ1 by 3.2.1 (translation, D = d2+d3), 2 branches
     2. θ2, θ3 by 3.2.2 (translation, planar two-link, law of cosines), 2 branches
     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches

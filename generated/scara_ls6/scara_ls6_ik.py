@@ -2,7 +2,7 @@
 
 DO NOT EDIT: regenerate with `ikgen generate scara_ls6 --lang python`.
 
-Robot scara_ls6 (4-axis SCARA, Epson LS6-602-like (RRPR), 0.6 m reach, 0.2 m stroke), robot hash ded636f81c26de00.
+Robot scara_ls6 (4-axis SCARA, Epson LS6-602-like (RRPR), 0.6 m reach, 0.2 m stroke), robot hash c3d894c790b2c64a.
 Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
 metres and degrees:
 
@@ -14,7 +14,7 @@ metres and degrees:
     (a prismatic joint slides: q is added to its d, and its theta is fixed at the offset)
 
 Axes: z1 ∥ z2 ∥⁻ z3ᵃᴾ ∥ z4
-Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
     1. θ1+θ2+θ4 by 3.3.2 (rotation, a single sub-chain (first formula of Equation 32)), 1 branch
     2. θ1, θ2, θ4 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
     3. d3 by P.3 (sub-chains, linear, along axis 1 once the rest is known), 1 branch

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate stanford --lang c`.
  *
- * Robot stanford (Stanford arm (RRPRRR): sliding third joint, spherical wrist), robot hash 24675a6bbf9d3460.
+ * Robot stanford (Stanford arm (RRPRRR): sliding third joint, spherical wrist), robot hash 3496900a41ef0a9a.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -17,7 +17,7 @@
  *     (a prismatic joint slides: q is added to its d, and its theta is fixed at the offset)
  *
  * Axes: z1ᵃ ⊥ z2ᵃ ⊥ z3ᵃᴾ ∥ z4ᵃᵈ ⊥ z5ᵃᵈ ⊥ z6
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. θ1 by 3.2.1 (translation, D = d2), 2 branches
  *     2. θ2, d3 by P.2 (translation, polar coordinates of the wrist point: a quadratic in the slide), 2 branches
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
@@ -155,7 +155,7 @@ STANFORD_INLINE_ double stanford_atan2_(double y, double x)
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
 static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD_IK_DOF],
-                             double sol[][STANFORD_IK_DOF])
+                     double sol[][STANFORD_IK_DOF])
 {
     int n = 0;
     if (!stanford_all_finite_(pose, 12)) return -1;

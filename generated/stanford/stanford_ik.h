@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate stanford --lang c`.
  *
- * Robot stanford (Stanford arm (RRPRRR): sliding third joint, spherical wrist), robot hash 24675a6bbf9d3460.
+ * Robot stanford (Stanford arm (RRPRRR): sliding third joint, spherical wrist), robot hash 3496900a41ef0a9a.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -17,7 +17,7 @@
  *     (a prismatic joint slides: q is added to its d, and its theta is fixed at the offset)
  *
  * Axes: z1ᵃ ⊥ z2ᵃ ⊥ z3ᵃᴾ ∥ z4ᵃᵈ ⊥ z5ᵃᵈ ⊥ z6
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. θ1 by 3.2.1 (translation, D = d2), 2 branches
  *     2. θ2, d3 by P.2 (translation, polar coordinates of the wrist point: a quadratic in the slide), 2 branches
  *     3. θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
@@ -36,7 +36,7 @@
    base, tool and tolerances; also in the opening comment and the Python module's docstring):
    compare them at start-up against what the controller expects */
 #define STANFORD_IK_VERSION "0.1.0"
-#define STANFORD_IK_ROBOT_HASH "24675a6bbf9d3460"
+#define STANFORD_IK_ROBOT_HASH "3496900a41ef0a9a"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define STANFORD_IK_INVALID (-1)
 /* what stanford_ik_outcome() says of a pose, besides STANFORD_IK_INVALID: why _ik_limited or

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate table7 --lang c`.
  *
- * Robot table7 (Paper Table 7: planar arm, three parallel joints (metres; the table's header says mm)), robot hash 5fcbe1b9b4fd6ee1.
+ * Robot table7 (Paper Table 7: planar arm, three parallel joints (metres; the table's header says mm)), robot hash 1a6aca88f4999383.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -13,7 +13,7 @@
  *         3          0.1          0.3          0          0  revolute
  *
  * Axes: z1 ∥ z2 ∥ z3
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. θ1+θ2+θ3 by 3.3.2 (rotation, a single sub-chain (first formula of Equation 32)), 1 branch
  *     2. θ1, θ2, θ3 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
  *     at most 2 solutions
@@ -31,7 +31,7 @@
    base, tool and tolerances; also in the opening comment and the Python module's docstring):
    compare them at start-up against what the controller expects */
 #define TABLE7_IK_VERSION "0.1.0"
-#define TABLE7_IK_ROBOT_HASH "5fcbe1b9b4fd6ee1"
+#define TABLE7_IK_ROBOT_HASH "1a6aca88f4999383"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define TABLE7_IK_INVALID (-1)
 /* what table7_ik_outcome() says of a pose, besides TABLE7_IK_INVALID: why _ik_limited or

@@ -2,7 +2,7 @@
 
 DO NOT EDIT: regenerate with `ikgen generate ur3e --lang python`.
 
-Robot ur3e (Universal Robots UR3e (e-Series)), robot hash f2596a6199e5ed56.
+Robot ur3e (Universal Robots UR3e (e-Series)), robot hash bee9c6eff105e07c.
 Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
 metres and degrees:
 
@@ -15,7 +15,7 @@ metres and degrees:
         6       0.0921            0          0          0  revolute
 
 Axes: z1ᵃ ⊥ z2 ∥ z3 ∥ z4ᵃ ⊥ z5ᵃ ⊥ z6
-Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
     1. θ1 by 3.2.1 (translation, D = d2+d3+d4), 2 branches
     2. θ2+θ3+θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
     3. θ2, θ3, θ4 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate ur5e --lang c`.
  *
- * Robot ur5e (Universal Robots UR5e (e-Series)), robot hash 5ad1ea781dc737f0.
+ * Robot ur5e (Universal Robots UR5e (e-Series)), robot hash 2e591ab304fe6ccb.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -16,7 +16,7 @@
  *         6       0.0996            0          0          0  revolute
  *
  * Axes: z1ᵃ ⊥ z2 ∥ z3 ∥ z4ᵃ ⊥ z5ᵃ ⊥ z6
- * Plan (angle tolerance 1e-09 rad, length tolerance 1e-09 m):
+ * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
  *     1. θ1 by 3.2.1 (translation, D = d2+d3+d4), 2 branches
  *     2. θ2+θ3+θ4, θ5, θ6 by 3.3.1 (rotation, three mutually perpendicular sub-chains), 2 branches
  *     3. θ2, θ3, θ4 by 3.4.2 (sub-chains, planar two-link, law of cosines), 2 branches
@@ -35,7 +35,7 @@
    base, tool and tolerances; also in the opening comment and the Python module's docstring):
    compare them at start-up against what the controller expects */
 #define UR5E_IK_VERSION "0.1.0"
-#define UR5E_IK_ROBOT_HASH "5ad1ea781dc737f0"
+#define UR5E_IK_ROBOT_HASH "2e591ab304fe6ccb"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define UR5E_IK_INVALID (-1)
 /* what ur5e_ik_outcome() says of a pose, besides UR5E_IK_INVALID: why _ik_limited or

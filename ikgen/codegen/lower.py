@@ -165,6 +165,12 @@ class Lowerer:
         self.roots: dict[str, Roots] = {}  # solve2's equations, by name
         self.scale = robot.scale
         self.nbranch = 0
+        # how far past |C| = ρ an equation is still taken as at the edge of its reach: round-off;
+        # for a solver refined on the exact kinematics, also twice their deviation from the
+        # nominal structure, whose reach they may exceed by that much (the edge's root is then
+        # the refinement's start)
+        dev = plan.deviation
+        self.reach_slack = REACH_EPS * self.scale + (2.0 * dev.position if plan.refined else 0.0)
         self.cs: dict[int, tuple[sp.Expr, sp.Expr]] = {}  # 0-based joint -> (cos, sin) of theta
         # the robot's rows as the classifier reads them: alpha snapped, a, d within the length
         # tolerance of 0 set to 0
@@ -175,7 +181,9 @@ class Lowerer:
         for k, j in enumerate(robot.joints):
             if j.prismatic:
                 self.cs[k] = _exact_trig(j.offset)
-        self.verify = verify if verify is not None else self._needs_verify()
+        # a solver refined on the exact kinematics checks its answers on them, after refining:
+        # the nominal structure's check would refuse the exact model's poses
+        self.verify = False if plan.refined else (verify if verify is not None else self._needs_verify())
         # cos and sin of the hint configuration's theta_k (the caller's current configuration)
         self.hints = [(sp.Symbol(f"hc{k + 1}"), sp.Symbol(f"hs{k + 1}")) for k in range(self.n)]
         self.angle: dict[sp.Symbol, sp.Symbol] = {}  # cos symbol of a solved pair -> its atan2 angle
@@ -302,7 +310,7 @@ class Lowerer:
         C = self.assign(f"C{name}", C)
         rho2 = self.assign(f"rr{name}", A**2 + B**2)
         rho = self.assign(f"rho{name}", sp.sqrt(rho2))
-        eps = sp.Float(REACH_EPS * self.scale)
+        eps = sp.Float(self.reach_slack)
         if outside is not None:
             turned = outside(sp.Abs(C) > rho + eps, (A, B, C, rho2, rho))
             if turned is not None:

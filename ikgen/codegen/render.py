@@ -27,7 +27,7 @@ from . import escape
 from .backends import BACKENDS
 from .escape import Untrusted
 from .printers import C_MATH
-from .fk import fk_nodes
+from .fk import exact_frames, fk_nodes
 from .ir import HINT, POSE, Assign, Program, Wrap, _node_exprs, _uses
 
 
@@ -66,6 +66,8 @@ def robot_hash(program: Program) -> str:
         "tool": r.tool_,
         "tol": [program.plan.tolerance.angle, program.plan.tolerance.length],
     }
+    if r.has_exact:
+        data["exact"] = [f.tolist() for f in r.frames()]
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -162,6 +164,9 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         tolerance=program.plan.tolerance,
         tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values().items()}),
         far=printer.constant(tolerances.far(r)),
+        refine=program.plan.refined and SimpleNamespace(**{k: printer.constant(v) if isinstance(v, float) else v
+                                                             for k, v in tolerances.refine_values(r).items()}),
+        exact=[[repr(float(x)) for x in f[:3].ravel()] for f in exact_frames(r)] if program.plan.refined else [],
     )
     env = _env(spec.text_escaper())
     return {pat.format(name=r.name): _unused_math_dropped(env.get_template(f"{spec.templates}/{tpl}").render(**ctx),

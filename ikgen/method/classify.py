@@ -34,6 +34,7 @@ from dataclasses import replace
 
 from ..errors import NoClosedForm
 from ..robot.model import Robot
+from .deviation import LIMIT, deviation
 from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported: ikgen.classify.Plan, ...)
 from .problems import of_type, type3_keys_text, type3_table
 from .problems.base import j1
@@ -117,7 +118,16 @@ class Classifier:
         if slides:
             self.steps = [replace(st, data=replace(st.data, prismatic=tuple(j for j in st.joints if j in slides)))
                           for st in self.steps]
-        return Plan(self.robot.name, n, tuple(self.steps), axis_relations(self.robot, self.tol), self.tol)
+        dev = deviation(self.robot, self.tol)
+        if dev is not None and dev.too_far:
+            raise self.fail(
+                f"the robot's exact kinematics are {dev.position:.3g} m and {dev.rotation:.3g} rad from the nominal "
+                f"structure the plan is made on (over {dev.samples} random configurations), more than "
+                f"{LIMIT:g} rad or {LIMIT:g} of its size ({dev.size:.3g} m): too far for the closed-form solutions "
+                f"to be refined on them",
+                range(n),
+            )
+        return Plan(self.robot.name, n, tuple(self.steps), axis_relations(self.robot, self.tol), self.tol, dev)
 
     def _skew_alpha(self, k: int) -> str:
         """"alpha2 (joint 2) = 90.0000573° is 1e-06 rad from 90°": enough digits that the value

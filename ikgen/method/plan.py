@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from .deviation import Deviation
 from .structure import Tolerance
 
 PLAN_FORMAT = 1
@@ -129,6 +130,13 @@ class Plan:
     steps: tuple[Step, ...]
     relations: str
     tolerance: Tolerance = Tolerance()
+    # the robot's exact kinematics against the nominal structure (None: they are the same)
+    deviation: Deviation | None = None
+
+    @property
+    def refined(self) -> bool:
+        """Whether the solver refines each closed-form solution on the exact kinematics."""
+        return self.deviation is not None and self.deviation.refined
 
     @property
     def max_solutions(self) -> int:
@@ -139,6 +147,8 @@ class Plan:
         """The plan as readable lines, as `ikgen classify` prints it."""
         lines = [f"{i + 1}. {s.describe()}" for i, s in enumerate(self.steps)]
         lines.append(f"at most {self.max_solutions} solution{'s' if self.max_solutions != 1 else ''}")
+        if self.deviation is not None:
+            lines.append(self.deviation.text())
         return "\n".join(lines)
 
     def to_dict(self) -> dict[str, Any]:
@@ -151,6 +161,7 @@ class Plan:
             "tolerance": {"angle": self.tolerance.angle, "length": self.tolerance.length},
             "max_solutions": self.max_solutions,
             "steps": [s.to_dict() for s in self.steps],
+            **({"exact_model": self.deviation.to_dict()} if self.deviation is not None else {}),
         }
 
     @staticmethod
@@ -163,4 +174,5 @@ class Plan:
             relations=d.get("relations", ""),
             tolerance=Tolerance(angle=float(tol.get("angle", Tolerance().angle)),
                                 length=float(tol.get("length", Tolerance().length))),
+            deviation=Deviation.from_dict(d["exact_model"]) if d.get("exact_model") else None,
         )

@@ -12,8 +12,13 @@ from dataclasses import dataclass
 
 from ..robot.model import Robot
 
-DEFAULT_ANGLE_TOL = 1e-9  # rad
-DEFAULT_LENGTH_TOL = 1e-9  # m
+# The plan is made on the table snapped within these; the exact kinematics always give the answer
+# (``ikgen.method.deviation``). Calibrated arms deviate from their nominal tables by up to about
+# 1e-3 rad and 1 mm (UR controllers' stored calibrations, URDFs' rounding is far below), and from
+# that far Newton's method on the exact kinematics converges from the nominal branches in a few
+# steps (the error squares with each).
+DEFAULT_ANGLE_TOL = 1e-3  # rad
+DEFAULT_LENGTH_TOL = 1e-3  # m
 
 PARALLEL = "parallel"  # alpha = 0: next axis points the same way
 ANTIPARALLEL = "antiparallel"  # alpha = pi: next axis parallel, opposite direction

@@ -1,11 +1,21 @@
-"""The robot model: an immutable standard-DH table with base and tool transforms.
+"""The robot model: an immutable standard-DH table with base and tool transforms, and the
+robot's exact kinematics when they differ from the table.
 
 Convention (the paper's Equation 1, standard DH):
 
     A_k = Rotz(theta_k) · Transz(d_k) · Transx(a_k) · Rotx(alpha_k),   theta_k = q_k + offset_k
 
 and the pose of the tool in the world is ``base · A_1 ··· A_n · tool``.
-Internally every length is in metres and every angle in radians.
+
+A real arm is seldom exactly its DH table: a calibration (``Calibration``: per-joint deltas on
+theta, d, a and alpha, the form robot controllers store) or a URDF's joint origins and axes
+give its *exact* kinematics, a chain of fixed transforms with each joint turning about (or
+sliding along) its own z axis:
+
+    pose = base · F_0 · J_1(q_1) · F_1 ··· J_n(q_n) · F_n · tool
+
+(``Robot.frames``). ``Robot.fk`` is the exact model; the DH table is the nominal structure the
+closed form is planned on. Internally every length is in metres and every angle in radians.
 """
 
 from __future__ import annotations
@@ -146,11 +156,52 @@ class Joint:
 
 
 @dataclass(frozen=True)
+class Calibration:
+    """Per-joint deltas on the DH table (metres, radians): the real row k is
+    (theta_k + delta_theta[k], d_k + delta_d[k], a_k + delta_a[k], alpha_k + delta_alpha[k])."""
+
+    delta_theta: tuple[float, ...]
+    delta_d: tuple[float, ...]
+    delta_a: tuple[float, ...]
+    delta_alpha: tuple[float, ...]
+
+    FIELDS = ("delta_theta", "delta_d", "delta_a", "delta_alpha")
+
+    def __init__(self, dof: int, **deltas: Sequence[float]) -> None:
+        for f in self.FIELDS:
+            v = tuple(float(x) for x in deltas.pop(f, (0.0,) * dof))
+            if len(v) != dof:
+                raise RobotError(f"calibration field {f!r} must hold {dof} numbers (one per joint), got {len(v)}")
+            if not all(math.isfinite(x) for x in v):
+                raise RobotError(f"calibration field {f!r} must hold finite numbers")
+            object.__setattr__(self, f, v)
+        if deltas:
+            raise RobotError(f"unknown calibration field {sorted(deltas)[0]!r}: the fields are {', '.join(self.FIELDS)}")
+
+    @property
+    def dof(self) -> int:
+        return len(self.delta_theta)
+
+    def is_zero(self) -> bool:
+        return not any(x for f in self.FIELDS for x in getattr(self, f))
+
+
+def _fixed_dh(offset: float, d: float, a: float, alpha: float) -> np.ndarray:
+    """Rotz(offset) · Transz(d) · Transx(a) · Rotx(alpha): a DH row's fixed part (J_k in front of it
+    turns about, or slides along, its z)."""
+    return dh_matrix(offset, d, a, alpha)
+
+
+@dataclass(frozen=True)
 class Robot:
     """An immutable serial robot: a standard-DH table plus fixed base and tool transforms.
 
     ``base`` is the pose of the DH base frame in the world; ``tool`` is the tool point in the
     last DH frame. Both default to the identity.
+
+    The exact kinematics, when they are not the table's: ``calibration`` (deltas on the table's
+    rows) or ``exact`` (the n + 1 fixed transforms F_0 ... F_n of the module's docstring, base and
+    tool excluded), not both. ``fk`` is then the exact model and ``nominal`` the table alone.
     """
 
     name: str
@@ -158,6 +209,8 @@ class Robot:
     description: str = ""
     base_: tuple[tuple[float, ...], ...] = field(default=None, repr=False)  # type: ignore[assignment]
     tool_: tuple[tuple[float, ...], ...] = field(default=None, repr=False)  # type: ignore[assignment]
+    calibration: Calibration | None = None
+    exact_: tuple[tuple[tuple[float, ...], ...], ...] | None = field(default=None, repr=False)
 
     def __init__(
         self,
@@ -166,6 +219,8 @@ class Robot:
         description: str = "",
         base: np.ndarray | None = None,
         tool: np.ndarray | None = None,
+        calibration: Calibration | None = None,
+        exact: Sequence[np.ndarray] | None = None,
     ) -> None:
         object.__setattr__(self, "name", normalize_name(name))
         js = tuple(joints)
@@ -177,6 +232,24 @@ class Robot:
         object.__setattr__(self, "description", str(description))
         object.__setattr__(self, "base_", _freeze(base))
         object.__setattr__(self, "tool_", _freeze(tool))
+        if calibration is not None and exact is not None:
+            raise RobotError("a robot's exact kinematics come from a calibration or from exact frames, not both")
+        if calibration is not None:
+            if not isinstance(calibration, Calibration):
+                raise RobotError("calibration must be an ikgen Calibration")
+            if calibration.dof != len(js):
+                raise RobotError(f"the calibration has {calibration.dof} joints, the robot {len(js)}")
+            if calibration.is_zero():
+                calibration = None
+        object.__setattr__(self, "calibration", calibration)
+        frames = None
+        if exact is not None:
+            frames = tuple(_freeze(m) for m in exact)
+            if len(frames) != len(js) + 1:
+                raise RobotError(f"exact kinematics need {len(js) + 1} fixed transforms (F_0 ... F_n), got {len(frames)}")
+            if not all(math.isfinite(x) for m in frames for row in m for x in row):
+                raise RobotError("the exact kinematics' transforms must be finite")
+        object.__setattr__(self, "exact_", frames)
 
     # -- views -------------------------------------------------------------------------------
     @property
@@ -224,18 +297,52 @@ class Robot:
         return r
 
     def replace(self, **changes) -> "Robot":
-        """A copy with some of name, joints, description, base, tool changed."""
-        kw = dict(name=self.name, joints=self.joints, description=self.description, base=self.base, tool=self.tool)
+        """A copy with some of name, joints, description, base, tool, calibration, exact changed."""
+        kw = dict(name=self.name, joints=self.joints, description=self.description, base=self.base, tool=self.tool,
+                  calibration=self.calibration, exact=self.exact_)
         kw.update(changes)
         return Robot(**kw)
+
+    # -- the exact kinematics ----------------------------------------------------------------
+    @property
+    def has_exact(self) -> bool:
+        """Whether the robot's exact kinematics are given apart from its DH table (a calibration
+        or exact frames); ``fk`` is then theirs."""
+        return self.calibration is not None or self.exact_ is not None
+
+    @property
+    def nominal(self) -> "Robot":
+        """The DH table alone, as the robot's kinematics: the nominal structure."""
+        return self.replace(calibration=None, exact=None) if self.has_exact else self
+
+    def frames(self) -> list[np.ndarray]:
+        """The fixed transforms F_0 ... F_n of the exact kinematics (module docstring), base and
+        tool excluded: from the exact frames, the calibrated rows, or else the DH table."""
+        if self.exact_ is not None:
+            return [np.array(m) for m in self.exact_]
+        c = self.calibration
+        out = [np.eye(4)]
+        for k, j in enumerate(self.joints):
+            if c is None:
+                out.append(_fixed_dh(j.offset, j.d, j.a, j.alpha))
+            else:
+                out.append(_fixed_dh(j.offset + c.delta_theta[k], j.d + c.delta_d[k], j.a + c.delta_a[k],
+                                     j.alpha + c.delta_alpha[k]))
+        return out
 
     # -- forward kinematics ------------------------------------------------------------------
     def fk(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
         """Pose of the tool in the world: q (dof,) -> (4, 4); q (N, dof) -> (N, 4, 4). Radians."""
         qb, single = configurations(q, self.dof, f"{self.name}: ")
         t = np.broadcast_to(self.base, (qb.shape[0], 4, 4)).copy()
-        for k, j in enumerate(self.joints):
-            t = t @ dh_matrix(*j.theta_d(qb[:, k]), j.a, j.alpha)
+        if self.has_exact:
+            fr = self.frames()
+            t = t @ fr[0]
+            for k, j in enumerate(self.joints):
+                t = t @ joint_motion(j.prismatic, qb[:, k]) @ fr[k + 1]
+        else:
+            for k, j in enumerate(self.joints):
+                t = t @ dh_matrix(*j.theta_d(qb[:, k]), j.a, j.alpha)
         t = t @ self.tool
         return t[0] if single else t
 
@@ -266,6 +373,16 @@ def configurations(q, dof: int, who: str = "") -> tuple[np.ndarray, bool]:
     if qb.ndim != 2 or qb.shape[1] != dof:
         raise ValueError(f"{who}q must have shape ({dof},) or (N, {dof}), got {q.shape}")
     return qb, q.ndim == 1
+
+
+def joint_motion(prismatic: bool, q) -> np.ndarray:
+    """J(q): a turn by q about z (revolute), or a slide by q along z (prismatic); (N,) -> (N, 4, 4)."""
+    q = np.asarray(q, dtype=float)
+    if prismatic:
+        m = np.broadcast_to(np.eye(4), q.shape + (4, 4)).copy()
+        m[..., 2, 3] = q
+        return m
+    return dh_matrix(q, 0.0, 0.0, 0.0)
 
 
 def dh_matrix(theta, d, a: float, alpha: float) -> np.ndarray:

@@ -21,6 +21,16 @@ A robot file looks like this (TOML; JSON uses the same keys, with ``joints`` a l
     xyz = [0, 0, 0.1]            # optional, default [0, 0, 0]
     rpy = [0, 0, 0]              # optional; R = Rz(yaw)·Ry(pitch)·Rx(roll), as in URDF
 
+    [calibration]                # optional: the real arm's deviations, one number per joint
+    delta_theta = [0.0001, 0, 0, 0, 0, 0]   # angle unit; each array optional, default zeros
+    delta_d = [0, 0, 0, 0, 0, 0]            # length unit
+    delta_a = [0, 0.0004, 0, 0, 0, 0]       # length unit
+    delta_alpha = [0, 0, 0.0002, 0, 0, 0]   # angle unit
+
+With a calibration, the real row k is (theta_k + delta_theta_k, d_k + delta_d_k, a_k + delta_a_k,
+alpha_k + delta_alpha_k): the loaded robot's ``fk`` is that calibrated one and its ``joints`` the
+nominal table the closed form is planned on.
+
 Every problem with a file raises one ``RobotError`` whose message names the file, the joint
 (1-based) and the field. Built-in robots are TOML files in ``ikgen/robot/robots/``, loaded by name.
 """
@@ -42,13 +52,14 @@ import numpy as np
 from . import urdf
 from ..errors import RobotError
 from ..fields import Where, check_fields, choice, kind, number, numbers, string
-from .model import JOINT_TYPES, Joint, Robot, normalize_name, transform, xyz_rpy
+from .model import JOINT_TYPES, Calibration, Joint, Robot, normalize_name, transform, xyz_rpy
 
 CONVENTIONS = ("standard",)
 LENGTH_UNITS = {"m": Decimal(1), "mm": Decimal("0.001")}
 ANGLE_UNITS = ("deg", "rad")
 
-_TOP_FIELDS = ("name", "description", "convention", "length_unit", "angle_unit", "joints", "base", "tool")
+_TOP_FIELDS = ("name", "description", "convention", "length_unit", "angle_unit", "joints", "base", "tool",
+               "calibration")
 _TOP_REQUIRED = ("name", "convention", "length_unit", "angle_unit", "joints")
 _JOINT_FIELDS = ("type", "d", "a", "alpha", "offset", "theta", "limits")
 _JOINT_REQUIRED = ("d", "a", "alpha")
@@ -74,6 +85,19 @@ def _frame(v: Any, name: str, lu: str, au: str, where: Where) -> np.ndarray:
     xyz = [_to_metres(x, lu) for x in numbers(v.get("xyz", [0, 0, 0]), 3, "xyz", w)]
     rpy = [_to_radians(x, au) for x in numbers(v.get("rpy", [0, 0, 0]), 3, "rpy", w)]
     return transform(xyz, rpy)
+
+
+def _calibration(v: Any, n: int, lu: str, au: str, where: Where) -> Calibration:
+    w = where.at(table="calibration")
+    if not isinstance(v, dict):
+        raise where.error(f"must be a table of delta arrays, got {where.got(v)}", "calibration")
+    check_fields(v, Calibration.FIELDS, w)
+    deltas = {}
+    for f in Calibration.FIELDS:
+        if f in v:
+            xs = numbers(v[f], n, f, w)
+            deltas[f] = [_to_radians(x, au) if f in ("delta_theta", "delta_alpha") else _to_metres(x, lu) for x in xs]
+    return Calibration(n, **deltas)
 
 
 def _joint(v: Any, k: int, lu: str, au: str, where: Where) -> Joint:
@@ -132,6 +156,8 @@ def from_dict(data: Any, source: str = "<robot>") -> Robot:
         raise where.error("no joints: a robot needs at least one [[joints]] table", "joints")
     joints = [_joint(v, k, lu, au, where) for k, v in enumerate(rows, start=1)]
     frames = {f: _frame(data[f], f, lu, au, where) for f in ("base", "tool") if f in data}
+    if "calibration" in data:
+        frames["calibration"] = _calibration(data["calibration"], len(joints), lu, au, where)
     return Robot(name, joints, description=description, **frames)
 
 
@@ -292,6 +318,10 @@ def to_dict(robot: Robot) -> dict:
         out["joints"].append(row)
     for name, (xyz, rpy) in frames.items():
         out[name] = {"xyz": [_clean(v) for v in xyz], "rpy": [ang(v) for v in rpy]}
+    c = robot.calibration
+    if c is not None:
+        out["calibration"] = {f: [ang(x) if f in ("delta_theta", "delta_alpha") else _clean(x) for x in getattr(c, f)]
+                              for f in Calibration.FIELDS if any(getattr(c, f))}
     return out
 
 
@@ -311,7 +341,7 @@ def to_toml(robot: Robot) -> str:
                                                         "angle_unit")]
     for row in data["joints"]:
         lines += ["", "[[joints]]"] + [f"{k} = {_toml_value(v)}" for k, v in row.items()]
-    for name in ("base", "tool"):
+    for name in ("base", "tool", "calibration"):
         if name in data:
             lines += ["", f"[{name}]"] + [f"{k} = {_toml_value(v)}" for k, v in data[name].items()]
     return "\n".join(lines) + "\n"

@@ -32,13 +32,15 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from ..errors import RobotError
-from ..method.structure import Tolerance, axis_relations
+from ..method.structure import DEFAULT_ANGLE_TOL, Tolerance, axis_relations
 from .model import Joint, Robot, normalize_name
 
 if TYPE_CHECKING:
     from .urdf import Chain
 
-DEFAULT_PARALLEL_TOL = 1e-9  # rad: axes closer than this to parallel are converted as parallel
+# rad: axes closer than this to parallel are converted as parallel (the plan's default angle
+# tolerance: the URDF stays the exact model the solver refines its answers on)
+DEFAULT_PARALLEL_TOL = DEFAULT_ANGLE_TOL
 CHECK_CONFIGURATIONS = 1000  # random configurations of the FK checks in the report
 NEAR_IDEAL = 0.1  # rad: a pair this close to 0, 90° or 180° is reported as "near"
 
@@ -120,6 +122,37 @@ def _closest(p1: np.ndarray, u1: np.ndarray, p2: np.ndarray, u2: np.ndarray) -> 
     return float(np.cross(w, u2) @ n) / nn, float(np.cross(w, u1) @ n) / nn
 
 
+def _z_to(axis: np.ndarray) -> np.ndarray:
+    """A 4x4 rotation taking z to the unit vector ``axis``: the shortest turn, or for an axis in
+    the lower half-space a half turn about x followed by the shortest turn from -z (so that the
+    formula never divides by a small 1 + cos)."""
+    if axis[2] < 0:
+        return _z_to(-axis) @ np.diag([1.0, -1.0, -1.0, 1.0])
+    v = np.cross((0.0, 0.0, 1.0), axis)
+    k = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    r = np.eye(4)
+    r[:3, :3] = np.eye(3) + k + (k @ k) / (1.0 + float(axis[2]))
+    return r
+
+
+def exact_frames(chain: Chain, base: np.ndarray, tool: np.ndarray) -> list[np.ndarray]:
+    """The URDF chain as exact kinematics (``Robot.frames``): F_0 ... F_n with
+    base · F_0 · J_1(q_1) · F_1 ··· J_n(q_n) · F_n · tool the URDF's own forward kinematics.
+
+    Each joint's frame is its URDF joint frame turned so that z is the joint's axis; F_k runs from
+    there through the fixed origins to the next joint's frame."""
+    out = []
+    acc = np.linalg.inv(base)
+    for j in chain.joints:
+        acc = acc @ j.origin
+        if j.movable:
+            r = _z_to(np.asarray(j.axis, dtype=float))
+            out.append(acc @ r)
+            acc = r.T.copy()
+    out.append(acc @ np.linalg.inv(tool))
+    return out
+
+
 def _dh_row(m: np.ndarray) -> tuple[float, float, float, float]:
     """(offset, d, a, alpha) of a relative transform Rotz(offset) Transz(d) Transx(a) Rotx(alpha)."""
     theta = math.atan2(m[1, 0], m[0, 0])
@@ -176,8 +209,10 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
         z_prev, o_prev, x_prev = z, o, x
         p, u = points[k + 1], axes[k + 1]
         # Axis k is the DH one (o_prev, z_prev): after a pair made parallel, not quite the URDF's.
+        # Whether a pair is made parallel is the URDF's own pair's angle (as the report gives it):
+        # in a run of nearly parallel axes the DH axis may drift from the URDF's by more.
         cos = float(z_prev @ u)
-        if math.atan2(float(np.linalg.norm(np.cross(z_prev, u))), abs(cos)) <= parallel_tol:
+        if min(pairs[k].angle, math.pi - pairs[k].angle) <= parallel_tol:
             z = z_prev if cos > 0 else -z_prev
             o = p + float((o_prev - p) @ z) * z  # the normal through the previous origin: d_k = 0
             gap = o - o_prev
@@ -223,8 +258,10 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
             # the solver's C functions and files are named after the robot: a URDF UR5 and the
             # built-in UR5 can then be linked into one program
             robot_name += "_urdf"
-    robot = Robot(robot_name, rows, description=desc, base=base, tool=tool)
-    pos, rot = fk_errors(chain, robot)
+    # the DH table is the structure the closed form is planned on; the URDF's origins and axes
+    # stay the exact model (Robot.fk), which the solver refines its answers on
+    robot = Robot(robot_name, rows, description=desc, base=base, tool=tool, exact=exact_frames(chain, base, tool))
+    pos, rot = fk_errors(chain, robot.nominal)
     return Conversion(chain, robot, tuple(pairs), parallel_tol, pos, rot)
 
 
@@ -247,7 +284,7 @@ def snapped(robot: Robot, ks: Sequence[int]) -> Robot:
 def snap_error(robot: Robot, ks: Sequence[int], n: int = 200, seed: int = 1) -> float:
     """How far (m) the tool moves, at most over n random configurations, when alpha_k of rows ``ks`` is snapped."""
     q = np.random.default_rng(seed).uniform(-math.pi, math.pi, (n, robot.dof))
-    a, b = robot.fk(q), snapped(robot, ks).fk(q)
+    a, b = robot.nominal.fk(q), snapped(robot.nominal, ks).fk(q)
     return float(np.linalg.norm(a[:, :3, 3] - b[:, :3, 3], axis=1).max())
 
 
@@ -276,7 +313,8 @@ def report_text(c: Conversion) -> str:
     if c.fk_position_error > 1e-9:
         made = [f"{p.k}-{p.k + 1}" for p in c.pairs if p.made_parallel]
         why = (f": not exact, pair{'s' * (len(made) != 1)} {', '.join(made)} made parallel (--parallel-tol "
-               f"{c.parallel_tol:g})" if made else ": round-off of the far common normals below")
+               f"{c.parallel_tol:g}); the solver is planned on the table and refines its answers on the URDF"
+               if made else ": round-off of the far common normals below")
     out.append(f"FK check: the DH table and the URDF agree to {_g(c.fk_position_error)} m and "
                f"{_g(c.fk_rotation_error)} in the rotation ({CHECK_CONFIGURATIONS} random configurations){why}")
     if not c.pairs:

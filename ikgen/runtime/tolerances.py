@@ -45,3 +45,27 @@ def far(robot) -> float:
 def template_values() -> dict[str, float]:
     """The tolerances the templates use, by the name they use them under."""
     return {"ortho": ORTHO_TOL, "row": ROW_TOL, "limit_slack": LIMIT_SLACK}
+
+
+# A solver whose robot's exact kinematics differ from the nominal structure it is planned on
+# (``ikgen.method.deviation``) refines every closed-form branch on the exact forward kinematics:
+# at most REFINE_STEPS damped Gauss-Newton steps, stopping at the first configuration whose pose
+# is within REFINE_ACCURACY of the target (radians of rotation; metres times max(1 m, the robot's
+# size) of position). A branch that never gets there is dropped; two refined branches within
+# REFINE_SAME (radians, or metres for a slide) of each other are one solution. From a nominal
+# branch 1e-3 away the error squares with each step (1e-3, 1e-6, 1e-12): three or four steps;
+# the rest is for configurations near singular ones, where convergence is slower.
+REFINE_STEPS = 12
+REFINE_ACCURACY = 1e-12
+REFINE_SAME = 1e-9
+# The damping mu of (JᵀJ + mu·I) dq = Jᵀe, times the square of the robot's size (rotation rows
+# weighted by the size, so every row is a length): far below JᵀJ's eigenvalues at regular
+# configurations (convergence stays quadratic), it bounds the step where J is singular.
+REFINE_DAMPING = 1e-12
+
+
+def refine_values(robot) -> dict[str, float]:
+    """The refinement's numbers for ``robot``, by the names the templates use them under."""
+    size = robot.scale
+    return {"steps": REFINE_STEPS, "acc_p": REFINE_ACCURACY * max(1.0, size), "acc_r": REFINE_ACCURACY,
+            "same": REFINE_SAME, "weight": size, "damping": REFINE_DAMPING * size * size}
