@@ -339,19 +339,30 @@ class Lowerer:
             roots.before = before_loop(roots)
         inv = sp.Symbol(f"i{name}")  # (the same for every root: once, before their loop)
         self.nodes.append(Select(inv, sp.Eq(deg, 0), 1 / rho2, sp.Integer(1)))
-        trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
-        sg, before = self.branch(f"the roots of {name}", count=True, trips=trips,
-                                 sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (0, sp.Eq(k, 0)),
-                                                                (1, sp.Eq(k, 1)), (-1, True)))
+        side = DUP_NOISE * self.scale
+        if self.plan.refined:
+            # A refined solver's double root is where the nominal structure's two roots meet; the
+            # exact kinematics' two may lie on either side of it, up to about √(slack/ρ) rad away
+            # (the reach the deviation adds): both sides are starting points, θ0 none, so that
+            # Newton's method meets each exact root from its own side.
+            trips = self.assign(f"nt{name}", 1 + (1 - deg))
+            sg = self.branch(f"the roots of {name}", trips=trips,
+                             sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (0, True)))
+            side = self.reach_slack
+        else:
+            trips = self.assign(f"nt{name}", 1 + (1 - deg) * (1 + one))
+            sg, before = self.branch(f"the roots of {name}", count=True, trips=trips,
+                                     sign_of=lambda k: sp.Piecewise((1 - 2 * k, sp.Eq(trips, 2)), (0, sp.Eq(k, 0)),
+                                                                    (1, sp.Eq(k, 1)), (-1, True)))
+            self.nodes.append(Reject(sp.And(sp.Eq(one, 1), sp.Ne(sg, 0), _SOLUTIONS > before),
+                                     "θ0 gave a solution"))
         roots.sg = sg
-        self.nodes.append(Reject(sp.And(sp.Eq(one, 1), sp.Ne(sg, 0), _SOLUTIONS > before),
-                                 "θ0 gave a solution"))
         # the sides of a merged root are θ0 ± β with sin β at least what round-off alone could hide,
         # √(DUP_NOISE·size·ρ)/ρ: any angle that close to θ0 solves the equation to DUP_NOISE·size/2,
         # and where θ0 leaves a later step just out of its reach one side brings it in
         cw, dw = sp.Symbol(f"cw{name}"), sp.Symbol(f"dw{name}")
         with self.block(sp.And(sp.Eq(one, 1), sp.Ne(sg, 0)), {cw: cc, dw: disc}):
-            d = self.assign(f"dwm{name}", sp.Max(disc, sp.sqrt(sp.Float(DUP_NOISE * self.scale) * rho), evaluate=False))
+            d = self.assign(f"dwm{name}", sp.Max(disc, sp.sqrt(sp.Float(side) * rho), evaluate=False))
             rw = self.assign(f"rw{name}", sp.sqrt(sp.Max(rho2 - d**2, 0, evaluate=False)))
             self.set_output(dw, d)
             self.set_output(cw, rw, cc >= 0, -rw)
