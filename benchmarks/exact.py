@@ -15,6 +15,11 @@ C solver (``ik_batch``) solves. Per robot and level:
   configuration's nominal pose, and how many of those are near singular;
 - time: ns per pose of ``ik_batch`` (a C loop) for the refined and the nominal solver, and the
   ratio; the Toolbox's ``ik_LM`` (one solution, from one seed) from Python when installed.
+
+A second table takes the real URDFs that are installed (example-robot-data, rtb-data,
+airo-models: the list of tests/test_urdf.py) with pinocchio (``pip install pin``) as the
+independent FK: verdict, whether the solver is refined, solutions per pose, the largest
+residual of a solution under pinocchio's FK of the URDF, configurations recovered.
 """
 
 from __future__ import annotations
@@ -153,8 +158,10 @@ def bench_exact(args) -> dict:
                          f"{worst[0]:.1e}", f"{worst[1]:.1e}", f"{lost.sum()} ({(lost & near).sum()})",
                          f"{gained.sum()} ({(gained & near).sum()})", f"{t_ref:.0f}", f"{t_ref / t_nom:.2f}",
                          "-" if lm is None else f"{lm[0] / 1e3:.0f} µs, {lm[1]}/200"])
+    real = real_urdfs(min(args.exact_n, 500))
     return {
         "title": "exact: solvers refined on calibrated kinematics (C, ik_batch)",
+        **({"then": real} if real else {}),
         "columns": ["robot", "level", "recovered %", "away %", "residual m", "residual rad", "lost (near)",
                     "gained (near)", "ns/pose", "× nominal", "Toolbox ik_LM"],
         "rows": rows,
@@ -167,6 +174,59 @@ def bench_exact(args) -> dict:
                   "Toolbox ik_LM: median per call from Python, solutions found of 200 (seeded within 0.3 rad)"],
         "results": data,
     }
+
+
+def real_urdfs(n: int) -> dict | None:
+    """The second table (module docstring); None without pinocchio."""
+    try:
+        import pinocchio as pin
+    except ImportError:
+        return None
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from test_urdf import REAL  # noqa: E402  (the URDFs the tests know, and where they are installed)
+
+    from ikgen.robot import urdf
+
+    rows = []
+    for package, find, base, tip, _, outcome in REAL:
+        path = find()
+        if path is None or not isinstance(outcome, int):
+            continue
+        chain = urdf.read(path).chain(base, tip)
+        robot = urdf.load(path, base, tip)
+        model = pin.buildModelFromUrdf(str(path))
+        data = model.createData()
+        slots = [(model.joints[model.getJointId(j.name)].idx_q, model.joints[model.getJointId(j.name)].nq)
+                 for j in chain.movable]
+        fb, ft = (model.getFrameId(link, pin.FrameType.BODY) for link in (chain.base_link, chain.tip_link))
+
+        def fk(q):
+            full = pin.neutral(model)
+            for (i, nq), v in zip(slots, q):
+                full[i:i + nq] = (math.cos(v), math.sin(v)) if nq == 2 else (v,)
+            pin.forwardKinematics(model, data, full)
+            pin.updateFramePlacements(model, data)
+            return (data.oMf[fb].inverse() * data.oMf[ft]).homogeneous
+
+        plan = ikgen.classify(robot)
+        solver = ikgen.compile(robot, "c")
+        q = np.random.default_rng(5).uniform(-math.pi, math.pi, (n, robot.dof))
+        worst, found, count = 0.0, 0, 0
+        for x in q:
+            pose = fk(x)
+            sols = solver.ik(pose)
+            count += len(sols)
+            for s in sols:
+                worst = max(worst, float(np.abs(fk(s) - pose).max()))
+            found += bool(len(sols)) and np.abs((sols - x + math.pi) % (2 * math.pi) - math.pi).max(axis=1).min() < SAME
+        dev = plan.deviation
+        rows.append([f"{package}: {path.name}", f"{plan.max_solutions} max", "yes" if plan.refined else "no",
+                     "-" if dev is None else f"{dev.position:.1e} m, {dev.rotation:.1e} rad",
+                     f"{count / n:.2f}", f"{worst:.1e}", f"{found}/{n}"])
+    return {"title": "exact: real URDFs, solved on their own kinematics (pinocchio's FK as the oracle)",
+            "columns": ["URDF", "plan", "refined", "table vs URDF", "solutions/pose", "residual", "recovered"],
+            "rows": rows, "notes": [f"{n} random configurations each (any angle); residual: largest entry of "
+                                    "pinocchio's FK of a solution minus the target"]}
 
 
 SECTIONS = {"exact": (bench_exact, "solvers refined on calibrated kinematics: recovery, residual, speed", add_options)}

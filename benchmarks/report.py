@@ -3,7 +3,8 @@ as a small table, or the whole run as JSON.
 
 A section is ``def bench_<name>(args) -> dict`` returning ``{"title": ..., "columns": [...],
 "rows": [[...], ...], "notes": [...], "text_columns": N}`` (the first N columns are text,
-left-aligned; default 1), and anything else for the JSON only.
+left-aligned; default 1), optionally ``"then"``: a second table of the same form printed after
+it, and anything else for the JSON only.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ def print_table(res: dict) -> None:
     for n in res.get("notes", []):
         print("  " + n)
     print()
+    if "then" in res:  # a section's second table
+        print_table(res["then"])
 
 
 def parser(description: str, sections: dict) -> argparse.ArgumentParser:

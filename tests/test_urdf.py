@@ -599,6 +599,8 @@ REAL = [
     ("example-robot-data", _er("z1_description", "urdf", "z1.urdf"), None, "gripperStator", None, 8),
     ("example-robot-data", _er("so_arm_description", "urdf", "so100.urdf"), None, "gripper", None, 4),
     ("example-robot-data", _er("so_arm_description", "urdf", "so101.urdf"), None, "gripper_frame_link", 4e-6, 4),
+    ("rtb-data", lambda: _site_file("rtbdata", "xacro", "unimation_puma560_description", "urdf", "puma560_robot.urdf"),
+     None, None, None, 8),
     ("airo-models", _airo("ur5e", "ur5e.urdf"), "base_link", "tool0", None, 8),
     ("airo-models", _airo("ur3e", "ur3e.urdf"), "base_link", "tool0", None, 8),
 ]
@@ -637,11 +639,11 @@ def test_real_urdf_files(package, find, base, tip, angle_tol, outcome):
     robot = conv.robot
     assert conv.fk_position_error < FK_TOL and conv.fk_rotation_error < FK_TOL
     assert_fk_agrees(robot, _independent_chain(path), chain.base_link, chain.tip_link)
-    tol = ikgen.Tolerance() if angle_tol is None else ikgen.Tolerance(angle=angle_tol)
-    if angle_tol is not None:
-        assert f"--angle-tol {angle_tol:g}" in conv.text()
+    tol = ikgen.Tolerance()
+    if angle_tol is not None:  # rounded in the file: within the default tolerance, refined on the URDF
+        assert "no --angle-tol needed" in conv.text()
         with pytest.raises(ikgen.NoClosedForm, match="neither parallel nor perpendicular"):
-            ikgen.classify(robot)
+            ikgen.classify(robot, ikgen.Tolerance(angle=angle_tol / 10))
     if outcome == "redundant":
         with pytest.raises(ikgen.NoClosedForm, match="redundant"):
             ikgen.classify(robot, tol)
@@ -650,14 +652,50 @@ def test_real_urdf_files(package, find, base, tip, angle_tol, outcome):
             ikgen.classify(robot, tol)
     else:
         n = int(str(outcome).split()[0])
-        assert ikgen.classify(robot, tol).max_solutions == n
-        # (the Kinova's truncated pi leaves lengths of 1e-13 m: classifier and lowering both read them as 0)
-        if angle_tol is None:
-            assert_round_trip(robot, n=5)
-        else:  # the solver is the robot with alpha snapped, a few micrometres away: solve that one
-            ks = [p.k for p in conv.pairs if p.deviation <= angle_tol]
-            assert urdf.snap_error(robot, ks) < 1e-5
-            assert_round_trip(urdf.snapped(robot, ks), n=5)
+        plan = ikgen.classify(robot, tol)
+        assert plan.max_solutions == n and (plan.refined or angle_tol is None)
+        # (the Kinova's truncated pi leaves lengths of 1e-13 m and its table 1.8e-11 rad from the
+        # URDF: planned on the ideal values, refined on the URDF)
+        assert_round_trip(robot, n=20, tol=1e-11)  # on the URDF's own kinematics
+
+
+@pytest.mark.parametrize("package, find, base, tip", [r[:4] for r in REAL if isinstance(r[5], int)],
+                         ids=[f"{r[0]}:{(r[1]() or Path('absent')).name}" for r in REAL if isinstance(r[5], int)])
+@pytest.mark.compiles
+def test_real_urdfs_are_solved_exactly_on_pinocchio_fk(package, find, base, tip):
+    """Each real URDF with a closed form, solved on its own kinematics: every solution's pose by
+    pinocchio's FK of the URDF (an independent reader and FK) within 1e-11 of the target, itself
+    pinocchio's FK of a random configuration, which is among the solutions."""
+    pin = pytest.importorskip("pinocchio")
+    path = find()
+    if path is None:
+        pytest.skip(f"{package} is not installed (pip install {package})")
+    chain = urdf.read(path).chain(base, tip)
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    slots = [(model.joints[model.getJointId(j.name)].idx_q, model.joints[model.getJointId(j.name)].nq)
+             for j in chain.movable]
+    fbase, ftip = (model.getFrameId(link, pin.FrameType.BODY) for link in (chain.base_link, chain.tip_link))
+
+    def pin_fk(q):
+        full = pin.neutral(model)
+        for (i, nq), v in zip(slots, q):
+            full[i:i + nq] = (math.cos(v), math.sin(v)) if nq == 2 else (v,)  # continuous: (cos, sin)
+        pin.forwardKinematics(model, data, full)
+        pin.updateFramePlacements(model, data)
+        return (data.oMf[fbase].inverse() * data.oMf[ftip]).homogeneous
+
+    robot = urdf.load(path, base, tip)
+    solver = ikgen.compile(robot, "c")
+    missed = 0
+    for q in random_q(robot.dof, 100, seed=21):
+        pose = pin_fk(q)
+        sols = solver.ik(pose)
+        for x in sols:
+            err = pin_fk(x) - pose
+            assert np.abs(err).max() < 1e-11, (q.tolist(), x.tolist(), np.abs(err).max())
+        missed += not (len(sols) and min(np.abs(wrapped(x - q)).max() for x in sols) < 1e-9)
+    assert missed <= 2  # configurations a hair from a singular one (random_q draws any angle)
 
 
 def test_pybullet_agrees_with_the_conversion():
