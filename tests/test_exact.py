@@ -197,11 +197,19 @@ def test_a_rounded_table_is_planned_on_its_ideal_values():
 
 def test_exact_kinematics_too_far_from_the_table_are_refused():
     ur5 = load("ur5")
-    far = ur5.replace(calibration=Calibration(6, delta_a=[0, 0.2, 0, 0, 0, 0]))
+    # two consecutive axes 2 mm farther apart than the table says: beyond the length tolerance
+    apart = ur5.replace(calibration=Calibration(6, delta_a=[0, 2e-3, 0, 0, 0, 0]))
+    with pytest.raises(NoClosedForm) as e:
+        classify(apart)
+    assert "their distance by 0.002 m" in e.value.reason and "--length-tol" in e.value.reason
+    assert classify(apart, Tolerance(length=3e-3)).refined
+    # every pair of axes as the table says, but the wrist 0.2 m along axis 5: too far to refine
+    far = ur5.replace(calibration=Calibration(6, delta_d=[0, 0, 0, 0, 0.2, 0]))
+    dev = deviation(far)
+    assert dev.axis_angle < 1e-12 and dev.axis_distance < 1e-12 and dev.too_far
     with pytest.raises(NoClosedForm) as e:
         classify(far)
     assert "exact kinematics are" in e.value.reason and f"{LIMIT:g} rad" in e.value.reason
-    assert deviation(far).too_far
 
 
 # -- the generated solvers ---------------------------------------------------------------------

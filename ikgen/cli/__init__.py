@@ -85,7 +85,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             # ROBOT is read once, here, for every command (a URDF with its --base/--tip chain); the
             # commands' own load(args.robot) then passes the Robot through.
             args.robot_arg = args.robot
-            args.robot = load(args.robot, base_link=args.base, tip_link=args.tip)
+            args.robot = load(args.robot, base_link=args.base, tip_link=args.tip,
+                              calibration=getattr(args, "calibration", None))
         # numpy's overflow warnings are not for the user of a command: where numbers the user
         # typed overflow, the commands check the result (a pose that is not finite is an error)
         with np.errstate(all="ignore"):

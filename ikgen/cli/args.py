@@ -35,7 +35,11 @@ def command(sub, name: str, func: Callable[[argparse.Namespace], int], help: str
 
 
 def add_links(p: argparse.ArgumentParser) -> None:
-    """--base and --tip, for a URDF: every command that takes a robot has them."""
+    """--base and --tip, for a URDF, and --calibration: every command that takes a robot has them."""
+    if any(a.dest == "robot" for a in p._actions):
+        p.add_argument("--calibration", metavar="YAML",
+                       help="a UR arm's kinematics calibration file (the ROS driver's my_robot_calibration.yaml): "
+                            "the robot's exact kinematics, ROBOT its nominal table")
     p.add_argument("--base", metavar="LINK", help="URDF only: the chain's base link (default: the root link)")
     p.add_argument("--tip", metavar="LINK",
                    help="URDF only: the chain's tip link (default: the one leaf below the base, if there is one)")

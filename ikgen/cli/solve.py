@@ -79,6 +79,7 @@ def _regenerate(args: argparse.Namespace) -> str:
 
     words = ["ikgen", "generate", getattr(args, "robot_arg", args.robot.name)]
     for flag, value, default in (("--base", args.base, None), ("--tip", args.tip, None),
+                                 ("--calibration", args.calibration, None),
                                  ("--prefix", args.prefix, None), ("--angle-tol", args.angle_tol, DEFAULT_ANGLE_TOL),
                                  ("--length-tol", args.length_tol, DEFAULT_LENGTH_TOL)):
         if value is not None and value != default:

@@ -119,6 +119,15 @@ class Classifier:
             self.steps = [replace(st, data=replace(st.data, prismatic=tuple(j for j in st.joints if j in slides)))
                           for st in self.steps]
         dev = deviation(self.robot, self.tol)
+        if dev is not None and (dev.axis_angle > self.tol.angle * (1 + 1e-9)
+                                or dev.axis_distance > self.tol.length * (1 + 1e-9)):
+            raise self.fail(
+                f"the robot's exact kinematics change the angle between two consecutive joint axes by "
+                f"{dev.axis_angle:.3g} rad and their distance by {dev.axis_distance:.3g} m from the nominal "
+                f"structure's, more than the tolerances ({self.tol.angle:g} rad, {self.tol.length:g} m; "
+                f"--angle-tol, --length-tol)",
+                range(n),
+            )
         if dev is not None and dev.too_far:
             raise self.fail(
                 f"the robot's exact kinematics are {dev.position:.3g} m and {dev.rotation:.3g} rad from the nominal "

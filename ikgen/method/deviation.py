@@ -30,12 +30,16 @@ LIMIT = 0.05
 
 @dataclass(frozen=True)
 class Deviation:
-    """The exact model against the nominal structure over ``samples`` configurations."""
+    """The exact model against the nominal structure: over ``samples`` configurations, and axis
+    pair by axis pair (consecutive joint axes at q = 0: the angle between them, and their
+    distance near the arm, each against the nominal structure's)."""
 
     position: float  # m: the largest distance between the two models' tool points
     rotation: float  # rad: the largest angle between their tool rotations
     samples: int
     size: float  # m: the robot's size (``Robot.scale``), which the thresholds scale with
+    axis_angle: float = 0.0  # rad: the largest change of the angle between consecutive axes
+    axis_distance: float = 0.0  # m: the largest change of the distance between consecutive axes
 
     @property
     def refined(self) -> bool:
@@ -49,18 +53,20 @@ class Deviation:
     def text(self) -> str:
         """One sentence for ``ikgen classify`` and the generated files' headers."""
         head = (f"the exact kinematics are within {self.position:.2g} m and {self.rotation:.2g} rad of the "
-                f"nominal structure over {self.samples} random configurations")
+                f"nominal structure over {self.samples} random configurations (consecutive axes: angles "
+                f"within {self.axis_angle:.2g} rad, distances within {self.axis_distance:.2g} m)")
         if self.refined:
             return head + ": every closed-form solution is refined on them (Newton steps)"
         return head + ": round-off, the closed form is exact"
 
     def to_dict(self) -> dict:
         return {"position": self.position, "rotation": self.rotation, "samples": self.samples, "size": self.size,
-                "refined": self.refined}
+                "axis_angle": self.axis_angle, "axis_distance": self.axis_distance, "refined": self.refined}
 
     @staticmethod
     def from_dict(d: dict) -> "Deviation":
-        return Deviation(float(d["position"]), float(d["rotation"]), int(d["samples"]), float(d["size"]))
+        return Deviation(float(d["position"]), float(d["rotation"]), int(d["samples"]), float(d["size"]),
+                         float(d.get("axis_angle", 0.0)), float(d.get("axis_distance", 0.0)))
 
 
 def nominal(robot: Robot, tol: Tolerance = Tolerance()) -> Robot:
@@ -93,6 +99,35 @@ def sample(robot: Robot, n: int = SAMPLES, seed: int = 0) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
+# consecutive axes closer than this to parallel (rad) have their distance measured near the arm
+# (from a point of one to the other line), where the common normal of two nearly parallel axes
+# runs far along them
+NEAR_PARALLEL = 1e-2
+
+
+def axis_pairs(robot: Robot) -> list[tuple[float, float]]:
+    """(angle, distance) of each pair of consecutive joint axes at q = 0 (``Robot.frames``): the
+    angle between their directions, and the distance between the lines (nearly parallel ones:
+    of each line's point in its frame from the other line, the larger)."""
+    fr = robot.frames()
+    t = robot.base @ fr[0]
+    lines = []
+    for k in range(robot.dof):
+        lines.append((t[:3, 3].copy(), t[:3, 2].copy()))
+        t = t @ fr[k + 1]
+    out = []
+    for (p, u), (r, v) in zip(lines, lines[1:]):
+        c = np.cross(u, v)
+        angle = math.atan2(float(np.linalg.norm(c)), float(u @ v))
+        w = r - p
+        if min(angle, math.pi - angle) > NEAR_PARALLEL:
+            dist = abs(float(w @ c)) / float(np.linalg.norm(c))
+        else:
+            dist = max(float(np.linalg.norm(np.cross(w, u))), float(np.linalg.norm(np.cross(w, v))))
+        out.append((angle, dist))
+    return out
+
+
 def deviation(robot: Robot, tol: Tolerance = Tolerance()) -> Deviation | None:
     """How far ``robot.fk`` is from the nominal structure's (``nominal``); None when the two are
     the same model."""
@@ -109,4 +144,8 @@ def deviation(robot: Robot, tol: Tolerance = Tolerance()) -> Deviation | None:
         s = np.einsum("nik,njk->nij", a[:, :3, :3], b[:, :3, :3])
         rot = float(np.linalg.norm(np.stack([s[:, 2, 1] - s[:, 1, 2], s[:, 0, 2] - s[:, 2, 0],
                                              s[:, 1, 0] - s[:, 0, 1]], axis=1), axis=1).max() / 2.0)
-    return Deviation(pos, rot, len(q), robot.scale)
+    nom = nominal(robot, tol)
+    pairs = list(zip(axis_pairs(robot), axis_pairs(nom)))
+    angle = max((abs(a - b) for (a, _), (b, _) in pairs), default=0.0)
+    dist = max((abs(a - b) for (_, a), (_, b) in pairs), default=0.0)
+    return Deviation(pos, rot, len(q), robot.scale, angle, dist)

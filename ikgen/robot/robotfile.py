@@ -230,14 +230,32 @@ def _is_urdf(path: str) -> bool:
     return path.lower().endswith((".urdf", ".xacro"))
 
 
-def load(x: "str | os.PathLike[str] | Robot", base_link: str | None = None, tip_link: str | None = None) -> Robot:
+def load(x: "str | os.PathLike[str] | Robot", base_link: str | None = None, tip_link: str | None = None,
+         calibration: "str | os.PathLike[str] | None" = None) -> Robot:
     """A Robot from a robot-file path (TOML or JSON), a built-in robot's name (``"ur5"``) or a URDF.
 
     An existing file wins over a built-in of the same name. A Robot passes through unchanged.
-    A ``.urdf`` file (or a file whose text starts with ``<``) is converted to an exact DH table
-    (``ikgen.urdf``): the chain from ``base_link`` (default: the root link) to ``tip_link``
-    (default: the single leaf below the base, if the tree below it does not branch).
+    A ``.urdf`` file (or a file whose text starts with ``<``) is converted to a DH table
+    (``ikgen.urdf``) and keeps the URDF as its exact kinematics: the chain from ``base_link``
+    (default: the root link) to ``tip_link`` (default: the single leaf below the base, if the
+    tree below it does not branch). ``calibration``: a UR arm's kinematics calibration file
+    (``ikgen.robot.ur_calibration``), the exact kinematics of the robot loaded, which is then its
+    nominal table.
     """
+    robot = _load(x, base_link, tip_link)
+    if calibration is None:
+        return robot
+    from . import ur_calibration
+
+    if robot.has_exact:
+        raise RobotError(f"{os.fspath(calibration)}: {robot.name} already has exact kinematics (a calibration "
+                         f"or a URDF): a calibration file applies to a nominal DH table")
+    frames, digest = ur_calibration.exact_frames(calibration, robot)
+    note = f"calibration {digest or Path(os.fspath(calibration)).name}"
+    return robot.replace(exact=frames, description=f"{robot.description}, {note}" if robot.description else note)
+
+
+def _load(x: "str | os.PathLike[str] | Robot", base_link: str | None, tip_link: str | None) -> Robot:
     links = base_link is not None or tip_link is not None
     if isinstance(x, Robot):
         if links:

@@ -62,10 +62,13 @@ REFINE_SAME = 1e-9
 # weighted by the size, so every row is a length): far below JᵀJ's eigenvalues at regular
 # configurations (convergence stays quadratic), it bounds the step where J is singular.
 REFINE_DAMPING = 1e-12
+# A step longer than this (rad, or m for a slide) in any joint is shortened to it: near singular
+# configurations Gauss-Newton's step along the nearly lost direction overshoots.
+REFINE_MAX_STEP = 0.25
 
 
 def refine_values(robot) -> dict[str, float]:
     """The refinement's numbers for ``robot``, by the names the templates use them under."""
     size = robot.scale
     return {"steps": REFINE_STEPS, "acc_p": REFINE_ACCURACY * max(1.0, size), "acc_r": REFINE_ACCURACY,
-            "same": REFINE_SAME, "weight": size, "damping": REFINE_DAMPING * size * size}
+            "same": REFINE_SAME, "weight": size, "damping": REFINE_DAMPING * size * size, "max_step": REFINE_MAX_STEP}
