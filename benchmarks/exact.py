@@ -38,6 +38,9 @@ import ikgen  # noqa: E402
 from ikgen import Calibration, NoClosedForm  # noqa: E402
 from ikgen.robotfile import builtin_robots  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from _oracle import sigma_min  # noqa: E402  (the tests' measure of how near singular a configuration is)
+
 LEVELS = ((1e-6, 1e-6), (1e-4, 1e-4), (1e-3, 1e-3))  # (rad, m)
 SAME = 1e-9  # rad: the configuration is among the solutions
 AWAY = 1e-2  # smallest singular value / size: away from singular configurations
@@ -48,22 +51,6 @@ def calibrated(robot: ikgen.Robot, rad: float, m: float, rng: np.random.Generato
     cal = Calibration(n, delta_theta=rng.uniform(-rad, rad, n), delta_alpha=rng.uniform(-rad, rad, n),
                       delta_d=rng.uniform(-m, m, n), delta_a=rng.uniform(-m, m, n))
     return robot.replace(calibration=cal)
-
-
-def sigma_min(robot: ikgen.Robot, q: np.ndarray, h: float = 1e-7) -> np.ndarray:
-    """The smallest singular value of the exact Jacobian (central differences; rotation rows
-    times the size) at each configuration, over the size."""
-    t0 = robot.fk(q)
-    cols = []
-    for k in range(robot.dof):
-        dq = np.zeros(robot.dof)
-        dq[k] = h
-        a, b = robot.fk(q + dq), robot.fk(q - dq)
-        v = (a[:, :3, 3] - b[:, :3, 3]) / (2 * h)
-        s = np.einsum("nik,njk->nij", (a - b)[:, :3, :3], t0[:, :3, :3]) / (2 * h)
-        w = np.stack([s[:, 2, 1], s[:, 0, 2], s[:, 1, 0]], axis=1) * robot.scale
-        cols.append(np.concatenate([v, w], axis=1))
-    return np.linalg.svd(np.stack(cols, axis=2), compute_uv=False)[:, -1] / robot.scale
 
 
 def residuals(robot: ikgen.Robot, sols: np.ndarray, poses: np.ndarray) -> tuple[float, float]:
@@ -183,6 +170,7 @@ def real_urdfs(n: int) -> dict | None:
     except ImportError:
         return None
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from _urdf import pinocchio_fk  # noqa: E402
     from test_urdf import REAL  # noqa: E402  (the URDFs the tests know, and where they are installed)
 
     from ikgen.robot import urdf
@@ -192,21 +180,8 @@ def real_urdfs(n: int) -> dict | None:
         path = find()
         if path is None or not isinstance(outcome, int):
             continue
-        chain = urdf.read(path).chain(base, tip)
         robot = urdf.load(path, base, tip)
-        model = pin.buildModelFromUrdf(str(path))
-        data = model.createData()
-        slots = [(model.joints[model.getJointId(j.name)].idx_q, model.joints[model.getJointId(j.name)].nq)
-                 for j in chain.movable]
-        fb, ft = (model.getFrameId(link, pin.FrameType.BODY) for link in (chain.base_link, chain.tip_link))
-
-        def fk(q):
-            full = pin.neutral(model)
-            for (i, nq), v in zip(slots, q):
-                full[i:i + nq] = (math.cos(v), math.sin(v)) if nq == 2 else (v,)
-            pin.forwardKinematics(model, data, full)
-            pin.updateFramePlacements(model, data)
-            return (data.oMf[fb].inverse() * data.oMf[ft]).homogeneous
+        fk = pinocchio_fk(pin, path, urdf.read(path).chain(base, tip))
 
         plan = ikgen.classify(robot)
         solver = ikgen.compile(robot, "c")

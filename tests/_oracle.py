@@ -252,3 +252,22 @@ def check_agree(a, b, label="", robot=None):
     FIGURES["agree"] = max(FIGURES["agree"], worst)
     FIGURES["agree_poses"] += len(ca)
     return worst
+
+
+def sigma_min(robot: ikgen.Robot, q: np.ndarray, h: float = 1e-7) -> np.ndarray:
+    """How near singular configurations q (dof,) or (N, dof) are: the smallest singular value of
+    the Jacobian of ``robot.fk`` (central differences; the rotation rows times the robot's size,
+    so that every row is a length) over the size."""
+    qb = np.atleast_2d(np.asarray(q, dtype=float))
+    t0 = robot.fk(qb)
+    cols = []
+    for k in range(robot.dof):
+        dq = np.zeros(robot.dof)
+        dq[k] = h
+        a, b = robot.fk(qb + dq), robot.fk(qb - dq)
+        v = (a[:, :3, 3] - b[:, :3, 3]) / (2 * h)
+        s = np.einsum("nik,njk->nij", (a - b)[:, :3, :3], t0[:, :3, :3]) / (2 * h)
+        w = np.stack([s[:, 2, 1], s[:, 0, 2], s[:, 1, 0]], axis=1) * robot.scale
+        cols.append(np.concatenate([v, w], axis=1))
+    out = np.linalg.svd(np.stack(cols, axis=2), compute_uv=False)[:, -1] / robot.scale
+    return out if np.ndim(q) == 2 else float(out[0])

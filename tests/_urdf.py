@@ -91,3 +91,25 @@ def kuka_joints(mid_fixed=False) -> list[J]:
                   axis=(-1, 0, 0), limits=js[3].limits)
         js.insert(3, J("link_3-plate", "fixed", "link_3", "plate", xyz=(0.02, 0.01, 0.03), rpy=(0, 0, -PI / 2)))
     return js
+
+
+def pinocchio_fk(pin, path: Path, chain):
+    """pinocchio's FK of the URDF at ``path`` (an independent reader and FK): q of the chain's
+    movable joints (base first) -> the tip link in the base link, 4x4."""
+    import math
+
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    slots = [(model.joints[model.getJointId(j.name)].idx_q, model.joints[model.getJointId(j.name)].nq)
+             for j in chain.movable]
+    base, tip = (model.getFrameId(link, pin.FrameType.BODY) for link in (chain.base_link, chain.tip_link))
+
+    def fk(q):
+        full = pin.neutral(model)
+        for (i, nq), v in zip(slots, q):
+            full[i:i + nq] = (math.cos(v), math.sin(v)) if nq == 2 else (v,)  # continuous: (cos, sin)
+        pin.forwardKinematics(model, data, full)
+        pin.updateFramePlacements(model, data)
+        return (data.oMf[base].inverse() * data.oMf[tip]).homogeneous
+
+    return fk

@@ -23,7 +23,7 @@ from ikgen.method.deviation import LIMIT, deviation
 from ikgen.method.plan import Plan
 from ikgen.robot import robotfile, urdf
 
-from _oracle import closed_form_builtins
+from _oracle import closed_form_builtins, sigma_min
 from _urdf import ur5_joints, write
 
 # every solution within this of the target on the exact kinematics (m times max(1, size); rad)
@@ -59,18 +59,6 @@ def pose_error(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     s = a[:3, :3] @ b[:3, :3].T
     rot = 0.5 * float(np.linalg.norm([s[2, 1] - s[1, 2], s[0, 2] - s[2, 0], s[1, 0] - s[0, 1]]))
     return float(np.linalg.norm(a[:3, 3] - b[:3, 3])), rot
-
-
-def sigma_min(robot: ikgen.Robot, q: np.ndarray, h: float = 1e-7) -> float:
-    t0 = robot.fk(q)
-    cols = []
-    for k in range(robot.dof):
-        dq = np.zeros(robot.dof)
-        dq[k] = h
-        a, b = robot.fk(q + dq), robot.fk(q - dq)
-        s = (a - b)[:3, :3] @ t0[:3, :3].T / (2 * h)
-        cols.append(np.r_[(a - b)[:3, 3] / (2 * h), robot.scale * np.array([s[2, 1], s[0, 2], s[1, 0]])])
-    return float(np.linalg.svd(np.array(cols).T, compute_uv=False)[-1]) / robot.scale
 
 
 def configurations(robot: ikgen.Robot, n: int, seed: int) -> np.ndarray:

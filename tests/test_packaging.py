@@ -33,7 +33,7 @@ def test_console_script_and_dependencies():
     assert project["scripts"] == {"ikgen": "ikgen.cli:main"}
     assert project["requires-python"] == ">=3.11"
     names = {re.split(r"[<>=!~ ]", d)[0] for d in project["dependencies"]}
-    assert names == {"numpy", "sympy", "jinja2", "numba"}
+    assert names == {"numpy", "sympy", "jinja2", "numba", "pyyaml"}
 
 
 def test_quick_start_has_exactly_two_one_line_commands():

@@ -20,7 +20,8 @@ from ikgen import Calibration, Joint, NoClosedForm, RobotError, load
 from ikgen.robot.model import dh_matrix, xyz_rpy
 
 from _cli import run
-from test_exact import RESIDUAL, SAME, configurations, sigma_min, wrapped_gap
+from _oracle import sigma_min
+from test_exact import RESIDUAL, SAME, configurations, wrapped_gap
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "calibration" / "ur5e_calibration.yaml"
 UR_FAMILY = ("ur3", "ur5", "ur10", "ur3e", "ur5e", "ur10e", "ur16e")
@@ -105,8 +106,12 @@ def test_ur_calibrations_are_solved_exactly(tmp_path, pattern):
         p = tmp_path / f"{name}_{pattern.__name__}.yaml"
         p.write_text(yaml_text(rows_of(r, cal)))
         real = load(name, calibration=p)
-        solver = ikgen.compile(real, "c")
         q = configurations(r, 2000, k)
+        # the same arm as a [calibration] of deltas: the same exact kinematics, the same plan
+        as_deltas = r.replace(calibration=cal)
+        assert np.abs(as_deltas.fk(q[:50]) - real.fk(q[:50])).max() < 1e-14
+        assert ikgen.classify(as_deltas).refined and ikgen.classify(real).steps == ikgen.classify(r).steps
+        solver = ikgen.compile(real, "c")
         poses = oracle.fk(q)
         sols, counts = solver.ik_batch(poses)
         flat = np.concatenate([sols[i, :counts[i]] for i in range(len(q))])

@@ -21,7 +21,7 @@ from ikgen.model import xyz_rpy
 from ikgen.robotfile import load
 
 from _cli import run
-from _urdf import J, kuka_joints, ur5_joints, urdf_text, write
+from _urdf import J, kuka_joints, pinocchio_fk, ur5_joints, urdf_text, write
 
 PI = math.pi
 FK_TOL = 1e-12
@@ -670,21 +670,7 @@ def test_real_urdfs_are_solved_exactly_on_pinocchio_fk(package, find, base, tip)
     path = find()
     if path is None:
         pytest.skip(f"{package} is not installed (pip install {package})")
-    chain = urdf.read(path).chain(base, tip)
-    model = pin.buildModelFromUrdf(str(path))
-    data = model.createData()
-    slots = [(model.joints[model.getJointId(j.name)].idx_q, model.joints[model.getJointId(j.name)].nq)
-             for j in chain.movable]
-    fbase, ftip = (model.getFrameId(link, pin.FrameType.BODY) for link in (chain.base_link, chain.tip_link))
-
-    def pin_fk(q):
-        full = pin.neutral(model)
-        for (i, nq), v in zip(slots, q):
-            full[i:i + nq] = (math.cos(v), math.sin(v)) if nq == 2 else (v,)  # continuous: (cos, sin)
-        pin.forwardKinematics(model, data, full)
-        pin.updateFramePlacements(model, data)
-        return (data.oMf[fbase].inverse() * data.oMf[ftip]).homogeneous
-
+    pin_fk = pinocchio_fk(pin, path, urdf.read(path).chain(base, tip))
     robot = urdf.load(path, base, tip)
     solver = ikgen.compile(robot, "c")
     missed = 0

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..codegen.backends import DEFAULT_RUNTIME, runtimes
 from ..errors import IkgenError
-from ..method.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL, Tolerance
+from ..method.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_FRACTION, DEFAULT_LENGTH_TOL, Tolerance, default_tolerance
 from ..robot.model import Robot
 from ..runtime.poses import nearest_pose, rotation_error
 from ..runtime.tolerances import ORTHO_TOL, TYPED_POSE_TOL
@@ -49,8 +49,9 @@ def add_tolerances(p: argparse.ArgumentParser) -> None:
     """--angle-tol and --length-tol, the classifier's tolerances."""
     p.add_argument("--angle-tol", type=float, default=DEFAULT_ANGLE_TOL, metavar="RAD",
                    help=f"alpha within this of 0, ±90° or 180° counts as that value (default {DEFAULT_ANGLE_TOL:g})")
-    p.add_argument("--length-tol", type=float, default=DEFAULT_LENGTH_TOL, metavar="M",
-                   help=f"a or d within this of 0 counts as 0 (default {DEFAULT_LENGTH_TOL:g} m)")
+    p.add_argument("--length-tol", type=float, default=None, metavar="M",
+                   help=f"a or d within this of 0 counts as 0 (default {DEFAULT_LENGTH_TOL:g} m, or "
+                        f"{DEFAULT_LENGTH_FRACTION:g} of the robot's size if that is less)")
 
 
 def add_runtime(p: argparse.ArgumentParser, help: str) -> None:
@@ -65,9 +66,10 @@ def tolerance(value: float, flag: str) -> float:
     return value
 
 
-def tolerances(args: argparse.Namespace) -> Tolerance:
-    """The classifier's tolerances from --angle-tol and --length-tol."""
-    return Tolerance(angle=tolerance(args.angle_tol, "--angle-tol"), length=tolerance(args.length_tol, "--length-tol"))
+def tolerances(args: argparse.Namespace, robot: Robot) -> Tolerance:
+    """The classifier's tolerances from --angle-tol and --length-tol (default: ``robot``'s)."""
+    length = default_tolerance(robot).length if args.length_tol is None else args.length_tol
+    return Tolerance(angle=tolerance(args.angle_tol, "--angle-tol"), length=tolerance(length, "--length-tol"))
 
 
 def positive(value: float, flag: str, shown: float | None = None) -> float:

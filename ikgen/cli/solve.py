@@ -35,7 +35,7 @@ def add_classify(sub) -> None:
 
 def _cmd_classify(args: argparse.Namespace) -> int:
     robot = load(args.robot)
-    tol = tolerances(args)
+    tol = tolerances(args, robot)
     try:
         plan = classify(robot, tol)
     except NoClosedForm as e:
@@ -75,13 +75,13 @@ def _regenerate(args: argparse.Namespace) -> str:
     """The command line that writes these files again (without --lang and --out)."""
     import shlex
 
-    from ..method.structure import DEFAULT_ANGLE_TOL, DEFAULT_LENGTH_TOL
+    from ..method.structure import DEFAULT_ANGLE_TOL
 
     words = ["ikgen", "generate", getattr(args, "robot_arg", args.robot.name)]
     for flag, value, default in (("--base", args.base, None), ("--tip", args.tip, None),
                                  ("--calibration", args.calibration, None),
                                  ("--prefix", args.prefix, None), ("--angle-tol", args.angle_tol, DEFAULT_ANGLE_TOL),
-                                 ("--length-tol", args.length_tol, DEFAULT_LENGTH_TOL)):
+                                 ("--length-tol", args.length_tol, None)):
         if value is not None and value != default:
             words += [flag, f"{value:g}" if isinstance(value, float) else str(value)]
     return shlex.join(words)
@@ -95,7 +95,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
                              f"(letters, digits and _, not a keyword), such as {normalize_name(args.prefix)!r}")
         robot = robot.replace(name=args.prefix)
     try:
-        g = generate(robot, args.lang, args.out, tolerances(args), regenerate=_regenerate(args))
+        g = generate(robot, args.lang, args.out, tolerances(args, robot), regenerate=_regenerate(args))
     except OSError as e:
         raise IkgenError(f"cannot write into {args.out}: {e.strerror}") from None
     print(f"{robot.name}: {g.plan.relations}")

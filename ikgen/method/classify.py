@@ -39,7 +39,7 @@ from .plan import PLAN_FORMAT, Plan, Step, StepData  # noqa: F401  (re-exported:
 from .problems import of_type, type3_keys_text, type3_table
 from .problems.base import j1
 from .rank import _jacobian_rank, degenerate  # noqa: F401  (_jacobian_rank: ikgen.classify's)
-from .structure import OTHER, RowShape, Tolerance, axis_relations, shapes, snapped_rows
+from .structure import OTHER, RowShape, Tolerance, axis_relations, default_tolerance, shapes, snapped_rows
 
 
 def sub_chains(sh: list[RowShape], start: int) -> list[list[int]]:
@@ -214,5 +214,6 @@ def classify(robot: Robot, tol: Tolerance | None = None) -> Plan:
     """Decide whether ``robot`` has a closed-form inverse, and by which basic problems.
 
     Raises ``NoClosedForm`` (with ``.reason`` and ``.step``) when it is outside the method.
+    ``tol``: default ``structure.default_tolerance(robot)``.
     """
-    return Classifier(robot, tol or Tolerance()).run()
+    return Classifier(robot, tol or default_tolerance(robot)).run()

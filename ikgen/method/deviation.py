@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robot.model import Joint, Robot
-from .structure import Tolerance, shapes, snapped_rows
+from .structure import Tolerance, default_tolerance, shapes, snapped_rows
 
 SAMPLES = 256  # random configurations (seeded) the deviation is measured on
 # Below this (rad, and times max(1 m, the robot's size) in metres), the two models agree to
@@ -69,7 +69,7 @@ class Deviation:
                          float(d.get("axis_angle", 0.0)), float(d.get("axis_distance", 0.0)))
 
 
-def nominal(robot: Robot, tol: Tolerance = Tolerance()) -> Robot:
+def nominal(robot: Robot, tol: Tolerance | None = None) -> Robot:
     """The nominal structure: the DH table with the rows the plan reads (alpha snapped to 0,
     ±90° or 180°, near-zero lengths 0), and no exact model."""
     rows = snapped_rows(robot, tol)
@@ -128,9 +128,10 @@ def axis_pairs(robot: Robot) -> list[tuple[float, float]]:
     return out
 
 
-def deviation(robot: Robot, tol: Tolerance = Tolerance()) -> Deviation | None:
+def deviation(robot: Robot, tol: Tolerance | None = None) -> Deviation | None:
     """How far ``robot.fk`` is from the nominal structure's (``nominal``); None when the two are
     the same model."""
+    tol = tol or default_tolerance(robot)
     if _is_nominal(robot, tol):
         return None
     q = sample(robot)

@@ -18,7 +18,8 @@ from ..robot.model import Robot
 # that far Newton's method on the exact kinematics converges from the nominal branches in a few
 # steps (the error squares with each).
 DEFAULT_ANGLE_TOL = 1e-3  # rad
-DEFAULT_LENGTH_TOL = 1e-3  # m
+DEFAULT_LENGTH_TOL = 1e-3  # m, or DEFAULT_LENGTH_FRACTION of the robot's size if that is less
+DEFAULT_LENGTH_FRACTION = 1e-2  # (a 0.1 mm arm's lengths are no round-off of zero)
 
 PARALLEL = "parallel"  # alpha = 0: next axis points the same way
 ANTIPARALLEL = "antiparallel"  # alpha = pi: next axis parallel, opposite direction
@@ -50,6 +51,12 @@ class RowShape:
         return self.relation in (PARALLEL, ANTIPARALLEL)
 
 
+def default_tolerance(robot: Robot) -> Tolerance:
+    """The default tolerances for ``robot``: 1e-3 rad, and 1 mm or 1 % of its size (``Robot.scale``),
+    whichever is less."""
+    return Tolerance(DEFAULT_ANGLE_TOL, min(DEFAULT_LENGTH_TOL, DEFAULT_LENGTH_FRACTION * robot.scale))
+
+
 def row_shape(alpha: float, a: float, d: float, tol: Tolerance = Tolerance()) -> RowShape:
     """Snap one row's alpha to 0, ±π/2, π (within tol) and flag zero lengths."""
     wrapped = math.remainder(alpha, 2 * math.pi)  # in [-pi, pi]
@@ -63,18 +70,20 @@ def row_shape(alpha: float, a: float, d: float, tol: Tolerance = Tolerance()) ->
     return RowShape(rel, sign, abs(a) <= tol.length, abs(d) <= tol.length, snapped)
 
 
-def shapes(robot: Robot, tol: Tolerance = Tolerance()) -> list[RowShape]:
-    """The RowShape of every row of the robot, base first."""
+def shapes(robot: Robot, tol: Tolerance | None = None) -> list[RowShape]:
+    """The RowShape of every row of the robot, base first (``tol``: default ``default_tolerance``)."""
+    tol = tol or default_tolerance(robot)
     return [row_shape(j.alpha, j.a, j.d, tol) for j in robot.joints]
 
 
-def snapped_rows(robot: Robot, tol: Tolerance = Tolerance(), sh: list[RowShape] | None = None
+def snapped_rows(robot: Robot, tol: Tolerance | None = None, sh: list[RowShape] | None = None
                  ) -> list[tuple[float, float, float]]:
     """The DH rows ``(d, a, alpha)`` as the method reads them: alpha snapped to 0, ±π/2 or π
     (within the angle tolerance; any other alpha as it is) and a, d within the length tolerance
     of 0 set to 0. The classifier's rank check and the lowering both work on these rows, so that
     the structural zeros a plan relies on hold exactly in the equations. ``sh``: the robot's
     ``shapes`` when already at hand."""
+    tol = tol or default_tolerance(robot)
     sh = shapes(robot, tol) if sh is None else sh
     return [(0.0 if s.d_zero else j.d, 0.0 if s.a_zero else j.a, s.alpha) for j, s in zip(robot.joints, sh)]
 
@@ -82,7 +91,7 @@ def snapped_rows(robot: Robot, tol: Tolerance = Tolerance(), sh: list[RowShape] 
 _SUP = {"a": "\u1d43", "d": "\u1d48"}
 
 
-def axis_relations(robot: Robot, tol: Tolerance = Tolerance(), marks: bool = True) -> str:
+def axis_relations(robot: Robot, tol: Tolerance | None = None, marks: bool = True) -> str:
     """The axis relations the way the paper writes them, e.g. ``z1 ⊥ z2 ∥ z3 ∥ z4 ⊥ z5ᵃ ⊥ z6``.
 
     ``z_k`` is the axis of joint k; the symbol between z_k and z_{k+1} comes from alpha_k

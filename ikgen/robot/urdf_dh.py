@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from ..errors import RobotError
-from ..method.structure import DEFAULT_ANGLE_TOL, Tolerance, axis_relations
+from ..method.structure import DEFAULT_ANGLE_TOL, Tolerance, axis_relations, default_tolerance
 from .model import Joint, Robot, normalize_name
 
 if TYPE_CHECKING:
@@ -335,7 +335,7 @@ def _tolerance_advice(c: Conversion) -> list[str]:
     robot = c.robot
     # The classifier reads alpha_k: its deviation from the ideal is the pair's (exactly, up to round-off).
     devs = {p.k: abs(math.remainder(robot.joints[p.k - 1].alpha, math.pi / 2)) for p in c.pairs}
-    default = Tolerance()
+    default = default_tolerance(robot)
     off = sorted((v, k) for k, v in devs.items() if v > default.angle)
     out = [f"axes with the default --angle-tol {default.angle:g}: {axis_relations(robot, default)}"]
     if not off:
