@@ -463,6 +463,18 @@ def test_cli_dh_prints_table_report_and_writes_a_robot_file(capsys, tmp_path):
     assert np.abs(back.fk(qs) - robot.fk(qs)).max() < FK_TOL
 
 
+def test_cli_dh_says_when_the_file_is_not_the_urdf(capsys, tmp_path):
+    """A pair made parallel: the written table is the nominal structure only, and dh says so."""
+    js = ur5_joints()
+    js[3].rpy = (0.0, 5e-4, 0.0)
+    path = write(tmp_path, "ur5_cal", js)
+    code, out, _ = run(capsys, "dh", path, "--tip", "tool0", "--out", tmp_path / "t.toml")
+    assert code == 0 and "holds the DH table only" in out and "generate from the URDF itself" in out
+    code, out, _ = run(capsys, "dh", write(tmp_path, "ur5", ur5_joints()), "--tip", "tool0", "--out",
+                       tmp_path / "e.toml")
+    assert code == 0 and "holds the DH table only" not in out
+
+
 def test_cli_every_robot_command_takes_base_and_tip(capsys, tmp_path):
     js = ur5_joints()
     path = write(tmp_path, "ur5", js)

@@ -137,4 +137,8 @@ def _cmd_dh(args: argparse.Namespace) -> int:
         except OSError as e:
             raise IkgenError(f"cannot write {args.out}: {e.strerror}") from None
         print(f"wrote {args.out}")
+        if conv.fk_position_error > 1e-9 or conv.fk_rotation_error > 1e-9:
+            print(f"note: {args.out} holds the DH table only, {conv.fk_position_error:.2g} m and "
+                  f"{conv.fk_rotation_error:.2g} rad from the URDF's kinematics: a solver generated from it "
+                  f"solves the table; generate from the URDF itself for solutions exact on the URDF")
     return 0
