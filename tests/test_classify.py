@@ -593,8 +593,13 @@ def check_outcome(r):
     assert time.perf_counter() - t0 < 0.25
     assert r.dof <= 6
     note(plan.describe())
-    check_plan_shape(r, plan)
-    check_step_claims(ideal(r), plan)
+    solved = r
+    if plan.reversed:  # the steps are the chain's read from tool to base
+        from ikgen.method.reverse import reversed_robot
+
+        solved = reversed_robot(r).nominal
+    check_plan_shape(solved, plan)
+    check_step_claims(ideal(solved), plan)
     assert json_round_trip(plan).to_dict() == plan.to_dict()
     assert classify(r) == plan  # deterministic
     return plan

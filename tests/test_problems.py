@@ -174,7 +174,8 @@ def refusal_list(reason):
 def test_the_refusal_lists_exactly_the_table():
     e = pytest.raises(NoClosedForm, classify, REM_111).value
     assert "still hold [1, 1, 1] unknown joints" in e.reason
-    assert [tuple(int(x) for x in k) for k in refusal_list(e.reason)] == list(type3_table())
+    direct = e.reason.split(" (and read from tool to base")[0]  # the chain as given, then reversed
+    assert [tuple(int(x) for x in k) for k in refusal_list(direct)] == list(type3_table())
     assert "only [1,0,0], [2,0,0], [1,1,0], [2,1,0], [1,2,0], [1,0,1], [2,0,1] and [1,0,2] are" in e.reason
 
 

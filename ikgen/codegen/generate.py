@@ -40,7 +40,14 @@ def build_program(robot: Robot, tol: Tolerance | None = None, verify: bool | Non
     from .lower import lower
 
     plan = classify(robot, tol)
-    return optimize(lower(robot, plan, verify))
+    if not plan.reversed:
+        return optimize(lower(robot, plan, verify))
+    from ..method.reverse import reversed_robot
+    from ..method.structure import default_tolerance
+
+    program = optimize(lower(reversed_robot(robot, (tol or default_tolerance(robot)).angle), plan, verify))
+    program.original = robot  # the robot as given: the solver's interface, limits and fk
+    return program
 
 
 def _langs(lang: str) -> list[str]:

@@ -167,6 +167,14 @@ class Program:
     dup_eps: float
     joint_cs: list[tuple[sp.Expr, sp.Expr]] = field(default_factory=list)
     hints: list[tuple[sp.Symbol, sp.Symbol]] = field(default_factory=list)  # (cos, sin) of the hint θ_k
+    # a plan on the chain read from tool to base: ``robot`` is that chain, ``original`` the robot
+    # as given (the solver's interface); None otherwise
+    original: Robot | None = None
+
+    @property
+    def user(self) -> Robot:
+        """The robot the solver's user sees: ``original``, or ``robot``."""
+        return self.original or self.robot
 
     @property
     def dof(self) -> int:

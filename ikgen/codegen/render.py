@@ -27,7 +27,7 @@ from . import escape
 from .backends import BACKENDS
 from .escape import Untrusted
 from .printers import C_MATH
-from .fk import exact_frames, fk_nodes
+from .fk import exact_fk_nodes, exact_frames, fk_nodes
 from .ir import HINT, POSE, Assign, Program, Wrap, _node_exprs, _uses
 
 
@@ -59,7 +59,7 @@ def _env(escape_text) -> jinja2.Environment:
 
 def robot_hash(program: Program) -> str:
     """A short hash of everything about the robot that the solver depends on."""
-    r = program.robot
+    r = program.user
     data = {
         "joints": [[j.d, j.a, j.alpha, j.offset, j.type] for j in r.joints],
         "base": r.base_,
@@ -68,6 +68,8 @@ def robot_hash(program: Program) -> str:
     }
     if r.has_exact:
         data["exact"] = [f.tolist() for f in r.frames()]
+    if program.plan.reversed:
+        data["reversed"] = True
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -127,7 +129,7 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
     if lang not in BACKENDS:
         raise ValueError(f"unknown language {lang!r}: choose from {', '.join(BACKENDS)}")
     spec = BACKENDS[lang]
-    r = program.robot
+    r = program.user  # the robot as the user sees it; program.robot is the chain the steps solve
     printer = spec.printer_class()(f"{r.name}_")
     printer.ints = frozenset(nd.index for nd in program.nodes if getattr(nd, "index", ""))
     identity = tuple(tuple(float(i == j) for j in range(4)) for i in range(4))
@@ -159,19 +161,34 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         lower=[repr(j.limits[0]) if j.limits else "-1e300" for j in r.joints],
         upper=[repr(j.limits[1]) if j.limits else "1e300" for j in r.joints],
         lines=_lines(_loads(program) + program.nodes, printer),
-        fk_lines=_lines(fk_nodes(program), printer),
+        fk_lines=_lines(exact_fk_nodes(SimpleNamespace(robot=r)) if program.plan.reversed else fk_nodes(program),
+                        printer),
         verify=program.verify,
         tolerance=program.plan.tolerance,
         tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values().items()}),
-        far=printer.constant(tolerances.far(r)),
+        far=printer.constant(tolerances.far(program.robot)),
         refine=program.plan.refined and SimpleNamespace(**{k: printer.constant(v) if isinstance(v, float) else v
-                                                             for k, v in tolerances.refine_values(r).items()}),
-        exact=[[repr(float(x)) for x in f[:3].ravel()] for f in exact_frames(r)] if program.plan.refined else [],
+                                                             for k, v in tolerances.refine_values(program.robot).items()}),
+        exact=([[repr(float(x)) for x in f[:3].ravel()] for f in exact_frames(program.robot)]
+               if program.plan.refined else []),
+        reverse=_reverse(program),
     )
     env = _env(spec.text_escaper())
     return {pat.format(name=r.name): _unused_math_dropped(env.get_template(f"{spec.templates}/{tpl}").render(**ctx),
                                                           r.name.upper())
             for tpl, pat in spec.files}
+
+
+def _reverse(program: Program) -> SimpleNamespace | None:
+    """For a plan on the chain read from tool to base: what the solver's wrapper needs to turn a
+    hint of the robot's joints into one of that chain's (its joint k is the robot's joint
+    dof - 1 - k, 0-based, turned the other way: theta'_k = -theta_j + offset_j + offset'_k, so
+    cos and sin of theta'_k are those of theta_j mixed by the constant's), and back."""
+    if not program.plan.reversed:
+        return None
+    n = program.dof
+    shift = [program.user.joints[n - 1 - k].offset + program.robot.joints[k].offset for k in range(n)]
+    return SimpleNamespace(cos=[repr(math.cos(c)) for c in shift], sin=[repr(math.sin(c)) for c in shift])
 
 
 def _unused_math_dropped(text: str, upper: str) -> str:

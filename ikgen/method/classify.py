@@ -213,7 +213,23 @@ class Classifier:
 def classify(robot: Robot, tol: Tolerance | None = None) -> Plan:
     """Decide whether ``robot`` has a closed-form inverse, and by which basic problems.
 
-    Raises ``NoClosedForm`` (with ``.reason`` and ``.step``) when it is outside the method.
-    ``tol``: default ``structure.default_tolerance(robot)``.
+    The chain as given first; when it has no plan, the same chain read from tool to base
+    (``ikgen.method.reverse``: the inverse of the pose, the joints in reverse order), whose plan
+    then has ``reversed`` set. Raises ``NoClosedForm`` (with ``.reason`` and ``.step``) when
+    neither has one. ``tol``: default ``structure.default_tolerance(robot)``.
     """
-    return Classifier(robot, tol or default_tolerance(robot)).run()
+    tol = tol or default_tolerance(robot)
+    try:
+        return Classifier(robot, tol).run()
+    except NoClosedForm as direct:
+        if robot.dof > 6 or robot.dof < 2 or any(j.prismatic for j in robot.joints):
+            raise
+        from .reverse import reversed_robot
+
+        try:
+            rev = reversed_robot(robot, tol.angle)
+            plan = Classifier(rev, tol).run()
+        except NoClosedForm as back:
+            raise NoClosedForm(f"{direct.reason} (and read from tool to base, where joint k is joint "
+                               f"{robot.dof + 1} - k: {back.reason})", direct.step, direct.joints) from None
+        return replace(plan, robot=robot.name, reversed=True)

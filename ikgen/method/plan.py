@@ -132,6 +132,9 @@ class Plan:
     tolerance: Tolerance = Tolerance()
     # the robot's exact kinematics against the nominal structure (None: they are the same)
     deviation: Deviation | None = None
+    # the steps solve the chain read from tool to base (``ikgen.method.reverse``): joint k of
+    # the steps is the robot's joint dof + 1 - k, the pose inverted
+    reversed: bool = False
 
     @property
     def refined(self) -> bool:
@@ -146,6 +149,9 @@ class Plan:
     def describe(self) -> str:
         """The plan as readable lines, as `ikgen classify` prints it."""
         lines = [f"{i + 1}. {s.describe()}" for i, s in enumerate(self.steps)]
+        if self.reversed:
+            lines.insert(0, f"read from tool to base (the chain as given has no plan): joint k below is "
+                            f"joint {self.dof + 1} - k, axes {self.relations}")
         lines.append(f"at most {self.max_solutions} solution{'s' if self.max_solutions != 1 else ''}")
         if self.deviation is not None:
             lines.append(self.deviation.text())
@@ -162,6 +168,7 @@ class Plan:
             "max_solutions": self.max_solutions,
             "steps": [s.to_dict() for s in self.steps],
             **({"exact_model": self.deviation.to_dict()} if self.deviation is not None else {}),
+            **({"reversed": True} if self.reversed else {}),
         }
 
     @staticmethod
@@ -175,4 +182,5 @@ class Plan:
             tolerance=Tolerance(angle=float(tol.get("angle", Tolerance().angle)),
                                 length=float(tol.get("length", Tolerance().length))),
             deviation=Deviation.from_dict(d["exact_model"]) if d.get("exact_model") else None,
+            reversed=bool(d.get("reversed", False)),
         )

@@ -45,6 +45,11 @@ CHECK_CONFIGURATIONS = 1000  # random configurations of the FK checks in the rep
 NEAR_IDEAL = 0.1  # rad: a pair this close to 0, 90° or 180° is reported as "near"
 
 
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """u × v of two 3-vectors (np.cross costs twenty times more for one pair)."""
+    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
@@ -60,7 +65,7 @@ def _perp_axis(z: np.ndarray, frame: np.ndarray) -> np.ndarray:
 
 def _frame(x: np.ndarray, z: np.ndarray, origin: np.ndarray) -> np.ndarray:
     f = np.eye(4)
-    f[:3, 0], f[:3, 1], f[:3, 2], f[:3, 3] = x, np.cross(z, x), z, origin
+    f[:3, 0], f[:3, 1], f[:3, 2], f[:3, 3] = x, _cross(z, x), z, origin
     return f
 
 
@@ -116,10 +121,10 @@ class Conversion:
 
 def _closest(p1: np.ndarray, u1: np.ndarray, p2: np.ndarray, u2: np.ndarray) -> tuple[float, float]:
     """Parameters (t, s) of the closest points p1 + t u1 and p2 + s u2 of two non-parallel lines."""
-    n = np.cross(u1, u2)
+    n = _cross(u1, u2)
     nn = float(n @ n)
     w = p2 - p1
-    return float(np.cross(w, u2) @ n) / nn, float(np.cross(w, u1) @ n) / nn
+    return float(_cross(w, u2) @ n) / nn, float(_cross(w, u1) @ n) / nn
 
 
 def _z_to(axis: np.ndarray) -> np.ndarray:
@@ -128,7 +133,7 @@ def _z_to(axis: np.ndarray) -> np.ndarray:
     formula never divides by a small 1 + cos)."""
     if axis[2] < 0:
         return _z_to(-axis) @ np.diag([1.0, -1.0, -1.0, 1.0])
-    v = np.cross((0.0, 0.0, 1.0), axis)
+    v = _cross((0.0, 0.0, 1.0), axis)
     k = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
     r = np.eye(4)
     r[:3, :3] = np.eye(3) + k + (k @ k) / (1.0 + float(axis[2]))
@@ -169,8 +174,11 @@ def fk_errors(chain: Chain, robot: Robot, n: int = CHECK_CONFIGURATIONS, seed: i
     return (float(np.abs(a[:, :3, 3] - b[:, :3, 3]).max()), float(np.abs(a[:, :3, :3] - b[:, :3, :3]).max()))
 
 
-def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str | None = None) -> Conversion:
-    """The chain as an equivalent standard-DH robot (see the module's docstring for the frames)."""
+def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str | None = None,
+            check: bool = True) -> Conversion:
+    """The chain as an equivalent standard-DH robot (see the module's docstring for the frames);
+    ``check``: measure the table's FK against the chain's (``Conversion.fk_position_error``; 0
+    without)."""
     if not (math.isfinite(parallel_tol) and parallel_tol >= 0):
         raise RobotError(f"the parallel tolerance must be a finite number >= 0, got {parallel_tol}")
     # Axis lines at q = 0 in the base link's frame.
@@ -189,10 +197,10 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
     pairs = []
     for k in range(n - 1):
         u, v = axes[k], axes[k + 1]
-        angle = math.atan2(float(np.linalg.norm(np.cross(u, v))), float(u @ v))
+        angle = math.atan2(float(np.linalg.norm(_cross(u, v))), float(u @ v))
         ideal = min((0.0, math.pi / 2, math.pi), key=lambda x: abs(angle - x))
         w = points[k + 1] - points[k]
-        c = np.cross(u, v)
+        c = _cross(u, v)
         if np.linalg.norm(c) > 1e-12:
             dist = abs(float(w @ _unit(c)))
         else:
@@ -225,7 +233,7 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
         else:
             z = u
             _, sk = _closest(o_prev, z_prev, p, z)
-            x = _unit(np.cross(z_prev, z))
+            x = _unit(_cross(z_prev, z))
             x = x if x @ x_prev >= 0 else -x
             o = p + sk * z
         frames.append(_frame(x, z, o))
@@ -261,7 +269,7 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
     # the DH table is the structure the closed form is planned on; the URDF's origins and axes
     # stay the exact model (Robot.fk), which the solver refines its answers on
     robot = Robot(robot_name, rows, description=desc, base=base, tool=tool, exact=exact_frames(chain, base, tool))
-    pos, rot = fk_errors(chain, robot.nominal)
+    pos, rot = fk_errors(chain, robot.nominal) if check else (0.0, 0.0)
     return Conversion(chain, robot, tuple(pairs), parallel_tol, pos, rot)
 
 

@@ -167,7 +167,7 @@ def compile_c(src_dir: Path, name: str) -> Path:
 
 def load_c(program: Program, directory: Path) -> CSolver:
     """The C backend's loader: compile the C rendered into ``directory`` and load it."""
-    r = program.robot
+    r = program.user
     return CSolver(compile_c(directory, r.name), r.name, r.dof, program.max_solutions, program.plan)
 
 
@@ -176,7 +176,7 @@ def load_numba(program: Program, directory: Path) -> NumbaSolver:
     per robot hash and process; numba caches the machine code beside it)."""
     from ..codegen.render import robot_hash
 
-    r = program.robot
+    r = program.user
     modname = f"_ikgen_{r.name}_{robot_hash(program)}"
     if modname in sys.modules:
         return NumbaSolver(sys.modules[modname], program.plan)
