@@ -110,3 +110,22 @@ def test_a_calibrated_spherical_shoulder_is_refined_backwards():
             assert np.abs(real.fk(x) - poses[i]).max() < 5e-12
         found += bool(len(s)) and np.abs(wrapped(s - q[i])).max(axis=1).min() < 1e-9
     assert found >= 196
+
+
+@pytest.mark.compiles
+def test_a_reversed_solver_compiles_under_strict_warnings(tmp_path):
+    import shutil
+    import subprocess
+
+    from test_solvers import STRICT_GCC
+
+    cc = shutil.which("gcc")
+    if cc is None:
+        pytest.skip("gcc is not installed")
+    robot = backwards(ikgen.load("puma560"), "shoulder")
+    ikgen.generate(robot, "c", tmp_path)
+    src = tmp_path / "shoulder_ik.c"
+    assert "read from tool to base" in src.read_text()
+    out = subprocess.run([cc, *STRICT_GCC, "-O2", "-c", str(src), "-o", str(tmp_path / "s.o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-3000:]

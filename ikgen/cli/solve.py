@@ -50,7 +50,7 @@ def _cmd_classify(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(plan.to_dict(), indent=2, ensure_ascii=False))
         return 0
-    print(f"axes: {plan.relations}")
+    print(f"axes: {axis_relations(robot, tol) if plan.reversed else plan.relations}")
     print(plan.describe())
     print(f"(alpha tolerance {tol.angle:g} rad, length tolerance {tol.length:g} m)")
     return 0
