@@ -187,3 +187,33 @@ def test_the_cli_takes_a_calibration(capsys, tmp_path):
     assert code == 0, err
     header = (tmp_path / "ur5e_ik.h").read_text()
     assert f"ikgen generate ur5e --calibration {EXAMPLE}" in header and "Gauss-Newton" in header
+
+
+def test_a_hostile_calibration_file_gets_an_error_not_a_crash(tmp_path):
+    """An alias bomb, a file too large, binary, deep nesting: each one RobotError naming the file."""
+    bomb = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
+    cases = {"bomb.yaml": bomb, "big.yaml": "kinematics:\n" + "# x\n" * 600000,
+             "deep.yaml": "[" * 20000 + "]" * 20000, "binary.yaml": None}
+    for name, text in cases.items():
+        p = tmp_path / name
+        if text is None:
+            p.write_bytes(bytes(range(256)))
+        else:
+            p.write_text(text)
+        with pytest.raises(RobotError) as e:
+            load("ur5e", calibration=p)
+        assert str(p) in str(e.value), name
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_random_text_gets_a_robot_error(tmp_path, seed):
+    rng = np.random.default_rng(seed)
+    pieces = ["kinematics:", "\n", "  ", "shoulder:", "x:", " 1e-5", " nan", " .inf", " [", "]", "{", "}", ":", "-",
+              " 'q'", "wrist_3:", "hash: x", "&a", "*a", "!!python/object:os.system", "\t"]
+    for i in range(200):
+        text = "".join(rng.choice(pieces, rng.integers(1, 40)))
+        p = tmp_path / f"r{i}.yaml"
+        p.write_text(text)
+        with pytest.raises(RobotError):
+            load("ur5e", calibration=p)

@@ -57,6 +57,24 @@ def _number(x, where: str) -> float:
     return float(x)
 
 
+# A calibration file is a few hundred bytes; one far larger is not one (and is not parsed).
+MAX_BYTES = 1 << 20
+
+
+def _load_yaml(text: str):
+    """YAML's safe subset, without anchors and aliases: a calibration file has none, and an alias
+    bomb (a few lines that expand to gigabytes) must not get through."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        def compose_node(self, parent, index):
+            if self.check_event(yaml.AliasEvent) or getattr(self.peek_event(), "anchor", None):
+                raise yaml.YAMLError("anchors and aliases (& and *) are not used in a calibration file")
+            return super().compose_node(parent, index)
+
+    return yaml.load(text, Loader=Loader)  # noqa: S506  (a SafeLoader)
+
+
 def read(path: "str | os.PathLike[str]") -> tuple[list[np.ndarray], str]:
     """The six joint origins (4x4) of the file, base first, and its hash ("" when it has none).
     A missing segment or field, or a value that is not a finite number, is a RobotError naming
@@ -65,14 +83,17 @@ def read(path: "str | os.PathLike[str]") -> tuple[list[np.ndarray], str]:
 
     source = os.fspath(path)
     try:
+        if Path(source).stat().st_size > MAX_BYTES:
+            raise RobotError(f"{source}: {Path(source).stat().st_size} bytes: too large for a calibration file "
+                             f"(at most {MAX_BYTES})")
         text = Path(source).read_text(encoding="utf-8")
     except OSError as e:
         raise RobotError(f"{source}: cannot read ({e.strerror or e})") from None
     except UnicodeDecodeError as e:
         raise RobotError(f"{source}: not UTF-8 text ({e})") from None
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
+        data = _load_yaml(text)
+    except (yaml.YAMLError, RecursionError) as e:
         raise RobotError(f"{source}: not valid YAML: {' '.join(str(e).split())}") from None
     kin = data.get("kinematics") if isinstance(data, dict) else None
     if not isinstance(kin, dict):
