@@ -156,3 +156,12 @@ def test_python_dash_m_ikgen():
                          timeout=60)
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr == "ikgen: error: ur5 has 6 joints, but --q gave 1 value\n"
+
+
+def test_a_mistyped_command_or_choice_gets_a_suggestion(capsys):
+    code, out, err = run(capsys, "clasify", "ur5")
+    assert code == 2 and "did you mean 'classify'?" in err
+    code, out, err = run(capsys, "generate", "ur5", "--lang", "cc")
+    assert code == 2 and "did you mean 'c'?" in err
+    code, out, err = run(capsys, "classify", "ur55")
+    assert code != 0 and "did you mean 'ur5'?" in err

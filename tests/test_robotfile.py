@@ -380,3 +380,28 @@ def test_file_wins_over_builtin_name(tmp_path, monkeypatch):
 
 def test_builtin_robots_lists_every_builtin():
     assert [r.name for r in builtin_robots()] == sorted(PAPER + OTHERS)
+
+
+def test_a_mistyped_builtin_name_gets_a_suggestion():
+    with pytest.raises(RobotError, match=r"ur55: no such file, and no built-in robot of that name; did you mean 'ur5'\?"):
+        load("ur55")
+    with pytest.raises(RobotError, match=r"see 'ikgen robots'"):
+        load("xyzzy")
+
+
+def test_a_robot_file_is_written_only_under_a_robot_file_name(tmp_path):
+    for name in ("arm.yaml", "arm.urdf", "arm"):
+        with pytest.raises(RobotError, match=r"written as \.toml or \.json"):
+            dump(load("ur5"), tmp_path / name)
+        assert not (tmp_path / name).exists()
+
+
+def test_the_public_functions_take_names_and_paths(tmp_path):
+    import ikgen
+
+    assert ikgen.classify("ur5") == ikgen.classify(load("ur5"))
+    path = tmp_path / "arm.toml"
+    dump(load("puma560"), path)
+    assert ikgen.classify(path).max_solutions == 8 and ikgen.classify(str(path)).max_solutions == 8
+    g = ikgen.generate("ur5", "c")
+    assert g.plan == ikgen.classify("ur5") and "ur5_ik.c" in g.files

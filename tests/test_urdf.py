@@ -473,6 +473,8 @@ def test_cli_dh_says_when_the_file_is_not_the_urdf(capsys, tmp_path):
     code, out, _ = run(capsys, "dh", write(tmp_path, "ur5", ur5_joints()), "--tip", "tool0", "--out",
                        tmp_path / "e.toml")
     assert code == 0 and "holds the DH table only" not in out
+    code, out, err = run(capsys, "dh", path, "--tip", "tool0", "--out", tmp_path / "t.yaml")
+    assert code == 2 and "written as .toml or .json" in err and out == "" and not (tmp_path / "t.yaml").exists()
 
 
 def test_cli_every_robot_command_takes_base_and_tip(capsys, tmp_path):

@@ -14,6 +14,7 @@ trajectory it wrote has unreachable or jumping samples.
 from __future__ import annotations
 
 import argparse
+import difflib
 import os
 import re
 import sys
@@ -48,6 +49,13 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str):  # type: ignore[override]
+        # "invalid choice: 'clasify' (choose from ...)": name the nearest choice
+        m = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if m:
+            choices = [c.strip(" '") for c in m.group(2).split(",")]
+            close = difflib.get_close_matches(m.group(1), choices, n=1, cutoff=0.6)
+            if close:
+                message += f"; did you mean '{close[0]}'?"
         self.exit(2, f"ikgen: error: {message} (see '{self.prog} --help')\n")
 
 

@@ -12,7 +12,7 @@ from ..errors import IkgenError
 from ..method.structure import axis_relations
 from ..robot.model import Robot, xyz_rpy
 from ..robot import urdf
-from ..robot.robotfile import builtin_robots, dump, load
+from ..robot.robotfile import builtin_robots, dump, load, writable_name
 from .args import command, finite_pose, joints, tolerance
 from .text import exact_pose_lines, fmt, pose_lines, table
 
@@ -126,6 +126,8 @@ def add_dh(sub) -> None:
 
 
 def _cmd_dh(args: argparse.Namespace) -> int:
+    if args.out:
+        writable_name(args.out)  # before any work: --out x.yaml is refused, not written as TOML
     parallel_tol = tolerance(args.parallel_tol, "--parallel-tol")
     conv = urdf.convert(urdf.read(args.urdf).chain(args.base, args.tip), parallel_tol)
     print(show_text(conv.robot))

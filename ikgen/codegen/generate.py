@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 from ..method.classify import Plan, classify
 from .backends import languages
 from ..robot.model import Robot
+from ..robot.robotfile import load
 from ..method.structure import Tolerance
 
 if TYPE_CHECKING:
@@ -60,9 +61,10 @@ def _langs(lang: str) -> list[str]:
     return [lang]
 
 
-def generate(robot: Robot, lang: str = "all", out: str | Path | None = None,
+def generate(robot: "Robot | str | os.PathLike[str]", lang: str = "all", out: str | Path | None = None,
              tol: Tolerance | None = None, verify: bool | None = None, regenerate: str | None = None) -> Generated:
-    """Generate the solver of ``robot`` in ``lang`` (a language of ``ikgen.codegen.backends``:
+    """Generate the solver of ``robot`` (a Robot, a built-in's name or a path, as ``ikgen.load``
+    takes) in ``lang`` (a language of ``ikgen.codegen.backends``:
     python, c, or all of them); write it into ``out``
     when given. ``regenerate`` is the command the files' headers say regenerates them (without
     ``--lang``; default: ``ikgen generate <name>`` for a built-in robot, else a note to run ikgen
@@ -70,6 +72,7 @@ def generate(robot: Robot, lang: str = "all", out: str | Path | None = None,
     from .render import render
 
     t0 = time.perf_counter()
+    robot = load(robot)
     langs = _langs(lang)
     program = build_program(robot, tol, verify)
     files: dict[str, str] = {}

@@ -30,6 +30,7 @@ the forward kinematics demands, each explained where it is tested.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import replace
 
 from ..errors import NoClosedForm
@@ -210,14 +211,19 @@ class Classifier:
             rem[entry.solve] = 0
 
 
-def classify(robot: Robot, tol: Tolerance | None = None) -> Plan:
-    """Decide whether ``robot`` has a closed-form inverse, and by which basic problems.
+def classify(robot: "Robot | str | os.PathLike[str]", tol: Tolerance | None = None) -> Plan:
+    """Decide whether ``robot`` (a Robot, a built-in robot's name or a robot file or URDF path, as
+    ``ikgen.load`` takes) has a closed-form inverse, and by which basic problems.
 
     The chain as given first; when it has no plan, the same chain read from tool to base
     (``ikgen.method.reverse``: the inverse of the pose, the joints in reverse order), whose plan
     then has ``reversed`` set. Raises ``NoClosedForm`` (with ``.reason`` and ``.step``) when
     neither has one. ``tol``: default ``structure.default_tolerance(robot)``.
     """
+    if not isinstance(robot, Robot):
+        from ..robot.robotfile import load
+
+        robot = load(robot)
     tol = tol or default_tolerance(robot)
     try:
         return Classifier(robot, tol).run()

@@ -286,7 +286,11 @@ def _load(x: "str | os.PathLike[str] | Robot", base_link: str | None, tip_link: 
     if path.exists():
         raise RobotError(f"{text}: not a file (a directory?)")
     if _looks_like_name(text):
-        raise RobotError(f"{text}: no such file, and no built-in robot of that name (see 'ikgen robots')")
+        import difflib
+
+        close = difflib.get_close_matches(text.lower(), builtin_names(), n=1, cutoff=0.6)
+        hint = f"; did you mean '{close[0]}'?" if close else " (see 'ikgen robots')"
+        raise RobotError(f"{text}: no such file, and no built-in robot of that name{hint}")
     raise RobotError(f"{text}: file not found")
 
 
@@ -365,9 +369,19 @@ def to_toml(robot: Robot) -> str:
     return "\n".join(lines) + "\n"
 
 
-def dump(robot: Robot, path: "str | os.PathLike[str]") -> None:
-    """Write the robot to a robot file: JSON if the path ends in .json, TOML otherwise."""
+def writable_name(path: "str | os.PathLike[str]") -> str:
+    """``path`` as text if a robot file can be written there (it ends in .toml or .json), else a
+    RobotError: a file named .yaml or .urdf would not hold what its name says."""
     text = os.fspath(path)
+    if not text.lower().endswith((".json", ".toml")):
+        raise RobotError(f"{text}: a robot file is written as .toml or .json (name it so)")
+    return text
+
+
+def dump(robot: Robot, path: "str | os.PathLike[str]") -> None:
+    """Write the robot to a robot file: JSON if the path ends in .json, TOML if in .toml; any
+    other name is a RobotError (a file named .yaml or .urdf would not hold what it says)."""
+    text = writable_name(path)
     if text.lower().endswith(".json"):
         content = json.dumps(to_dict(robot), indent=2, ensure_ascii=False) + "\n"
     else:

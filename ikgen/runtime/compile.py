@@ -187,11 +187,16 @@ def load_numba(program: Program, directory: Path) -> NumbaSolver:
     return NumbaSolver(mod, program.plan)
 
 
-def compile(robot: Robot, backend: str = DEFAULT_COMPILE_RUNTIME, tol: Tolerance | None = None):  # noqa: A001
-    """Generate, build and load the solver of ``robot`` with the runtime ``backend`` (numba or c;
-    see ``ikgen.codegen.backends``): an object with ik, ik_batch, ik_limited, ik_nearest and fk."""
+def compile(robot: "Robot | str | os.PathLike[str]", backend: str = DEFAULT_COMPILE_RUNTIME,  # noqa: A001
+            tol: Tolerance | None = None):
+    """Generate, build and load the solver of ``robot`` (a Robot, a built-in's name or a path, as
+    ``ikgen.load`` takes) with the runtime ``backend`` (numba or c; see
+    ``ikgen.codegen.backends``): an object with ik, ik_batch, ik_limited, ik_nearest and fk."""
     from ..codegen.generate import build_program
     from ..codegen.render import render, robot_hash
+    from ..robot.robotfile import load
+
+    robot = load(robot)
 
     names = runtimes()
     if backend not in names:
