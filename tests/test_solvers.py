@@ -77,6 +77,9 @@ def roundtrip(robot, backend, qs, label):
     poses = robot.fk(qs)
     sols, counts = s.ik_batch(poses)
     assert sols.shape == (len(qs), s.max_solutions, robot.dof)
+    # beyond each pose's count, NaN: never a configuration
+    unused = np.arange(s.max_solutions)[None, :] >= counts[:, None]
+    assert np.isnan(sols[unused]).all() and not np.isnan(sols[~unused]).any()
     check_solutions(robot, poses, sols, counts, qs, label=f"{label} ({backend})", max_solutions=s.max_solutions)
     return poses, (sols, counts)
 

@@ -710,11 +710,12 @@ def ik_nearest(pose, q_current, weights=None):
 
 
 def ik_batch(poses, parallel=False):
-    """Solve N poses (N, 4, 4) in compiled code: (solutions (N, MAX_SOLUTIONS, DOF), counts (N,)).
+    """Solve N poses (N, 4, 4) in compiled code: (solutions (N, MAX_SOLUTIONS, DOF), counts (N,));
+    row j of pose i is a solution for j < counts[i], NaN beyond.
     With parallel=True the poses are shared out over numba's threads (all cores by default; its
     first call compiles that version too)."""
     p = _as_poses(poses, 3)
-    sols = np.zeros((p.shape[0], MAX_SOLUTIONS, DOF))
+    sols = np.full((p.shape[0], MAX_SOLUTIONS, DOF), np.nan)  # rows beyond a pose's count stay NaN
     counts = np.zeros(p.shape[0], dtype=np.int64)
     (_solve_batch_parallel if parallel else _solve_batch)(p, sols, counts)
     return sols, counts

@@ -113,12 +113,13 @@ class CSolver:
         return out if ok == 1 else None
 
     def ik_batch(self, poses, parallel=False):
-        """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,)). With
-        parallel=True the poses are shared out over one thread per core (the C call releases
+        """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,)); row j of
+        pose i is a solution for j < counts[i] and NaN beyond (zeros would read as a configuration).
+        With parallel=True the poses are shared out over one thread per core (the C call releases
         the GIL)."""
         p = as_poses(poses, self.name)
         n = p.shape[0]
-        sols = np.zeros((n, self.max_solutions, self.dof))
+        sols = np.full((n, self.max_solutions, self.dof), np.nan)
         counts = np.zeros(n, dtype=np.intc)
         workers = min(os.cpu_count() or 1, n // PARALLEL_MIN) if parallel else 1
         if workers <= 1:
