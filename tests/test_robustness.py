@@ -379,3 +379,10 @@ def test_tiny_and_huge_ur5(k, backend):
         check_solutions(robot, poses, sols, counts, label=f"ur5 x {k:g} boundary ({backend})")
     far = poses_from(random_rotations(np.random.default_rng(86), 50), np.full((50, 3), 10.0 * robot.scale))
     assert not s.ik_batch(far)[1].any()
+
+
+@pytest.mark.parametrize("backend", ["c", "numba"])
+def test_many_poses_given_to_ik_point_to_ik_batch(backend):
+    s = solver(ikgen.load("ur5"), backend)
+    with pytest.raises(ValueError, match=r"got \(2, 4, 4\) \(N poses at once: ik_batch\)"):
+        s.ik(np.stack([np.eye(4)] * 2))

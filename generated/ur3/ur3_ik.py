@@ -634,7 +634,8 @@ def _as_poses(poses, ndim):
         raise ValueError(f"{NAME}: pose must hold real numbers, got dtype {a.dtype}")
     p = a.astype(np.float64, copy=False)
     if p.ndim != ndim or p.shape[-2:] != (4, 4):
-        raise ValueError(f"{NAME}: pose must have shape {want}, got {p.shape}")
+        many = " (N poses at once: ik_batch)" if ndim == 2 and p.ndim == 3 and p.shape[1:] == (4, 4) else ""
+        raise ValueError(f"{NAME}: pose must have shape {want}, got {p.shape}{many}")
     p = np.ascontiguousarray(p)
     q = p.reshape(-1, 4, 4)
     if (_rigid(p) == 0) if ndim == 2 else (_first_not_rigid(p) < 0):

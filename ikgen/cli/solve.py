@@ -152,4 +152,10 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     if len(sols):
         for line in table(rows, right=set(range(robot.dof + 1))):
             print("  " + line)
+    else:
+        far = float(np.linalg.norm(pose[:3, 3]))
+        reach = robot.reach()
+        if far > reach:  # beyond any configuration: say by how much, and what a wrong unit looks like
+            print(f"  the pose is {far:.4g} m from the world origin, beyond the arm's reach ({reach:.4g} m at "
+                  f"most){': a pose in millimetres?' if far > 100 * reach else ''}")
     return 0

@@ -132,7 +132,8 @@ def as_pose(pose, name: str) -> np.ndarray:
     off [0 0 0 1]. ``name`` (the robot's) starts the message."""
     a = _array(pose, name, "pose", "(4, 4)")
     if a.shape != (4, 4):
-        raise ValueError(f"{name}: pose must have shape (4, 4), got {a.shape}")
+        many = " (N poses at once: ik_batch)" if a.ndim == 3 and a.shape[1:] == (4, 4) else ""
+        raise ValueError(f"{name}: pose must have shape (4, 4), got {a.shape}{many}")
     p = np.ascontiguousarray(a, dtype=np.float64)
     if not _is_rigid(p):
         _refuse(p[None], name, batch=False)
