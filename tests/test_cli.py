@@ -167,6 +167,7 @@ def test_a_mistyped_command_or_choice_gets_a_suggestion(capsys):
     assert code != 0 and "did you mean 'ur5'?" in err
 
 
+@pytest.mark.compiles
 def test_a_pose_beyond_the_reach_says_how_far(capsys):
     code, out, _ = run(capsys, "ik", "ur5", "--pose", *"1 0 0 400 0 1 0 300 0 0 1 200 0 0 0 1".split())
     assert code == 0 and "0 solutions" in out and "538.5 m from the world origin" in out
