@@ -270,7 +270,7 @@ def test_far_poses_have_no_solution(name, variant):
     for backend in ("c", "numba") if variant is None else ("c",):
         sols, counts = solver(robot, backend).ik_batch(poses)
         assert not counts.any(), f"{name} ({backend}): a pose 10x the robot's size away has solutions"
-        assert np.isfinite(sols).all()
+        assert np.isnan(sols).all()  # no solution: no row reads as a configuration
 
 
 @pytest.mark.numba
@@ -304,7 +304,7 @@ def test_puma_elbow_straight(name):
     for backend in ("c", "numba"):
         sols, counts = solver(robot, backend).ik_batch(pushed)
         assert not counts.any(), f"{name} ({backend}): a pose 1e-6 past the elbow's reach has solutions"
-        assert np.isfinite(sols).all()
+        assert np.isnan(sols).all()  # no solution: no row reads as a configuration
 
 
 @pytest.mark.numba("ur5")
@@ -332,7 +332,7 @@ def test_ur5_wrist_point_on_the_shoulder_cylinder():
     for backend in ("c", "numba"):
         sols, counts = solver(robot, backend).ik_batch(inside)
         assert not counts.any(), f"ur5 ({backend}): a wrist point 1e-6 inside the shoulder cylinder has solutions"
-        assert np.isfinite(sols).all()
+        assert np.isnan(sols).all()  # no solution: no row reads as a configuration
     sols, counts = s.ik_batch(outside)
     check_solutions(robot, outside, sols, counts, label="ur5 just outside the shoulder cylinder")
     assert counts.min() >= 1
@@ -1128,7 +1128,7 @@ def test_a_parallel_batch_gives_the_serial_batch(backend):
     poses = robot.fk(configs(robot, 3000, 24))
     s = solver(robot, backend)
     serial, parallel = s.ik_batch(poses), s.ik_batch(poses, parallel=True)
-    assert np.array_equal(serial[1], parallel[1]) and np.array_equal(serial[0], parallel[0])
+    assert np.array_equal(serial[1], parallel[1]) and np.array_equal(serial[0], parallel[0], equal_nan=True)
 
 
 def _sanitizers_work(tmp_path) -> bool:
