@@ -22,7 +22,7 @@ def fk_nodes(program: Program) -> list:
     top three rows of the tool pose (the bottom row is [0 0 0 1], the layout's business)."""
     r = program.robot
     if program.plan.refined:
-        return exact_fk_nodes(program)
+        return exact_fk_nodes(r)
     loads = [Assign(sp.Symbol(f"q{k}"), Q[k]) for k in range(r.dof)]
     body: list = []
     M = exact_matrix(r.base)
@@ -39,17 +39,7 @@ def fk_nodes(program: Program) -> list:
             M = M * dh(c, s, d, a, al)
         if k == r.dof - 1:
             break
-        nxt = sp.zeros(4, 4)
-        for i in range(4):
-            for jj in range(4):
-                e = sp.expand(M[i, jj])
-                if e.is_Number or e.is_Symbol:
-                    nxt[i, jj] = e
-                else:
-                    v = sp.Symbol(f"m{k + 1}_{i + 1}{jj + 1}")
-                    body.append(Assign(v, e))
-                    nxt[i, jj] = v
-        M = nxt
+        M = _named(M, f"m{k + 1}", body)
     M = M * exact_matrix(r.tool)
     return loads + body + [Put(POSE[i, jj], sp.expand(M[i, jj])) for i in range(3) for jj in range(4)]
 
@@ -64,12 +54,13 @@ def exact_frames(robot) -> list[np.ndarray]:
 
 
 def _named(M: sp.Matrix, prefix: str, body: list) -> sp.Matrix:
-    """M with its top three rows' non-trivial entries assigned to names ``prefix_ij``."""
+    """M with its non-trivial entries (not a number or a name) assigned to names ``prefix_ij``
+    (the bottom row is numbers)."""
     out = sp.zeros(4, 4)
     for i in range(4):
         for jj in range(4):
             e = sp.expand(M[i, jj])
-            if i == 3 or e.is_Number or e.is_Symbol:
+            if e.is_Number or e.is_Symbol:
                 out[i, jj] = e
             else:
                 v = sp.Symbol(f"{prefix}_{i + 1}{jj + 1}")
@@ -78,9 +69,8 @@ def _named(M: sp.Matrix, prefix: str, body: list) -> sp.Matrix:
     return out
 
 
-def exact_fk_nodes(program: Program) -> list:
-    """fk's body for the exact kinematics (``exact_frames``)."""
-    r = program.robot
+def exact_fk_nodes(r) -> list:
+    """fk's body for robot ``r``'s exact kinematics (``exact_frames``)."""
     fr = exact_frames(r)
     loads = [Assign(sp.Symbol(f"q{k}"), Q[k]) for k in range(r.dof)]
     body: list = []

@@ -135,7 +135,8 @@ def deviation(robot: Robot, tol: Tolerance | None = None) -> Deviation | None:
     if _is_nominal(robot, tol):
         return None
     q = sample(robot)
-    a, b = robot.fk(q), nominal(robot, tol).fk(q)
+    nom = nominal(robot, tol)
+    a, b = robot.fk(q), nom.fk(q)
     pos = float(np.linalg.norm(a[:, :3, 3] - b[:, :3, 3], axis=1).max())
     # the angle of R_a R_bᵀ, from its trace (clipped: round-off may leave it beyond [-1, 3])
     tr = np.einsum("nij,nij->n", a[:, :3, :3], b[:, :3, :3])
@@ -145,7 +146,6 @@ def deviation(robot: Robot, tol: Tolerance | None = None) -> Deviation | None:
         s = np.einsum("nik,njk->nij", a[:, :3, :3], b[:, :3, :3])
         rot = float(np.linalg.norm(np.stack([s[:, 2, 1] - s[:, 1, 2], s[:, 0, 2] - s[:, 2, 0],
                                              s[:, 1, 0] - s[:, 0, 1]], axis=1), axis=1).max() / 2.0)
-    nom = nominal(robot, tol)
     pairs = list(zip(axis_pairs(robot), axis_pairs(nom)))
     angle = max((abs(a - b) for (a, _), (b, _) in pairs), default=0.0)
     dist = max((abs(a - b) for (_, a), (_, b) in pairs), default=0.0)

@@ -186,12 +186,6 @@ class Calibration:
         return not any(x for f in self.FIELDS for x in getattr(self, f))
 
 
-def _fixed_dh(offset: float, d: float, a: float, alpha: float) -> np.ndarray:
-    """Rotz(offset) · Transz(d) · Transx(a) · Rotx(alpha): a DH row's fixed part (J_k in front of it
-    turns about, or slides along, its z)."""
-    return dh_matrix(offset, d, a, alpha)
-
-
 @dataclass(frozen=True)
 class Robot:
     """An immutable serial robot: a standard-DH table plus fixed base and tool transforms.
@@ -324,9 +318,9 @@ class Robot:
         out = [np.eye(4)]
         for k, j in enumerate(self.joints):
             if c is None:
-                out.append(_fixed_dh(j.offset, j.d, j.a, j.alpha))
+                out.append(dh_matrix(j.offset, j.d, j.a, j.alpha))  # Rotz Transz Transx Rotx
             else:
-                out.append(_fixed_dh(j.offset + c.delta_theta[k], j.d + c.delta_d[k], j.a + c.delta_a[k],
+                out.append(dh_matrix(j.offset + c.delta_theta[k], j.d + c.delta_d[k], j.a + c.delta_a[k],
                                      j.alpha + c.delta_alpha[k]))
         return out
 

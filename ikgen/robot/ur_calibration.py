@@ -83,9 +83,9 @@ def read(path: "str | os.PathLike[str]") -> tuple[list[np.ndarray], str]:
 
     source = os.fspath(path)
     try:
-        if Path(source).stat().st_size > MAX_BYTES:
-            raise RobotError(f"{source}: {Path(source).stat().st_size} bytes: too large for a calibration file "
-                             f"(at most {MAX_BYTES})")
+        size = Path(source).stat().st_size
+        if size > MAX_BYTES:
+            raise RobotError(f"{source}: {size} bytes: too large for a calibration file (at most {MAX_BYTES})")
         text = Path(source).read_text(encoding="utf-8")
     except OSError as e:
         raise RobotError(f"{source}: cannot read ({e.strerror or e})") from None
