@@ -8,6 +8,7 @@ The anchors, per arm:
   own (benchmarks/anchors/ur_tight.c: 20 atan2, 7 sqrt, 3 divisions), built twice: with libm's
   atan2 and with ikgen's branch-free atan2 (copied from the generated ur5_ik.c), so that the
   second measures what the generator adds over hand work.
+- **UR10e, KingKong** (the paper's arm): no anchor; ikgen's own figures from the same loop.
 - **KUKA KR6 R900, ABB IRB 140, Puma 560**: OPW (benchmarks/anchors/opw.c, our implementation of
   Brandstötter et al. 2014 with libm), and for the KR6 the IKFast solver in the same sdist,
   unchanged. ikgen solves the arm's OPW parameters as a DH table (``opw_robot``: same frames and
@@ -60,17 +61,25 @@ OPW = {"kr6": (0.025, -0.035, 0.0, 0.400, 0.455, 0.420, 0.080),
 IKFAST_SIGN = np.array([-1.0, 1.0, 1.0, -1.0, 1.0, -1.0])  # OPW's θ = S·q + O of the IKFast KR6's q
 IKFAST_OFFSET = np.array([0.0, math.pi / 2, 0.0, 0.0, 0.0, 0.0])
 # group -> its solvers (driver name, table label), ikgen's first
+BATCH = "ikgen C ik_batch, per pose"
 GROUPS = {
-    "ur5": [("ikgen_ur5", "ikgen C (generated)"), ("ur_kin", "ur_kin.cpp (Hawkins, hand-written)"),
+    "ur5": [("ikgen_ur5", "ikgen C (generated)"), ("ikgen_ur5_batch", BATCH),
+            ("ur_kin", "ur_kin.cpp (Hawkins, hand-written)"),
             ("ur_tight_ikgen_atan2", "tight hand-written, ikgen's atan2"),
             ("ur_tight_libm", "tight hand-written, libm atan2")],
-    "kr6": [("ikgen_kr6", "ikgen C (generated)"), ("opw_kr6", "OPW (libm)"),
+    "kr6": [("ikgen_kr6", "ikgen C (generated)"), ("ikgen_kr6_batch", BATCH), ("opw_kr6", "OPW (libm)"),
             ("ikfast_kr6", "IKFast (generated)")],
-    "irb140": [("ikgen_irb140", "ikgen C (generated)"), ("opw_irb140", "OPW (libm)")],
-    "puma": [("ikgen_puma", "ikgen C (generated)"), ("opw_puma", "OPW (libm)")],
+    "irb140": [("ikgen_irb140", "ikgen C (generated)"), ("ikgen_irb140_batch", BATCH), ("opw_irb140", "OPW (libm)")],
+    "puma": [("ikgen_puma", "ikgen C (generated)"), ("ikgen_puma_batch", BATCH), ("opw_puma", "OPW (libm)")],
+    # (no anchor takes these two: ikgen's own figures, on the same loop)
+    "ur10e": [("ikgen_ur10e", "ikgen C (generated)"), ("ikgen_ur10e_batch", BATCH)],
+    "kingkong": [("ikgen_kingkong", "ikgen C (generated)"), ("ikgen_kingkong_batch", BATCH)],
 }
-TITLES = {"ur5": "UR5", "kr6": "KUKA KR6 R900", "irb140": "ABB IRB 140", "puma": "Puma 560"}
-FLAGS = {"O2": ["-O2"], "O3-native": ["-O3", "-march=native"]}
+TITLES = {"ur5": "UR5", "kr6": "KUKA KR6 R900", "irb140": "ABB IRB 140", "puma": "Puma 560", "ur10e": "UR10e",
+          "kingkong": "KingKong"}
+# (-fno-math-errno on the second: every solver's sqrt a plain instruction, and ikgen's ik_batch
+# in SIMD lanes, which need it)
+FLAGS = {"O2": ["-O2"], "O3-native": ["-O3", "-march=native", "-fno-math-errno"]}
 MAXS = 16  # solution rows per pose in the driver's output
 
 
@@ -96,7 +105,8 @@ def opw_robot(name: str, p: tuple) -> Robot:
 
 
 def robots() -> dict[str, Robot]:
-    return {"ur5": ikgen.load("ur5"), **{k: opw_robot(k, v) for k, v in OPW.items()}}
+    return {"ur5": ikgen.load("ur5"), **{k: opw_robot(k, v) for k, v in OPW.items()},
+            "ur10e": ikgen.load("ur10e"), "kingkong": ikgen.load("kingkong")}
 
 
 def _run(cmd: list[str], what: str) -> str:
@@ -127,13 +137,12 @@ def sdist_sources() -> Path:
 
 
 def ikgen_atan2_header(ur5_c: str) -> str:
-    """ikgen's atan2 (and the select it is made of), cut from the generated ur5_ik.c and renamed,
-    for the tight hand-written solver."""
+    """ikgen's atan2 (and the small functions before it, which it is made of), cut from the
+    generated ur5_ik.c and renamed, for the tight hand-written solver."""
     start = ur5_c.index("#if defined(__GNUC__)\n#define UR5_INLINE_")
-    sel = ur5_c.index("UR5_INLINE_ double ur5_sel_(")
     end = ur5_c.index("\n}\n", ur5_c.index("UR5_INLINE_ double ur5_atan2_(")) + 3
-    text = ur5_c[start:ur5_c.index("#endif", start) + 7] + ur5_c[sel:end]
-    return ("#include <stdint.h>\n#include <string.h>\n#include <math.h>\n"
+    text = ur5_c[start:end]
+    return ("#include <stdbool.h>\n#include <stdint.h>\n#include <string.h>\n#include <math.h>\n"
             "#define TIGHT_IK_BITS_(to, from) memcpy(&(to), &(from), sizeof(to))\n"
             "#define TIGHT_IK_FABS fabs\n#define TIGHT_IK_COPYSIGN copysign\n" +
             text.replace("UR5_", "TIGHT_").replace("ur5_", "tight_"))
@@ -301,8 +310,9 @@ def bench_anchors(args) -> dict:
                                  f"than 1e-9 (worst {s['worst'][0]:.2g} x size, {s['worst'][1]:.2g} rad)")
     n = next(iter(next(iter(res.values())).values()))["n"]
     notes[:0] = [f"{n} random poses per arm (seed 0), {args.anchor_passes} passes in blocks of 100, each block "
-                 "timed by one clock pair per solver (the order rotating); O2: gcc/g++ -O2, O3-native: -O3 "
-                 "-march=native; ÷ ikgen: median over ikgen's median from the same run",
+                 "timed by one clock pair per solver (the order rotating; ik_batch: one call per block); O2: "
+                 "gcc/g++ -O2, O3-native: -O3 -march=native -fno-math-errno; ÷ ikgen: median over ikgen's "
+                 "median from the same run",
                  "instr, mispred: instructions and mispredicted branches per call (cachegrind, 500 poses, "
                  "the loop's own cost subtracted; -O2 only); differ: poses where some of the solver's solutions is none of "
                  "ikgen's / some of ikgen's is none of the solver's (every joint within 1e-6 rad, wrapped)",

@@ -75,7 +75,7 @@ def test_bench_singular_ikgen_only(capsys):
 def test_bench_anchors(capsys):
     """ikgen's C against the anchors from one C++ loop (ur_kin.cpp, the tight hand-written UR5
     solver, OPW, IKFast's KR6): every solver solves the same poses; ikgen's solutions all pass the
-    FK check, and OPW, IKFast and the tight solver find the same solutions as ikgen. Without
+    FK check, and its ik_batch, OPW, IKFast and the tight solver find the same solutions as ikgen. Without
     network (the sdist is downloaded once) or a C++ compiler the section says why and measures
     nothing."""
     run = _run_py()
@@ -86,7 +86,7 @@ def test_bench_anchors(capsys):
         assert res["notes"][0].startswith("not measured: ")
         return
     groups = res["anchors"]["O2"]
-    assert list(groups) == ["ur5", "kr6", "irb140", "puma"]
+    assert list(groups) == ["ur5", "kr6", "irb140", "puma", "ur10e", "kingkong"]
     for g, r in groups.items():
         ik, *others = r["solvers"]
         assert ik["name"] == f"ikgen_{g}" and r["n"] == 300
@@ -96,7 +96,9 @@ def test_bench_anchors(capsys):
             if s["name"] != "ur_kin":  # (ur_kin's solutions are 1e-5 off near singular poses)
                 assert (s["only_theirs"], s["only_ikgen"]) == (0, 0), (g, s["name"])
     assert [s["name"] for s in groups["ur5"]["solvers"]] == [
-        "ikgen_ur5", "ur_kin", "ur_tight_ikgen_atan2", "ur_tight_libm"]
+        "ikgen_ur5", "ikgen_ur5_batch", "ur_kin", "ur_tight_ikgen_atan2", "ur_tight_libm"]
+    # ikgen's batch: the same solutions as its _ik (the table's "differ" column, 0/0 above)
+    assert all(r["solvers"][1]["name"] == f"ikgen_{g}_batch" for g, r in groups.items())
 
 @pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None, reason="needs a C compiler")
 def test_the_hand_written_anchors_find_ikgens_solutions(tmp_path):
@@ -121,6 +123,8 @@ def test_the_hand_written_anchors_find_ikgens_solutions(tmp_path):
     c = ctypes.CDLL(str(lib))
     rng = np.random.default_rng(5)
     for name, robot in anchors.robots().items():
+        if name not in ("ur5", *anchors.OPW):
+            continue  # (an arm no anchor of ours takes)
         solver = ikgen.compile(robot, backend="c")
         if name == "ur5":
             def theirs(pose, out):

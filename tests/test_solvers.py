@@ -1295,6 +1295,9 @@ def test_every_builtin_compiles_under_strict_warnings(tmp_path, compiler):
     for name in closed_form_builtins():
         src = tmp_path / name
         ikgen.generate(ikgen.load(name), "c", src)
-        r = subprocess.run([cc, *flags, "-O2", "-c", str(src / f"{name}_ik.c"), "-o", str(tmp_path / f"{name}.o")],
-                           capture_output=True, text=True)
-        assert r.returncode == 0, f"{name}: {r.stderr[-3000:]}"
+        # (and with the batch's lane program in, which a build for AVX2 with -fno-math-errno takes)
+        for lanes in ("0", "1"):
+            r = subprocess.run([cc, *flags, "-O2", f"-D{name.upper()}_IK_USE_LANES={lanes}", "-c",
+                                str(src / f"{name}_ik.c"), "-o", str(tmp_path / f"{name}.o")],
+                               capture_output=True, text=True)
+            assert r.returncode == 0, f"{name} (lanes {lanes}): {r.stderr[-3000:]}"

@@ -3,10 +3,15 @@
  * and generated anchors, called from one loop on the same poses, interleaved.
  *
  *   groups and their solvers (the pose set each reads, in its own frames):
- *     ur5     ikgen_ur5 (0), ur_kin (1), ur_tight_ikgen_atan2 (0), ur_tight_libm (0)
- *     kr6     ikgen_kr6 (0), opw_kr6 (0), ikfast_kr6 (0)
- *     irb140  ikgen_irb140 (0), opw_irb140 (0)
- *     puma    ikgen_puma (0), opw_puma (0)
+ *     ur5     ikgen_ur5 (0), ikgen_ur5_batch (0), ur_kin (1), ur_tight_ikgen_atan2 (0), ur_tight_libm (0)
+ *     kr6     ikgen_kr6 (0), ikgen_kr6_batch (0), opw_kr6 (0), ikfast_kr6 (0)
+ *     irb140  ikgen_irb140 (0), ikgen_irb140_batch (0), opw_irb140 (0)
+ *     puma    ikgen_puma (0), ikgen_puma_batch (0), opw_puma (0)
+ *     ur10e   ikgen_ur10e (0), ikgen_ur10e_batch (0)
+ *     kingkong ikgen_kingkong (0), ikgen_kingkong_batch (0)
+ *
+ *   a _batch solver is ikgen's _ik_batch, called once per block (its time divided by the block's
+ *   poses); the others are called pose by pose
  *
  *   ./anchors time GROUP N PASSES BLOCK out.bin poses0.bin [poses1.bin]
  *   ./anchors only SOLVER N poses.bin      (each pose solved once: for cachegrind; SOLVER none
@@ -30,6 +35,7 @@
 #include "ikfast.h"
 
 #define MAXS 16
+#define BATCH_MAX 8 /* the solution rows per pose of ikgen's _ik_batch: every arm here has at most 8 */
 
 /* ur_kin.h's declaration (the header itself defines macros named a2, d1, ... that would clash) */
 namespace ur_kinematics {
@@ -37,6 +43,14 @@ int inverse(const double *T, double *q_sols, double q6_des);
 }
 
 extern "C" {
+void ur5_ik_batch(size_t n, const double *poses, double (*solutions)[6], int *counts);
+void kr6_ik_batch(size_t n, const double *poses, double (*solutions)[6], int *counts);
+void irb140_ik_batch(size_t n, const double *poses, double (*solutions)[6], int *counts);
+void puma_ik_batch(size_t n, const double *poses, double (*solutions)[6], int *counts);
+void ur10e_ik_batch(size_t n, const double *poses, double (*solutions)[6], int *counts);
+void kingkong_ik_batch(size_t n, const double *poses, double (*solutions)[6], int *counts);
+int ur10e_ik(const double pose[16], double solutions[][6]);
+int kingkong_ik(const double pose[16], double solutions[][6]);
 int ur5_ik(const double pose[16], double solutions[][6]);
 int kr6_ik(const double pose[16], double solutions[][6]);
 int irb140_ik(const double pose[16], double solutions[][6]);
@@ -54,11 +68,14 @@ static const opw_params IRB140 = {0.070, 0.0, 0.0, 0.352, 0.360, 0.380, 0.065};
 static const opw_params PUMA = {0.0, -0.0203, 0.15005, 0.67183, 0.4318, 0.4318, 0.0};
 
 typedef int (*solve_fn)(const double *pose, double (*sols)[6]);
+typedef void (*batch_fn)(size_t n, const double *poses, double (*sols)[6], int *counts);
 
 static int ikgen_ur5(const double *p, double (*s)[6]) { return ur5_ik(p, s); }
 static int ikgen_kr6(const double *p, double (*s)[6]) { return kr6_ik(p, s); }
 static int ikgen_irb140(const double *p, double (*s)[6]) { return irb140_ik(p, s); }
 static int ikgen_puma(const double *p, double (*s)[6]) { return puma_ik(p, s); }
+static int ikgen_ur10e(const double *p, double (*s)[6]) { return ur10e_ik(p, s); }
+static int ikgen_kingkong(const double *p, double (*s)[6]) { return kingkong_ik(p, s); }
 static int tight_ikgen(const double *p, double (*s)[6]) { return ur_tight_ikgen_atan2(p, s); }
 static int tight_libm(const double *p, double (*s)[6]) { return ur_tight_libm(p, s); }
 static int opw_kr6(const double *p, double (*s)[6]) { return opw_ik(&KR6, p, s); }
@@ -81,29 +98,56 @@ static int ikfast_kr6(const double *p, double (*s)[6])
     return n;
 }
 
+/* a solver called pose by pose (fn), or on a whole block of poses at once (batch: ikgen's _ik_batch) */
 struct Solver {
     const char *group, *name;
     solve_fn fn;
     int set;
+    batch_fn batch;
 };
 
 static const Solver SOLVERS[] = {
-    {"ur5", "ikgen_ur5", ikgen_ur5, 0},
-    {"ur5", "ur_kin", ur_kin, 1},
-    {"ur5", "ur_tight_ikgen_atan2", tight_ikgen, 0},
-    {"ur5", "ur_tight_libm", tight_libm, 0},
-    {"kr6", "ikgen_kr6", ikgen_kr6, 0},
-    {"kr6", "opw_kr6", opw_kr6, 0},
-    {"kr6", "ikfast_kr6", ikfast_kr6, 0},
-    {"irb140", "ikgen_irb140", ikgen_irb140, 0},
-    {"irb140", "opw_irb140", opw_irb140, 0},
-    {"puma", "ikgen_puma", ikgen_puma, 0},
-    {"puma", "opw_puma", opw_puma, 0},
+    {"ur5", "ikgen_ur5", ikgen_ur5, 0, NULL},
+    {"ur5", "ikgen_ur5_batch", NULL, 0, ur5_ik_batch},
+    {"ur5", "ur_kin", ur_kin, 1, NULL},
+    {"ur5", "ur_tight_ikgen_atan2", tight_ikgen, 0, NULL},
+    {"ur5", "ur_tight_libm", tight_libm, 0, NULL},
+    {"kr6", "ikgen_kr6", ikgen_kr6, 0, NULL},
+    {"kr6", "ikgen_kr6_batch", NULL, 0, kr6_ik_batch},
+    {"kr6", "opw_kr6", opw_kr6, 0, NULL},
+    {"kr6", "ikfast_kr6", ikfast_kr6, 0, NULL},
+    {"irb140", "ikgen_irb140", ikgen_irb140, 0, NULL},
+    {"irb140", "ikgen_irb140_batch", NULL, 0, irb140_ik_batch},
+    {"irb140", "opw_irb140", opw_irb140, 0, NULL},
+    {"puma", "ikgen_puma", ikgen_puma, 0, NULL},
+    {"puma", "ikgen_puma_batch", NULL, 0, puma_ik_batch},
+    {"puma", "opw_puma", opw_puma, 0, NULL},
+    {"ur10e", "ikgen_ur10e", ikgen_ur10e, 0, NULL},
+    {"ur10e", "ikgen_ur10e_batch", NULL, 0, ur10e_ik_batch},
+    {"kingkong", "ikgen_kingkong", ikgen_kingkong, 0, NULL},
+    {"kingkong", "ikgen_kingkong_batch", NULL, 0, kingkong_ik_batch},
 };
 static const int NSOLVERS = sizeof SOLVERS / sizeof SOLVERS[0];
 
 static double sols[MAXS][6];
 static volatile double sink_;
+
+/* solutions of poses[0..n) by s into out (n * MAXS rows, unused ones left as they are), counts into k */
+static void solve_all(const Solver *s, const double *poses, long n, double (*out)[6], int *k)
+{
+    if (s->batch) {
+        static std::vector<double> buf;
+        buf.assign(n * MAXS * 6, 0.0);
+        s->batch((size_t)n, poses, (double (*)[6])buf.data(), k);
+        for (long i = 0; i < n; ++i)
+            for (int j = 0; j < 6 * (k[i] > 0 ? k[i] : 0); ++j) (&out[i * MAXS][0])[j] = buf[i * BATCH_MAX * 6 + j];
+        return;
+    }
+    for (long i = 0; i < n; ++i) {
+        k[i] = s->fn(poses + 16 * i, sols);
+        for (int j = 0; j < 6 * k[i]; ++j) (&out[i * MAXS][0])[j] = (&sols[0][0])[j];
+    }
+}
 
 static double now_ns()
 {
@@ -141,7 +185,14 @@ int main(int argc, char **argv)
             if (std::strcmp(SOLVERS[i].name, argv[2]) == 0) s = &SOLVERS[i];
         if (s == NULL && std::strcmp(argv[2], "none") != 0) return usage(argv[0]);
         double total = 0;
-        for (long i = 0; i < n; ++i) total += s ? s->fn(&poses[16 * i], sols) + sols[0][0] : poses[16 * i];
+        if (s && s->batch) {
+            std::vector<double> out(n * MAXS * 6);
+            std::vector<int> k(n);
+            s->batch((size_t)n, poses.data(), (double (*)[6])out.data(), k.data());
+            total = out[0];
+        } else {
+            for (long i = 0; i < n; ++i) total += s ? s->fn(&poses[16 * i], sols) + sols[0][0] : poses[16 * i];
+        }
         sink_ = total;
         return 0;
     }
@@ -158,6 +209,8 @@ int main(int argc, char **argv)
         if (group[s]->set >= (int)sets.size()) return usage(argv[0]);
     const long nb = (n + block - 1) / block;
     std::vector<double> times(m * passes * nb), counts(m * n), all(m * n * MAXS * 6, 0.0);
+    std::vector<double> bsol(block * MAXS * 6);
+    std::vector<int> bcount(block);
     for (long pass = 0; pass < passes; ++pass) {
         for (long b = 0; b < nb; ++b) {
             const long lo = b * block, hi = lo + block < n ? lo + block : n;
@@ -166,20 +219,23 @@ int main(int argc, char **argv)
                 const double *src = sets[group[s]->set].data();
                 const solve_fn fn = group[s]->fn;
                 const double t0 = now_ns();
-                for (long i = lo; i < hi; ++i) {
-                    const int k = fn(src + 16 * i, sols);
-                    sink_ = sols[0][0];
-                    if (pass == 0) counts[s * n + i] = k;
+                if (group[s]->batch) {
+                    group[s]->batch((size_t)(hi - lo), src + 16 * lo, (double (*)[6])bsol.data(), bcount.data());
+                    sink_ = bsol[0];
+                } else {
+                    for (long i = lo; i < hi; ++i) {
+                        fn(src + 16 * i, sols);
+                        sink_ = sols[0][0];
+                    }
                 }
                 times[(s * passes + pass) * nb + b] = (now_ns() - t0) / (double)(hi - lo);
             }
         }
     }
+    std::vector<int> k(n);
     for (int s = 0; s < m; ++s) {
-        for (long i = 0; i < n; ++i) {
-            const int k = group[s]->fn(sets[group[s]->set].data() + 16 * i, sols);
-            for (int j = 0; j < 6 * k; ++j) all[(s * n + i) * MAXS * 6 + j] = (&sols[0][0])[j];
-        }
+        solve_all(group[s], sets[group[s]->set].data(), n, (double (*)[6])&all[s * n * MAXS * 6], k.data());
+        for (long i = 0; i < n; ++i) counts[s * n + i] = k[i];
     }
     FILE *f = std::fopen(argv[6], "wb");
     std::fwrite(times.data(), sizeof(double), times.size(), f);

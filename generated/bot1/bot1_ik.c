@@ -104,17 +104,10 @@ BOT1_INLINE_ bool bot1_all_finite_(const double *x, int n)
     return any == 0u;
 }
 
-/*
- * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
- * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
- * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
- * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
- * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
- * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
- * 0. libm's atan2 was three quarters of the solve time.
- */
-BOT1_INLINE_ double bot1_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+/* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
+   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
+   random poses mispredict */
+BOT1_INLINE_ double bot1_sel_(uint64_t m, double a, double b)
 {
     uint64_t ia;
     uint64_t ib;
@@ -125,6 +118,20 @@ BOT1_INLINE_ double bot1_sel_(uint64_t m, double a, double b) /* a where m is al
     return a;
 }
 
+/*
+ * atan2 for the solver, without a branch or a select: the arctangent polynomial of fdlibm's atan
+ * (Sun Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is
+ * freely granted, provided that this notice is preserved") on |t| <= tan(pi/8), after one
+ * reduction that needs no choice: for 0 <= u = min/max of |x|, |y| <= 1, atan u = atan c +
+ * atan t with c = tan(pi/8) and t = (u - c)/(1 + c u), which maps [0, 1] onto [-c, c] (one
+ * division in all). The octant is put back with copysign alone: pi/2 - r where |y| > |x|,
+ * pi - r where x < 0, the sign of y. Absolute error below 5e-16 rad (2 ulp of pi; a result near
+ * 0 is good to that much, not to its own ulp, but atan2(0, x) is exactly 0 or pi); finite
+ * arguments only (the solver never passes others), and ones below 1e-300 in magnitude count as
+ * 0 (atan2(0, 0) = 0).
+ * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
+ * twice as long.
+ */
 BOT1_INLINE_ double bot1_atan2_(double y, double x)
 {
     static const double aT[11] = {
@@ -134,38 +141,163 @@ BOT1_INLINE_ double bot1_atan2_(double y, double x)
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = BOT1_IK_FABS(x);
     const double ay = BOT1_IK_FABS(y);
-    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = bot1_sel_(sw, ax, ay);
-    const double den = bot1_sel_(sw, ay, ax);
-    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = bot1_sel_(k, num - den, num);
-    const double d2 = bot1_sel_(k, den + num, den);
-    const double t = n2 / bot1_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
+    const double num = bot1_min_(ax, ay);
+    const double den = bot1_max_(bot1_max_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
     const double z = t * t;
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double p = t * (s1 + s2);
-    double r = bot1_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
-    r = bot1_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
-    r = bot1_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return BOT1_IK_COPYSIGN(r, y);
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = (num > 0.0) ? r0 : 0.0;
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - BOT1_IK_COPYSIGN(0.7853981633974483, d)) + BOT1_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - BOT1_IK_COPYSIGN(1.5707963267948966, x)) + BOT1_IK_COPYSIGN(r1, x);
+    return BOT1_IK_COPYSIGN(r2, y);
 }
-/* x in (-3 pi, 3 pi) brought into [-pi, pi] */
-static double bot1_wrap_(double x)
+/* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
+BOT1_INLINE_ double bot1_wrap_(double x)
 {
-    return (x > 3.141592653589793) ? (x - 6.283185307179586)
-                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
+    const uint64_t out = -(uint64_t)(BOT1_IK_FABS(x) > 3.141592653589793);
+    return x - bot1_sel_(out, BOT1_IK_COPYSIGN(6.283185307179586, x), 0.0);
 }
-/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
-   configuration that free angles keep in singular poses. */
-static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF],
-                 double sol[][BOT1_IK_DOF])
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+BOT1_INLINE_ bool bot1_beyond_(const double pose[16])
+{
+    return BOT1_IK_FABS(pose[3]) > 3.5 || BOT1_IK_FABS(pose[7]) > 3.5 || BOT1_IK_FABS(pose[11]) > 3.5;
+}
+
+/* The usual pose's solver: the steps below without their singular, degenerate and double-root
+   cases. It returns -2 where the pose is such a case; the full solver then solves it from the
+   start. */
+static int bot1_usual_(const double pose[16], const double hint[2 * BOT1_IK_DOF],
+                      double sol[][BOT1_IK_DOF])
 {
     int n = 0;
-    if (!bot1_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (BOT1_IK_FABS(pose[3]) > 3.5 || BOT1_IK_FABS(pose[7]) > 3.5 || BOT1_IK_FABS(pose[11]) > 3.5) return 0;
+    (void)hint;
+    {
+    const double r11 = pose[0];
+    const double r13 = pose[2];
+    const double px = pose[3];
+    const double r21 = pose[4];
+    const double r23 = pose[6];
+    const double py = pose[7];
+    const double r31 = pose[8];
+    const double r33 = pose[10];
+    const double pz = pose[11];
+    const double wz = pz - 0.1*r31 - 0.1*r33;
+    /* θ3 by 3.2.2 (translation along axis 1) */
+    const double C3 = wz - 0.2;
+    if (BOT1_IK_FABS(C3) > 0.500000000175) return n; /* out of reach */
+    /* wrist point */
+    const double wx = px - 0.1*r11 - 0.1*r13;
+    const double wy = py - 0.1*r21 - 0.1*r23;
+    /* a free angle where ρ = 0 */
+    const double Cc3 = bot1_min_(0.5, bot1_max_(-0.5, C3));
+    const double sq3 = BOT1_IK_SQRT(bot1_max_(0.0, 0.25 - Cc3*Cc3));
+    if (sq3 <= 5e-08) return -2; /* a double root */
+    for (int b1 = 0; b1 < 2; ++b1) { /* the roots of 3 */
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
+        const double x3 = -0.5*sg1*sq3;
+        const double c3 = 4.0*x3;
+        /* θ1, θ2 by 3.2.2: planar two-link */
+        const double ux1 = 0.5*c3 + 0.3;
+        /* θ1: law of cosines */
+        const double t0 = wx*wx;
+        const double t1 = wy*wy;
+        const double C1 = 1.4285714285714286*t0 + 1.4285714285714286*t1 - 1.4285714285714286*ux1*ux1 + 0.11785714285714283;
+        const double rr1 = t0 + t1;
+        const double rho1 = BOT1_IK_SQRT(rr1);
+        if (BOT1_IK_FABS(C1) > rho1 + 1.7500000000000002e-10) continue; /* out of reach */
+        const double y3 = 0.5*Cc3;
+        const double a3 = bot1_atan2_(y3, x3);
+        const double s3 = 4.0*y3;
+        if (!(rho1 > 1.7500000000000002e-10)) return -2; /* a free angle where ρ = 0 */
+        const double Cc1 = bot1_min_(rho1, bot1_max_(C1, -rho1));
+        const double sq1 = BOT1_IK_SQRT(bot1_max_(0.0, -Cc1*Cc1 + rr1));
+        if (sq1 <= 1e-07*rho1) return -2; /* a double root */
+        const double t2 = Cc1 - 0.35;
+        /* the second link's turn from the first at the first root (at the other, minus it) */
+        const double a1r = bot1_atan2_(-sq1, t2);
+        const double a1u = bot1_atan2_(-0.2, ux1);
+        const double i1u = 1.0/BOT1_IK_SQRT((sq1*sq1 + t2*t2)*(ux1*ux1 + 0.04000000000000001));
+        const double i1 = 1.0/rr1;
+        for (int b2 = 0; b2 < 2; ++b2) { /* the roots of 1 */
+            const double sg2 = (b2 != 0) ? -1.0 : 1.0;
+            const double t3 = sg2*sq1;
+            const double x1 = Cc1*wx - t3*wy;
+            const double y1 = Cc1*wy + t3*wx;
+            const double a1 = bot1_atan2_(y1, x1);
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double t15 = sg2*sq1;
+            const double t16 = 0.2*t15 + ux1*(Cc1 - 0.35);
+            const double t17 = c1*i1u;
+            const double t18 = 0.2*Cc1 - t15*ux1 - 0.06999999999999999;
+            const double t19 = i1u*s1;
+            const double t4 = t16*t17;
+            const double t5 = c3*r11;
+            const double t6 = t17*t18;
+            const double t7 = c3*r21;
+            const double t8 = t16*t19;
+            const double t9 = t18*t19;
+            const double t10 = c3*r13;
+            const double t11 = c3*r23;
+            const double t12 = r21*s3;
+            const double t13 = r23*s3;
+            const double t20 = s3*t4;
+            const double t21 = 0.2*Cc1 - sg2*sq1*ux1 - 0.06999999999999999;
+            const double r11_3 = r31*s3 + t4*t5 - t5*t9 + t6*t7 + t7*t8;
+            const double r13_3 = r33*s3 + t10*t4 - t10*t9 + t11*t6 + t11*t8;
+            const double r21_3 = c3*r31 + i1u*r11*s1*s3*t21 - r11*t20 - t12*t6 - t12*t8;
+            const double r23_3 = c3*r33 + i1u*r13*s1*s3*t21 - r13*t20 - t13*t6 - t13*t8;
+            const double r31_3 = r11*t6 + r11*t8 - r21*t4 + r21*t9;
+            const double r33_3 = r13*t6 + r13*t8 - r23*t4 + r23*t9;
+            /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+            /* Φ2 from the third column (Equation 30) */
+            const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+            const double a5p = bot1_atan2_(sq5, r33_3);
+            /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+            if (!(sq5 > 1e-10)) return -2; /* singular: the angle keeps its hint value */
+            const double t14 = 1.0/sq5;
+            const double a4p = bot1_atan2_(r23_3, r13_3);
+            const double c4p = r13_3*t14;
+            const double s4p = r23_3*t14;
+            /* Φ3 = what is left */
+            const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+            const double u6py = c4p*r21_3 - r11_3*s4p;
+            const double u6pn2 = u6px*u6px + u6py*u6py;
+            if (!(u6pn2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
+            const double a6p = bot1_atan2_(u6py, u6px);
+            for (int b3 = 0; b3 < 2; ++b3) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
+                const double sg3 = (b3 != 0) ? -1.0 : 1.0;
+                const double a5 = a5p*sg3;
+                const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                sol[n][0] = a1;
+                sol[n][1] = bot1_wrap_(a1r*sg2 - a1u);
+                sol[n][2] = a3;
+                sol[n][3] = a4;
+                sol[n][4] = a5;
+                sol[n][5] = a6;
+                ++n;
+            }
+        }
+    }
+    }
+    return n;
+}
+
+/* Every case: the pose that the usual pose's solver bailed on. */
+static int bot1_full_(const double pose[16], const double hint[2 * BOT1_IK_DOF],
+                     double sol[][BOT1_IK_DOF])
+{
+    int n = 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -192,8 +324,10 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
     /* wrist point */
     const double wx = px - 0.1*r11 - 0.1*r13;
     const double wy = py - 0.1*r21 - 0.1*r23;
+    /* a free angle where ρ = 0 */
     const double Cc3 = bot1_min_(0.5, bot1_max_(-0.5, C3));
     const double sq3 = BOT1_IK_SQRT(bot1_max_(0.0, 0.25 - Cc3*Cc3));
+    /* a double root */
     const double one3 = (sq3 <= 5e-08) ? 1.0 : 0.0;
     const double nt3 = one3 + 2.0;
     const int nb1 = n;
@@ -223,9 +357,11 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
         const double y3 = 0.5*cw3;
         const double a3 = bot1_atan2_(y3, x3);
         const double s3 = 4.0*y3;
+        /* a free angle where ρ = 0 */
         const double deg1 = (rho1 > 1.7500000000000002e-10) ? 0.0 : 1.0;
         const double Cc1 = bot1_min_(rho1, bot1_max_(C1, -rho1));
         const double sq1 = BOT1_IK_SQRT(bot1_max_(0.0, -Cc1*Cc1 + rr1));
+        /* a double root */
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
         const double t2 = Cc1 - 0.35;
         /* the second link's turn from the first at the first root (at the other, minus it) */
@@ -296,13 +432,12 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
             const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
             const double a5p = bot1_atan2_(sq5, r33_3);
             /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
-            const double u4pn2 = r13_3*r13_3 + r23_3*r23_3;
             /* singular: the angle keeps its hint value */
-            const double u4pxs = (u4pn2 > 1.0000000000000001e-20) ? r13_3 : hc4;
-            const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? r23_3 : hs4;
-            const double u4pn = BOT1_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
-            const double a4p = bot1_atan2_(u4pys, u4pxs);
+            const double u4pxs = (sq5 > 1e-10) ? r13_3 : hc4;
+            const double u4pys = (sq5 > 1e-10) ? r23_3 : hs4;
+            const double u4pn = (sq5 > 1e-10) ? sq5 : BOT1_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
             const double t14 = 1.0/u4pn;
+            const double a4p = bot1_atan2_(u4pys, u4pxs);
             const double c4p = t14*u4pxs;
             const double s4p = t14*u4pys;
             /* Φ3 = what is left */
@@ -317,9 +452,9 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
                 const double sg3 = (b3 != 0) ? -1.0 : 1.0;
                 if (sq5 <= 1e-10 && sg3 < 0.0) continue; /* singular wrist: one solution */
                 const double a5 = a5p*sg3;
-                const double a4f = (a4p >= 0.0) ? a4p - 3.141592653589793 : a4p + 3.141592653589793;
+                const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
                 const double a4 = (sg3 > 0.0) ? a4p : a4f;
-                const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
+                const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
                 const double a6 = (sg3 > 0.0) ? a6p : a6f;
                 sol[n][0] = a1;
                 sol[n][1] = a2;
@@ -333,6 +468,18 @@ static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF]
     }
     }
     return n;
+}
+
+/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
+   configuration that free angles keep in singular poses. */
+static int bot1_solve_(const double pose[16], const double hint[2 * BOT1_IK_DOF],
+                 double sol[][BOT1_IK_DOF])
+{
+    int n;
+    if (!bot1_all_finite_(pose, 12)) return -1;
+    if (bot1_beyond_(pose)) return 0;
+    n = bot1_usual_(pose, hint, sol);
+    return (n != -2) ? n : bot1_full_(pose, hint, sol);
 }
 
 int bot1_ik(const double pose[BOT1_IK_STATIC 16],
@@ -463,6 +610,499 @@ int bot1_ik_nearest(const double pose[BOT1_IK_STATIC 16],
     return found;
 }
 
+/*
+ * _ik_batch in SIMD lanes: the usual pose's solver on BOT1_IK_LANES poses at once, its loops
+ * unrolled into one straight line without a jump, each candidate solution with a flag that says
+ * whether it is one, so that the compiler runs the loop over the poses in vector lanes. It does
+ * where sqrt may be a vector instruction (-fno-math-errno, or -ffast-math) and the target has
+ * 256-bit vectors (-mavx2, -march=native on a recent x86-64): there a pose takes a fraction of
+ * the time of an _ik call (gcc 12 and clang 14, -O2 or -O3). Elsewhere the batch calls _ik pose by pose
+ * (the unrolled loop run one pose at a time would be slower than that); define
+ * BOT1_IK_USE_LANES to 1 or 0 to choose. The solutions are the same either way.
+ */
+#ifndef BOT1_IK_USE_LANES
+#if defined(__NO_MATH_ERRNO__) && (defined(__AVX2__) || defined(__AVX512F__))
+#define BOT1_IK_USE_LANES 1
+#else
+#define BOT1_IK_USE_LANES 0
+#endif
+#endif
+#if BOT1_IK_USE_LANES
+#ifndef BOT1_IK_LANES
+#define BOT1_IK_LANES 8
+#endif
+#define BOT1_IK_CANDIDATES_ 8
+
+/* max and min as bit-mask selects (a ?: here would let gcc split sqrt(max(0, x)) into two paths) */
+BOT1_INLINE_ double bot1_lmax_(double a, double b) { return bot1_sel_(-(uint64_t)(a > b), a, b); }
+BOT1_INLINE_ double bot1_lmin_(double a, double b) { return bot1_sel_(-(uint64_t)(a < b), a, b); }
+
+/* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
+   is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
+static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_IK_CANDIDATES_][BOT1_IK_LANES],
+                      double cand[BOT1_IK_CANDIDATES_][BOT1_IK_DOF][BOT1_IK_LANES], uint64_t rare[BOT1_IK_LANES])
+{
+    int i;
+    for (i = 0; i < BOT1_IK_LANES; ++i) {
+        uint64_t rare_ = 0u;
+        const double r11 = lp[0][i];
+        const double r13 = lp[2][i];
+        const double px = lp[3][i];
+        const double r21 = lp[4][i];
+        const double r23 = lp[6][i];
+        const double py = lp[7][i];
+        const double r31 = lp[8][i];
+        const double r33 = lp[10][i];
+        const double pz = lp[11][i];
+        const double wz = pz - 0.1*r31 - 0.1*r33;
+        /* θ3 by 3.2.2 (translation along axis 1) */
+        const double C3 = wz - 0.2;
+        const int ok1 = BOT1_IK_FABS(C3) > 0.500000000175;
+        const int ok2 = !ok1;
+        /* wrist point */
+        const double wx = px - 0.1*r11 - 0.1*r13;
+        const double wy = py - 0.1*r21 - 0.1*r23;
+        /* a free angle where ρ = 0 */
+        const double Cc3 = bot1_lmin_(0.5, bot1_lmax_(-0.5, C3));
+        const double sq3 = BOT1_IK_SQRT(bot1_lmax_(0.0, 0.25 - Cc3*Cc3));
+        const int ok3 = sq3 <= 5e-08;
+        rare_ |= (uint64_t)(ok2 & ok3);
+        { /* the roots of 3: sg1 = +1 */
+            const double sg1 = 1.0;
+            const double x3 = -0.5*sg1*sq3;
+            const double c3 = 4.0*x3;
+            /* θ1, θ2 by 3.2.2: planar two-link */
+            const double ux1 = 0.5*c3 + 0.3;
+            /* θ1: law of cosines */
+            const double t0 = wx*wx;
+            const double t1 = wy*wy;
+            const double C1 = 1.4285714285714286*t0 + 1.4285714285714286*t1 - 1.4285714285714286*ux1*ux1 + 0.11785714285714283;
+            const double rr1 = t0 + t1;
+            const double rho1 = BOT1_IK_SQRT(rr1);
+            const int ok4 = BOT1_IK_FABS(C1) > rho1 + 1.7500000000000002e-10;
+            const int ok5 = ok2 & !ok4;
+            const double y3 = 0.5*Cc3;
+            const double a3 = bot1_atan2_(y3, x3);
+            const double s3 = 4.0*y3;
+            const int ok6 = rho1 > 1.7500000000000002e-10;
+            rare_ |= (uint64_t)(ok5 & !ok6);
+            const double Cc1 = bot1_lmin_(rho1, bot1_lmax_(C1, -rho1));
+            const double sq1 = BOT1_IK_SQRT(bot1_lmax_(0.0, -Cc1*Cc1 + rr1));
+            const int ok7 = sq1 <= 1e-07*rho1;
+            rare_ |= (uint64_t)(ok5 & ok7);
+            const double t2 = Cc1 - 0.35;
+            /* the second link's turn from the first at the first root (at the other, minus it) */
+            const double a1r = bot1_atan2_(-sq1, t2);
+            const double a1u = bot1_atan2_(-0.2, ux1);
+            const double i1u = 1.0/BOT1_IK_SQRT((sq1*sq1 + t2*t2)*(ux1*ux1 + 0.04000000000000001));
+            const double i1 = 1.0/rr1;
+            { /* the roots of 1: sg2 = +1 */
+                const double sg2 = 1.0;
+                const double t3 = sg2*sq1;
+                const double x1 = Cc1*wx - t3*wy;
+                const double y1 = Cc1*wy + t3*wx;
+                const double a1 = bot1_atan2_(y1, x1);
+                const double c1 = i1*x1;
+                const double s1 = i1*y1;
+                const double t15 = sg2*sq1;
+                const double t16 = 0.2*t15 + ux1*(Cc1 - 0.35);
+                const double t17 = c1*i1u;
+                const double t18 = 0.2*Cc1 - t15*ux1 - 0.06999999999999999;
+                const double t19 = i1u*s1;
+                const double t4 = t16*t17;
+                const double t5 = c3*r11;
+                const double t6 = t17*t18;
+                const double t7 = c3*r21;
+                const double t8 = t16*t19;
+                const double t9 = t18*t19;
+                const double t10 = c3*r13;
+                const double t11 = c3*r23;
+                const double t12 = r21*s3;
+                const double t13 = r23*s3;
+                const double t20 = s3*t4;
+                const double t21 = 0.2*Cc1 - sg2*sq1*ux1 - 0.06999999999999999;
+                const double r11_3 = r31*s3 + t4*t5 - t5*t9 + t6*t7 + t7*t8;
+                const double r13_3 = r33*s3 + t10*t4 - t10*t9 + t11*t6 + t11*t8;
+                const double r21_3 = c3*r31 + i1u*r11*s1*s3*t21 - r11*t20 - t12*t6 - t12*t8;
+                const double r23_3 = c3*r33 + i1u*r13*s1*s3*t21 - r13*t20 - t13*t6 - t13*t8;
+                const double r31_3 = r11*t6 + r11*t8 - r21*t4 + r21*t9;
+                const double r33_3 = r13*t6 + r13*t8 - r23*t4 + r23*t9;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = bot1_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const int ok8 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok5 & !ok8);
+                const double t14 = 1.0/sq5;
+                const double a4p = bot1_atan2_(r23_3, r13_3);
+                const double c4p = r13_3*t14;
+                const double s4p = r23_3*t14;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok9 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok5 & !ok9);
+                const double a6p = bot1_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[0][i] = (uint64_t)(ok5);
+                    cand[0][0][i] = a1;
+                    cand[0][1][i] = bot1_wrap_(a1r*sg2 - a1u);
+                    cand[0][2][i] = a3;
+                    cand[0][3][i] = a4;
+                    cand[0][4][i] = a5;
+                    cand[0][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[1][i] = (uint64_t)(ok5);
+                    cand[1][0][i] = a1;
+                    cand[1][1][i] = bot1_wrap_(a1r*sg2 - a1u);
+                    cand[1][2][i] = a3;
+                    cand[1][3][i] = a4;
+                    cand[1][4][i] = a5;
+                    cand[1][5][i] = a6;
+                }
+            }
+            { /* the roots of 1: sg2 = -1 */
+                const double sg2 = -1.0;
+                const double t3 = sg2*sq1;
+                const double x1 = Cc1*wx - t3*wy;
+                const double y1 = Cc1*wy + t3*wx;
+                const double a1 = bot1_atan2_(y1, x1);
+                const double c1 = i1*x1;
+                const double s1 = i1*y1;
+                const double t15 = sg2*sq1;
+                const double t16 = 0.2*t15 + ux1*(Cc1 - 0.35);
+                const double t17 = c1*i1u;
+                const double t18 = 0.2*Cc1 - t15*ux1 - 0.06999999999999999;
+                const double t19 = i1u*s1;
+                const double t4 = t16*t17;
+                const double t5 = c3*r11;
+                const double t6 = t17*t18;
+                const double t7 = c3*r21;
+                const double t8 = t16*t19;
+                const double t9 = t18*t19;
+                const double t10 = c3*r13;
+                const double t11 = c3*r23;
+                const double t12 = r21*s3;
+                const double t13 = r23*s3;
+                const double t20 = s3*t4;
+                const double t21 = 0.2*Cc1 - sg2*sq1*ux1 - 0.06999999999999999;
+                const double r11_3 = r31*s3 + t4*t5 - t5*t9 + t6*t7 + t7*t8;
+                const double r13_3 = r33*s3 + t10*t4 - t10*t9 + t11*t6 + t11*t8;
+                const double r21_3 = c3*r31 + i1u*r11*s1*s3*t21 - r11*t20 - t12*t6 - t12*t8;
+                const double r23_3 = c3*r33 + i1u*r13*s1*s3*t21 - r13*t20 - t13*t6 - t13*t8;
+                const double r31_3 = r11*t6 + r11*t8 - r21*t4 + r21*t9;
+                const double r33_3 = r13*t6 + r13*t8 - r23*t4 + r23*t9;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = bot1_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const int ok10 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok5 & !ok10);
+                const double t14 = 1.0/sq5;
+                const double a4p = bot1_atan2_(r23_3, r13_3);
+                const double c4p = r13_3*t14;
+                const double s4p = r23_3*t14;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok11 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok5 & !ok11);
+                const double a6p = bot1_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[2][i] = (uint64_t)(ok5);
+                    cand[2][0][i] = a1;
+                    cand[2][1][i] = bot1_wrap_(a1r*sg2 - a1u);
+                    cand[2][2][i] = a3;
+                    cand[2][3][i] = a4;
+                    cand[2][4][i] = a5;
+                    cand[2][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[3][i] = (uint64_t)(ok5);
+                    cand[3][0][i] = a1;
+                    cand[3][1][i] = bot1_wrap_(a1r*sg2 - a1u);
+                    cand[3][2][i] = a3;
+                    cand[3][3][i] = a4;
+                    cand[3][4][i] = a5;
+                    cand[3][5][i] = a6;
+                }
+            }
+        }
+        { /* the roots of 3: sg1 = -1 */
+            const double sg1 = -1.0;
+            const double x3 = -0.5*sg1*sq3;
+            const double c3 = 4.0*x3;
+            /* θ1, θ2 by 3.2.2: planar two-link */
+            const double ux1 = 0.5*c3 + 0.3;
+            /* θ1: law of cosines */
+            const double t0 = wx*wx;
+            const double t1 = wy*wy;
+            const double C1 = 1.4285714285714286*t0 + 1.4285714285714286*t1 - 1.4285714285714286*ux1*ux1 + 0.11785714285714283;
+            const double rr1 = t0 + t1;
+            const double rho1 = BOT1_IK_SQRT(rr1);
+            const int ok12 = BOT1_IK_FABS(C1) > rho1 + 1.7500000000000002e-10;
+            const int ok13 = ok2 & !ok12;
+            const double y3 = 0.5*Cc3;
+            const double a3 = bot1_atan2_(y3, x3);
+            const double s3 = 4.0*y3;
+            const int ok14 = rho1 > 1.7500000000000002e-10;
+            rare_ |= (uint64_t)(ok13 & !ok14);
+            const double Cc1 = bot1_lmin_(rho1, bot1_lmax_(C1, -rho1));
+            const double sq1 = BOT1_IK_SQRT(bot1_lmax_(0.0, -Cc1*Cc1 + rr1));
+            const int ok15 = sq1 <= 1e-07*rho1;
+            rare_ |= (uint64_t)(ok13 & ok15);
+            const double t2 = Cc1 - 0.35;
+            /* the second link's turn from the first at the first root (at the other, minus it) */
+            const double a1r = bot1_atan2_(-sq1, t2);
+            const double a1u = bot1_atan2_(-0.2, ux1);
+            const double i1u = 1.0/BOT1_IK_SQRT((sq1*sq1 + t2*t2)*(ux1*ux1 + 0.04000000000000001));
+            const double i1 = 1.0/rr1;
+            { /* the roots of 1: sg2 = +1 */
+                const double sg2 = 1.0;
+                const double t3 = sg2*sq1;
+                const double x1 = Cc1*wx - t3*wy;
+                const double y1 = Cc1*wy + t3*wx;
+                const double a1 = bot1_atan2_(y1, x1);
+                const double c1 = i1*x1;
+                const double s1 = i1*y1;
+                const double t15 = sg2*sq1;
+                const double t16 = 0.2*t15 + ux1*(Cc1 - 0.35);
+                const double t17 = c1*i1u;
+                const double t18 = 0.2*Cc1 - t15*ux1 - 0.06999999999999999;
+                const double t19 = i1u*s1;
+                const double t4 = t16*t17;
+                const double t5 = c3*r11;
+                const double t6 = t17*t18;
+                const double t7 = c3*r21;
+                const double t8 = t16*t19;
+                const double t9 = t18*t19;
+                const double t10 = c3*r13;
+                const double t11 = c3*r23;
+                const double t12 = r21*s3;
+                const double t13 = r23*s3;
+                const double t20 = s3*t4;
+                const double t21 = 0.2*Cc1 - sg2*sq1*ux1 - 0.06999999999999999;
+                const double r11_3 = r31*s3 + t4*t5 - t5*t9 + t6*t7 + t7*t8;
+                const double r13_3 = r33*s3 + t10*t4 - t10*t9 + t11*t6 + t11*t8;
+                const double r21_3 = c3*r31 + i1u*r11*s1*s3*t21 - r11*t20 - t12*t6 - t12*t8;
+                const double r23_3 = c3*r33 + i1u*r13*s1*s3*t21 - r13*t20 - t13*t6 - t13*t8;
+                const double r31_3 = r11*t6 + r11*t8 - r21*t4 + r21*t9;
+                const double r33_3 = r13*t6 + r13*t8 - r23*t4 + r23*t9;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = bot1_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const int ok16 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok13 & !ok16);
+                const double t14 = 1.0/sq5;
+                const double a4p = bot1_atan2_(r23_3, r13_3);
+                const double c4p = r13_3*t14;
+                const double s4p = r23_3*t14;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok17 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok13 & !ok17);
+                const double a6p = bot1_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[4][i] = (uint64_t)(ok13);
+                    cand[4][0][i] = a1;
+                    cand[4][1][i] = bot1_wrap_(a1r*sg2 - a1u);
+                    cand[4][2][i] = a3;
+                    cand[4][3][i] = a4;
+                    cand[4][4][i] = a5;
+                    cand[4][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[5][i] = (uint64_t)(ok13);
+                    cand[5][0][i] = a1;
+                    cand[5][1][i] = bot1_wrap_(a1r*sg2 - a1u);
+                    cand[5][2][i] = a3;
+                    cand[5][3][i] = a4;
+                    cand[5][4][i] = a5;
+                    cand[5][5][i] = a6;
+                }
+            }
+            { /* the roots of 1: sg2 = -1 */
+                const double sg2 = -1.0;
+                const double t3 = sg2*sq1;
+                const double x1 = Cc1*wx - t3*wy;
+                const double y1 = Cc1*wy + t3*wx;
+                const double a1 = bot1_atan2_(y1, x1);
+                const double c1 = i1*x1;
+                const double s1 = i1*y1;
+                const double t15 = sg2*sq1;
+                const double t16 = 0.2*t15 + ux1*(Cc1 - 0.35);
+                const double t17 = c1*i1u;
+                const double t18 = 0.2*Cc1 - t15*ux1 - 0.06999999999999999;
+                const double t19 = i1u*s1;
+                const double t4 = t16*t17;
+                const double t5 = c3*r11;
+                const double t6 = t17*t18;
+                const double t7 = c3*r21;
+                const double t8 = t16*t19;
+                const double t9 = t18*t19;
+                const double t10 = c3*r13;
+                const double t11 = c3*r23;
+                const double t12 = r21*s3;
+                const double t13 = r23*s3;
+                const double t20 = s3*t4;
+                const double t21 = 0.2*Cc1 - sg2*sq1*ux1 - 0.06999999999999999;
+                const double r11_3 = r31*s3 + t4*t5 - t5*t9 + t6*t7 + t7*t8;
+                const double r13_3 = r33*s3 + t10*t4 - t10*t9 + t11*t6 + t11*t8;
+                const double r21_3 = c3*r31 + i1u*r11*s1*s3*t21 - r11*t20 - t12*t6 - t12*t8;
+                const double r23_3 = c3*r33 + i1u*r13*s1*s3*t21 - r13*t20 - t13*t6 - t13*t8;
+                const double r31_3 = r11*t6 + r11*t8 - r21*t4 + r21*t9;
+                const double r33_3 = r13*t6 + r13*t8 - r23*t4 + r23*t9;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = bot1_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const int ok18 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok13 & !ok18);
+                const double t14 = 1.0/sq5;
+                const double a4p = bot1_atan2_(r23_3, r13_3);
+                const double c4p = r13_3*t14;
+                const double s4p = r23_3*t14;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok19 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok13 & !ok19);
+                const double a6p = bot1_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[6][i] = (uint64_t)(ok13);
+                    cand[6][0][i] = a1;
+                    cand[6][1][i] = bot1_wrap_(a1r*sg2 - a1u);
+                    cand[6][2][i] = a3;
+                    cand[6][3][i] = a4;
+                    cand[6][4][i] = a5;
+                    cand[6][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - BOT1_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - BOT1_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[7][i] = (uint64_t)(ok13);
+                    cand[7][0][i] = a1;
+                    cand[7][1][i] = bot1_wrap_(a1r*sg2 - a1u);
+                    cand[7][2][i] = a3;
+                    cand[7][3][i] = a4;
+                    cand[7][4][i] = a5;
+                    cand[7][5][i] = a6;
+                }
+            }
+        }
+        rare[i] = rare_;
+    }
+}
+
+/* m <= BOT1_IK_LANES poses by the lanes, those they leave to it by the full solver */
+static void bot1_ik_block_(size_t m, const double *poses, double (*solutions)[BOT1_IK_DOF], int *counts)
+{
+    double lp[12][BOT1_IK_LANES];
+    uint64_t keep[BOT1_IK_CANDIDATES_][BOT1_IK_LANES];
+    double cand[BOT1_IK_CANDIDATES_][BOT1_IK_DOF][BOT1_IK_LANES];
+    uint64_t rare[BOT1_IK_LANES];
+    size_t i;
+    int e;
+    int k;
+    for (i = 0; i < BOT1_IK_LANES; ++i) {
+        const double *pose = poses + 16 * (i < m ? i : 0); /* (lanes beyond m: a copy of the first) */
+        for (e = 0; e < 12; ++e) {
+            lp[e][i] = pose[e];
+        }
+    }
+    bot1_lanes_((const double (*)[BOT1_IK_LANES])lp, keep, cand, rare);
+    for (i = 0; i < m; ++i) {
+        const double *pose = poses + 16 * i;
+        double (*sol)[BOT1_IK_DOF] = solutions + BOT1_IK_MAX_SOLUTIONS * i;
+        int c = 0;
+        if (rare[i] != 0u || !bot1_all_finite_(pose, 12) || bot1_beyond_(pose)) {
+            counts[i] = bot1_ik(pose, sol);
+            continue;
+        }
+        for (k = 0; k < BOT1_IK_CANDIDATES_; ++k) {
+            if (keep[k][i] != 0u) {
+                for (e = 0; e < BOT1_IK_DOF; ++e) {
+                    sol[c][e] = cand[k][e][i];
+                }
+                ++c;
+            }
+        }
+        counts[i] = c;
+    }
+}
+
+void bot1_ik_batch(size_t n, const double *poses, double (*solutions)[BOT1_IK_DOF], int *counts)
+{
+    long b;
+    const long blocks = (long)((n + BOT1_IK_LANES - 1) / BOT1_IK_LANES);
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (b = 0; b < blocks; ++b) {
+        const size_t first = (size_t)b * BOT1_IK_LANES;
+        const size_t m = (n - first < BOT1_IK_LANES) ? n - first : BOT1_IK_LANES;
+        bot1_ik_block_(m, poses + 16 * first, solutions + BOT1_IK_MAX_SOLUTIONS * first, counts + first);
+    }
+}
+#else
 void bot1_ik_batch(size_t n, const double *poses, double (*solutions)[BOT1_IK_DOF], int *counts)
 {
     long i;
@@ -474,6 +1114,7 @@ void bot1_ik_batch(size_t n, const double *poses, double (*solutions)[BOT1_IK_DO
         counts[i] = bot1_ik(poses + 16 * i, solutions + BOT1_IK_MAX_SOLUTIONS * i);
     }
 }
+#endif
 
 void bot1_fk(const double q[BOT1_IK_STATIC BOT1_IK_DOF],
              double pose[BOT1_IK_STATIC 16])

@@ -104,17 +104,10 @@ BOT2_INLINE_ bool bot2_all_finite_(const double *x, int n)
     return any == 0u;
 }
 
-/*
- * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
- * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
- * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
- * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
- * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
- * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
- * 0. libm's atan2 was three quarters of the solve time.
- */
-BOT2_INLINE_ double bot2_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+/* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
+   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
+   random poses mispredict */
+BOT2_INLINE_ double bot2_sel_(uint64_t m, double a, double b)
 {
     uint64_t ia;
     uint64_t ib;
@@ -125,6 +118,20 @@ BOT2_INLINE_ double bot2_sel_(uint64_t m, double a, double b) /* a where m is al
     return a;
 }
 
+/*
+ * atan2 for the solver, without a branch or a select: the arctangent polynomial of fdlibm's atan
+ * (Sun Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is
+ * freely granted, provided that this notice is preserved") on |t| <= tan(pi/8), after one
+ * reduction that needs no choice: for 0 <= u = min/max of |x|, |y| <= 1, atan u = atan c +
+ * atan t with c = tan(pi/8) and t = (u - c)/(1 + c u), which maps [0, 1] onto [-c, c] (one
+ * division in all). The octant is put back with copysign alone: pi/2 - r where |y| > |x|,
+ * pi - r where x < 0, the sign of y. Absolute error below 5e-16 rad (2 ulp of pi; a result near
+ * 0 is good to that much, not to its own ulp, but atan2(0, x) is exactly 0 or pi); finite
+ * arguments only (the solver never passes others), and ones below 1e-300 in magnitude count as
+ * 0 (atan2(0, 0) = 0).
+ * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
+ * twice as long.
+ */
 BOT2_INLINE_ double bot2_atan2_(double y, double x)
 {
     static const double aT[11] = {
@@ -134,38 +141,232 @@ BOT2_INLINE_ double bot2_atan2_(double y, double x)
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = BOT2_IK_FABS(x);
     const double ay = BOT2_IK_FABS(y);
-    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = bot2_sel_(sw, ax, ay);
-    const double den = bot2_sel_(sw, ay, ax);
-    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = bot2_sel_(k, num - den, num);
-    const double d2 = bot2_sel_(k, den + num, den);
-    const double t = n2 / bot2_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
+    const double num = bot2_min_(ax, ay);
+    const double den = bot2_max_(bot2_max_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
     const double z = t * t;
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double p = t * (s1 + s2);
-    double r = bot2_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
-    r = bot2_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
-    r = bot2_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return BOT2_IK_COPYSIGN(r, y);
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = (num > 0.0) ? r0 : 0.0;
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - BOT2_IK_COPYSIGN(0.7853981633974483, d)) + BOT2_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - BOT2_IK_COPYSIGN(1.5707963267948966, x)) + BOT2_IK_COPYSIGN(r1, x);
+    return BOT2_IK_COPYSIGN(r2, y);
 }
-/* x in (-3 pi, 3 pi) brought into [-pi, pi] */
-static double bot2_wrap_(double x)
+/* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
+BOT2_INLINE_ double bot2_wrap_(double x)
 {
-    return (x > 3.141592653589793) ? (x - 6.283185307179586)
-                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
+    const uint64_t out = -(uint64_t)(BOT2_IK_FABS(x) > 3.141592653589793);
+    return x - bot2_sel_(out, BOT2_IK_COPYSIGN(6.283185307179586, x), 0.0);
 }
-/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
-   configuration that free angles keep in singular poses. */
-static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF],
-                 double sol[][BOT2_IK_DOF])
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+BOT2_INLINE_ bool bot2_beyond_(const double pose[16])
+{
+    return BOT2_IK_FABS(pose[3]) > 4.2 || BOT2_IK_FABS(pose[7]) > 4.2 || BOT2_IK_FABS(pose[11]) > 4.2;
+}
+
+/* The usual pose's solver: the steps below without their singular, degenerate and double-root
+   cases. It returns -2 where the pose is such a case; the full solver then solves it from the
+   start. */
+static int bot2_usual_(const double pose[16], const double hint[2 * BOT2_IK_DOF],
+                      double sol[][BOT2_IK_DOF])
 {
     int n = 0;
-    if (!bot2_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (BOT2_IK_FABS(pose[3]) > 4.2 || BOT2_IK_FABS(pose[7]) > 4.2 || BOT2_IK_FABS(pose[11]) > 4.2) return 0;
+    (void)hint;
+    {
+    const double r11 = pose[0];
+    const double r12 = pose[1];
+    const double r13 = pose[2];
+    const double px = pose[3];
+    const double r21 = pose[4];
+    const double r22 = pose[5];
+    const double r23 = pose[6];
+    const double py = pose[7];
+    const double r31 = pose[8];
+    const double r32 = pose[9];
+    const double r33 = pose[10];
+    const double pz = pose[11];
+    /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+    /* Φ2 from the third column (Equation 30) */
+    const double sq3 = BOT2_IK_SQRT(r13*r13 + r23*r23);
+    const double a3p = bot2_atan2_(sq3, r33);
+    if (sq3 <= 1e-10) return -2; /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
+    /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
+    const double t6 = 1.0/sq3;
+    const double a12p = bot2_atan2_(r23, r13);
+    const double c12p = r13*t6;
+    const double s12p = r23*t6;
+    /* Φ3 = what is left */
+    const double u456px = c12p*r11*r33 + r21*r33*s12p - r31*sq3;
+    const double u456py = c12p*r21 - r11*s12p;
+    const double u456pn2 = u456px*u456px + u456py*u456py;
+    if (!(u456pn2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
+    const double u456pn = BOT2_IK_SQRT(u456px*u456px + u456py*u456py);
+    const double a456p = bot2_atan2_(u456py, u456px);
+    const double t7 = 1.0/u456pn;
+    const double c456p = t7*u456px;
+    const double s456p = t7*u456py;
+    for (int b1 = 0; b1 < 2; ++b1) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
+        const double s3 = sg1*sq3;
+        const double c12 = c12p*sg1;
+        const double s12 = s12p*sg1;
+        /* θ1 by 3.4.6: translation along axis 4 */
+        const double t8 = c12*c12;
+        const double t9 = 0.3*s3;
+        const double t10 = s12*s12;
+        const double t11 = 0.12249999999999998*s3*s3;
+        const double h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t10*t9 - t8*t9 - 0.30000000000000004;
+        const double lrr1 = t10*t11 + t11*t8;
+        if (BOT2_IK_FABS(h1*h1 - lrr1) <= 4.4100000000000004e-08) return -2; /* where the equation is weak: the planar step's target as K + c U + s W in this angle */
+        if (lrr1 <= 4.410000000000001e-20) return -2; /* singular: θ1 nearest its hint among the values the planar step can reach */
+        /* A cos φ + B sin φ = C for φ = θ1 */
+        const double t14 = 0.35*s3;
+        const double A1 = c12*t14;
+        const double B1 = s12*t14;
+        const double rr1 = A1*A1 + B1*B1;
+        const double rho1 = BOT2_IK_SQRT(rr1);
+        if (BOT2_IK_FABS(h1) > rho1 + 2.1000000000000002e-10) continue; /* out of reach */
+        const double c456 = c456p*sg1;
+        const double s456 = s456p*sg1;
+        const double a3 = a3p*sg1;
+        const double a12f = (a12p - BOT2_IK_COPYSIGN(3.141592653589793, a12p));
+        const double a12 = (sg1 > 0.0) ? a12p : a12f;
+        const double a456f = (a456p - BOT2_IK_COPYSIGN(3.141592653589793, a456p));
+        const double a456 = (sg1 > 0.0) ? a456p : a456f;
+        if (!(rho1 > 2.1000000000000002e-10)) return -2; /* a free angle where ρ = 0 */
+        const double Cc1 = bot2_min_(rho1, bot2_max_(h1, -rho1));
+        const double sq1 = BOT2_IK_SQRT(bot2_max_(0.0, -Cc1*Cc1 + rr1));
+        if (sq1 <= 1e-07*rho1) return -2; /* a double root */
+        const double i1 = 1.0/rr1;
+        for (int b2 = 0; b2 < 2; ++b2) { /* the roots of 1 */
+            const double sg2 = (b2 != 0) ? -1.0 : 1.0;
+            const double t0 = sg2*sq1;
+            const double x1 = A1*Cc1 - B1*t0;
+            const double y1 = A1*t0 + B1*Cc1;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            /* θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4 */
+            const double t15 = 0.3*r33;
+            const double t16 = 0.35*s1;
+            const double qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3;
+            const double qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1;
+            /* θ4: law of cosines (Equation 35) */
+            const double t17 = qx4*qx4;
+            const double t18 = qy4*qy4;
+            const double C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984;
+            const double rr4 = t17 + t18;
+            const double rho4 = BOT2_IK_SQRT(rr4);
+            if (BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10) continue; /* out of reach */
+            const double a1 = bot2_atan2_(y1, x1);
+            const double c2 = c1*c12 + s1*s12;
+            const double s2 = c1*s12 - c12*s1;
+            if (!(rho4 > 2.1000000000000002e-10)) return -2; /* a free angle where ρ = 0 */
+            const double Cc4 = bot2_min_(rho4, bot2_max_(C4, -rho4));
+            const double sq4 = BOT2_IK_SQRT(bot2_max_(0.0, -Cc4*Cc4 + rr4));
+            if (sq4 <= 4.4444444444444444e-07*rho4 || -Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) return -2; /* a double root */
+            /* the second link's turn from the first at the first root (at the other, minus it) */
+            const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+            const double i4 = 1.0/rr4;
+            for (int b3 = 0; b3 < 2; ++b3) { /* the roots of 4 */
+                const double sg3 = (b3 != 0) ? -1.0 : 1.0;
+                const double t1 = sg3*sq4;
+                const double x4 = Cc4*qx4 - qy4*t1;
+                const double y4 = Cc4*qy4 + qx4*t1;
+                const double c4 = i4*x4;
+                const double s4 = i4*y4;
+                const double t2 = 5.0*Cc4 - 1.25;
+                const double t3 = 5.0*sg3*sq4;
+                const double t4 = c4*t2 + s4*t3;
+                const double t5 = -c4*t3 + s4*t2;
+                const double c5 = c4*t4 + s4*t5;
+                const double s5 = c4*t5 - s4*t4;
+                const double c6 = c456*t4 + s456*t5;
+                const double s6 = -c456*t5 + s456*t4;
+                /* check: the candidate's FK must reproduce the pose */
+                const double f1_12 = -s1;
+                const double f1_14 = 0.35*c1;
+                const double f1_24 = 0.35*s1;
+                const double t20 = c1*c2;
+                const double t21 = f1_12*s2;
+                const double t22 = c1*s2;
+                const double t23 = c2*s1;
+                const double f2_11 = t20 + t21;
+                const double f2_13 = c2*f1_12 - t22;
+                const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                const double f2_21 = t22 + t23;
+                const double f2_23 = -s1*s2 + t20;
+                const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                const double t24 = f2_11*r33;
+                const double t25 = f2_21*r33;
+                const double f3_13 = f2_11*s3;
+                const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                const double f3_23 = f2_21*s3;
+                const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                const double f3_31 = -s3;
+                const double f3_34 = 0.2 - 0.3*s3;
+                const double t26 = c4*t24;
+                const double t27 = f2_13*s4;
+                const double t28 = c4*t25;
+                const double t29 = f2_23*s4;
+                const double t30 = c4*f3_31;
+                const double f4_11 = t26 + t27;
+                const double f4_12 = c4*f2_13 - s4*t24;
+                const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                const double f4_21 = t28 + t29;
+                const double f4_22 = c4*f2_23 - s4*t25;
+                const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                const double f4_32 = -f3_31*s4;
+                const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                const double t31 = c5*f4_11;
+                const double t32 = f4_12*s5;
+                const double t33 = c5*f4_21;
+                const double t34 = f4_22*s5;
+                const double t35 = c5*t30;
+                const double t36 = f4_32*s5;
+                const double f5_11 = t31 + t32;
+                const double f5_12 = c5*f4_12 - f4_11*s5;
+                const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                const double f5_21 = t33 + t34;
+                const double f5_22 = c5*f4_22 - f4_21*s5;
+                const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                const double f5_31 = t35 + t36;
+                const double f5_32 = c5*f4_32 - s5*t30;
+                const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                const double t37 = c6*f5_11;
+                const double t38 = f5_12*s6;
+                const double t39 = c6*f5_21;
+                const double t40 = f5_22*s6;
+                const double t41 = c6*f5_31;
+                const double t42 = f5_32*s6;
+                const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                if (err_p > 4.410000000000001e-16 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
+                const double a4 = bot2_atan2_(y4, x4);
+                sol[n][0] = a1;
+                sol[n][1] = bot2_wrap_(-a1 + a12);
+                sol[n][2] = a3;
+                sol[n][3] = a4;
+                sol[n][4] = a45r*sg3;
+                sol[n][5] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                ++n;
+            }
+        }
+    }
+    }
+    return n;
+}
+
+/* Every case: the pose that the usual pose's solver bailed on. */
+static int bot2_full_(const double pose[16], const double hint[2 * BOT2_IK_DOF],
+                     double sol[][BOT2_IK_DOF])
+{
+    int n = 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -223,13 +424,12 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         by12 = by12v;
     }
     /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
-    const double u12pn2 = r13*r13 + r23*r23;
     /* singular: the angle keeps its hint value */
-    const double u12pxs = (u12pn2 > 1.0000000000000001e-20) ? r13 : bx12;
-    const double u12pys = (u12pn2 > 1.0000000000000001e-20) ? r23 : by12;
-    const double u12pn = BOT2_IK_SQRT(u12pxs*u12pxs + u12pys*u12pys);
-    const double a12p = bot2_atan2_(u12pys, u12pxs);
+    const double u12pxs = (sq3 > 1e-10) ? r13 : bx12;
+    const double u12pys = (sq3 > 1e-10) ? r23 : by12;
+    const double u12pn = (sq3 > 1e-10) ? sq3 : BOT2_IK_SQRT(u12pxs*u12pxs + u12pys*u12pys);
     const double t6 = 1.0/u12pn;
+    const double a12p = bot2_atan2_(u12pys, u12pxs);
     const double c12p = t6*u12pxs;
     const double s12p = t6*u12pys;
     /* Φ3 = what is left */
@@ -304,13 +504,15 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
         const double rho1 = BOT2_IK_SQRT(rr1);
         if (BOT2_IK_FABS(h1) > rho1 + 2.1000000000000002e-10) continue; /* out of reach */
         const double a3 = a3p*sg1;
-        const double a12f = (a12p >= 0.0) ? a12p - 3.141592653589793 : a12p + 3.141592653589793;
+        const double a12f = (a12p - BOT2_IK_COPYSIGN(3.141592653589793, a12p));
         const double a12 = (sg1 > 0.0) ? a12p : a12f;
-        const double a456f = (a456p >= 0.0) ? a456p - 3.141592653589793 : a456p + 3.141592653589793;
+        const double a456f = (a456p - BOT2_IK_COPYSIGN(3.141592653589793, a456p));
         const double a456 = (sg1 > 0.0) ? a456p : a456f;
+        /* a free angle where ρ = 0 */
         const double deg1 = (rho1 > 2.1000000000000002e-10) ? 0.0 : 1.0;
         const double Cc1 = bot2_min_(rho1, bot2_max_(h1, -rho1));
         const double sq1 = BOT2_IK_SQRT(bot2_max_(0.0, -Cc1*Cc1 + rr1));
+        /* a double root */
         const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
         const double i1 = (bot2_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
         const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
@@ -365,9 +567,11 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
             const double a1n = (bot2_eq_(m1n, 1.0)) ? bot2_atan2_(s1n, c1n) : a1;
             const double c2 = c12*c1n + s12*s1n;
             const double s2 = -c12*s1n + c1n*s12;
+            /* a free angle where ρ = 0 */
             const double deg4 = (rho4 > 2.1000000000000002e-10) ? 0.0 : 1.0;
             const double Cc4 = bot2_min_(rho4, bot2_max_(C4, -rho4));
             const double sq4 = BOT2_IK_SQRT(bot2_max_(0.0, -Cc4*Cc4 + rr4));
+            /* a double root */
             const double one4 = (sq4 <= 4.4444444444444444e-07*rho4 || -Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) ? 1.0 : 0.0;
             /* the second link's turn from the first at the first root (at the other, minus it) */
             const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
@@ -487,6 +691,18 @@ static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF]
     }
     }
     return n;
+}
+
+/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
+   configuration that free angles keep in singular poses. */
+static int bot2_solve_(const double pose[16], const double hint[2 * BOT2_IK_DOF],
+                 double sol[][BOT2_IK_DOF])
+{
+    int n;
+    if (!bot2_all_finite_(pose, 12)) return -1;
+    if (bot2_beyond_(pose)) return 0;
+    n = bot2_usual_(pose, hint, sol);
+    return (n != -2) ? n : bot2_full_(pose, hint, sol);
 }
 
 int bot2_ik(const double pose[BOT2_IK_STATIC 16],
@@ -617,6 +833,1013 @@ int bot2_ik_nearest(const double pose[BOT2_IK_STATIC 16],
     return found;
 }
 
+/*
+ * _ik_batch in SIMD lanes: the usual pose's solver on BOT2_IK_LANES poses at once, its loops
+ * unrolled into one straight line without a jump, each candidate solution with a flag that says
+ * whether it is one, so that the compiler runs the loop over the poses in vector lanes. It does
+ * where sqrt may be a vector instruction (-fno-math-errno, or -ffast-math) and the target has
+ * 256-bit vectors (-mavx2, -march=native on a recent x86-64): there a pose takes a fraction of
+ * the time of an _ik call (gcc 12 and clang 14, -O2 or -O3). Elsewhere the batch calls _ik pose by pose
+ * (the unrolled loop run one pose at a time would be slower than that); define
+ * BOT2_IK_USE_LANES to 1 or 0 to choose. The solutions are the same either way.
+ */
+#ifndef BOT2_IK_USE_LANES
+#if defined(__NO_MATH_ERRNO__) && (defined(__AVX2__) || defined(__AVX512F__))
+#define BOT2_IK_USE_LANES 1
+#else
+#define BOT2_IK_USE_LANES 0
+#endif
+#endif
+#if BOT2_IK_USE_LANES
+#ifndef BOT2_IK_LANES
+#define BOT2_IK_LANES 8
+#endif
+#define BOT2_IK_CANDIDATES_ 8
+
+/* max and min as bit-mask selects (a ?: here would let gcc split sqrt(max(0, x)) into two paths) */
+BOT2_INLINE_ double bot2_lmax_(double a, double b) { return bot2_sel_(-(uint64_t)(a > b), a, b); }
+BOT2_INLINE_ double bot2_lmin_(double a, double b) { return bot2_sel_(-(uint64_t)(a < b), a, b); }
+
+/* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
+   is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
+static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_IK_CANDIDATES_][BOT2_IK_LANES],
+                      double cand[BOT2_IK_CANDIDATES_][BOT2_IK_DOF][BOT2_IK_LANES], uint64_t rare[BOT2_IK_LANES])
+{
+    int i;
+    for (i = 0; i < BOT2_IK_LANES; ++i) {
+        uint64_t rare_ = 0u;
+        const double r11 = lp[0][i];
+        const double r12 = lp[1][i];
+        const double r13 = lp[2][i];
+        const double px = lp[3][i];
+        const double r21 = lp[4][i];
+        const double r22 = lp[5][i];
+        const double r23 = lp[6][i];
+        const double py = lp[7][i];
+        const double r31 = lp[8][i];
+        const double r32 = lp[9][i];
+        const double r33 = lp[10][i];
+        const double pz = lp[11][i];
+        /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+        /* Φ2 from the third column (Equation 30) */
+        const double sq3 = BOT2_IK_SQRT(r13*r13 + r23*r23);
+        const double a3p = bot2_atan2_(sq3, r33);
+        const int ok1 = sq3 <= 1e-10;
+        rare_ |= (uint64_t)(ok1);
+        /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
+        const double t6 = 1.0/sq3;
+        const double a12p = bot2_atan2_(r23, r13);
+        const double c12p = r13*t6;
+        const double s12p = r23*t6;
+        /* Φ3 = what is left */
+        const double u456px = c12p*r11*r33 + r21*r33*s12p - r31*sq3;
+        const double u456py = c12p*r21 - r11*s12p;
+        const double u456pn2 = u456px*u456px + u456py*u456py;
+        const int ok2 = u456pn2 > 1e-24;
+        rare_ |= (uint64_t)(!ok2);
+        const double u456pn = BOT2_IK_SQRT(u456px*u456px + u456py*u456py);
+        const double a456p = bot2_atan2_(u456py, u456px);
+        const double t7 = 1.0/u456pn;
+        const double c456p = t7*u456px;
+        const double s456p = t7*u456py;
+        { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = +1 */
+            const double sg1 = 1.0;
+            const double s3 = sg1*sq3;
+            const double c12 = c12p*sg1;
+            const double s12 = s12p*sg1;
+            /* θ1 by 3.4.6: translation along axis 4 */
+            const double t8 = c12*c12;
+            const double t9 = 0.3*s3;
+            const double t10 = s12*s12;
+            const double t11 = 0.12249999999999998*s3*s3;
+            const double h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t10*t9 - t8*t9 - 0.30000000000000004;
+            const double lrr1 = t10*t11 + t11*t8;
+            const int ok3 = BOT2_IK_FABS(h1*h1 - lrr1) <= 4.4100000000000004e-08;
+            rare_ |= (uint64_t)(ok3);
+            const int ok4 = lrr1 <= 4.410000000000001e-20;
+            rare_ |= (uint64_t)(ok4);
+            /* A cos φ + B sin φ = C for φ = θ1 */
+            const double t14 = 0.35*s3;
+            const double A1 = c12*t14;
+            const double B1 = s12*t14;
+            const double rr1 = A1*A1 + B1*B1;
+            const double rho1 = BOT2_IK_SQRT(rr1);
+            const int ok5 = BOT2_IK_FABS(h1) > rho1 + 2.1000000000000002e-10;
+            const int ok6 = !ok5;
+            const double c456 = c456p*sg1;
+            const double s456 = s456p*sg1;
+            const double a3 = a3p*sg1;
+            const double a12f = (a12p - BOT2_IK_COPYSIGN(3.141592653589793, a12p));
+            const double a12 = (sg1 > 0.0) ? a12p : a12f;
+            const double a456f = (a456p - BOT2_IK_COPYSIGN(3.141592653589793, a456p));
+            const double a456 = (sg1 > 0.0) ? a456p : a456f;
+            const int ok7 = rho1 > 2.1000000000000002e-10;
+            rare_ |= (uint64_t)(ok6 & !ok7);
+            const double Cc1 = bot2_lmin_(rho1, bot2_lmax_(h1, -rho1));
+            const double sq1 = BOT2_IK_SQRT(bot2_lmax_(0.0, -Cc1*Cc1 + rr1));
+            const int ok8 = sq1 <= 1e-07*rho1;
+            rare_ |= (uint64_t)(ok6 & ok8);
+            const double i1 = 1.0/rr1;
+            { /* the roots of 1: sg2 = +1 */
+                const double sg2 = 1.0;
+                const double t0 = sg2*sq1;
+                const double x1 = A1*Cc1 - B1*t0;
+                const double y1 = A1*t0 + B1*Cc1;
+                const double c1 = i1*x1;
+                const double s1 = i1*y1;
+                /* θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4 */
+                const double t15 = 0.3*r33;
+                const double t16 = 0.35*s1;
+                const double qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3;
+                const double qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1;
+                /* θ4: law of cosines (Equation 35) */
+                const double t17 = qx4*qx4;
+                const double t18 = qy4*qy4;
+                const double C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984;
+                const double rr4 = t17 + t18;
+                const double rho4 = BOT2_IK_SQRT(rr4);
+                const int ok9 = BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10;
+                const int ok10 = ok6 & !ok9;
+                const double a1 = bot2_atan2_(y1, x1);
+                const double c2 = c1*c12 + s1*s12;
+                const double s2 = c1*s12 - c12*s1;
+                const int ok11 = rho4 > 2.1000000000000002e-10;
+                rare_ |= (uint64_t)(ok10 & !ok11);
+                const double Cc4 = bot2_lmin_(rho4, bot2_lmax_(C4, -rho4));
+                const double sq4 = BOT2_IK_SQRT(bot2_lmax_(0.0, -Cc4*Cc4 + rr4));
+                const int ok12 = (sq4 <= 4.4444444444444444e-07*rho4) | (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4);
+                rare_ |= (uint64_t)(ok10 & ok12);
+                /* the second link's turn from the first at the first root (at the other, minus it) */
+                const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+                const double i4 = 1.0/rr4;
+                { /* the roots of 4: sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double t1 = sg3*sq4;
+                    const double x4 = Cc4*qx4 - qy4*t1;
+                    const double y4 = Cc4*qy4 + qx4*t1;
+                    const double c4 = i4*x4;
+                    const double s4 = i4*y4;
+                    const double t2 = 5.0*Cc4 - 1.25;
+                    const double t3 = 5.0*sg3*sq4;
+                    const double t4 = c4*t2 + s4*t3;
+                    const double t5 = -c4*t3 + s4*t2;
+                    const double c5 = c4*t4 + s4*t5;
+                    const double s5 = c4*t5 - s4*t4;
+                    const double c6 = c456*t4 + s456*t5;
+                    const double s6 = -c456*t5 + s456*t4;
+                    /* check: the candidate's FK must reproduce the pose */
+                    const double f1_12 = -s1;
+                    const double f1_14 = 0.35*c1;
+                    const double f1_24 = 0.35*s1;
+                    const double t20 = c1*c2;
+                    const double t21 = f1_12*s2;
+                    const double t22 = c1*s2;
+                    const double t23 = c2*s1;
+                    const double f2_11 = t20 + t21;
+                    const double f2_13 = c2*f1_12 - t22;
+                    const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                    const double f2_21 = t22 + t23;
+                    const double f2_23 = -s1*s2 + t20;
+                    const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                    const double t24 = f2_11*r33;
+                    const double t25 = f2_21*r33;
+                    const double f3_13 = f2_11*s3;
+                    const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                    const double f3_23 = f2_21*s3;
+                    const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                    const double f3_31 = -s3;
+                    const double f3_34 = 0.2 - 0.3*s3;
+                    const double t26 = c4*t24;
+                    const double t27 = f2_13*s4;
+                    const double t28 = c4*t25;
+                    const double t29 = f2_23*s4;
+                    const double t30 = c4*f3_31;
+                    const double f4_11 = t26 + t27;
+                    const double f4_12 = c4*f2_13 - s4*t24;
+                    const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                    const double f4_21 = t28 + t29;
+                    const double f4_22 = c4*f2_23 - s4*t25;
+                    const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                    const double f4_32 = -f3_31*s4;
+                    const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                    const double t31 = c5*f4_11;
+                    const double t32 = f4_12*s5;
+                    const double t33 = c5*f4_21;
+                    const double t34 = f4_22*s5;
+                    const double t35 = c5*t30;
+                    const double t36 = f4_32*s5;
+                    const double f5_11 = t31 + t32;
+                    const double f5_12 = c5*f4_12 - f4_11*s5;
+                    const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                    const double f5_21 = t33 + t34;
+                    const double f5_22 = c5*f4_22 - f4_21*s5;
+                    const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                    const double f5_31 = t35 + t36;
+                    const double f5_32 = c5*f4_32 - s5*t30;
+                    const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                    const double t37 = c6*f5_11;
+                    const double t38 = f5_12*s6;
+                    const double t39 = c6*f5_21;
+                    const double t40 = f5_22*s6;
+                    const double t41 = c6*f5_31;
+                    const double t42 = f5_32*s6;
+                    const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                    const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                    const int ok13 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
+                    const int ok14 = ok10 & !ok13;
+                    const double a4 = bot2_atan2_(y4, x4);
+                    keep[0][i] = (uint64_t)(ok14);
+                    cand[0][0][i] = a1;
+                    cand[0][1][i] = bot2_wrap_(-a1 + a12);
+                    cand[0][2][i] = a3;
+                    cand[0][3][i] = a4;
+                    cand[0][4][i] = a45r*sg3;
+                    cand[0][5][i] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                }
+                { /* the roots of 4: sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double t1 = sg3*sq4;
+                    const double x4 = Cc4*qx4 - qy4*t1;
+                    const double y4 = Cc4*qy4 + qx4*t1;
+                    const double c4 = i4*x4;
+                    const double s4 = i4*y4;
+                    const double t2 = 5.0*Cc4 - 1.25;
+                    const double t3 = 5.0*sg3*sq4;
+                    const double t4 = c4*t2 + s4*t3;
+                    const double t5 = -c4*t3 + s4*t2;
+                    const double c5 = c4*t4 + s4*t5;
+                    const double s5 = c4*t5 - s4*t4;
+                    const double c6 = c456*t4 + s456*t5;
+                    const double s6 = -c456*t5 + s456*t4;
+                    /* check: the candidate's FK must reproduce the pose */
+                    const double f1_12 = -s1;
+                    const double f1_14 = 0.35*c1;
+                    const double f1_24 = 0.35*s1;
+                    const double t20 = c1*c2;
+                    const double t21 = f1_12*s2;
+                    const double t22 = c1*s2;
+                    const double t23 = c2*s1;
+                    const double f2_11 = t20 + t21;
+                    const double f2_13 = c2*f1_12 - t22;
+                    const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                    const double f2_21 = t22 + t23;
+                    const double f2_23 = -s1*s2 + t20;
+                    const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                    const double t24 = f2_11*r33;
+                    const double t25 = f2_21*r33;
+                    const double f3_13 = f2_11*s3;
+                    const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                    const double f3_23 = f2_21*s3;
+                    const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                    const double f3_31 = -s3;
+                    const double f3_34 = 0.2 - 0.3*s3;
+                    const double t26 = c4*t24;
+                    const double t27 = f2_13*s4;
+                    const double t28 = c4*t25;
+                    const double t29 = f2_23*s4;
+                    const double t30 = c4*f3_31;
+                    const double f4_11 = t26 + t27;
+                    const double f4_12 = c4*f2_13 - s4*t24;
+                    const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                    const double f4_21 = t28 + t29;
+                    const double f4_22 = c4*f2_23 - s4*t25;
+                    const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                    const double f4_32 = -f3_31*s4;
+                    const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                    const double t31 = c5*f4_11;
+                    const double t32 = f4_12*s5;
+                    const double t33 = c5*f4_21;
+                    const double t34 = f4_22*s5;
+                    const double t35 = c5*t30;
+                    const double t36 = f4_32*s5;
+                    const double f5_11 = t31 + t32;
+                    const double f5_12 = c5*f4_12 - f4_11*s5;
+                    const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                    const double f5_21 = t33 + t34;
+                    const double f5_22 = c5*f4_22 - f4_21*s5;
+                    const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                    const double f5_31 = t35 + t36;
+                    const double f5_32 = c5*f4_32 - s5*t30;
+                    const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                    const double t37 = c6*f5_11;
+                    const double t38 = f5_12*s6;
+                    const double t39 = c6*f5_21;
+                    const double t40 = f5_22*s6;
+                    const double t41 = c6*f5_31;
+                    const double t42 = f5_32*s6;
+                    const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                    const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                    const int ok15 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
+                    const int ok16 = ok10 & !ok15;
+                    const double a4 = bot2_atan2_(y4, x4);
+                    keep[1][i] = (uint64_t)(ok16);
+                    cand[1][0][i] = a1;
+                    cand[1][1][i] = bot2_wrap_(-a1 + a12);
+                    cand[1][2][i] = a3;
+                    cand[1][3][i] = a4;
+                    cand[1][4][i] = a45r*sg3;
+                    cand[1][5][i] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                }
+            }
+            { /* the roots of 1: sg2 = -1 */
+                const double sg2 = -1.0;
+                const double t0 = sg2*sq1;
+                const double x1 = A1*Cc1 - B1*t0;
+                const double y1 = A1*t0 + B1*Cc1;
+                const double c1 = i1*x1;
+                const double s1 = i1*y1;
+                /* θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4 */
+                const double t15 = 0.3*r33;
+                const double t16 = 0.35*s1;
+                const double qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3;
+                const double qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1;
+                /* θ4: law of cosines (Equation 35) */
+                const double t17 = qx4*qx4;
+                const double t18 = qy4*qy4;
+                const double C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984;
+                const double rr4 = t17 + t18;
+                const double rho4 = BOT2_IK_SQRT(rr4);
+                const int ok17 = BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10;
+                const int ok18 = ok6 & !ok17;
+                const double a1 = bot2_atan2_(y1, x1);
+                const double c2 = c1*c12 + s1*s12;
+                const double s2 = c1*s12 - c12*s1;
+                const int ok19 = rho4 > 2.1000000000000002e-10;
+                rare_ |= (uint64_t)(ok18 & !ok19);
+                const double Cc4 = bot2_lmin_(rho4, bot2_lmax_(C4, -rho4));
+                const double sq4 = BOT2_IK_SQRT(bot2_lmax_(0.0, -Cc4*Cc4 + rr4));
+                const int ok20 = (sq4 <= 4.4444444444444444e-07*rho4) | (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4);
+                rare_ |= (uint64_t)(ok18 & ok20);
+                /* the second link's turn from the first at the first root (at the other, minus it) */
+                const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+                const double i4 = 1.0/rr4;
+                { /* the roots of 4: sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double t1 = sg3*sq4;
+                    const double x4 = Cc4*qx4 - qy4*t1;
+                    const double y4 = Cc4*qy4 + qx4*t1;
+                    const double c4 = i4*x4;
+                    const double s4 = i4*y4;
+                    const double t2 = 5.0*Cc4 - 1.25;
+                    const double t3 = 5.0*sg3*sq4;
+                    const double t4 = c4*t2 + s4*t3;
+                    const double t5 = -c4*t3 + s4*t2;
+                    const double c5 = c4*t4 + s4*t5;
+                    const double s5 = c4*t5 - s4*t4;
+                    const double c6 = c456*t4 + s456*t5;
+                    const double s6 = -c456*t5 + s456*t4;
+                    /* check: the candidate's FK must reproduce the pose */
+                    const double f1_12 = -s1;
+                    const double f1_14 = 0.35*c1;
+                    const double f1_24 = 0.35*s1;
+                    const double t20 = c1*c2;
+                    const double t21 = f1_12*s2;
+                    const double t22 = c1*s2;
+                    const double t23 = c2*s1;
+                    const double f2_11 = t20 + t21;
+                    const double f2_13 = c2*f1_12 - t22;
+                    const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                    const double f2_21 = t22 + t23;
+                    const double f2_23 = -s1*s2 + t20;
+                    const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                    const double t24 = f2_11*r33;
+                    const double t25 = f2_21*r33;
+                    const double f3_13 = f2_11*s3;
+                    const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                    const double f3_23 = f2_21*s3;
+                    const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                    const double f3_31 = -s3;
+                    const double f3_34 = 0.2 - 0.3*s3;
+                    const double t26 = c4*t24;
+                    const double t27 = f2_13*s4;
+                    const double t28 = c4*t25;
+                    const double t29 = f2_23*s4;
+                    const double t30 = c4*f3_31;
+                    const double f4_11 = t26 + t27;
+                    const double f4_12 = c4*f2_13 - s4*t24;
+                    const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                    const double f4_21 = t28 + t29;
+                    const double f4_22 = c4*f2_23 - s4*t25;
+                    const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                    const double f4_32 = -f3_31*s4;
+                    const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                    const double t31 = c5*f4_11;
+                    const double t32 = f4_12*s5;
+                    const double t33 = c5*f4_21;
+                    const double t34 = f4_22*s5;
+                    const double t35 = c5*t30;
+                    const double t36 = f4_32*s5;
+                    const double f5_11 = t31 + t32;
+                    const double f5_12 = c5*f4_12 - f4_11*s5;
+                    const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                    const double f5_21 = t33 + t34;
+                    const double f5_22 = c5*f4_22 - f4_21*s5;
+                    const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                    const double f5_31 = t35 + t36;
+                    const double f5_32 = c5*f4_32 - s5*t30;
+                    const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                    const double t37 = c6*f5_11;
+                    const double t38 = f5_12*s6;
+                    const double t39 = c6*f5_21;
+                    const double t40 = f5_22*s6;
+                    const double t41 = c6*f5_31;
+                    const double t42 = f5_32*s6;
+                    const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                    const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                    const int ok21 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
+                    const int ok22 = ok18 & !ok21;
+                    const double a4 = bot2_atan2_(y4, x4);
+                    keep[2][i] = (uint64_t)(ok22);
+                    cand[2][0][i] = a1;
+                    cand[2][1][i] = bot2_wrap_(-a1 + a12);
+                    cand[2][2][i] = a3;
+                    cand[2][3][i] = a4;
+                    cand[2][4][i] = a45r*sg3;
+                    cand[2][5][i] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                }
+                { /* the roots of 4: sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double t1 = sg3*sq4;
+                    const double x4 = Cc4*qx4 - qy4*t1;
+                    const double y4 = Cc4*qy4 + qx4*t1;
+                    const double c4 = i4*x4;
+                    const double s4 = i4*y4;
+                    const double t2 = 5.0*Cc4 - 1.25;
+                    const double t3 = 5.0*sg3*sq4;
+                    const double t4 = c4*t2 + s4*t3;
+                    const double t5 = -c4*t3 + s4*t2;
+                    const double c5 = c4*t4 + s4*t5;
+                    const double s5 = c4*t5 - s4*t4;
+                    const double c6 = c456*t4 + s456*t5;
+                    const double s6 = -c456*t5 + s456*t4;
+                    /* check: the candidate's FK must reproduce the pose */
+                    const double f1_12 = -s1;
+                    const double f1_14 = 0.35*c1;
+                    const double f1_24 = 0.35*s1;
+                    const double t20 = c1*c2;
+                    const double t21 = f1_12*s2;
+                    const double t22 = c1*s2;
+                    const double t23 = c2*s1;
+                    const double f2_11 = t20 + t21;
+                    const double f2_13 = c2*f1_12 - t22;
+                    const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                    const double f2_21 = t22 + t23;
+                    const double f2_23 = -s1*s2 + t20;
+                    const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                    const double t24 = f2_11*r33;
+                    const double t25 = f2_21*r33;
+                    const double f3_13 = f2_11*s3;
+                    const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                    const double f3_23 = f2_21*s3;
+                    const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                    const double f3_31 = -s3;
+                    const double f3_34 = 0.2 - 0.3*s3;
+                    const double t26 = c4*t24;
+                    const double t27 = f2_13*s4;
+                    const double t28 = c4*t25;
+                    const double t29 = f2_23*s4;
+                    const double t30 = c4*f3_31;
+                    const double f4_11 = t26 + t27;
+                    const double f4_12 = c4*f2_13 - s4*t24;
+                    const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                    const double f4_21 = t28 + t29;
+                    const double f4_22 = c4*f2_23 - s4*t25;
+                    const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                    const double f4_32 = -f3_31*s4;
+                    const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                    const double t31 = c5*f4_11;
+                    const double t32 = f4_12*s5;
+                    const double t33 = c5*f4_21;
+                    const double t34 = f4_22*s5;
+                    const double t35 = c5*t30;
+                    const double t36 = f4_32*s5;
+                    const double f5_11 = t31 + t32;
+                    const double f5_12 = c5*f4_12 - f4_11*s5;
+                    const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                    const double f5_21 = t33 + t34;
+                    const double f5_22 = c5*f4_22 - f4_21*s5;
+                    const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                    const double f5_31 = t35 + t36;
+                    const double f5_32 = c5*f4_32 - s5*t30;
+                    const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                    const double t37 = c6*f5_11;
+                    const double t38 = f5_12*s6;
+                    const double t39 = c6*f5_21;
+                    const double t40 = f5_22*s6;
+                    const double t41 = c6*f5_31;
+                    const double t42 = f5_32*s6;
+                    const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                    const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                    const int ok23 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
+                    const int ok24 = ok18 & !ok23;
+                    const double a4 = bot2_atan2_(y4, x4);
+                    keep[3][i] = (uint64_t)(ok24);
+                    cand[3][0][i] = a1;
+                    cand[3][1][i] = bot2_wrap_(-a1 + a12);
+                    cand[3][2][i] = a3;
+                    cand[3][3][i] = a4;
+                    cand[3][4][i] = a45r*sg3;
+                    cand[3][5][i] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                }
+            }
+        }
+        { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = -1 */
+            const double sg1 = -1.0;
+            const double s3 = sg1*sq3;
+            const double c12 = c12p*sg1;
+            const double s12 = s12p*sg1;
+            /* θ1 by 3.4.6: translation along axis 4 */
+            const double t8 = c12*c12;
+            const double t9 = 0.3*s3;
+            const double t10 = s12*s12;
+            const double t11 = 0.12249999999999998*s3*s3;
+            const double h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t10*t9 - t8*t9 - 0.30000000000000004;
+            const double lrr1 = t10*t11 + t11*t8;
+            const int ok25 = BOT2_IK_FABS(h1*h1 - lrr1) <= 4.4100000000000004e-08;
+            rare_ |= (uint64_t)(ok25);
+            const int ok26 = lrr1 <= 4.410000000000001e-20;
+            rare_ |= (uint64_t)(ok26);
+            /* A cos φ + B sin φ = C for φ = θ1 */
+            const double t14 = 0.35*s3;
+            const double A1 = c12*t14;
+            const double B1 = s12*t14;
+            const double rr1 = A1*A1 + B1*B1;
+            const double rho1 = BOT2_IK_SQRT(rr1);
+            const int ok27 = BOT2_IK_FABS(h1) > rho1 + 2.1000000000000002e-10;
+            const int ok28 = !ok27;
+            const double c456 = c456p*sg1;
+            const double s456 = s456p*sg1;
+            const double a3 = a3p*sg1;
+            const double a12f = (a12p - BOT2_IK_COPYSIGN(3.141592653589793, a12p));
+            const double a12 = (sg1 > 0.0) ? a12p : a12f;
+            const double a456f = (a456p - BOT2_IK_COPYSIGN(3.141592653589793, a456p));
+            const double a456 = (sg1 > 0.0) ? a456p : a456f;
+            const int ok29 = rho1 > 2.1000000000000002e-10;
+            rare_ |= (uint64_t)(ok28 & !ok29);
+            const double Cc1 = bot2_lmin_(rho1, bot2_lmax_(h1, -rho1));
+            const double sq1 = BOT2_IK_SQRT(bot2_lmax_(0.0, -Cc1*Cc1 + rr1));
+            const int ok30 = sq1 <= 1e-07*rho1;
+            rare_ |= (uint64_t)(ok28 & ok30);
+            const double i1 = 1.0/rr1;
+            { /* the roots of 1: sg2 = +1 */
+                const double sg2 = 1.0;
+                const double t0 = sg2*sq1;
+                const double x1 = A1*Cc1 - B1*t0;
+                const double y1 = A1*t0 + B1*Cc1;
+                const double c1 = i1*x1;
+                const double s1 = i1*y1;
+                /* θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4 */
+                const double t15 = 0.3*r33;
+                const double t16 = 0.35*s1;
+                const double qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3;
+                const double qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1;
+                /* θ4: law of cosines (Equation 35) */
+                const double t17 = qx4*qx4;
+                const double t18 = qy4*qy4;
+                const double C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984;
+                const double rr4 = t17 + t18;
+                const double rho4 = BOT2_IK_SQRT(rr4);
+                const int ok31 = BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10;
+                const int ok32 = ok28 & !ok31;
+                const double a1 = bot2_atan2_(y1, x1);
+                const double c2 = c1*c12 + s1*s12;
+                const double s2 = c1*s12 - c12*s1;
+                const int ok33 = rho4 > 2.1000000000000002e-10;
+                rare_ |= (uint64_t)(ok32 & !ok33);
+                const double Cc4 = bot2_lmin_(rho4, bot2_lmax_(C4, -rho4));
+                const double sq4 = BOT2_IK_SQRT(bot2_lmax_(0.0, -Cc4*Cc4 + rr4));
+                const int ok34 = (sq4 <= 4.4444444444444444e-07*rho4) | (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4);
+                rare_ |= (uint64_t)(ok32 & ok34);
+                /* the second link's turn from the first at the first root (at the other, minus it) */
+                const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+                const double i4 = 1.0/rr4;
+                { /* the roots of 4: sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double t1 = sg3*sq4;
+                    const double x4 = Cc4*qx4 - qy4*t1;
+                    const double y4 = Cc4*qy4 + qx4*t1;
+                    const double c4 = i4*x4;
+                    const double s4 = i4*y4;
+                    const double t2 = 5.0*Cc4 - 1.25;
+                    const double t3 = 5.0*sg3*sq4;
+                    const double t4 = c4*t2 + s4*t3;
+                    const double t5 = -c4*t3 + s4*t2;
+                    const double c5 = c4*t4 + s4*t5;
+                    const double s5 = c4*t5 - s4*t4;
+                    const double c6 = c456*t4 + s456*t5;
+                    const double s6 = -c456*t5 + s456*t4;
+                    /* check: the candidate's FK must reproduce the pose */
+                    const double f1_12 = -s1;
+                    const double f1_14 = 0.35*c1;
+                    const double f1_24 = 0.35*s1;
+                    const double t20 = c1*c2;
+                    const double t21 = f1_12*s2;
+                    const double t22 = c1*s2;
+                    const double t23 = c2*s1;
+                    const double f2_11 = t20 + t21;
+                    const double f2_13 = c2*f1_12 - t22;
+                    const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                    const double f2_21 = t22 + t23;
+                    const double f2_23 = -s1*s2 + t20;
+                    const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                    const double t24 = f2_11*r33;
+                    const double t25 = f2_21*r33;
+                    const double f3_13 = f2_11*s3;
+                    const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                    const double f3_23 = f2_21*s3;
+                    const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                    const double f3_31 = -s3;
+                    const double f3_34 = 0.2 - 0.3*s3;
+                    const double t26 = c4*t24;
+                    const double t27 = f2_13*s4;
+                    const double t28 = c4*t25;
+                    const double t29 = f2_23*s4;
+                    const double t30 = c4*f3_31;
+                    const double f4_11 = t26 + t27;
+                    const double f4_12 = c4*f2_13 - s4*t24;
+                    const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                    const double f4_21 = t28 + t29;
+                    const double f4_22 = c4*f2_23 - s4*t25;
+                    const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                    const double f4_32 = -f3_31*s4;
+                    const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                    const double t31 = c5*f4_11;
+                    const double t32 = f4_12*s5;
+                    const double t33 = c5*f4_21;
+                    const double t34 = f4_22*s5;
+                    const double t35 = c5*t30;
+                    const double t36 = f4_32*s5;
+                    const double f5_11 = t31 + t32;
+                    const double f5_12 = c5*f4_12 - f4_11*s5;
+                    const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                    const double f5_21 = t33 + t34;
+                    const double f5_22 = c5*f4_22 - f4_21*s5;
+                    const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                    const double f5_31 = t35 + t36;
+                    const double f5_32 = c5*f4_32 - s5*t30;
+                    const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                    const double t37 = c6*f5_11;
+                    const double t38 = f5_12*s6;
+                    const double t39 = c6*f5_21;
+                    const double t40 = f5_22*s6;
+                    const double t41 = c6*f5_31;
+                    const double t42 = f5_32*s6;
+                    const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                    const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                    const int ok35 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
+                    const int ok36 = ok32 & !ok35;
+                    const double a4 = bot2_atan2_(y4, x4);
+                    keep[4][i] = (uint64_t)(ok36);
+                    cand[4][0][i] = a1;
+                    cand[4][1][i] = bot2_wrap_(-a1 + a12);
+                    cand[4][2][i] = a3;
+                    cand[4][3][i] = a4;
+                    cand[4][4][i] = a45r*sg3;
+                    cand[4][5][i] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                }
+                { /* the roots of 4: sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double t1 = sg3*sq4;
+                    const double x4 = Cc4*qx4 - qy4*t1;
+                    const double y4 = Cc4*qy4 + qx4*t1;
+                    const double c4 = i4*x4;
+                    const double s4 = i4*y4;
+                    const double t2 = 5.0*Cc4 - 1.25;
+                    const double t3 = 5.0*sg3*sq4;
+                    const double t4 = c4*t2 + s4*t3;
+                    const double t5 = -c4*t3 + s4*t2;
+                    const double c5 = c4*t4 + s4*t5;
+                    const double s5 = c4*t5 - s4*t4;
+                    const double c6 = c456*t4 + s456*t5;
+                    const double s6 = -c456*t5 + s456*t4;
+                    /* check: the candidate's FK must reproduce the pose */
+                    const double f1_12 = -s1;
+                    const double f1_14 = 0.35*c1;
+                    const double f1_24 = 0.35*s1;
+                    const double t20 = c1*c2;
+                    const double t21 = f1_12*s2;
+                    const double t22 = c1*s2;
+                    const double t23 = c2*s1;
+                    const double f2_11 = t20 + t21;
+                    const double f2_13 = c2*f1_12 - t22;
+                    const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                    const double f2_21 = t22 + t23;
+                    const double f2_23 = -s1*s2 + t20;
+                    const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                    const double t24 = f2_11*r33;
+                    const double t25 = f2_21*r33;
+                    const double f3_13 = f2_11*s3;
+                    const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                    const double f3_23 = f2_21*s3;
+                    const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                    const double f3_31 = -s3;
+                    const double f3_34 = 0.2 - 0.3*s3;
+                    const double t26 = c4*t24;
+                    const double t27 = f2_13*s4;
+                    const double t28 = c4*t25;
+                    const double t29 = f2_23*s4;
+                    const double t30 = c4*f3_31;
+                    const double f4_11 = t26 + t27;
+                    const double f4_12 = c4*f2_13 - s4*t24;
+                    const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                    const double f4_21 = t28 + t29;
+                    const double f4_22 = c4*f2_23 - s4*t25;
+                    const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                    const double f4_32 = -f3_31*s4;
+                    const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                    const double t31 = c5*f4_11;
+                    const double t32 = f4_12*s5;
+                    const double t33 = c5*f4_21;
+                    const double t34 = f4_22*s5;
+                    const double t35 = c5*t30;
+                    const double t36 = f4_32*s5;
+                    const double f5_11 = t31 + t32;
+                    const double f5_12 = c5*f4_12 - f4_11*s5;
+                    const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                    const double f5_21 = t33 + t34;
+                    const double f5_22 = c5*f4_22 - f4_21*s5;
+                    const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                    const double f5_31 = t35 + t36;
+                    const double f5_32 = c5*f4_32 - s5*t30;
+                    const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                    const double t37 = c6*f5_11;
+                    const double t38 = f5_12*s6;
+                    const double t39 = c6*f5_21;
+                    const double t40 = f5_22*s6;
+                    const double t41 = c6*f5_31;
+                    const double t42 = f5_32*s6;
+                    const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                    const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                    const int ok37 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
+                    const int ok38 = ok32 & !ok37;
+                    const double a4 = bot2_atan2_(y4, x4);
+                    keep[5][i] = (uint64_t)(ok38);
+                    cand[5][0][i] = a1;
+                    cand[5][1][i] = bot2_wrap_(-a1 + a12);
+                    cand[5][2][i] = a3;
+                    cand[5][3][i] = a4;
+                    cand[5][4][i] = a45r*sg3;
+                    cand[5][5][i] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                }
+            }
+            { /* the roots of 1: sg2 = -1 */
+                const double sg2 = -1.0;
+                const double t0 = sg2*sq1;
+                const double x1 = A1*Cc1 - B1*t0;
+                const double y1 = A1*t0 + B1*Cc1;
+                const double c1 = i1*x1;
+                const double s1 = i1*y1;
+                /* θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4 */
+                const double t15 = 0.3*r33;
+                const double t16 = 0.35*s1;
+                const double qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3;
+                const double qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1;
+                /* θ4: law of cosines (Equation 35) */
+                const double t17 = qx4*qx4;
+                const double t18 = qy4*qy4;
+                const double C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984;
+                const double rr4 = t17 + t18;
+                const double rho4 = BOT2_IK_SQRT(rr4);
+                const int ok39 = BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10;
+                const int ok40 = ok28 & !ok39;
+                const double a1 = bot2_atan2_(y1, x1);
+                const double c2 = c1*c12 + s1*s12;
+                const double s2 = c1*s12 - c12*s1;
+                const int ok41 = rho4 > 2.1000000000000002e-10;
+                rare_ |= (uint64_t)(ok40 & !ok41);
+                const double Cc4 = bot2_lmin_(rho4, bot2_lmax_(C4, -rho4));
+                const double sq4 = BOT2_IK_SQRT(bot2_lmax_(0.0, -Cc4*Cc4 + rr4));
+                const int ok42 = (sq4 <= 4.4444444444444444e-07*rho4) | (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4);
+                rare_ |= (uint64_t)(ok40 & ok42);
+                /* the second link's turn from the first at the first root (at the other, minus it) */
+                const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+                const double i4 = 1.0/rr4;
+                { /* the roots of 4: sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double t1 = sg3*sq4;
+                    const double x4 = Cc4*qx4 - qy4*t1;
+                    const double y4 = Cc4*qy4 + qx4*t1;
+                    const double c4 = i4*x4;
+                    const double s4 = i4*y4;
+                    const double t2 = 5.0*Cc4 - 1.25;
+                    const double t3 = 5.0*sg3*sq4;
+                    const double t4 = c4*t2 + s4*t3;
+                    const double t5 = -c4*t3 + s4*t2;
+                    const double c5 = c4*t4 + s4*t5;
+                    const double s5 = c4*t5 - s4*t4;
+                    const double c6 = c456*t4 + s456*t5;
+                    const double s6 = -c456*t5 + s456*t4;
+                    /* check: the candidate's FK must reproduce the pose */
+                    const double f1_12 = -s1;
+                    const double f1_14 = 0.35*c1;
+                    const double f1_24 = 0.35*s1;
+                    const double t20 = c1*c2;
+                    const double t21 = f1_12*s2;
+                    const double t22 = c1*s2;
+                    const double t23 = c2*s1;
+                    const double f2_11 = t20 + t21;
+                    const double f2_13 = c2*f1_12 - t22;
+                    const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                    const double f2_21 = t22 + t23;
+                    const double f2_23 = -s1*s2 + t20;
+                    const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                    const double t24 = f2_11*r33;
+                    const double t25 = f2_21*r33;
+                    const double f3_13 = f2_11*s3;
+                    const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                    const double f3_23 = f2_21*s3;
+                    const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                    const double f3_31 = -s3;
+                    const double f3_34 = 0.2 - 0.3*s3;
+                    const double t26 = c4*t24;
+                    const double t27 = f2_13*s4;
+                    const double t28 = c4*t25;
+                    const double t29 = f2_23*s4;
+                    const double t30 = c4*f3_31;
+                    const double f4_11 = t26 + t27;
+                    const double f4_12 = c4*f2_13 - s4*t24;
+                    const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                    const double f4_21 = t28 + t29;
+                    const double f4_22 = c4*f2_23 - s4*t25;
+                    const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                    const double f4_32 = -f3_31*s4;
+                    const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                    const double t31 = c5*f4_11;
+                    const double t32 = f4_12*s5;
+                    const double t33 = c5*f4_21;
+                    const double t34 = f4_22*s5;
+                    const double t35 = c5*t30;
+                    const double t36 = f4_32*s5;
+                    const double f5_11 = t31 + t32;
+                    const double f5_12 = c5*f4_12 - f4_11*s5;
+                    const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                    const double f5_21 = t33 + t34;
+                    const double f5_22 = c5*f4_22 - f4_21*s5;
+                    const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                    const double f5_31 = t35 + t36;
+                    const double f5_32 = c5*f4_32 - s5*t30;
+                    const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                    const double t37 = c6*f5_11;
+                    const double t38 = f5_12*s6;
+                    const double t39 = c6*f5_21;
+                    const double t40 = f5_22*s6;
+                    const double t41 = c6*f5_31;
+                    const double t42 = f5_32*s6;
+                    const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                    const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                    const int ok43 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
+                    const int ok44 = ok40 & !ok43;
+                    const double a4 = bot2_atan2_(y4, x4);
+                    keep[6][i] = (uint64_t)(ok44);
+                    cand[6][0][i] = a1;
+                    cand[6][1][i] = bot2_wrap_(-a1 + a12);
+                    cand[6][2][i] = a3;
+                    cand[6][3][i] = a4;
+                    cand[6][4][i] = a45r*sg3;
+                    cand[6][5][i] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                }
+                { /* the roots of 4: sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double t1 = sg3*sq4;
+                    const double x4 = Cc4*qx4 - qy4*t1;
+                    const double y4 = Cc4*qy4 + qx4*t1;
+                    const double c4 = i4*x4;
+                    const double s4 = i4*y4;
+                    const double t2 = 5.0*Cc4 - 1.25;
+                    const double t3 = 5.0*sg3*sq4;
+                    const double t4 = c4*t2 + s4*t3;
+                    const double t5 = -c4*t3 + s4*t2;
+                    const double c5 = c4*t4 + s4*t5;
+                    const double s5 = c4*t5 - s4*t4;
+                    const double c6 = c456*t4 + s456*t5;
+                    const double s6 = -c456*t5 + s456*t4;
+                    /* check: the candidate's FK must reproduce the pose */
+                    const double f1_12 = -s1;
+                    const double f1_14 = 0.35*c1;
+                    const double f1_24 = 0.35*s1;
+                    const double t20 = c1*c2;
+                    const double t21 = f1_12*s2;
+                    const double t22 = c1*s2;
+                    const double t23 = c2*s1;
+                    const double f2_11 = t20 + t21;
+                    const double f2_13 = c2*f1_12 - t22;
+                    const double f2_14 = f1_14 + 0.3*t20 + 0.3*t21;
+                    const double f2_21 = t22 + t23;
+                    const double f2_23 = -s1*s2 + t20;
+                    const double f2_24 = f1_24 + 0.3*t22 + 0.3*t23;
+                    const double t24 = f2_11*r33;
+                    const double t25 = f2_21*r33;
+                    const double f3_13 = f2_11*s3;
+                    const double f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24;
+                    const double f3_23 = f2_21*s3;
+                    const double f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25;
+                    const double f3_31 = -s3;
+                    const double f3_34 = 0.2 - 0.3*s3;
+                    const double t26 = c4*t24;
+                    const double t27 = f2_13*s4;
+                    const double t28 = c4*t25;
+                    const double t29 = f2_23*s4;
+                    const double t30 = c4*f3_31;
+                    const double f4_11 = t26 + t27;
+                    const double f4_12 = c4*f2_13 - s4*t24;
+                    const double f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27;
+                    const double f4_21 = t28 + t29;
+                    const double f4_22 = c4*f2_23 - s4*t25;
+                    const double f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29;
+                    const double f4_32 = -f3_31*s4;
+                    const double f4_34 = f3_34 + 0.1*r33 + 0.25*t30;
+                    const double t31 = c5*f4_11;
+                    const double t32 = f4_12*s5;
+                    const double t33 = c5*f4_21;
+                    const double t34 = f4_22*s5;
+                    const double t35 = c5*t30;
+                    const double t36 = f4_32*s5;
+                    const double f5_11 = t31 + t32;
+                    const double f5_12 = c5*f4_12 - f4_11*s5;
+                    const double f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32;
+                    const double f5_21 = t33 + t34;
+                    const double f5_22 = c5*f4_22 - f4_21*s5;
+                    const double f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34;
+                    const double f5_31 = t35 + t36;
+                    const double f5_32 = c5*f4_32 - s5*t30;
+                    const double f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36;
+                    const double t37 = c6*f5_11;
+                    const double t38 = f5_12*s6;
+                    const double t39 = c6*f5_21;
+                    const double t40 = f5_22*s6;
+                    const double t41 = c6*f5_31;
+                    const double t42 = f5_32*s6;
+                    const double err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32);
+                    const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
+                    const int ok45 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
+                    const int ok46 = ok40 & !ok45;
+                    const double a4 = bot2_atan2_(y4, x4);
+                    keep[7][i] = (uint64_t)(ok46);
+                    cand[7][0][i] = a1;
+                    cand[7][1][i] = bot2_wrap_(-a1 + a12);
+                    cand[7][2][i] = a3;
+                    cand[7][3][i] = a4;
+                    cand[7][4][i] = a45r*sg3;
+                    cand[7][5][i] = bot2_wrap_(a456 - bot2_wrap_(a4 + a45r*sg3));
+                }
+            }
+        }
+        rare[i] = rare_;
+    }
+}
+
+/* m <= BOT2_IK_LANES poses by the lanes, those they leave to it by the full solver */
+static void bot2_ik_block_(size_t m, const double *poses, double (*solutions)[BOT2_IK_DOF], int *counts)
+{
+    double lp[12][BOT2_IK_LANES];
+    uint64_t keep[BOT2_IK_CANDIDATES_][BOT2_IK_LANES];
+    double cand[BOT2_IK_CANDIDATES_][BOT2_IK_DOF][BOT2_IK_LANES];
+    uint64_t rare[BOT2_IK_LANES];
+    size_t i;
+    int e;
+    int k;
+    for (i = 0; i < BOT2_IK_LANES; ++i) {
+        const double *pose = poses + 16 * (i < m ? i : 0); /* (lanes beyond m: a copy of the first) */
+        for (e = 0; e < 12; ++e) {
+            lp[e][i] = pose[e];
+        }
+    }
+    bot2_lanes_((const double (*)[BOT2_IK_LANES])lp, keep, cand, rare);
+    for (i = 0; i < m; ++i) {
+        const double *pose = poses + 16 * i;
+        double (*sol)[BOT2_IK_DOF] = solutions + BOT2_IK_MAX_SOLUTIONS * i;
+        int c = 0;
+        if (rare[i] != 0u || !bot2_all_finite_(pose, 12) || bot2_beyond_(pose)) {
+            counts[i] = bot2_ik(pose, sol);
+            continue;
+        }
+        for (k = 0; k < BOT2_IK_CANDIDATES_; ++k) {
+            if (keep[k][i] != 0u) {
+                for (e = 0; e < BOT2_IK_DOF; ++e) {
+                    sol[c][e] = cand[k][e][i];
+                }
+                ++c;
+            }
+        }
+        counts[i] = c;
+    }
+}
+
+void bot2_ik_batch(size_t n, const double *poses, double (*solutions)[BOT2_IK_DOF], int *counts)
+{
+    long b;
+    const long blocks = (long)((n + BOT2_IK_LANES - 1) / BOT2_IK_LANES);
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (b = 0; b < blocks; ++b) {
+        const size_t first = (size_t)b * BOT2_IK_LANES;
+        const size_t m = (n - first < BOT2_IK_LANES) ? n - first : BOT2_IK_LANES;
+        bot2_ik_block_(m, poses + 16 * first, solutions + BOT2_IK_MAX_SOLUTIONS * first, counts + first);
+    }
+}
+#else
 void bot2_ik_batch(size_t n, const double *poses, double (*solutions)[BOT2_IK_DOF], int *counts)
 {
     long i;
@@ -628,6 +1851,7 @@ void bot2_ik_batch(size_t n, const double *poses, double (*solutions)[BOT2_IK_DO
         counts[i] = bot2_ik(poses + 16 * i, solutions + BOT2_IK_MAX_SOLUTIONS * i);
     }
 }
+#endif
 
 void bot2_fk(const double q[BOT2_IK_STATIC BOT2_IK_DOF],
              double pose[BOT2_IK_STATIC 16])

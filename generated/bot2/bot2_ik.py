@@ -33,7 +33,7 @@ returns the one nearest the current configuration (Equation 40), or None.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 NAME = "bot2"
 DOF = 6
@@ -50,46 +50,33 @@ UPPER = np.array([1e300, 1e300, 1e300, 1e300, 1e300, 1e300])
 _LIMIT_SLACK = 1e-12
 
 
-_ATANHI = (4.63647609000806093515e-01, 7.85398163397448278999e-01)
-_ATANLO = (2.26987774529616870924e-17, 3.06161699786838301793e-17)
-
-
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _atan2(y, x):
-    """atan2 with the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993: "Permission
-    to use, copy, modify, and distribute this software is freely granted, provided that this
-    notice is preserved"); finite arguments only, atan2(0, 0) = 0. Faster than libm's here."""
+    """atan2 without a branch: the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993:
+    "Permission to use, copy, modify, and distribute this software is freely granted, provided
+    that this notice is preserved") on |t| <= tan(pi/8), after the reduction atan u = atan c +
+    atan t, c = tan(pi/8), t = (u - c)/(1 + c u) for u in [0, 1]; the octant put back with
+    copysign (the generated C's, which says more). Absolute error below 5e-16 rad, atan2(0, x)
+    exactly 0 or pi; finite arguments only, and ones below 1e-300 in magnitude count as 0. Faster than libm's here, and
+    LLVM runs it in SIMD lanes."""
     ax = abs(x)
     ay = abs(y)
-    swap = ay > ax
-    num = ax if swap else ay
-    den = ay if swap else ax
-    if den == 0.0:
-        return 0.0
-    t = num / den
-    idx = -1
-    if t >= 0.4375:
-        if t < 0.6875:
-            idx = 0
-            t = (2.0 * t - 1.0) / (2.0 + t)
-        else:
-            idx = 1
-            t = (t - 1.0) / (t + 1.0)
+    num = ax if ax < ay else ay
+    big = ax if ax > ay else ay
+    den = big if big > 1e-300 else 1e-300
+    t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num)
     z = t * t
     w = z * z
     s1 = z * (3.33333333333329318027e-01 + w * (1.42857142725034663711e-01 + w * (9.09088713343650656196e-02
          + w * (6.66107313738753120669e-02 + w * (4.97687799461593236017e-02 + w * 1.62858201153657823623e-02)))))
     s2 = w * (-1.99999999998764832476e-01 + w * (-1.11111104054623557880e-01 + w * (-7.69187620504482999495e-02
          + w * (-5.83357013379057348645e-02 + w * -3.65315727442169155270e-02))))
-    if idx < 0:
-        r = t - t * (s1 + s2)
-    else:
-        r = _ATANHI[idx] - ((t * (s1 + s2) - _ATANLO[idx]) - t)
-    if swap:
-        r = (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17
-    if x < 0.0:
-        r = (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16
-    return -r if y < 0.0 else r
+    r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18)
+    r = r0 if num > 0.0 else 0.0  # (exactly 0 where num is: c den / den need not round to c)
+    d = ax - ay
+    r1 = (0.7853981633974483 - math.copysign(0.7853981633974483, d)) + math.copysign(r, d)
+    r2 = (1.5707963267948966 - math.copysign(1.5707963267948966, x)) + math.copysign(r1, x)
+    return math.copysign(r2, y)
 
 
 @njit(cache=True)
@@ -103,17 +90,214 @@ def _wrap(x):
 
 
 @njit(cache=True)
-def _solve(pose, hint, out):
-    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
-    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
-    in the configuration that free angles keep in singular poses."""
+def _status(pose):
+    """-1 where the pose holds a NaN or an infinity; 0 beyond the arm's reach (no solution, and
+    no arithmetic that could overflow); 1 otherwise."""
     for i in range(3):
         for j in range(4):
             if not math.isfinite(pose[i, j]):
                 return -1
-    # beyond the arm's reach: no solution, and no arithmetic that could overflow
     if abs(pose[0, 3]) > 4.2 or abs(pose[1, 3]) > 4.2 or abs(pose[2, 3]) > 4.2:
         return 0
+    return 1
+
+
+@njit(cache=True)
+def _usual(pose, hint, out):
+    """The usual pose's solver: the steps of _full without their singular, degenerate and
+    double-root cases. It returns -2 where the pose is such a case; _full then solves it from
+    the start."""
+    n = 0
+    r11 = pose[0, 0]
+    r12 = pose[0, 1]
+    r13 = pose[0, 2]
+    px = pose[0, 3]
+    r21 = pose[1, 0]
+    r22 = pose[1, 1]
+    r23 = pose[1, 2]
+    py = pose[1, 3]
+    r31 = pose[2, 0]
+    r32 = pose[2, 1]
+    r33 = pose[2, 2]
+    pz = pose[2, 3]
+    # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
+    # Φ2 from the third column (Equation 30)
+    sq3 = math.sqrt(r13*r13 + r23*r23)
+    a3p = _atan2(sq3, r33)
+    if (sq3 <= 1e-10):  # singular wrist: Φ1 nearest its hint among the values the planar step can reach
+        return -2
+    # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
+    t6 = 1.0/sq3
+    a12p = _atan2(r23, r13)
+    c12p = r13*t6
+    s12p = r23*t6
+    # Φ3 = what is left
+    u456px = c12p*r11*r33 + r21*r33*s12p - r31*sq3
+    u456py = c12p*r21 - r11*s12p
+    u456pn2 = u456px*u456px + u456py*u456py
+    if not (u456pn2 > 1e-24):  # singular: the angle keeps its hint value
+        return -2
+    u456pn = math.sqrt(u456px*u456px + u456py*u456py)
+    a456p = _atan2(u456py, u456px)
+    t7 = 1.0/u456pn
+    c456p = t7*u456px
+    s456p = t7*u456py
+    for sg1 in (1.0, -1.0):  # the two wrist solutions (sin Φ2 >= 0, and its mirror)
+        s3 = sg1*sq3
+        c12 = c12p*sg1
+        s12 = s12p*sg1
+        # θ1 by 3.4.6: translation along axis 4
+        t8 = c12*c12
+        t9 = 0.3*s3
+        t10 = s12*s12
+        t11 = 0.12249999999999998*s3*s3
+        h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t10*t9 - t8*t9 - 0.30000000000000004
+        lrr1 = t10*t11 + t11*t8
+        if (abs(h1*h1 - lrr1) <= 4.4100000000000004e-08):  # where the equation is weak: the planar step's target as K + c U + s W in this angle
+            return -2
+        if (lrr1 <= 4.410000000000001e-20):  # singular: θ1 nearest its hint among the values the planar step can reach
+            return -2
+        # A cos φ + B sin φ = C for φ = θ1
+        t14 = 0.35*s3
+        A1 = c12*t14
+        B1 = s12*t14
+        rr1 = A1*A1 + B1*B1
+        rho1 = math.sqrt(rr1)
+        if (abs(h1) > rho1 + 2.1000000000000002e-10):  # out of reach
+            continue
+        c456 = c456p*sg1
+        s456 = s456p*sg1
+        a3 = a3p*sg1
+        a12f = (a12p - math.copysign(math.pi, a12p))
+        a12 = a12p if (sg1 > 0.0) else a12f
+        a456f = (a456p - math.copysign(math.pi, a456p))
+        a456 = a456p if (sg1 > 0.0) else a456f
+        if not (rho1 > 2.1000000000000002e-10):  # a free angle where ρ = 0
+            return -2
+        Cc1 = min(rho1, max(h1, -rho1))
+        sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
+        if (sq1 <= 1e-07*rho1):  # a double root
+            return -2
+        i1 = 1.0/rr1
+        for sg2 in (1.0, -1.0):  # the roots of 1
+            t0 = sg2*sq1
+            x1 = A1*Cc1 - B1*t0
+            y1 = A1*t0 + B1*Cc1
+            c1 = i1*x1
+            s1 = i1*y1
+            # θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4
+            t15 = 0.3*r33
+            t16 = 0.35*s1
+            qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3
+            qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1
+            # θ4: law of cosines (Equation 35)
+            t17 = qx4*qx4
+            t18 = qy4*qy4
+            C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984
+            rr4 = t17 + t18
+            rho4 = math.sqrt(rr4)
+            if (abs(C4) > rho4 + 2.1000000000000002e-10):  # out of reach
+                continue
+            a1 = _atan2(y1, x1)
+            c2 = c1*c12 + s1*s12
+            s2 = c1*s12 - c12*s1
+            if not (rho4 > 2.1000000000000002e-10):  # a free angle where ρ = 0
+                return -2
+            Cc4 = min(rho4, max(C4, -rho4))
+            sq4 = math.sqrt(max(0.0, -Cc4*Cc4 + rr4))
+            if (sq4 <= 4.4444444444444444e-07*rho4) or (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4):  # a double root
+                return -2
+            # the second link's turn from the first at the first root (at the other, minus it)
+            a45r = _atan2(-sq4, Cc4 - 0.25)
+            i4 = 1.0/rr4
+            for sg3 in (1.0, -1.0):  # the roots of 4
+                t1 = sg3*sq4
+                x4 = Cc4*qx4 - qy4*t1
+                y4 = Cc4*qy4 + qx4*t1
+                c4 = i4*x4
+                s4 = i4*y4
+                t2 = 5.0*Cc4 - 1.25
+                t3 = 5.0*sg3*sq4
+                t4 = c4*t2 + s4*t3
+                t5 = -c4*t3 + s4*t2
+                c5 = c4*t4 + s4*t5
+                s5 = c4*t5 - s4*t4
+                c6 = c456*t4 + s456*t5
+                s6 = -c456*t5 + s456*t4
+                # check: the candidate's FK must reproduce the pose
+                f1_12 = -s1
+                f1_14 = 0.35*c1
+                f1_24 = 0.35*s1
+                t20 = c1*c2
+                t21 = f1_12*s2
+                t22 = c1*s2
+                t23 = c2*s1
+                f2_11 = t20 + t21
+                f2_13 = c2*f1_12 - t22
+                f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+                f2_21 = t22 + t23
+                f2_23 = -s1*s2 + t20
+                f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+                t24 = f2_11*r33
+                t25 = f2_21*r33
+                f3_13 = f2_11*s3
+                f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+                f3_23 = f2_21*s3
+                f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+                f3_31 = -s3
+                f3_34 = 0.2 - 0.3*s3
+                t26 = c4*t24
+                t27 = f2_13*s4
+                t28 = c4*t25
+                t29 = f2_23*s4
+                t30 = c4*f3_31
+                f4_11 = t26 + t27
+                f4_12 = c4*f2_13 - s4*t24
+                f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+                f4_21 = t28 + t29
+                f4_22 = c4*f2_23 - s4*t25
+                f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+                f4_32 = -f3_31*s4
+                f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+                t31 = c5*f4_11
+                t32 = f4_12*s5
+                t33 = c5*f4_21
+                t34 = f4_22*s5
+                t35 = c5*t30
+                t36 = f4_32*s5
+                f5_11 = t31 + t32
+                f5_12 = c5*f4_12 - f4_11*s5
+                f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+                f5_21 = t33 + t34
+                f5_22 = c5*f4_22 - f4_21*s5
+                f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+                f5_31 = t35 + t36
+                f5_32 = c5*f4_32 - s5*t30
+                f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+                t37 = c6*f5_11
+                t38 = f5_12*s6
+                t39 = c6*f5_21
+                t40 = f5_22*s6
+                t41 = c6*f5_31
+                t42 = f5_32*s6
+                err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+                err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+                if (err_p > 4.410000000000001e-16) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
+                    continue
+                a4 = _atan2(y4, x4)
+                out[n, 0] = a1
+                out[n, 1] = _wrap(-a1 + a12)
+                out[n, 2] = a3
+                out[n, 3] = a4
+                out[n, 4] = a45r*sg3
+                out[n, 5] = _wrap(a456 - _wrap(a4 + a45r*sg3))
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def _full(pose, hint, out):
+    """Every case: the pose that _usual bailed on."""
     n = 0
     r11 = pose[0, 0]
     r12 = pose[0, 1]
@@ -169,13 +353,12 @@ def _solve(pose, hint, out):
         by12v = bhs12 if (buc12 == bu12) or (brr12 <= 1.94481e-23) else (bB12*bws12 + bC12*buc12)/brr12
         by12 = by12v
     # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
-    u12pn2 = r13*r13 + r23*r23
     # singular: the angle keeps its hint value
-    u12pxs = r13 if (u12pn2 > 1.0000000000000001e-20) else bx12
-    u12pys = r23 if (u12pn2 > 1.0000000000000001e-20) else by12
-    u12pn = math.sqrt(u12pxs*u12pxs + u12pys*u12pys)
-    a12p = _atan2(u12pys, u12pxs)
+    u12pxs = r13 if (sq3 > 1e-10) else bx12
+    u12pys = r23 if (sq3 > 1e-10) else by12
+    u12pn = sq3 if (sq3 > 1e-10) else math.sqrt(u12pxs*u12pxs + u12pys*u12pys)
     t6 = 1.0/u12pn
+    a12p = _atan2(u12pys, u12pxs)
     c12p = t6*u12pxs
     s12p = t6*u12pys
     # Φ3 = what is left
@@ -249,13 +432,15 @@ def _solve(pose, hint, out):
         if (abs(h1) > rho1 + 2.1000000000000002e-10):  # out of reach
             continue
         a3 = a3p*sg1
-        a12f = a12p - math.pi if (a12p >= 0.0) else a12p + math.pi
+        a12f = (a12p - math.copysign(math.pi, a12p))
         a12 = a12p if (sg1 > 0.0) else a12f
-        a456f = a456p - math.pi if (a456p >= 0.0) else a456p + math.pi
+        a456f = (a456p - math.copysign(math.pi, a456p))
         a456 = a456p if (sg1 > 0.0) else a456f
+        # a free angle where ρ = 0
         deg1 = 0.0 if (rho1 > 2.1000000000000002e-10) else 1.0
         Cc1 = min(rho1, max(h1, -rho1))
         sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
+        # a double root
         one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
         i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
         nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
@@ -310,9 +495,11 @@ def _solve(pose, hint, out):
             a1n = _atan2(s1n, c1n) if (m1n == 1.0) else a1
             c2 = c12*c1n + s12*s1n
             s2 = -c12*s1n + c1n*s12
+            # a free angle where ρ = 0
             deg4 = 0.0 if (rho4 > 2.1000000000000002e-10) else 1.0
             Cc4 = min(rho4, max(C4, -rho4))
             sq4 = math.sqrt(max(0.0, -Cc4*Cc4 + rr4))
+            # a double root
             one4 = 1.0 if (sq4 <= 4.4444444444444444e-07*rho4) or (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4) else 0.0
             # the second link's turn from the first at the first root (at the other, minus it)
             a45r = _atan2(-sq4, Cc4 - 0.25)
@@ -431,15 +618,998 @@ def _solve(pose, hint, out):
 
 
 @njit(cache=True)
+def _solve(pose, hint, out):
+    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
+    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
+    in the configuration that free angles keep in singular poses."""
+    status = _status(pose)
+    if status <= 0:
+        return status
+    n = _usual(pose, hint, out)
+    return n if n != -2 else _full(pose, hint, out)
+
+
+# ik_batch in SIMD lanes: the usual pose's solver on _LANES poses at once, its loops unrolled into
+# one straight line without a jump, each candidate solution with a flag that says whether it is
+# one, so that LLVM runs the loop over the poses in vector lanes; the poses it flags rare go to
+# _solve. Its wrap, max and min are selects only (the branches of _wrap, and the NaN tests of
+# max and min, would keep the loop scalar), and its divisions are numpy's (no test for a zero
+# divisor).
+_LANES = 64
+_CANDIDATES = 8
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lmax(a, b):
+    return a if a > b else b
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lmin(a, b):
+    return a if a < b else b
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lwrap(x):
+    return x - math.copysign(2.0 * math.pi, x) if abs(x) > math.pi else x
+
+
+@njit(cache=True, error_model="numpy")
+def _lanes(lp, keep, cand, rare):
+    """keep[k * _LANES + i]: candidate k of pose i is a solution, its joint e cand[(k * DOF + e)
+    * _LANES + i]; rare[i]: pose i is one that _solve takes. lp[e, i]: entry e (row-major, 12)
+    of pose i's 4x4."""
+    for i in range(lp.shape[1]):
+        rare_ = False
+        r11 = lp[0, i]
+        r12 = lp[1, i]
+        r13 = lp[2, i]
+        px = lp[3, i]
+        r21 = lp[4, i]
+        r22 = lp[5, i]
+        r23 = lp[6, i]
+        py = lp[7, i]
+        r31 = lp[8, i]
+        r32 = lp[9, i]
+        r33 = lp[10, i]
+        pz = lp[11, i]
+        # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
+        # Φ2 from the third column (Equation 30)
+        sq3 = math.sqrt(r13*r13 + r23*r23)
+        a3p = _atan2(sq3, r33)
+        ok1 = (sq3 <= 1e-10)
+        rare_ = rare_ | (ok1)
+        # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
+        t6 = 1.0/sq3
+        a12p = _atan2(r23, r13)
+        c12p = r13*t6
+        s12p = r23*t6
+        # Φ3 = what is left
+        u456px = c12p*r11*r33 + r21*r33*s12p - r31*sq3
+        u456py = c12p*r21 - r11*s12p
+        u456pn2 = u456px*u456px + u456py*u456py
+        ok2 = (u456pn2 > 1e-24)
+        rare_ = rare_ | ((not ok2))
+        u456pn = math.sqrt(u456px*u456px + u456py*u456py)
+        a456p = _atan2(u456py, u456px)
+        t7 = 1.0/u456pn
+        c456p = t7*u456px
+        s456p = t7*u456py
+        # the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = +1
+        sg1 = 1.0
+        s3 = sg1*sq3
+        c12 = c12p*sg1
+        s12 = s12p*sg1
+        # θ1 by 3.4.6: translation along axis 4
+        t8 = c12*c12
+        t9 = 0.3*s3
+        t10 = s12*s12
+        t11 = 0.12249999999999998*s3*s3
+        h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t10*t9 - t8*t9 - 0.30000000000000004
+        lrr1 = t10*t11 + t11*t8
+        ok3 = (abs(h1*h1 - lrr1) <= 4.4100000000000004e-08)
+        rare_ = rare_ | (ok3)
+        ok4 = (lrr1 <= 4.410000000000001e-20)
+        rare_ = rare_ | (ok4)
+        # A cos φ + B sin φ = C for φ = θ1
+        t14 = 0.35*s3
+        A1 = c12*t14
+        B1 = s12*t14
+        rr1 = A1*A1 + B1*B1
+        rho1 = math.sqrt(rr1)
+        ok5 = (abs(h1) > rho1 + 2.1000000000000002e-10)
+        ok6 = (not ok5)
+        c456 = c456p*sg1
+        s456 = s456p*sg1
+        a3 = a3p*sg1
+        a12f = (a12p - math.copysign(math.pi, a12p))
+        a12 = a12p if (sg1 > 0.0) else a12f
+        a456f = (a456p - math.copysign(math.pi, a456p))
+        a456 = a456p if (sg1 > 0.0) else a456f
+        ok7 = (rho1 > 2.1000000000000002e-10)
+        rare_ = rare_ | (ok6 & (not ok7))
+        Cc1 = _lmin(rho1, _lmax(h1, -rho1))
+        sq1 = math.sqrt(_lmax(0.0, -Cc1*Cc1 + rr1))
+        ok8 = (sq1 <= 1e-07*rho1)
+        rare_ = rare_ | (ok6 & ok8)
+        i1 = 1.0/rr1
+        # the roots of 1: sg2 = +1
+        sg2 = 1.0
+        t0 = sg2*sq1
+        x1 = A1*Cc1 - B1*t0
+        y1 = A1*t0 + B1*Cc1
+        c1 = i1*x1
+        s1 = i1*y1
+        # θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4
+        t15 = 0.3*r33
+        t16 = 0.35*s1
+        qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3
+        qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1
+        # θ4: law of cosines (Equation 35)
+        t17 = qx4*qx4
+        t18 = qy4*qy4
+        C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984
+        rr4 = t17 + t18
+        rho4 = math.sqrt(rr4)
+        ok9 = (abs(C4) > rho4 + 2.1000000000000002e-10)
+        ok10 = ok6 & (not ok9)
+        a1 = _atan2(y1, x1)
+        c2 = c1*c12 + s1*s12
+        s2 = c1*s12 - c12*s1
+        ok11 = (rho4 > 2.1000000000000002e-10)
+        rare_ = rare_ | (ok10 & (not ok11))
+        Cc4 = _lmin(rho4, _lmax(C4, -rho4))
+        sq4 = math.sqrt(_lmax(0.0, -Cc4*Cc4 + rr4))
+        ok12 = ((sq4 <= 4.4444444444444444e-07*rho4)) | ((-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4))
+        rare_ = rare_ | (ok10 & ok12)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a45r = _atan2(-sq4, Cc4 - 0.25)
+        i4 = 1.0/rr4
+        # the roots of 4: sg3 = +1
+        sg3 = 1.0
+        t1 = sg3*sq4
+        x4 = Cc4*qx4 - qy4*t1
+        y4 = Cc4*qy4 + qx4*t1
+        c4 = i4*x4
+        s4 = i4*y4
+        t2 = 5.0*Cc4 - 1.25
+        t3 = 5.0*sg3*sq4
+        t4 = c4*t2 + s4*t3
+        t5 = -c4*t3 + s4*t2
+        c5 = c4*t4 + s4*t5
+        s5 = c4*t5 - s4*t4
+        c6 = c456*t4 + s456*t5
+        s6 = -c456*t5 + s456*t4
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.35*c1
+        f1_24 = 0.35*s1
+        t20 = c1*c2
+        t21 = f1_12*s2
+        t22 = c1*s2
+        t23 = c2*s1
+        f2_11 = t20 + t21
+        f2_13 = c2*f1_12 - t22
+        f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+        f2_21 = t22 + t23
+        f2_23 = -s1*s2 + t20
+        f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+        t24 = f2_11*r33
+        t25 = f2_21*r33
+        f3_13 = f2_11*s3
+        f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+        f3_23 = f2_21*s3
+        f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+        f3_31 = -s3
+        f3_34 = 0.2 - 0.3*s3
+        t26 = c4*t24
+        t27 = f2_13*s4
+        t28 = c4*t25
+        t29 = f2_23*s4
+        t30 = c4*f3_31
+        f4_11 = t26 + t27
+        f4_12 = c4*f2_13 - s4*t24
+        f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+        f4_21 = t28 + t29
+        f4_22 = c4*f2_23 - s4*t25
+        f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+        f4_32 = -f3_31*s4
+        f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+        t31 = c5*f4_11
+        t32 = f4_12*s5
+        t33 = c5*f4_21
+        t34 = f4_22*s5
+        t35 = c5*t30
+        t36 = f4_32*s5
+        f5_11 = t31 + t32
+        f5_12 = c5*f4_12 - f4_11*s5
+        f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+        f5_21 = t33 + t34
+        f5_22 = c5*f4_22 - f4_21*s5
+        f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+        f5_31 = t35 + t36
+        f5_32 = c5*f4_32 - s5*t30
+        f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+        t37 = c6*f5_11
+        t38 = f5_12*s6
+        t39 = c6*f5_21
+        t40 = f5_22*s6
+        t41 = c6*f5_31
+        t42 = f5_32*s6
+        err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+        err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+        ok13 = ((err_p > 4.410000000000001e-16)) | ((err_r > 1.0000000000000001e-16))
+        ok14 = ok10 & (not ok13)
+        a4 = _atan2(y4, x4)
+        keep[0 * _LANES + i] = ok14
+        cand[(0 * DOF + 0) * _LANES + i] = a1
+        cand[(0 * DOF + 1) * _LANES + i] = _lwrap(-a1 + a12)
+        cand[(0 * DOF + 2) * _LANES + i] = a3
+        cand[(0 * DOF + 3) * _LANES + i] = a4
+        cand[(0 * DOF + 4) * _LANES + i] = a45r*sg3
+        cand[(0 * DOF + 5) * _LANES + i] = _lwrap(a456 - _lwrap(a4 + a45r*sg3))
+        # the roots of 4: sg3 = -1
+        sg3 = -1.0
+        t1 = sg3*sq4
+        x4 = Cc4*qx4 - qy4*t1
+        y4 = Cc4*qy4 + qx4*t1
+        c4 = i4*x4
+        s4 = i4*y4
+        t2 = 5.0*Cc4 - 1.25
+        t3 = 5.0*sg3*sq4
+        t4 = c4*t2 + s4*t3
+        t5 = -c4*t3 + s4*t2
+        c5 = c4*t4 + s4*t5
+        s5 = c4*t5 - s4*t4
+        c6 = c456*t4 + s456*t5
+        s6 = -c456*t5 + s456*t4
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.35*c1
+        f1_24 = 0.35*s1
+        t20 = c1*c2
+        t21 = f1_12*s2
+        t22 = c1*s2
+        t23 = c2*s1
+        f2_11 = t20 + t21
+        f2_13 = c2*f1_12 - t22
+        f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+        f2_21 = t22 + t23
+        f2_23 = -s1*s2 + t20
+        f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+        t24 = f2_11*r33
+        t25 = f2_21*r33
+        f3_13 = f2_11*s3
+        f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+        f3_23 = f2_21*s3
+        f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+        f3_31 = -s3
+        f3_34 = 0.2 - 0.3*s3
+        t26 = c4*t24
+        t27 = f2_13*s4
+        t28 = c4*t25
+        t29 = f2_23*s4
+        t30 = c4*f3_31
+        f4_11 = t26 + t27
+        f4_12 = c4*f2_13 - s4*t24
+        f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+        f4_21 = t28 + t29
+        f4_22 = c4*f2_23 - s4*t25
+        f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+        f4_32 = -f3_31*s4
+        f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+        t31 = c5*f4_11
+        t32 = f4_12*s5
+        t33 = c5*f4_21
+        t34 = f4_22*s5
+        t35 = c5*t30
+        t36 = f4_32*s5
+        f5_11 = t31 + t32
+        f5_12 = c5*f4_12 - f4_11*s5
+        f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+        f5_21 = t33 + t34
+        f5_22 = c5*f4_22 - f4_21*s5
+        f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+        f5_31 = t35 + t36
+        f5_32 = c5*f4_32 - s5*t30
+        f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+        t37 = c6*f5_11
+        t38 = f5_12*s6
+        t39 = c6*f5_21
+        t40 = f5_22*s6
+        t41 = c6*f5_31
+        t42 = f5_32*s6
+        err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+        err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+        ok15 = ((err_p > 4.410000000000001e-16)) | ((err_r > 1.0000000000000001e-16))
+        ok16 = ok10 & (not ok15)
+        a4 = _atan2(y4, x4)
+        keep[1 * _LANES + i] = ok16
+        cand[(1 * DOF + 0) * _LANES + i] = a1
+        cand[(1 * DOF + 1) * _LANES + i] = _lwrap(-a1 + a12)
+        cand[(1 * DOF + 2) * _LANES + i] = a3
+        cand[(1 * DOF + 3) * _LANES + i] = a4
+        cand[(1 * DOF + 4) * _LANES + i] = a45r*sg3
+        cand[(1 * DOF + 5) * _LANES + i] = _lwrap(a456 - _lwrap(a4 + a45r*sg3))
+        # the roots of 1: sg2 = -1
+        sg2 = -1.0
+        t0 = sg2*sq1
+        x1 = A1*Cc1 - B1*t0
+        y1 = A1*t0 + B1*Cc1
+        c1 = i1*x1
+        s1 = i1*y1
+        # θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4
+        t15 = 0.3*r33
+        t16 = 0.35*s1
+        qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3
+        qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1
+        # θ4: law of cosines (Equation 35)
+        t17 = qx4*qx4
+        t18 = qy4*qy4
+        C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984
+        rr4 = t17 + t18
+        rho4 = math.sqrt(rr4)
+        ok17 = (abs(C4) > rho4 + 2.1000000000000002e-10)
+        ok18 = ok6 & (not ok17)
+        a1 = _atan2(y1, x1)
+        c2 = c1*c12 + s1*s12
+        s2 = c1*s12 - c12*s1
+        ok19 = (rho4 > 2.1000000000000002e-10)
+        rare_ = rare_ | (ok18 & (not ok19))
+        Cc4 = _lmin(rho4, _lmax(C4, -rho4))
+        sq4 = math.sqrt(_lmax(0.0, -Cc4*Cc4 + rr4))
+        ok20 = ((sq4 <= 4.4444444444444444e-07*rho4)) | ((-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4))
+        rare_ = rare_ | (ok18 & ok20)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a45r = _atan2(-sq4, Cc4 - 0.25)
+        i4 = 1.0/rr4
+        # the roots of 4: sg3 = +1
+        sg3 = 1.0
+        t1 = sg3*sq4
+        x4 = Cc4*qx4 - qy4*t1
+        y4 = Cc4*qy4 + qx4*t1
+        c4 = i4*x4
+        s4 = i4*y4
+        t2 = 5.0*Cc4 - 1.25
+        t3 = 5.0*sg3*sq4
+        t4 = c4*t2 + s4*t3
+        t5 = -c4*t3 + s4*t2
+        c5 = c4*t4 + s4*t5
+        s5 = c4*t5 - s4*t4
+        c6 = c456*t4 + s456*t5
+        s6 = -c456*t5 + s456*t4
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.35*c1
+        f1_24 = 0.35*s1
+        t20 = c1*c2
+        t21 = f1_12*s2
+        t22 = c1*s2
+        t23 = c2*s1
+        f2_11 = t20 + t21
+        f2_13 = c2*f1_12 - t22
+        f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+        f2_21 = t22 + t23
+        f2_23 = -s1*s2 + t20
+        f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+        t24 = f2_11*r33
+        t25 = f2_21*r33
+        f3_13 = f2_11*s3
+        f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+        f3_23 = f2_21*s3
+        f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+        f3_31 = -s3
+        f3_34 = 0.2 - 0.3*s3
+        t26 = c4*t24
+        t27 = f2_13*s4
+        t28 = c4*t25
+        t29 = f2_23*s4
+        t30 = c4*f3_31
+        f4_11 = t26 + t27
+        f4_12 = c4*f2_13 - s4*t24
+        f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+        f4_21 = t28 + t29
+        f4_22 = c4*f2_23 - s4*t25
+        f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+        f4_32 = -f3_31*s4
+        f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+        t31 = c5*f4_11
+        t32 = f4_12*s5
+        t33 = c5*f4_21
+        t34 = f4_22*s5
+        t35 = c5*t30
+        t36 = f4_32*s5
+        f5_11 = t31 + t32
+        f5_12 = c5*f4_12 - f4_11*s5
+        f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+        f5_21 = t33 + t34
+        f5_22 = c5*f4_22 - f4_21*s5
+        f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+        f5_31 = t35 + t36
+        f5_32 = c5*f4_32 - s5*t30
+        f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+        t37 = c6*f5_11
+        t38 = f5_12*s6
+        t39 = c6*f5_21
+        t40 = f5_22*s6
+        t41 = c6*f5_31
+        t42 = f5_32*s6
+        err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+        err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+        ok21 = ((err_p > 4.410000000000001e-16)) | ((err_r > 1.0000000000000001e-16))
+        ok22 = ok18 & (not ok21)
+        a4 = _atan2(y4, x4)
+        keep[2 * _LANES + i] = ok22
+        cand[(2 * DOF + 0) * _LANES + i] = a1
+        cand[(2 * DOF + 1) * _LANES + i] = _lwrap(-a1 + a12)
+        cand[(2 * DOF + 2) * _LANES + i] = a3
+        cand[(2 * DOF + 3) * _LANES + i] = a4
+        cand[(2 * DOF + 4) * _LANES + i] = a45r*sg3
+        cand[(2 * DOF + 5) * _LANES + i] = _lwrap(a456 - _lwrap(a4 + a45r*sg3))
+        # the roots of 4: sg3 = -1
+        sg3 = -1.0
+        t1 = sg3*sq4
+        x4 = Cc4*qx4 - qy4*t1
+        y4 = Cc4*qy4 + qx4*t1
+        c4 = i4*x4
+        s4 = i4*y4
+        t2 = 5.0*Cc4 - 1.25
+        t3 = 5.0*sg3*sq4
+        t4 = c4*t2 + s4*t3
+        t5 = -c4*t3 + s4*t2
+        c5 = c4*t4 + s4*t5
+        s5 = c4*t5 - s4*t4
+        c6 = c456*t4 + s456*t5
+        s6 = -c456*t5 + s456*t4
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.35*c1
+        f1_24 = 0.35*s1
+        t20 = c1*c2
+        t21 = f1_12*s2
+        t22 = c1*s2
+        t23 = c2*s1
+        f2_11 = t20 + t21
+        f2_13 = c2*f1_12 - t22
+        f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+        f2_21 = t22 + t23
+        f2_23 = -s1*s2 + t20
+        f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+        t24 = f2_11*r33
+        t25 = f2_21*r33
+        f3_13 = f2_11*s3
+        f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+        f3_23 = f2_21*s3
+        f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+        f3_31 = -s3
+        f3_34 = 0.2 - 0.3*s3
+        t26 = c4*t24
+        t27 = f2_13*s4
+        t28 = c4*t25
+        t29 = f2_23*s4
+        t30 = c4*f3_31
+        f4_11 = t26 + t27
+        f4_12 = c4*f2_13 - s4*t24
+        f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+        f4_21 = t28 + t29
+        f4_22 = c4*f2_23 - s4*t25
+        f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+        f4_32 = -f3_31*s4
+        f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+        t31 = c5*f4_11
+        t32 = f4_12*s5
+        t33 = c5*f4_21
+        t34 = f4_22*s5
+        t35 = c5*t30
+        t36 = f4_32*s5
+        f5_11 = t31 + t32
+        f5_12 = c5*f4_12 - f4_11*s5
+        f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+        f5_21 = t33 + t34
+        f5_22 = c5*f4_22 - f4_21*s5
+        f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+        f5_31 = t35 + t36
+        f5_32 = c5*f4_32 - s5*t30
+        f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+        t37 = c6*f5_11
+        t38 = f5_12*s6
+        t39 = c6*f5_21
+        t40 = f5_22*s6
+        t41 = c6*f5_31
+        t42 = f5_32*s6
+        err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+        err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+        ok23 = ((err_p > 4.410000000000001e-16)) | ((err_r > 1.0000000000000001e-16))
+        ok24 = ok18 & (not ok23)
+        a4 = _atan2(y4, x4)
+        keep[3 * _LANES + i] = ok24
+        cand[(3 * DOF + 0) * _LANES + i] = a1
+        cand[(3 * DOF + 1) * _LANES + i] = _lwrap(-a1 + a12)
+        cand[(3 * DOF + 2) * _LANES + i] = a3
+        cand[(3 * DOF + 3) * _LANES + i] = a4
+        cand[(3 * DOF + 4) * _LANES + i] = a45r*sg3
+        cand[(3 * DOF + 5) * _LANES + i] = _lwrap(a456 - _lwrap(a4 + a45r*sg3))
+        # the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = -1
+        sg1 = -1.0
+        s3 = sg1*sq3
+        c12 = c12p*sg1
+        s12 = s12p*sg1
+        # θ1 by 3.4.6: translation along axis 4
+        t8 = c12*c12
+        t9 = 0.3*s3
+        t10 = s12*s12
+        t11 = 0.12249999999999998*s3*s3
+        h1 = c12*px*s3 + py*s12*s3 + pz*r33 - 0.2*r33 - t10*t9 - t8*t9 - 0.30000000000000004
+        lrr1 = t10*t11 + t11*t8
+        ok25 = (abs(h1*h1 - lrr1) <= 4.4100000000000004e-08)
+        rare_ = rare_ | (ok25)
+        ok26 = (lrr1 <= 4.410000000000001e-20)
+        rare_ = rare_ | (ok26)
+        # A cos φ + B sin φ = C for φ = θ1
+        t14 = 0.35*s3
+        A1 = c12*t14
+        B1 = s12*t14
+        rr1 = A1*A1 + B1*B1
+        rho1 = math.sqrt(rr1)
+        ok27 = (abs(h1) > rho1 + 2.1000000000000002e-10)
+        ok28 = (not ok27)
+        c456 = c456p*sg1
+        s456 = s456p*sg1
+        a3 = a3p*sg1
+        a12f = (a12p - math.copysign(math.pi, a12p))
+        a12 = a12p if (sg1 > 0.0) else a12f
+        a456f = (a456p - math.copysign(math.pi, a456p))
+        a456 = a456p if (sg1 > 0.0) else a456f
+        ok29 = (rho1 > 2.1000000000000002e-10)
+        rare_ = rare_ | (ok28 & (not ok29))
+        Cc1 = _lmin(rho1, _lmax(h1, -rho1))
+        sq1 = math.sqrt(_lmax(0.0, -Cc1*Cc1 + rr1))
+        ok30 = (sq1 <= 1e-07*rho1)
+        rare_ = rare_ | (ok28 & ok30)
+        i1 = 1.0/rr1
+        # the roots of 1: sg2 = +1
+        sg2 = 1.0
+        t0 = sg2*sq1
+        x1 = A1*Cc1 - B1*t0
+        y1 = A1*t0 + B1*Cc1
+        c1 = i1*x1
+        s1 = i1*y1
+        # θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4
+        t15 = 0.3*r33
+        t16 = 0.35*s1
+        qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3
+        qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1
+        # θ4: law of cosines (Equation 35)
+        t17 = qx4*qx4
+        t18 = qy4*qy4
+        C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984
+        rr4 = t17 + t18
+        rho4 = math.sqrt(rr4)
+        ok31 = (abs(C4) > rho4 + 2.1000000000000002e-10)
+        ok32 = ok28 & (not ok31)
+        a1 = _atan2(y1, x1)
+        c2 = c1*c12 + s1*s12
+        s2 = c1*s12 - c12*s1
+        ok33 = (rho4 > 2.1000000000000002e-10)
+        rare_ = rare_ | (ok32 & (not ok33))
+        Cc4 = _lmin(rho4, _lmax(C4, -rho4))
+        sq4 = math.sqrt(_lmax(0.0, -Cc4*Cc4 + rr4))
+        ok34 = ((sq4 <= 4.4444444444444444e-07*rho4)) | ((-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4))
+        rare_ = rare_ | (ok32 & ok34)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a45r = _atan2(-sq4, Cc4 - 0.25)
+        i4 = 1.0/rr4
+        # the roots of 4: sg3 = +1
+        sg3 = 1.0
+        t1 = sg3*sq4
+        x4 = Cc4*qx4 - qy4*t1
+        y4 = Cc4*qy4 + qx4*t1
+        c4 = i4*x4
+        s4 = i4*y4
+        t2 = 5.0*Cc4 - 1.25
+        t3 = 5.0*sg3*sq4
+        t4 = c4*t2 + s4*t3
+        t5 = -c4*t3 + s4*t2
+        c5 = c4*t4 + s4*t5
+        s5 = c4*t5 - s4*t4
+        c6 = c456*t4 + s456*t5
+        s6 = -c456*t5 + s456*t4
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.35*c1
+        f1_24 = 0.35*s1
+        t20 = c1*c2
+        t21 = f1_12*s2
+        t22 = c1*s2
+        t23 = c2*s1
+        f2_11 = t20 + t21
+        f2_13 = c2*f1_12 - t22
+        f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+        f2_21 = t22 + t23
+        f2_23 = -s1*s2 + t20
+        f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+        t24 = f2_11*r33
+        t25 = f2_21*r33
+        f3_13 = f2_11*s3
+        f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+        f3_23 = f2_21*s3
+        f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+        f3_31 = -s3
+        f3_34 = 0.2 - 0.3*s3
+        t26 = c4*t24
+        t27 = f2_13*s4
+        t28 = c4*t25
+        t29 = f2_23*s4
+        t30 = c4*f3_31
+        f4_11 = t26 + t27
+        f4_12 = c4*f2_13 - s4*t24
+        f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+        f4_21 = t28 + t29
+        f4_22 = c4*f2_23 - s4*t25
+        f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+        f4_32 = -f3_31*s4
+        f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+        t31 = c5*f4_11
+        t32 = f4_12*s5
+        t33 = c5*f4_21
+        t34 = f4_22*s5
+        t35 = c5*t30
+        t36 = f4_32*s5
+        f5_11 = t31 + t32
+        f5_12 = c5*f4_12 - f4_11*s5
+        f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+        f5_21 = t33 + t34
+        f5_22 = c5*f4_22 - f4_21*s5
+        f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+        f5_31 = t35 + t36
+        f5_32 = c5*f4_32 - s5*t30
+        f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+        t37 = c6*f5_11
+        t38 = f5_12*s6
+        t39 = c6*f5_21
+        t40 = f5_22*s6
+        t41 = c6*f5_31
+        t42 = f5_32*s6
+        err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+        err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+        ok35 = ((err_p > 4.410000000000001e-16)) | ((err_r > 1.0000000000000001e-16))
+        ok36 = ok32 & (not ok35)
+        a4 = _atan2(y4, x4)
+        keep[4 * _LANES + i] = ok36
+        cand[(4 * DOF + 0) * _LANES + i] = a1
+        cand[(4 * DOF + 1) * _LANES + i] = _lwrap(-a1 + a12)
+        cand[(4 * DOF + 2) * _LANES + i] = a3
+        cand[(4 * DOF + 3) * _LANES + i] = a4
+        cand[(4 * DOF + 4) * _LANES + i] = a45r*sg3
+        cand[(4 * DOF + 5) * _LANES + i] = _lwrap(a456 - _lwrap(a4 + a45r*sg3))
+        # the roots of 4: sg3 = -1
+        sg3 = -1.0
+        t1 = sg3*sq4
+        x4 = Cc4*qx4 - qy4*t1
+        y4 = Cc4*qy4 + qx4*t1
+        c4 = i4*x4
+        s4 = i4*y4
+        t2 = 5.0*Cc4 - 1.25
+        t3 = 5.0*sg3*sq4
+        t4 = c4*t2 + s4*t3
+        t5 = -c4*t3 + s4*t2
+        c5 = c4*t4 + s4*t5
+        s5 = c4*t5 - s4*t4
+        c6 = c456*t4 + s456*t5
+        s6 = -c456*t5 + s456*t4
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.35*c1
+        f1_24 = 0.35*s1
+        t20 = c1*c2
+        t21 = f1_12*s2
+        t22 = c1*s2
+        t23 = c2*s1
+        f2_11 = t20 + t21
+        f2_13 = c2*f1_12 - t22
+        f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+        f2_21 = t22 + t23
+        f2_23 = -s1*s2 + t20
+        f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+        t24 = f2_11*r33
+        t25 = f2_21*r33
+        f3_13 = f2_11*s3
+        f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+        f3_23 = f2_21*s3
+        f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+        f3_31 = -s3
+        f3_34 = 0.2 - 0.3*s3
+        t26 = c4*t24
+        t27 = f2_13*s4
+        t28 = c4*t25
+        t29 = f2_23*s4
+        t30 = c4*f3_31
+        f4_11 = t26 + t27
+        f4_12 = c4*f2_13 - s4*t24
+        f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+        f4_21 = t28 + t29
+        f4_22 = c4*f2_23 - s4*t25
+        f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+        f4_32 = -f3_31*s4
+        f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+        t31 = c5*f4_11
+        t32 = f4_12*s5
+        t33 = c5*f4_21
+        t34 = f4_22*s5
+        t35 = c5*t30
+        t36 = f4_32*s5
+        f5_11 = t31 + t32
+        f5_12 = c5*f4_12 - f4_11*s5
+        f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+        f5_21 = t33 + t34
+        f5_22 = c5*f4_22 - f4_21*s5
+        f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+        f5_31 = t35 + t36
+        f5_32 = c5*f4_32 - s5*t30
+        f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+        t37 = c6*f5_11
+        t38 = f5_12*s6
+        t39 = c6*f5_21
+        t40 = f5_22*s6
+        t41 = c6*f5_31
+        t42 = f5_32*s6
+        err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+        err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+        ok37 = ((err_p > 4.410000000000001e-16)) | ((err_r > 1.0000000000000001e-16))
+        ok38 = ok32 & (not ok37)
+        a4 = _atan2(y4, x4)
+        keep[5 * _LANES + i] = ok38
+        cand[(5 * DOF + 0) * _LANES + i] = a1
+        cand[(5 * DOF + 1) * _LANES + i] = _lwrap(-a1 + a12)
+        cand[(5 * DOF + 2) * _LANES + i] = a3
+        cand[(5 * DOF + 3) * _LANES + i] = a4
+        cand[(5 * DOF + 4) * _LANES + i] = a45r*sg3
+        cand[(5 * DOF + 5) * _LANES + i] = _lwrap(a456 - _lwrap(a4 + a45r*sg3))
+        # the roots of 1: sg2 = -1
+        sg2 = -1.0
+        t0 = sg2*sq1
+        x1 = A1*Cc1 - B1*t0
+        y1 = A1*t0 + B1*Cc1
+        c1 = i1*x1
+        s1 = i1*y1
+        # θ4, θ5, θ6 by 3.4.2: planar in the frame of axis 4
+        t15 = 0.3*r33
+        t16 = 0.35*s1
+        qx4 = -0.35*c1*c12*r33 - c12*c12*t15 + c12*px*r33 - 0.1*c456 + py*r33*s12 - pz*s3 - 0.3*r33*r33 - r33*s12*t16 - s12*s12*t15 - 0.3*s3*s3 + 0.2*s3
+        qy4 = 0.35*c1*s12 + c12*py - c12*t16 - px*s12 - 0.1*s456 - 0.1
+        # θ4: law of cosines (Equation 35)
+        t17 = qx4*qx4
+        t18 = qy4*qy4
+        C4 = 2.0*t17 + 2.0*t18 + 0.044999999999999984
+        rr4 = t17 + t18
+        rho4 = math.sqrt(rr4)
+        ok39 = (abs(C4) > rho4 + 2.1000000000000002e-10)
+        ok40 = ok28 & (not ok39)
+        a1 = _atan2(y1, x1)
+        c2 = c1*c12 + s1*s12
+        s2 = c1*s12 - c12*s1
+        ok41 = (rho4 > 2.1000000000000002e-10)
+        rare_ = rare_ | (ok40 & (not ok41))
+        Cc4 = _lmin(rho4, _lmax(C4, -rho4))
+        sq4 = math.sqrt(_lmax(0.0, -Cc4*Cc4 + rr4))
+        ok42 = ((sq4 <= 4.4444444444444444e-07*rho4)) | ((-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4))
+        rare_ = rare_ | (ok40 & ok42)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a45r = _atan2(-sq4, Cc4 - 0.25)
+        i4 = 1.0/rr4
+        # the roots of 4: sg3 = +1
+        sg3 = 1.0
+        t1 = sg3*sq4
+        x4 = Cc4*qx4 - qy4*t1
+        y4 = Cc4*qy4 + qx4*t1
+        c4 = i4*x4
+        s4 = i4*y4
+        t2 = 5.0*Cc4 - 1.25
+        t3 = 5.0*sg3*sq4
+        t4 = c4*t2 + s4*t3
+        t5 = -c4*t3 + s4*t2
+        c5 = c4*t4 + s4*t5
+        s5 = c4*t5 - s4*t4
+        c6 = c456*t4 + s456*t5
+        s6 = -c456*t5 + s456*t4
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.35*c1
+        f1_24 = 0.35*s1
+        t20 = c1*c2
+        t21 = f1_12*s2
+        t22 = c1*s2
+        t23 = c2*s1
+        f2_11 = t20 + t21
+        f2_13 = c2*f1_12 - t22
+        f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+        f2_21 = t22 + t23
+        f2_23 = -s1*s2 + t20
+        f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+        t24 = f2_11*r33
+        t25 = f2_21*r33
+        f3_13 = f2_11*s3
+        f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+        f3_23 = f2_21*s3
+        f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+        f3_31 = -s3
+        f3_34 = 0.2 - 0.3*s3
+        t26 = c4*t24
+        t27 = f2_13*s4
+        t28 = c4*t25
+        t29 = f2_23*s4
+        t30 = c4*f3_31
+        f4_11 = t26 + t27
+        f4_12 = c4*f2_13 - s4*t24
+        f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+        f4_21 = t28 + t29
+        f4_22 = c4*f2_23 - s4*t25
+        f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+        f4_32 = -f3_31*s4
+        f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+        t31 = c5*f4_11
+        t32 = f4_12*s5
+        t33 = c5*f4_21
+        t34 = f4_22*s5
+        t35 = c5*t30
+        t36 = f4_32*s5
+        f5_11 = t31 + t32
+        f5_12 = c5*f4_12 - f4_11*s5
+        f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+        f5_21 = t33 + t34
+        f5_22 = c5*f4_22 - f4_21*s5
+        f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+        f5_31 = t35 + t36
+        f5_32 = c5*f4_32 - s5*t30
+        f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+        t37 = c6*f5_11
+        t38 = f5_12*s6
+        t39 = c6*f5_21
+        t40 = f5_22*s6
+        t41 = c6*f5_31
+        t42 = f5_32*s6
+        err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+        err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+        ok43 = ((err_p > 4.410000000000001e-16)) | ((err_r > 1.0000000000000001e-16))
+        ok44 = ok40 & (not ok43)
+        a4 = _atan2(y4, x4)
+        keep[6 * _LANES + i] = ok44
+        cand[(6 * DOF + 0) * _LANES + i] = a1
+        cand[(6 * DOF + 1) * _LANES + i] = _lwrap(-a1 + a12)
+        cand[(6 * DOF + 2) * _LANES + i] = a3
+        cand[(6 * DOF + 3) * _LANES + i] = a4
+        cand[(6 * DOF + 4) * _LANES + i] = a45r*sg3
+        cand[(6 * DOF + 5) * _LANES + i] = _lwrap(a456 - _lwrap(a4 + a45r*sg3))
+        # the roots of 4: sg3 = -1
+        sg3 = -1.0
+        t1 = sg3*sq4
+        x4 = Cc4*qx4 - qy4*t1
+        y4 = Cc4*qy4 + qx4*t1
+        c4 = i4*x4
+        s4 = i4*y4
+        t2 = 5.0*Cc4 - 1.25
+        t3 = 5.0*sg3*sq4
+        t4 = c4*t2 + s4*t3
+        t5 = -c4*t3 + s4*t2
+        c5 = c4*t4 + s4*t5
+        s5 = c4*t5 - s4*t4
+        c6 = c456*t4 + s456*t5
+        s6 = -c456*t5 + s456*t4
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.35*c1
+        f1_24 = 0.35*s1
+        t20 = c1*c2
+        t21 = f1_12*s2
+        t22 = c1*s2
+        t23 = c2*s1
+        f2_11 = t20 + t21
+        f2_13 = c2*f1_12 - t22
+        f2_14 = f1_14 + 0.3*t20 + 0.3*t21
+        f2_21 = t22 + t23
+        f2_23 = -s1*s2 + t20
+        f2_24 = f1_24 + 0.3*t22 + 0.3*t23
+        t24 = f2_11*r33
+        t25 = f2_21*r33
+        f3_13 = f2_11*s3
+        f3_14 = 0.1*f2_13 + f2_14 + 0.3*t24
+        f3_23 = f2_21*s3
+        f3_24 = 0.1*f2_23 + f2_24 + 0.3*t25
+        f3_31 = -s3
+        f3_34 = 0.2 - 0.3*s3
+        t26 = c4*t24
+        t27 = f2_13*s4
+        t28 = c4*t25
+        t29 = f2_23*s4
+        t30 = c4*f3_31
+        f4_11 = t26 + t27
+        f4_12 = c4*f2_13 - s4*t24
+        f4_14 = 0.1*f3_13 + f3_14 + 0.25*t26 + 0.25*t27
+        f4_21 = t28 + t29
+        f4_22 = c4*f2_23 - s4*t25
+        f4_24 = 0.1*f3_23 + f3_24 + 0.25*t28 + 0.25*t29
+        f4_32 = -f3_31*s4
+        f4_34 = f3_34 + 0.1*r33 + 0.25*t30
+        t31 = c5*f4_11
+        t32 = f4_12*s5
+        t33 = c5*f4_21
+        t34 = f4_22*s5
+        t35 = c5*t30
+        t36 = f4_32*s5
+        f5_11 = t31 + t32
+        f5_12 = c5*f4_12 - f4_11*s5
+        f5_14 = 0.1*f3_13 + f4_14 + 0.2*t31 + 0.2*t32
+        f5_21 = t33 + t34
+        f5_22 = c5*f4_22 - f4_21*s5
+        f5_24 = 0.1*f3_23 + f4_24 + 0.2*t33 + 0.2*t34
+        f5_31 = t35 + t36
+        f5_32 = c5*f4_32 - s5*t30
+        f5_34 = f4_34 + 0.1*r33 + 0.2*t35 + 0.2*t36
+        t37 = c6*f5_11
+        t38 = f5_12*s6
+        t39 = c6*f5_21
+        t40 = f5_22*s6
+        t41 = c6*f5_31
+        t42 = f5_32*s6
+        err_r = (f3_13 - r13)*(f3_13 - r13) + (f3_23 - r23)*(f3_23 - r23) + (-r11 + t37 + t38)*(-r11 + t37 + t38) + (-r21 + t39 + t40)*(-r21 + t39 + t40) + (-r31 + t41 + t42)*(-r31 + t41 + t42) + (c6*f5_12 - f5_11*s6 - r12)*(c6*f5_12 - f5_11*s6 - r12) + (c6*f5_22 - f5_21*s6 - r22)*(c6*f5_22 - f5_21*s6 - r22) + (c6*f5_32 - f5_31*s6 - r32)*(c6*f5_32 - f5_31*s6 - r32)
+        err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)
+        ok45 = ((err_p > 4.410000000000001e-16)) | ((err_r > 1.0000000000000001e-16))
+        ok46 = ok40 & (not ok45)
+        a4 = _atan2(y4, x4)
+        keep[7 * _LANES + i] = ok46
+        cand[(7 * DOF + 0) * _LANES + i] = a1
+        cand[(7 * DOF + 1) * _LANES + i] = _lwrap(-a1 + a12)
+        cand[(7 * DOF + 2) * _LANES + i] = a3
+        cand[(7 * DOF + 3) * _LANES + i] = a4
+        cand[(7 * DOF + 4) * _LANES + i] = a45r*sg3
+        cand[(7 * DOF + 5) * _LANES + i] = _lwrap(a456 - _lwrap(a4 + a45r*sg3))
+        rare[i] = rare_
+
+
+@njit(cache=True)
+def _batch_block(poses, sols, counts, lp, keep, cand, rare):
+    """Up to _LANES poses by the lanes, those they leave to it by _solve."""
+    n = poses.shape[0]
+    for i in range(_LANES):
+        src = i if i < n else 0  # (lanes beyond n: a copy of the first pose)
+        for e in range(12):
+            lp[e, i] = poses[src, e // 4, e % 4]
+    _lanes(lp, keep, cand, rare)
+    for i in range(n):
+        if rare[i] or _status(poses[i]) <= 0:
+            counts[i] = _solve(poses[i], _HINT0, sols[i])
+            continue
+        c = 0
+        for k in range(_CANDIDATES):
+            if keep[k * _LANES + i]:
+                for e in range(DOF):
+                    sols[i, c, e] = cand[(k * DOF + e) * _LANES + i]
+                c += 1
+        counts[i] = c
+
+
+@njit(cache=True)
 def _solve_batch(poses, sols, counts):
-    for i in range(poses.shape[0]):
-        counts[i] = _solve(poses[i], _HINT0, sols[i])
+    lp = np.empty((12, _LANES))
+    keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
+    cand = np.empty(_CANDIDATES * DOF * _LANES)
+    rare = np.empty(_LANES, dtype=np.bool_)
+    for b in range(0, poses.shape[0], _LANES):
+        _batch_block(poses[b:b + _LANES], sols[b:b + _LANES], counts[b:b + _LANES], lp, keep, cand, rare)
 
 
 @njit(cache=True, parallel=True)
 def _solve_batch_parallel(poses, sols, counts):
-    for i in prange(poses.shape[0]):
-        counts[i] = _solve(poses[i], _HINT0, sols[i])
+    blocks = (poses.shape[0] + _LANES - 1) // _LANES
+    threads = min(blocks, get_num_threads())
+    for t in prange(threads):  # (each thread a run of blocks, its buffers made once)
+        lp = np.empty((12, _LANES))
+        keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
+        cand = np.empty(_CANDIDATES * DOF * _LANES)
+        rare = np.empty(_LANES, dtype=np.bool_)
+        for b in range(t * blocks // threads, (t + 1) * blocks // threads):
+            lo = b * _LANES
+            _batch_block(poses[lo:lo + _LANES], sols[lo:lo + _LANES], counts[lo:lo + _LANES], lp, keep, cand, rare)
 
 
 @njit(cache=True)

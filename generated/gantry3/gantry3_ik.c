@@ -94,6 +94,12 @@ GANTRY3_INLINE_ bool gantry3_all_finite_(const double *x, int n)
     return any == 0u;
 }
 
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+GANTRY3_INLINE_ bool gantry3_beyond_(const double pose[16])
+{
+    return GANTRY3_IK_FABS(pose[3]) > 601000.0 || GANTRY3_IK_FABS(pose[7]) > 601000.0 || GANTRY3_IK_FABS(pose[11]) > 601000.0;
+}
+
 /* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
    configuration that free angles keep in singular poses. */
 static int gantry3_solve_(const double pose[16], const double hint[2 * GANTRY3_IK_DOF],
@@ -101,8 +107,7 @@ static int gantry3_solve_(const double pose[16], const double hint[2 * GANTRY3_I
 {
     int n = 0;
     if (!gantry3_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (GANTRY3_IK_FABS(pose[3]) > 601000.0 || GANTRY3_IK_FABS(pose[7]) > 601000.0 || GANTRY3_IK_FABS(pose[11]) > 601000.0) return 0;
+    if (gantry3_beyond_(pose)) return 0;
     (void)hint;
     {
     const double r11 = pose[0];

@@ -100,8 +100,9 @@ int gantry3_ik_nearest(const double pose[GANTRY3_IK_STATIC 16],
                        const double q_current[GANTRY3_IK_STATIC GANTRY3_IK_DOF],
                        const double weights[GANTRY3_IK_DOF], double q_out[GANTRY3_IK_STATIC GANTRY3_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
-   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX], the
+   same as gantry3_ik gives pose by pose. Built with OpenMP (-fopenmp), the poses are shared out over the
+   cores (OMP_NUM_THREADS). */
 void gantry3_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY3_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

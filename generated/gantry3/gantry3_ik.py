@@ -46,46 +46,33 @@ UPPER = np.array([1.0, 1.0, 1.0])
 _LIMIT_SLACK = 1e-12
 
 
-_ATANHI = (4.63647609000806093515e-01, 7.85398163397448278999e-01)
-_ATANLO = (2.26987774529616870924e-17, 3.06161699786838301793e-17)
-
-
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _atan2(y, x):
-    """atan2 with the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993: "Permission
-    to use, copy, modify, and distribute this software is freely granted, provided that this
-    notice is preserved"); finite arguments only, atan2(0, 0) = 0. Faster than libm's here."""
+    """atan2 without a branch: the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993:
+    "Permission to use, copy, modify, and distribute this software is freely granted, provided
+    that this notice is preserved") on |t| <= tan(pi/8), after the reduction atan u = atan c +
+    atan t, c = tan(pi/8), t = (u - c)/(1 + c u) for u in [0, 1]; the octant put back with
+    copysign (the generated C's, which says more). Absolute error below 5e-16 rad, atan2(0, x)
+    exactly 0 or pi; finite arguments only, and ones below 1e-300 in magnitude count as 0. Faster than libm's here, and
+    LLVM runs it in SIMD lanes."""
     ax = abs(x)
     ay = abs(y)
-    swap = ay > ax
-    num = ax if swap else ay
-    den = ay if swap else ax
-    if den == 0.0:
-        return 0.0
-    t = num / den
-    idx = -1
-    if t >= 0.4375:
-        if t < 0.6875:
-            idx = 0
-            t = (2.0 * t - 1.0) / (2.0 + t)
-        else:
-            idx = 1
-            t = (t - 1.0) / (t + 1.0)
+    num = ax if ax < ay else ay
+    big = ax if ax > ay else ay
+    den = big if big > 1e-300 else 1e-300
+    t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num)
     z = t * t
     w = z * z
     s1 = z * (3.33333333333329318027e-01 + w * (1.42857142725034663711e-01 + w * (9.09088713343650656196e-02
          + w * (6.66107313738753120669e-02 + w * (4.97687799461593236017e-02 + w * 1.62858201153657823623e-02)))))
     s2 = w * (-1.99999999998764832476e-01 + w * (-1.11111104054623557880e-01 + w * (-7.69187620504482999495e-02
          + w * (-5.83357013379057348645e-02 + w * -3.65315727442169155270e-02))))
-    if idx < 0:
-        r = t - t * (s1 + s2)
-    else:
-        r = _ATANHI[idx] - ((t * (s1 + s2) - _ATANLO[idx]) - t)
-    if swap:
-        r = (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17
-    if x < 0.0:
-        r = (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16
-    return -r if y < 0.0 else r
+    r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18)
+    r = r0 if num > 0.0 else 0.0  # (exactly 0 where num is: c den / den need not round to c)
+    d = ax - ay
+    r1 = (0.7853981633974483 - math.copysign(0.7853981633974483, d)) + math.copysign(r, d)
+    r2 = (1.5707963267948966 - math.copysign(1.5707963267948966, x)) + math.copysign(r1, x)
+    return math.copysign(r2, y)
 
 
 @njit(cache=True)
@@ -99,17 +86,26 @@ def _wrap(x):
 
 
 @njit(cache=True)
-def _solve(pose, hint, out):
-    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
-    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
-    in the configuration that free angles keep in singular poses."""
+def _status(pose):
+    """-1 where the pose holds a NaN or an infinity; 0 beyond the arm's reach (no solution, and
+    no arithmetic that could overflow); 1 otherwise."""
     for i in range(3):
         for j in range(4):
             if not math.isfinite(pose[i, j]):
                 return -1
-    # beyond the arm's reach: no solution, and no arithmetic that could overflow
     if abs(pose[0, 3]) > 601000.0 or abs(pose[1, 3]) > 601000.0 or abs(pose[2, 3]) > 601000.0:
         return 0
+    return 1
+
+
+@njit(cache=True)
+def _solve(pose, hint, out):
+    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
+    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
+    in the configuration that free angles keep in singular poses."""
+    status = _status(pose)
+    if status <= 0:
+        return status
     n = 0
     r11 = pose[0, 0]
     r12 = pose[0, 1]

@@ -105,26 +105,19 @@ GANTRY6_INLINE_ bool gantry6_all_finite_(const double *x, int n)
 }
 
 /*
- * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
- * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
- * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
- * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
- * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
- * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
- * 0. libm's atan2 was three quarters of the solve time.
+ * atan2 for the solver, without a branch or a select: the arctangent polynomial of fdlibm's atan
+ * (Sun Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is
+ * freely granted, provided that this notice is preserved") on |t| <= tan(pi/8), after one
+ * reduction that needs no choice: for 0 <= u = min/max of |x|, |y| <= 1, atan u = atan c +
+ * atan t with c = tan(pi/8) and t = (u - c)/(1 + c u), which maps [0, 1] onto [-c, c] (one
+ * division in all). The octant is put back with copysign alone: pi/2 - r where |y| > |x|,
+ * pi - r where x < 0, the sign of y. Absolute error below 5e-16 rad (2 ulp of pi; a result near
+ * 0 is good to that much, not to its own ulp, but atan2(0, x) is exactly 0 or pi); finite
+ * arguments only (the solver never passes others), and ones below 1e-300 in magnitude count as
+ * 0 (atan2(0, 0) = 0).
+ * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
+ * twice as long.
  */
-GANTRY6_INLINE_ double gantry6_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
-{
-    uint64_t ia;
-    uint64_t ib;
-    GANTRY6_IK_BITS_(ia, a);
-    GANTRY6_IK_BITS_(ib, b);
-    ia = (ia & m) | (ib & ~m);
-    GANTRY6_IK_BITS_(a, ia);
-    return a;
-}
-
 GANTRY6_INLINE_ double gantry6_atan2_(double y, double x)
 {
     static const double aT[11] = {
@@ -134,32 +127,98 @@ GANTRY6_INLINE_ double gantry6_atan2_(double y, double x)
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = GANTRY6_IK_FABS(x);
     const double ay = GANTRY6_IK_FABS(y);
-    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = gantry6_sel_(sw, ax, ay);
-    const double den = gantry6_sel_(sw, ay, ax);
-    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = gantry6_sel_(k, num - den, num);
-    const double d2 = gantry6_sel_(k, den + num, den);
-    const double t = n2 / gantry6_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
+    const double num = gantry6_min_(ax, ay);
+    const double den = gantry6_max_(gantry6_max_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
     const double z = t * t;
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double p = t * (s1 + s2);
-    double r = gantry6_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
-    r = gantry6_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
-    r = gantry6_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return GANTRY6_IK_COPYSIGN(r, y);
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = (num > 0.0) ? r0 : 0.0;
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - GANTRY6_IK_COPYSIGN(0.7853981633974483, d)) + GANTRY6_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - GANTRY6_IK_COPYSIGN(1.5707963267948966, x)) + GANTRY6_IK_COPYSIGN(r1, x);
+    return GANTRY6_IK_COPYSIGN(r2, y);
 }
-/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
-   configuration that free angles keep in singular poses. */
-static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_IK_DOF],
-                    double sol[][GANTRY6_IK_DOF])
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+GANTRY6_INLINE_ bool gantry6_beyond_(const double pose[16])
+{
+    return GANTRY6_IK_FABS(pose[3]) > 2410000.0 || GANTRY6_IK_FABS(pose[7]) > 2410000.0 || GANTRY6_IK_FABS(pose[11]) > 2410000.0;
+}
+
+/* The usual pose's solver: the steps below without their singular, degenerate and double-root
+   cases. It returns -2 where the pose is such a case; the full solver then solves it from the
+   start. */
+static int gantry6_usual_(const double pose[16], const double hint[2 * GANTRY6_IK_DOF],
+                         double sol[][GANTRY6_IK_DOF])
 {
     int n = 0;
-    if (!gantry6_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (GANTRY6_IK_FABS(pose[3]) > 2410000.0 || GANTRY6_IK_FABS(pose[7]) > 2410000.0 || GANTRY6_IK_FABS(pose[11]) > 2410000.0) return 0;
+    (void)hint;
+    {
+    const double r11 = pose[0];
+    const double r13 = pose[2];
+    const double px = pose[3];
+    const double r21 = pose[4];
+    const double r23 = pose[6];
+    const double py = pose[7];
+    const double r31 = pose[8];
+    const double r33 = pose[10];
+    const double pz = pose[11];
+    /* wrist point */
+    const double wx = px - 0.1*r13;
+    const double wy = py - 0.1*r23;
+    const double wz = pz - 0.1*r33;
+    /* joints 1..3 by P.1: q = (UᵀU)⁻¹Uᵀ(point − c) */
+    const double dp1_1 = wx - 0.30000000000000004;
+    const double q1 = 1.0*wz;
+    const double q2 = 1.0*wy;
+    const double q3 = 1.0*dp1_1;
+    const double r21_3 = -r21;
+    const double r23_3 = -r23;
+    /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+    /* Φ2 from the third column (Equation 30) */
+    const double sq5 = GANTRY6_IK_SQRT(r23_3*r23_3 + r33*r33);
+    const double a5p = gantry6_atan2_(sq5, r13);
+    /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+    if (!(sq5 > 1e-10)) return -2; /* singular: the angle keeps its hint value */
+    const double t0 = 1.0/sq5;
+    const double a4p = gantry6_atan2_(r23_3, r33);
+    const double c4p = r33*t0;
+    const double s4p = r23_3*t0;
+    /* Φ3 = what is left */
+    const double u6px = c4p*r13*r31 - r11*sq5 + r13*r21_3*s4p;
+    const double u6py = c4p*r21_3 - r31*s4p;
+    const double u6pn2 = u6px*u6px + u6py*u6py;
+    if (!(u6pn2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
+    const double a6p = gantry6_atan2_(u6py, u6px);
+    for (int b1 = 0; b1 < 2; ++b1) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
+        const double a5 = a5p*sg1;
+        const double a4f = (a4p - GANTRY6_IK_COPYSIGN(3.141592653589793, a4p));
+        const double a4 = (sg1 > 0.0) ? a4p : a4f;
+        const double a6f = (a6p - GANTRY6_IK_COPYSIGN(3.141592653589793, a6p));
+        const double a6 = (sg1 > 0.0) ? a6p : a6f;
+        sol[n][0] = q1;
+        sol[n][1] = q2;
+        sol[n][2] = q3;
+        sol[n][3] = a4;
+        sol[n][4] = a5;
+        sol[n][5] = a6;
+        ++n;
+    }
+    }
+    return n;
+}
+
+/* Every case: the pose that the usual pose's solver bailed on. */
+static int gantry6_full_(const double pose[16], const double hint[2 * GANTRY6_IK_DOF],
+                        double sol[][GANTRY6_IK_DOF])
+{
+    int n = 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -191,13 +250,12 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
     const double sq5 = GANTRY6_IK_SQRT(r23_3*r23_3 + r33*r33);
     const double a5p = gantry6_atan2_(sq5, r13);
     /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
-    const double u4pn2 = r23_3*r23_3 + r33*r33;
     /* singular: the angle keeps its hint value */
-    const double u4pxs = (u4pn2 > 1.0000000000000001e-20) ? r33 : hc4;
-    const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? r23_3 : hs4;
-    const double u4pn = GANTRY6_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
-    const double a4p = gantry6_atan2_(u4pys, u4pxs);
+    const double u4pxs = (sq5 > 1e-10) ? r33 : hc4;
+    const double u4pys = (sq5 > 1e-10) ? r23_3 : hs4;
+    const double u4pn = (sq5 > 1e-10) ? sq5 : GANTRY6_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
     const double t0 = 1.0/u4pn;
+    const double a4p = gantry6_atan2_(u4pys, u4pxs);
     const double c4p = t0*u4pxs;
     const double s4p = t0*u4pys;
     /* Φ3 = what is left */
@@ -212,9 +270,9 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
         const double sg1 = (b1 != 0) ? -1.0 : 1.0;
         if (sq5 <= 1e-10 && sg1 < 0.0) continue; /* singular wrist: one solution */
         const double a5 = a5p*sg1;
-        const double a4f = (a4p >= 0.0) ? a4p - 3.141592653589793 : a4p + 3.141592653589793;
+        const double a4f = (a4p - GANTRY6_IK_COPYSIGN(3.141592653589793, a4p));
         const double a4 = (sg1 > 0.0) ? a4p : a4f;
-        const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
+        const double a6f = (a6p - GANTRY6_IK_COPYSIGN(3.141592653589793, a6p));
         const double a6 = (sg1 > 0.0) ? a6p : a6f;
         sol[n][0] = q1;
         sol[n][1] = q2;
@@ -226,6 +284,18 @@ static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_I
     }
     }
     return n;
+}
+
+/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
+   configuration that free angles keep in singular poses. */
+static int gantry6_solve_(const double pose[16], const double hint[2 * GANTRY6_IK_DOF],
+                    double sol[][GANTRY6_IK_DOF])
+{
+    int n;
+    if (!gantry6_all_finite_(pose, 12)) return -1;
+    if (gantry6_beyond_(pose)) return 0;
+    n = gantry6_usual_(pose, hint, sol);
+    return (n != -2) ? n : gantry6_full_(pose, hint, sol);
 }
 
 int gantry6_ik(const double pose[GANTRY6_IK_STATIC 16],
@@ -356,6 +426,161 @@ int gantry6_ik_nearest(const double pose[GANTRY6_IK_STATIC 16],
     return found;
 }
 
+/*
+ * _ik_batch in SIMD lanes: the usual pose's solver on GANTRY6_IK_LANES poses at once, its loops
+ * unrolled into one straight line without a jump, each candidate solution with a flag that says
+ * whether it is one, so that the compiler runs the loop over the poses in vector lanes. It does
+ * where sqrt may be a vector instruction (-fno-math-errno, or -ffast-math) and the target has
+ * 256-bit vectors (-mavx2, -march=native on a recent x86-64): there a pose takes a fraction of
+ * the time of an _ik call (gcc 12 and clang 14, -O2 or -O3). Elsewhere the batch calls _ik pose by pose
+ * (the unrolled loop run one pose at a time would be slower than that); define
+ * GANTRY6_IK_USE_LANES to 1 or 0 to choose. The solutions are the same either way.
+ */
+#ifndef GANTRY6_IK_USE_LANES
+#if defined(__NO_MATH_ERRNO__) && (defined(__AVX2__) || defined(__AVX512F__))
+#define GANTRY6_IK_USE_LANES 1
+#else
+#define GANTRY6_IK_USE_LANES 0
+#endif
+#endif
+#if GANTRY6_IK_USE_LANES
+#ifndef GANTRY6_IK_LANES
+#define GANTRY6_IK_LANES 8
+#endif
+#define GANTRY6_IK_CANDIDATES_ 2
+
+/* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
+   is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
+static void gantry6_lanes_(const double lp[12][GANTRY6_IK_LANES], uint64_t keep[GANTRY6_IK_CANDIDATES_][GANTRY6_IK_LANES],
+                         double cand[GANTRY6_IK_CANDIDATES_][GANTRY6_IK_DOF][GANTRY6_IK_LANES], uint64_t rare[GANTRY6_IK_LANES])
+{
+    int i;
+    for (i = 0; i < GANTRY6_IK_LANES; ++i) {
+        uint64_t rare_ = 0u;
+        const double r11 = lp[0][i];
+        const double r13 = lp[2][i];
+        const double px = lp[3][i];
+        const double r21 = lp[4][i];
+        const double r23 = lp[6][i];
+        const double py = lp[7][i];
+        const double r31 = lp[8][i];
+        const double r33 = lp[10][i];
+        const double pz = lp[11][i];
+        /* wrist point */
+        const double wx = px - 0.1*r13;
+        const double wy = py - 0.1*r23;
+        const double wz = pz - 0.1*r33;
+        /* joints 1..3 by P.1: q = (UᵀU)⁻¹Uᵀ(point − c) */
+        const double dp1_1 = wx - 0.30000000000000004;
+        const double q1 = 1.0*wz;
+        const double q2 = 1.0*wy;
+        const double q3 = 1.0*dp1_1;
+        const double r21_3 = -r21;
+        const double r23_3 = -r23;
+        /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+        /* Φ2 from the third column (Equation 30) */
+        const double sq5 = GANTRY6_IK_SQRT(r23_3*r23_3 + r33*r33);
+        const double a5p = gantry6_atan2_(sq5, r13);
+        /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+        const int ok1 = sq5 > 1e-10;
+        rare_ |= (uint64_t)(!ok1);
+        const double t0 = 1.0/sq5;
+        const double a4p = gantry6_atan2_(r23_3, r33);
+        const double c4p = r33*t0;
+        const double s4p = r23_3*t0;
+        /* Φ3 = what is left */
+        const double u6px = c4p*r13*r31 - r11*sq5 + r13*r21_3*s4p;
+        const double u6py = c4p*r21_3 - r31*s4p;
+        const double u6pn2 = u6px*u6px + u6py*u6py;
+        const int ok2 = u6pn2 > 1e-24;
+        rare_ |= (uint64_t)(!ok2);
+        const double a6p = gantry6_atan2_(u6py, u6px);
+        { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = +1 */
+            const double sg1 = 1.0;
+            const double a5 = a5p*sg1;
+            const double a4f = (a4p - GANTRY6_IK_COPYSIGN(3.141592653589793, a4p));
+            const double a4 = (sg1 > 0.0) ? a4p : a4f;
+            const double a6f = (a6p - GANTRY6_IK_COPYSIGN(3.141592653589793, a6p));
+            const double a6 = (sg1 > 0.0) ? a6p : a6f;
+            keep[0][i] = (uint64_t)(1);
+            cand[0][0][i] = q1;
+            cand[0][1][i] = q2;
+            cand[0][2][i] = q3;
+            cand[0][3][i] = a4;
+            cand[0][4][i] = a5;
+            cand[0][5][i] = a6;
+        }
+        { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = -1 */
+            const double sg1 = -1.0;
+            const double a5 = a5p*sg1;
+            const double a4f = (a4p - GANTRY6_IK_COPYSIGN(3.141592653589793, a4p));
+            const double a4 = (sg1 > 0.0) ? a4p : a4f;
+            const double a6f = (a6p - GANTRY6_IK_COPYSIGN(3.141592653589793, a6p));
+            const double a6 = (sg1 > 0.0) ? a6p : a6f;
+            keep[1][i] = (uint64_t)(1);
+            cand[1][0][i] = q1;
+            cand[1][1][i] = q2;
+            cand[1][2][i] = q3;
+            cand[1][3][i] = a4;
+            cand[1][4][i] = a5;
+            cand[1][5][i] = a6;
+        }
+        rare[i] = rare_;
+    }
+}
+
+/* m <= GANTRY6_IK_LANES poses by the lanes, those they leave to it by the full solver */
+static void gantry6_ik_block_(size_t m, const double *poses, double (*solutions)[GANTRY6_IK_DOF], int *counts)
+{
+    double lp[12][GANTRY6_IK_LANES];
+    uint64_t keep[GANTRY6_IK_CANDIDATES_][GANTRY6_IK_LANES];
+    double cand[GANTRY6_IK_CANDIDATES_][GANTRY6_IK_DOF][GANTRY6_IK_LANES];
+    uint64_t rare[GANTRY6_IK_LANES];
+    size_t i;
+    int e;
+    int k;
+    for (i = 0; i < GANTRY6_IK_LANES; ++i) {
+        const double *pose = poses + 16 * (i < m ? i : 0); /* (lanes beyond m: a copy of the first) */
+        for (e = 0; e < 12; ++e) {
+            lp[e][i] = pose[e];
+        }
+    }
+    gantry6_lanes_((const double (*)[GANTRY6_IK_LANES])lp, keep, cand, rare);
+    for (i = 0; i < m; ++i) {
+        const double *pose = poses + 16 * i;
+        double (*sol)[GANTRY6_IK_DOF] = solutions + GANTRY6_IK_MAX_SOLUTIONS * i;
+        int c = 0;
+        if (rare[i] != 0u || !gantry6_all_finite_(pose, 12) || gantry6_beyond_(pose)) {
+            counts[i] = gantry6_ik(pose, sol);
+            continue;
+        }
+        for (k = 0; k < GANTRY6_IK_CANDIDATES_; ++k) {
+            if (keep[k][i] != 0u) {
+                for (e = 0; e < GANTRY6_IK_DOF; ++e) {
+                    sol[c][e] = cand[k][e][i];
+                }
+                ++c;
+            }
+        }
+        counts[i] = c;
+    }
+}
+
+void gantry6_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY6_IK_DOF], int *counts)
+{
+    long b;
+    const long blocks = (long)((n + GANTRY6_IK_LANES - 1) / GANTRY6_IK_LANES);
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (b = 0; b < blocks; ++b) {
+        const size_t first = (size_t)b * GANTRY6_IK_LANES;
+        const size_t m = (n - first < GANTRY6_IK_LANES) ? n - first : GANTRY6_IK_LANES;
+        gantry6_ik_block_(m, poses + 16 * first, solutions + GANTRY6_IK_MAX_SOLUTIONS * first, counts + first);
+    }
+}
+#else
 void gantry6_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY6_IK_DOF], int *counts)
 {
     long i;
@@ -367,6 +592,7 @@ void gantry6_ik_batch(size_t n, const double *poses, double (*solutions)[GANTRY6
         counts[i] = gantry6_ik(poses + 16 * i, solutions + GANTRY6_IK_MAX_SOLUTIONS * i);
     }
 }
+#endif
 
 void gantry6_fk(const double q[GANTRY6_IK_STATIC GANTRY6_IK_DOF],
                 double pose[GANTRY6_IK_STATIC 16])

@@ -33,7 +33,7 @@ returns the one nearest the current configuration (Equation 40), or None.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 NAME = "gantry6"
 DOF = 6
@@ -50,46 +50,33 @@ UPPER = np.array([1.0, 1.0, 1.0, 3.141592653589793, 2.0943951023931953, 6.283185
 _LIMIT_SLACK = 1e-12
 
 
-_ATANHI = (4.63647609000806093515e-01, 7.85398163397448278999e-01)
-_ATANLO = (2.26987774529616870924e-17, 3.06161699786838301793e-17)
-
-
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _atan2(y, x):
-    """atan2 with the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993: "Permission
-    to use, copy, modify, and distribute this software is freely granted, provided that this
-    notice is preserved"); finite arguments only, atan2(0, 0) = 0. Faster than libm's here."""
+    """atan2 without a branch: the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993:
+    "Permission to use, copy, modify, and distribute this software is freely granted, provided
+    that this notice is preserved") on |t| <= tan(pi/8), after the reduction atan u = atan c +
+    atan t, c = tan(pi/8), t = (u - c)/(1 + c u) for u in [0, 1]; the octant put back with
+    copysign (the generated C's, which says more). Absolute error below 5e-16 rad, atan2(0, x)
+    exactly 0 or pi; finite arguments only, and ones below 1e-300 in magnitude count as 0. Faster than libm's here, and
+    LLVM runs it in SIMD lanes."""
     ax = abs(x)
     ay = abs(y)
-    swap = ay > ax
-    num = ax if swap else ay
-    den = ay if swap else ax
-    if den == 0.0:
-        return 0.0
-    t = num / den
-    idx = -1
-    if t >= 0.4375:
-        if t < 0.6875:
-            idx = 0
-            t = (2.0 * t - 1.0) / (2.0 + t)
-        else:
-            idx = 1
-            t = (t - 1.0) / (t + 1.0)
+    num = ax if ax < ay else ay
+    big = ax if ax > ay else ay
+    den = big if big > 1e-300 else 1e-300
+    t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num)
     z = t * t
     w = z * z
     s1 = z * (3.33333333333329318027e-01 + w * (1.42857142725034663711e-01 + w * (9.09088713343650656196e-02
          + w * (6.66107313738753120669e-02 + w * (4.97687799461593236017e-02 + w * 1.62858201153657823623e-02)))))
     s2 = w * (-1.99999999998764832476e-01 + w * (-1.11111104054623557880e-01 + w * (-7.69187620504482999495e-02
          + w * (-5.83357013379057348645e-02 + w * -3.65315727442169155270e-02))))
-    if idx < 0:
-        r = t - t * (s1 + s2)
-    else:
-        r = _ATANHI[idx] - ((t * (s1 + s2) - _ATANLO[idx]) - t)
-    if swap:
-        r = (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17
-    if x < 0.0:
-        r = (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16
-    return -r if y < 0.0 else r
+    r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18)
+    r = r0 if num > 0.0 else 0.0  # (exactly 0 where num is: c den / den need not round to c)
+    d = ax - ay
+    r1 = (0.7853981633974483 - math.copysign(0.7853981633974483, d)) + math.copysign(r, d)
+    r2 = (1.5707963267948966 - math.copysign(1.5707963267948966, x)) + math.copysign(r1, x)
+    return math.copysign(r2, y)
 
 
 @njit(cache=True)
@@ -103,17 +90,81 @@ def _wrap(x):
 
 
 @njit(cache=True)
-def _solve(pose, hint, out):
-    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
-    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
-    in the configuration that free angles keep in singular poses."""
+def _status(pose):
+    """-1 where the pose holds a NaN or an infinity; 0 beyond the arm's reach (no solution, and
+    no arithmetic that could overflow); 1 otherwise."""
     for i in range(3):
         for j in range(4):
             if not math.isfinite(pose[i, j]):
                 return -1
-    # beyond the arm's reach: no solution, and no arithmetic that could overflow
     if abs(pose[0, 3]) > 2410000.0 or abs(pose[1, 3]) > 2410000.0 or abs(pose[2, 3]) > 2410000.0:
         return 0
+    return 1
+
+
+@njit(cache=True)
+def _usual(pose, hint, out):
+    """The usual pose's solver: the steps of _full without their singular, degenerate and
+    double-root cases. It returns -2 where the pose is such a case; _full then solves it from
+    the start."""
+    n = 0
+    r11 = pose[0, 0]
+    r13 = pose[0, 2]
+    px = pose[0, 3]
+    r21 = pose[1, 0]
+    r23 = pose[1, 2]
+    py = pose[1, 3]
+    r31 = pose[2, 0]
+    r33 = pose[2, 2]
+    pz = pose[2, 3]
+    # wrist point
+    wx = px - 0.1*r13
+    wy = py - 0.1*r23
+    wz = pz - 0.1*r33
+    # joints 1..3 by P.1: q = (UᵀU)⁻¹Uᵀ(point − c)
+    dp1_1 = wx - 0.30000000000000004
+    q1 = 1.0*wz
+    q2 = 1.0*wy
+    q3 = 1.0*dp1_1
+    r21_3 = -r21
+    r23_3 = -r23
+    # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
+    # Φ2 from the third column (Equation 30)
+    sq5 = math.sqrt(r23_3*r23_3 + r33*r33)
+    a5p = _atan2(sq5, r13)
+    # Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest)
+    if not (sq5 > 1e-10):  # singular: the angle keeps its hint value
+        return -2
+    t0 = 1.0/sq5
+    a4p = _atan2(r23_3, r33)
+    c4p = r33*t0
+    s4p = r23_3*t0
+    # Φ3 = what is left
+    u6px = c4p*r13*r31 - r11*sq5 + r13*r21_3*s4p
+    u6py = c4p*r21_3 - r31*s4p
+    u6pn2 = u6px*u6px + u6py*u6py
+    if not (u6pn2 > 1e-24):  # singular: the angle keeps its hint value
+        return -2
+    a6p = _atan2(u6py, u6px)
+    for sg1 in (1.0, -1.0):  # the two wrist solutions (sin Φ2 >= 0, and its mirror)
+        a5 = a5p*sg1
+        a4f = (a4p - math.copysign(math.pi, a4p))
+        a4 = a4p if (sg1 > 0.0) else a4f
+        a6f = (a6p - math.copysign(math.pi, a6p))
+        a6 = a6p if (sg1 > 0.0) else a6f
+        out[n, 0] = q1
+        out[n, 1] = q2
+        out[n, 2] = q3
+        out[n, 3] = a4
+        out[n, 4] = a5
+        out[n, 5] = a6
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def _full(pose, hint, out):
+    """Every case: the pose that _usual bailed on."""
     n = 0
     r11 = pose[0, 0]
     r13 = pose[0, 2]
@@ -144,13 +195,12 @@ def _solve(pose, hint, out):
     sq5 = math.sqrt(r23_3*r23_3 + r33*r33)
     a5p = _atan2(sq5, r13)
     # Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest)
-    u4pn2 = r23_3*r23_3 + r33*r33
     # singular: the angle keeps its hint value
-    u4pxs = r33 if (u4pn2 > 1.0000000000000001e-20) else hc4
-    u4pys = r23_3 if (u4pn2 > 1.0000000000000001e-20) else hs4
-    u4pn = math.sqrt(u4pxs*u4pxs + u4pys*u4pys)
-    a4p = _atan2(u4pys, u4pxs)
+    u4pxs = r33 if (sq5 > 1e-10) else hc4
+    u4pys = r23_3 if (sq5 > 1e-10) else hs4
+    u4pn = sq5 if (sq5 > 1e-10) else math.sqrt(u4pxs*u4pxs + u4pys*u4pys)
     t0 = 1.0/u4pn
+    a4p = _atan2(u4pys, u4pxs)
     c4p = t0*u4pxs
     s4p = t0*u4pys
     # Φ3 = what is left
@@ -165,9 +215,9 @@ def _solve(pose, hint, out):
         if (sq5 <= 1e-10) and (sg1 < 0.0):  # singular wrist: one solution
             continue
         a5 = a5p*sg1
-        a4f = a4p - math.pi if (a4p >= 0.0) else a4p + math.pi
+        a4f = (a4p - math.copysign(math.pi, a4p))
         a4 = a4p if (sg1 > 0.0) else a4f
-        a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
+        a6f = (a6p - math.copysign(math.pi, a6p))
         a6 = a6p if (sg1 > 0.0) else a6f
         out[n, 0] = q1
         out[n, 1] = q2
@@ -180,15 +230,162 @@ def _solve(pose, hint, out):
 
 
 @njit(cache=True)
+def _solve(pose, hint, out):
+    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
+    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
+    in the configuration that free angles keep in singular poses."""
+    status = _status(pose)
+    if status <= 0:
+        return status
+    n = _usual(pose, hint, out)
+    return n if n != -2 else _full(pose, hint, out)
+
+
+# ik_batch in SIMD lanes: the usual pose's solver on _LANES poses at once, its loops unrolled into
+# one straight line without a jump, each candidate solution with a flag that says whether it is
+# one, so that LLVM runs the loop over the poses in vector lanes; the poses it flags rare go to
+# _solve. Its wrap, max and min are selects only (the branches of _wrap, and the NaN tests of
+# max and min, would keep the loop scalar), and its divisions are numpy's (no test for a zero
+# divisor).
+_LANES = 64
+_CANDIDATES = 2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lmax(a, b):
+    return a if a > b else b
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lmin(a, b):
+    return a if a < b else b
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lwrap(x):
+    return x - math.copysign(2.0 * math.pi, x) if abs(x) > math.pi else x
+
+
+@njit(cache=True, error_model="numpy")
+def _lanes(lp, keep, cand, rare):
+    """keep[k * _LANES + i]: candidate k of pose i is a solution, its joint e cand[(k * DOF + e)
+    * _LANES + i]; rare[i]: pose i is one that _solve takes. lp[e, i]: entry e (row-major, 12)
+    of pose i's 4x4."""
+    for i in range(lp.shape[1]):
+        rare_ = False
+        r11 = lp[0, i]
+        r13 = lp[2, i]
+        px = lp[3, i]
+        r21 = lp[4, i]
+        r23 = lp[6, i]
+        py = lp[7, i]
+        r31 = lp[8, i]
+        r33 = lp[10, i]
+        pz = lp[11, i]
+        # wrist point
+        wx = px - 0.1*r13
+        wy = py - 0.1*r23
+        wz = pz - 0.1*r33
+        # joints 1..3 by P.1: q = (UᵀU)⁻¹Uᵀ(point − c)
+        dp1_1 = wx - 0.30000000000000004
+        q1 = 1.0*wz
+        q2 = 1.0*wy
+        q3 = 1.0*dp1_1
+        r21_3 = -r21
+        r23_3 = -r23
+        # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
+        # Φ2 from the third column (Equation 30)
+        sq5 = math.sqrt(r23_3*r23_3 + r33*r33)
+        a5p = _atan2(sq5, r13)
+        # Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest)
+        ok1 = (sq5 > 1e-10)
+        rare_ = rare_ | ((not ok1))
+        t0 = 1.0/sq5
+        a4p = _atan2(r23_3, r33)
+        c4p = r33*t0
+        s4p = r23_3*t0
+        # Φ3 = what is left
+        u6px = c4p*r13*r31 - r11*sq5 + r13*r21_3*s4p
+        u6py = c4p*r21_3 - r31*s4p
+        u6pn2 = u6px*u6px + u6py*u6py
+        ok2 = (u6pn2 > 1e-24)
+        rare_ = rare_ | ((not ok2))
+        a6p = _atan2(u6py, u6px)
+        # the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = +1
+        sg1 = 1.0
+        a5 = a5p*sg1
+        a4f = (a4p - math.copysign(math.pi, a4p))
+        a4 = a4p if (sg1 > 0.0) else a4f
+        a6f = (a6p - math.copysign(math.pi, a6p))
+        a6 = a6p if (sg1 > 0.0) else a6f
+        keep[0 * _LANES + i] = True
+        cand[(0 * DOF + 0) * _LANES + i] = q1
+        cand[(0 * DOF + 1) * _LANES + i] = q2
+        cand[(0 * DOF + 2) * _LANES + i] = q3
+        cand[(0 * DOF + 3) * _LANES + i] = a4
+        cand[(0 * DOF + 4) * _LANES + i] = a5
+        cand[(0 * DOF + 5) * _LANES + i] = a6
+        # the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = -1
+        sg1 = -1.0
+        a5 = a5p*sg1
+        a4f = (a4p - math.copysign(math.pi, a4p))
+        a4 = a4p if (sg1 > 0.0) else a4f
+        a6f = (a6p - math.copysign(math.pi, a6p))
+        a6 = a6p if (sg1 > 0.0) else a6f
+        keep[1 * _LANES + i] = True
+        cand[(1 * DOF + 0) * _LANES + i] = q1
+        cand[(1 * DOF + 1) * _LANES + i] = q2
+        cand[(1 * DOF + 2) * _LANES + i] = q3
+        cand[(1 * DOF + 3) * _LANES + i] = a4
+        cand[(1 * DOF + 4) * _LANES + i] = a5
+        cand[(1 * DOF + 5) * _LANES + i] = a6
+        rare[i] = rare_
+
+
+@njit(cache=True)
+def _batch_block(poses, sols, counts, lp, keep, cand, rare):
+    """Up to _LANES poses by the lanes, those they leave to it by _solve."""
+    n = poses.shape[0]
+    for i in range(_LANES):
+        src = i if i < n else 0  # (lanes beyond n: a copy of the first pose)
+        for e in range(12):
+            lp[e, i] = poses[src, e // 4, e % 4]
+    _lanes(lp, keep, cand, rare)
+    for i in range(n):
+        if rare[i] or _status(poses[i]) <= 0:
+            counts[i] = _solve(poses[i], _HINT0, sols[i])
+            continue
+        c = 0
+        for k in range(_CANDIDATES):
+            if keep[k * _LANES + i]:
+                for e in range(DOF):
+                    sols[i, c, e] = cand[(k * DOF + e) * _LANES + i]
+                c += 1
+        counts[i] = c
+
+
+@njit(cache=True)
 def _solve_batch(poses, sols, counts):
-    for i in range(poses.shape[0]):
-        counts[i] = _solve(poses[i], _HINT0, sols[i])
+    lp = np.empty((12, _LANES))
+    keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
+    cand = np.empty(_CANDIDATES * DOF * _LANES)
+    rare = np.empty(_LANES, dtype=np.bool_)
+    for b in range(0, poses.shape[0], _LANES):
+        _batch_block(poses[b:b + _LANES], sols[b:b + _LANES], counts[b:b + _LANES], lp, keep, cand, rare)
 
 
 @njit(cache=True, parallel=True)
 def _solve_batch_parallel(poses, sols, counts):
-    for i in prange(poses.shape[0]):
-        counts[i] = _solve(poses[i], _HINT0, sols[i])
+    blocks = (poses.shape[0] + _LANES - 1) // _LANES
+    threads = min(blocks, get_num_threads())
+    for t in prange(threads):  # (each thread a run of blocks, its buffers made once)
+        lp = np.empty((12, _LANES))
+        keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
+        cand = np.empty(_CANDIDATES * DOF * _LANES)
+        rare = np.empty(_LANES, dtype=np.bool_)
+        for b in range(t * blocks // threads, (t + 1) * blocks // threads):
+            lo = b * _LANES
+            _batch_block(poses[lo:lo + _LANES], sols[lo:lo + _LANES], counts[lo:lo + _LANES], lp, keep, cand, rare)
 
 
 @njit(cache=True)

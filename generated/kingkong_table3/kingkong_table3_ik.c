@@ -104,17 +104,10 @@ KINGKONG_TABLE3_INLINE_ bool kingkong_table3_all_finite_(const double *x, int n)
     return any == 0u;
 }
 
-/*
- * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
- * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
- * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
- * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
- * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
- * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
- * 0. libm's atan2 was three quarters of the solve time.
- */
-KINGKONG_TABLE3_INLINE_ double kingkong_table3_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+/* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
+   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
+   random poses mispredict */
+KINGKONG_TABLE3_INLINE_ double kingkong_table3_sel_(uint64_t m, double a, double b)
 {
     uint64_t ia;
     uint64_t ib;
@@ -125,6 +118,20 @@ KINGKONG_TABLE3_INLINE_ double kingkong_table3_sel_(uint64_t m, double a, double
     return a;
 }
 
+/*
+ * atan2 for the solver, without a branch or a select: the arctangent polynomial of fdlibm's atan
+ * (Sun Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is
+ * freely granted, provided that this notice is preserved") on |t| <= tan(pi/8), after one
+ * reduction that needs no choice: for 0 <= u = min/max of |x|, |y| <= 1, atan u = atan c +
+ * atan t with c = tan(pi/8) and t = (u - c)/(1 + c u), which maps [0, 1] onto [-c, c] (one
+ * division in all). The octant is put back with copysign alone: pi/2 - r where |y| > |x|,
+ * pi - r where x < 0, the sign of y. Absolute error below 5e-16 rad (2 ulp of pi; a result near
+ * 0 is good to that much, not to its own ulp, but atan2(0, x) is exactly 0 or pi); finite
+ * arguments only (the solver never passes others), and ones below 1e-300 in magnitude count as
+ * 0 (atan2(0, 0) = 0).
+ * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
+ * twice as long.
+ */
 KINGKONG_TABLE3_INLINE_ double kingkong_table3_atan2_(double y, double x)
 {
     static const double aT[11] = {
@@ -134,38 +141,152 @@ KINGKONG_TABLE3_INLINE_ double kingkong_table3_atan2_(double y, double x)
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = KINGKONG_TABLE3_IK_FABS(x);
     const double ay = KINGKONG_TABLE3_IK_FABS(y);
-    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = kingkong_table3_sel_(sw, ax, ay);
-    const double den = kingkong_table3_sel_(sw, ay, ax);
-    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = kingkong_table3_sel_(k, num - den, num);
-    const double d2 = kingkong_table3_sel_(k, den + num, den);
-    const double t = n2 / kingkong_table3_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
+    const double num = kingkong_table3_min_(ax, ay);
+    const double den = kingkong_table3_max_(kingkong_table3_max_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
     const double z = t * t;
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double p = t * (s1 + s2);
-    double r = kingkong_table3_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
-    r = kingkong_table3_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
-    r = kingkong_table3_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return KINGKONG_TABLE3_IK_COPYSIGN(r, y);
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = (num > 0.0) ? r0 : 0.0;
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - KINGKONG_TABLE3_IK_COPYSIGN(0.7853981633974483, d)) + KINGKONG_TABLE3_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - KINGKONG_TABLE3_IK_COPYSIGN(1.5707963267948966, x)) + KINGKONG_TABLE3_IK_COPYSIGN(r1, x);
+    return KINGKONG_TABLE3_IK_COPYSIGN(r2, y);
 }
-/* x in (-3 pi, 3 pi) brought into [-pi, pi] */
-static double kingkong_table3_wrap_(double x)
+/* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
+KINGKONG_TABLE3_INLINE_ double kingkong_table3_wrap_(double x)
 {
-    return (x > 3.141592653589793) ? (x - 6.283185307179586)
-                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
+    const uint64_t out = -(uint64_t)(KINGKONG_TABLE3_IK_FABS(x) > 3.141592653589793);
+    return x - kingkong_table3_sel_(out, KINGKONG_TABLE3_IK_COPYSIGN(6.283185307179586, x), 0.0);
 }
-/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
-   configuration that free angles keep in singular poses. */
-static int kingkong_table3_solve_(const double pose[16], const double hint[2 * KINGKONG_TABLE3_IK_DOF],
-                            double sol[][KINGKONG_TABLE3_IK_DOF])
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+KINGKONG_TABLE3_INLINE_ bool kingkong_table3_beyond_(const double pose[16])
+{
+    return KINGKONG_TABLE3_IK_FABS(pose[3]) > 2.39 || KINGKONG_TABLE3_IK_FABS(pose[7]) > 2.39 || KINGKONG_TABLE3_IK_FABS(pose[11]) > 2.39;
+}
+
+/* The usual pose's solver: the steps below without their singular, degenerate and double-root
+   cases. It returns -2 where the pose is such a case; the full solver then solves it from the
+   start. */
+static int kingkong_table3_usual_(const double pose[16], const double hint[2 * KINGKONG_TABLE3_IK_DOF],
+                                 double sol[][KINGKONG_TABLE3_IK_DOF])
 {
     int n = 0;
-    if (!kingkong_table3_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (KINGKONG_TABLE3_IK_FABS(pose[3]) > 2.39 || KINGKONG_TABLE3_IK_FABS(pose[7]) > 2.39 || KINGKONG_TABLE3_IK_FABS(pose[11]) > 2.39) return 0;
+    (void)hint;
+    {
+    const double r11 = pose[0];
+    const double r13 = pose[2];
+    const double px = pose[3];
+    const double r21 = pose[4];
+    const double r23 = pose[6];
+    const double py = pose[7];
+    const double r31 = pose[8];
+    const double r33 = pose[10];
+    const double pz = pose[11];
+    /* wrist point */
+    const double wx = px - 0.0823*r13;
+    const double wy = py - 0.0823*r23;
+    /* θ1 by 3.2.1: A cos θ + B sin θ = C */
+    const double A1 = -wy;
+    const double rr1 = A1*A1 + wx*wx;
+    const double rho1 = KINGKONG_TABLE3_IK_SQRT(rr1);
+    if (0.10915 > rho1 + 1.192809e-10) return n; /* out of reach */
+    if (!(rho1 > 1.192809e-10)) return -2; /* a free angle where ρ = 0 */
+    const double Cc1 = kingkong_table3_min_(rho1, kingkong_table3_max_(0.10915, -rho1));
+    const double sq1 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_max_(0.0, -Cc1*Cc1 + rr1));
+    if (sq1 <= 1e-07*rho1) return -2; /* a double root */
+    const double i1 = 1.0/rr1;
+    for (int b1 = 0; b1 < 2; ++b1) { /* the roots of 1 */
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
+        const double t0 = sg1*sq1;
+        const double x1 = A1*Cc1 - t0*wx;
+        const double y1 = A1*t0 + Cc1*wx;
+        const double a1 = kingkong_table3_atan2_(y1, x1);
+        const double c1 = i1*x1;
+        const double s1 = i1*y1;
+        const double r11_1 = c1*r11 + r21*s1;
+        const double r13_1 = c1*r13 + r23*s1;
+        const double px_1 = c1*px + py*s1;
+        const double py_1 = pz - 0.089459;
+        const double r31_1 = -c1*r21 + r11*s1;
+        const double r33_1 = -c1*r23 + r13*s1;
+        /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+        /* Φ2 from the third column (Equation 30) */
+        const double sq5 = KINGKONG_TABLE3_IK_SQRT(r13_1*r13_1 + r33*r33);
+        const double a5p = kingkong_table3_atan2_(sq5, r33_1);
+        if (sq5 <= 1e-10) return -2; /* singular wrist: Φ1 nearest its hint among the values the planar step can reach */
+        /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
+        const double u234px = -r13_1;
+        const double u234py = -r33;
+        const double t3 = 1.0/sq5;
+        const double a234p = kingkong_table3_atan2_(u234py, u234px);
+        const double c234p = t3*u234px;
+        const double s234p = t3*u234py;
+        /* Φ3 = what is left */
+        const double u6px = c234p*r11_1*r33_1 + r31*r33_1*s234p + r31_1*sq5;
+        const double u6py = c234p*r31 - r11_1*s234p;
+        const double u6pn2 = u6px*u6px + u6py*u6py;
+        if (!(u6pn2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
+        const double a6p = kingkong_table3_atan2_(u6py, u6px);
+        for (int b2 = 0; b2 < 2; ++b2) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
+            const double sg2 = (b2 != 0) ? -1.0 : 1.0;
+            const double s5 = sg2*sq5;
+            const double c234 = c234p*sg2;
+            const double s234 = s234p*sg2;
+            if (sq5 <= 0.0001) return -2; /* near the singular wrist: Φ1 into the planar step's reach if the pose allows it */
+            /* θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2 */
+            const double t5 = 0.0823*s5;
+            const double qx2 = c234*t5 + px_1 - 0.09465*s234;
+            const double qy2 = 0.09465*c234 + py_1 + s234*t5;
+            /* θ2: law of cosines (Equation 35) */
+            const double t6 = qx2*qx2;
+            const double t7 = qy2*qy2;
+            const double C2 = -1.1764705882352942*t6 - 1.1764705882352942*t7 - 0.03148816176470589;
+            const double rr2 = t6 + t7;
+            const double rho2 = KINGKONG_TABLE3_IK_SQRT(rr2);
+            if (sq1 <= 0.0001192809 && KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10) return -2; /* out of reach near a double root of an earlier equation: its angle turned into this step's reach if the pose allows it */
+            if (KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10) continue; /* out of reach */
+            const double a234f = (a234p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a234p));
+            const double a234 = (sg2 > 0.0) ? a234p : a234f;
+            const double a5 = a5p*sg2;
+            const double a6f = (a6p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a6p));
+            const double a6 = (sg2 > 0.0) ? a6p : a6f;
+            if (!(rho2 > 1.192809e-10)) return -2; /* a free angle where ρ = 0 */
+            const double Cc2 = kingkong_table3_min_(rho2, kingkong_table3_max_(C2, -rho2));
+            const double sq2 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_max_(0.0, -Cc2*Cc2 + rr2));
+            if (sq2 <= 4.799632915264606e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.356066832158831e-13*rho2) return -2; /* a double root */
+            /* the second link's turn from the first at the first root (at the other, minus it) */
+            const double a23r = kingkong_table3_atan2_(sq2, -Cc2 - 0.425);
+            for (int b3 = 0; b3 < 2; ++b3) { /* the roots of 2 */
+                const double sg3 = (b3 != 0) ? -1.0 : 1.0;
+                const double t1 = sg3*sq2;
+                const double x2 = Cc2*qx2 - qy2*t1;
+                const double y2 = Cc2*qy2 + qx2*t1;
+                const double a2 = kingkong_table3_atan2_(y2, x2);
+                sol[n][0] = a1;
+                sol[n][1] = a2;
+                sol[n][2] = a23r*sg3;
+                sol[n][3] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                sol[n][4] = a5;
+                sol[n][5] = a6;
+                ++n;
+            }
+        }
+    }
+    }
+    return n;
+}
+
+/* Every case: the pose that the usual pose's solver bailed on. */
+static int kingkong_table3_full_(const double pose[16], const double hint[2 * KINGKONG_TABLE3_IK_DOF],
+                                double sol[][KINGKONG_TABLE3_IK_DOF])
+{
+    int n = 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -195,9 +316,11 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
     const double rr1 = A1*A1 + wx*wx;
     const double rho1 = KINGKONG_TABLE3_IK_SQRT(rr1);
     if (0.10915 > rho1 + 1.192809e-10) return n; /* out of reach */
+    /* a free angle where ρ = 0 */
     const double deg1 = (rho1 > 1.192809e-10) ? 0.0 : 1.0;
     const double Cc1 = kingkong_table3_min_(rho1, kingkong_table3_max_(0.10915, -rho1));
     const double sq1 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_max_(0.0, -Cc1*Cc1 + rr1));
+    /* a double root */
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const double i1 = (kingkong_table3_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
@@ -257,13 +380,12 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
         /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
         const double u234px = -r13_1;
         const double u234py = -r33;
-        const double u234pn2 = u234px*u234px + u234py*u234py;
         /* singular: the angle keeps its hint value */
-        const double u234pxs = (u234pn2 > 1.0000000000000001e-20) ? u234px : bx234;
-        const double u234pys = (u234pn2 > 1.0000000000000001e-20) ? u234py : by234;
-        const double u234pn = KINGKONG_TABLE3_IK_SQRT(u234pxs*u234pxs + u234pys*u234pys);
-        const double a234p = kingkong_table3_atan2_(u234pys, u234pxs);
+        const double u234pxs = (sq5 > 1e-10) ? u234px : bx234;
+        const double u234pys = (sq5 > 1e-10) ? u234py : by234;
+        const double u234pn = (sq5 > 1e-10) ? sq5 : KINGKONG_TABLE3_IK_SQRT(u234pxs*u234pxs + u234pys*u234pys);
         const double t3 = 1.0/u234pn;
+        const double a234p = kingkong_table3_atan2_(u234pys, u234pxs);
         const double c234p = t3*u234pxs;
         const double s234p = t3*u234pys;
         /* Φ3 = what is left */
@@ -284,7 +406,7 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
             const double s5 = sg2*sq5;
             const double c234 = c234p*sg2;
             const double s234 = s234p*sg2;
-            const double a234f = (a234p >= 0.0) ? a234p - 3.141592653589793 : a234p + 3.141592653589793;
+            const double a234f = (a234p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a234p));
             const double a234 = (sg2 > 0.0) ? a234p : a234f;
             const double c6 = c6p*sg2;
             const double s6 = s6p*sg2;
@@ -346,14 +468,14 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
             double ta2_02 = a234n;
             if (kingkong_table3_eq_(deg1, 0.0) && sq1 <= 0.0001192809 && sq5 > 0.0001 && KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10 && !kingkong_table3_eq_(m234n, 1.0)) {
                 const double r13_1_t1 = c1*r23 - r13*s1;
-                const double u234pxs_t1 = (u234pn2 > 1.0000000000000001e-20) ? -r13_1_t1 : 0.0;
-                const double u234pn_t1 = u234pxs*u234pxs_t1/u234pn;
+                const double sq5_t1 = r13_1*r13_1_t1/sq5;
+                const double u234pxs_t1 = (sq5 > 1e-10) ? -r13_1_t1 : 0.0;
+                const double u234pn_t1 = (sq5 > 1e-10) ? sq5_t1 : u234pxs*u234pxs_t1/KINGKONG_TABLE3_IK_SQRT(u234pxs*u234pxs + u234pys*u234pys);
                 const double c234p_t1 = u234pxs_t1/u234pn - u234pn_t1*u234pxs/(u234pn*u234pn);
                 const double c234_t1 = c234p_t1*sg2;
                 const double px_1_t1 = c1*py - px*s1;
                 const double s234p_t1 = -u234pn_t1*u234pys/(u234pn*u234pn);
                 const double s234_t1 = s234p_t1*sg2;
-                const double sq5_t1 = r13_1*r13_1_t1/sq5;
                 const double s5_t1 = sg2*sq5_t1;
                 const double t8 = 0.0823*s5;
                 const double t9 = 0.0823*s5_t1;
@@ -403,12 +525,14 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
             }
             if (KINGKONG_TABLE3_IK_FABS(tC2) > trho2 + 1.192809e-10) continue; /* out of reach */
             const double a5 = a5p*sg2;
-            const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
+            const double a6f = (a6p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a6p));
             const double a6 = (sg2 > 0.0) ? a6p : a6f;
             const double a6n = (kingkong_table3_eq_(m234n, 1.0)) ? kingkong_table3_atan2_(s6n, c6n) : a6;
+            /* a free angle where ρ = 0 */
             const double deg2 = (trho2 > 1.192809e-10) ? 0.0 : 1.0;
             const double Cc2 = kingkong_table3_min_(trho2, kingkong_table3_max_(tC2, -trho2));
             const double sq2 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_max_(0.0, -Cc2*Cc2 + trr2));
+            /* a double root */
             const double one2 = (sq2 <= 4.799632915264606e-07*trho2 || -Cc2*Cc2 + trr2 <= 1.356066832158831e-13*trho2) ? 1.0 : 0.0;
             /* the joints solved before the turn, turned with it */
             double tdq1_2_q = a1;
@@ -466,6 +590,18 @@ static int kingkong_table3_solve_(const double pose[16], const double hint[2 * K
     }
     }
     return n;
+}
+
+/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
+   configuration that free angles keep in singular poses. */
+static int kingkong_table3_solve_(const double pose[16], const double hint[2 * KINGKONG_TABLE3_IK_DOF],
+                            double sol[][KINGKONG_TABLE3_IK_DOF])
+{
+    int n;
+    if (!kingkong_table3_all_finite_(pose, 12)) return -1;
+    if (kingkong_table3_beyond_(pose)) return 0;
+    n = kingkong_table3_usual_(pose, hint, sol);
+    return (n != -2) ? n : kingkong_table3_full_(pose, hint, sol);
 }
 
 int kingkong_table3_ik(const double pose[KINGKONG_TABLE3_IK_STATIC 16],
@@ -596,6 +732,444 @@ int kingkong_table3_ik_nearest(const double pose[KINGKONG_TABLE3_IK_STATIC 16],
     return found;
 }
 
+/*
+ * _ik_batch in SIMD lanes: the usual pose's solver on KINGKONG_TABLE3_IK_LANES poses at once, its loops
+ * unrolled into one straight line without a jump, each candidate solution with a flag that says
+ * whether it is one, so that the compiler runs the loop over the poses in vector lanes. It does
+ * where sqrt may be a vector instruction (-fno-math-errno, or -ffast-math) and the target has
+ * 256-bit vectors (-mavx2, -march=native on a recent x86-64): there a pose takes a fraction of
+ * the time of an _ik call (gcc 12 and clang 14, -O2 or -O3). Elsewhere the batch calls _ik pose by pose
+ * (the unrolled loop run one pose at a time would be slower than that); define
+ * KINGKONG_TABLE3_IK_USE_LANES to 1 or 0 to choose. The solutions are the same either way.
+ */
+#ifndef KINGKONG_TABLE3_IK_USE_LANES
+#if defined(__NO_MATH_ERRNO__) && (defined(__AVX2__) || defined(__AVX512F__))
+#define KINGKONG_TABLE3_IK_USE_LANES 1
+#else
+#define KINGKONG_TABLE3_IK_USE_LANES 0
+#endif
+#endif
+#if KINGKONG_TABLE3_IK_USE_LANES
+#ifndef KINGKONG_TABLE3_IK_LANES
+#define KINGKONG_TABLE3_IK_LANES 8
+#endif
+#define KINGKONG_TABLE3_IK_CANDIDATES_ 8
+
+/* max and min as bit-mask selects (a ?: here would let gcc split sqrt(max(0, x)) into two paths) */
+KINGKONG_TABLE3_INLINE_ double kingkong_table3_lmax_(double a, double b) { return kingkong_table3_sel_(-(uint64_t)(a > b), a, b); }
+KINGKONG_TABLE3_INLINE_ double kingkong_table3_lmin_(double a, double b) { return kingkong_table3_sel_(-(uint64_t)(a < b), a, b); }
+
+/* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
+   is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
+static void kingkong_table3_lanes_(const double lp[12][KINGKONG_TABLE3_IK_LANES], uint64_t keep[KINGKONG_TABLE3_IK_CANDIDATES_][KINGKONG_TABLE3_IK_LANES],
+                                 double cand[KINGKONG_TABLE3_IK_CANDIDATES_][KINGKONG_TABLE3_IK_DOF][KINGKONG_TABLE3_IK_LANES], uint64_t rare[KINGKONG_TABLE3_IK_LANES])
+{
+    int i;
+    for (i = 0; i < KINGKONG_TABLE3_IK_LANES; ++i) {
+        uint64_t rare_ = 0u;
+        const double r11 = lp[0][i];
+        const double r13 = lp[2][i];
+        const double px = lp[3][i];
+        const double r21 = lp[4][i];
+        const double r23 = lp[6][i];
+        const double py = lp[7][i];
+        const double r31 = lp[8][i];
+        const double r33 = lp[10][i];
+        const double pz = lp[11][i];
+        /* wrist point */
+        const double wx = px - 0.0823*r13;
+        const double wy = py - 0.0823*r23;
+        /* θ1 by 3.2.1: A cos θ + B sin θ = C */
+        const double A1 = -wy;
+        const double rr1 = A1*A1 + wx*wx;
+        const double rho1 = KINGKONG_TABLE3_IK_SQRT(rr1);
+        const int ok1 = 0.10915 > rho1 + 1.192809e-10;
+        const int ok2 = !ok1;
+        const int ok3 = rho1 > 1.192809e-10;
+        rare_ |= (uint64_t)(ok2 & !ok3);
+        const double Cc1 = kingkong_table3_lmin_(rho1, kingkong_table3_lmax_(0.10915, -rho1));
+        const double sq1 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_lmax_(0.0, -Cc1*Cc1 + rr1));
+        const int ok4 = sq1 <= 1e-07*rho1;
+        rare_ |= (uint64_t)(ok2 & ok4);
+        const double i1 = 1.0/rr1;
+        { /* the roots of 1: sg1 = +1 */
+            const double sg1 = 1.0;
+            const double t0 = sg1*sq1;
+            const double x1 = A1*Cc1 - t0*wx;
+            const double y1 = A1*t0 + Cc1*wx;
+            const double a1 = kingkong_table3_atan2_(y1, x1);
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double r11_1 = c1*r11 + r21*s1;
+            const double r13_1 = c1*r13 + r23*s1;
+            const double px_1 = c1*px + py*s1;
+            const double py_1 = pz - 0.089459;
+            const double r31_1 = -c1*r21 + r11*s1;
+            const double r33_1 = -c1*r23 + r13*s1;
+            /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+            /* Φ2 from the third column (Equation 30) */
+            const double sq5 = KINGKONG_TABLE3_IK_SQRT(r13_1*r13_1 + r33*r33);
+            const double a5p = kingkong_table3_atan2_(sq5, r33_1);
+            const int ok5 = sq5 <= 1e-10;
+            rare_ |= (uint64_t)(ok2 & ok5);
+            /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
+            const double u234px = -r13_1;
+            const double u234py = -r33;
+            const double t3 = 1.0/sq5;
+            const double a234p = kingkong_table3_atan2_(u234py, u234px);
+            const double c234p = t3*u234px;
+            const double s234p = t3*u234py;
+            /* Φ3 = what is left */
+            const double u6px = c234p*r11_1*r33_1 + r31*r33_1*s234p + r31_1*sq5;
+            const double u6py = c234p*r31 - r11_1*s234p;
+            const double u6pn2 = u6px*u6px + u6py*u6py;
+            const int ok6 = u6pn2 > 1e-24;
+            rare_ |= (uint64_t)(ok2 & !ok6);
+            const double a6p = kingkong_table3_atan2_(u6py, u6px);
+            { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = +1 */
+                const double sg2 = 1.0;
+                const double s5 = sg2*sq5;
+                const double c234 = c234p*sg2;
+                const double s234 = s234p*sg2;
+                const int ok7 = sq5 <= 0.0001;
+                rare_ |= (uint64_t)(ok2 & ok7);
+                /* θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2 */
+                const double t5 = 0.0823*s5;
+                const double qx2 = c234*t5 + px_1 - 0.09465*s234;
+                const double qy2 = 0.09465*c234 + py_1 + s234*t5;
+                /* θ2: law of cosines (Equation 35) */
+                const double t6 = qx2*qx2;
+                const double t7 = qy2*qy2;
+                const double C2 = -1.1764705882352942*t6 - 1.1764705882352942*t7 - 0.03148816176470589;
+                const double rr2 = t6 + t7;
+                const double rho2 = KINGKONG_TABLE3_IK_SQRT(rr2);
+                const int ok8 = (sq1 <= 0.0001192809) & (KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10);
+                rare_ |= (uint64_t)(ok2 & ok8);
+                const int ok9 = KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10;
+                const int ok10 = ok2 & !ok9;
+                const double a234f = (a234p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a234p));
+                const double a234 = (sg2 > 0.0) ? a234p : a234f;
+                const double a5 = a5p*sg2;
+                const double a6f = (a6p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a6p));
+                const double a6 = (sg2 > 0.0) ? a6p : a6f;
+                const int ok11 = rho2 > 1.192809e-10;
+                rare_ |= (uint64_t)(ok10 & !ok11);
+                const double Cc2 = kingkong_table3_lmin_(rho2, kingkong_table3_lmax_(C2, -rho2));
+                const double sq2 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_lmax_(0.0, -Cc2*Cc2 + rr2));
+                const int ok12 = (sq2 <= 4.799632915264606e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.356066832158831e-13*rho2);
+                rare_ |= (uint64_t)(ok10 & ok12);
+                /* the second link's turn from the first at the first root (at the other, minus it) */
+                const double a23r = kingkong_table3_atan2_(sq2, -Cc2 - 0.425);
+                { /* the roots of 2: sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double t1 = sg3*sq2;
+                    const double x2 = Cc2*qx2 - qy2*t1;
+                    const double y2 = Cc2*qy2 + qx2*t1;
+                    const double a2 = kingkong_table3_atan2_(y2, x2);
+                    keep[0][i] = (uint64_t)(ok10);
+                    cand[0][0][i] = a1;
+                    cand[0][1][i] = a2;
+                    cand[0][2][i] = a23r*sg3;
+                    cand[0][3][i] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                    cand[0][4][i] = a5;
+                    cand[0][5][i] = a6;
+                }
+                { /* the roots of 2: sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double t1 = sg3*sq2;
+                    const double x2 = Cc2*qx2 - qy2*t1;
+                    const double y2 = Cc2*qy2 + qx2*t1;
+                    const double a2 = kingkong_table3_atan2_(y2, x2);
+                    keep[1][i] = (uint64_t)(ok10);
+                    cand[1][0][i] = a1;
+                    cand[1][1][i] = a2;
+                    cand[1][2][i] = a23r*sg3;
+                    cand[1][3][i] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                    cand[1][4][i] = a5;
+                    cand[1][5][i] = a6;
+                }
+            }
+            { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = -1 */
+                const double sg2 = -1.0;
+                const double s5 = sg2*sq5;
+                const double c234 = c234p*sg2;
+                const double s234 = s234p*sg2;
+                const int ok13 = sq5 <= 0.0001;
+                rare_ |= (uint64_t)(ok13 & ok2);
+                /* θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2 */
+                const double t5 = 0.0823*s5;
+                const double qx2 = c234*t5 + px_1 - 0.09465*s234;
+                const double qy2 = 0.09465*c234 + py_1 + s234*t5;
+                /* θ2: law of cosines (Equation 35) */
+                const double t6 = qx2*qx2;
+                const double t7 = qy2*qy2;
+                const double C2 = -1.1764705882352942*t6 - 1.1764705882352942*t7 - 0.03148816176470589;
+                const double rr2 = t6 + t7;
+                const double rho2 = KINGKONG_TABLE3_IK_SQRT(rr2);
+                const int ok14 = (sq1 <= 0.0001192809) & (KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10);
+                rare_ |= (uint64_t)(ok14 & ok2);
+                const int ok15 = KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10;
+                const int ok16 = ok2 & !ok15;
+                const double a234f = (a234p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a234p));
+                const double a234 = (sg2 > 0.0) ? a234p : a234f;
+                const double a5 = a5p*sg2;
+                const double a6f = (a6p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a6p));
+                const double a6 = (sg2 > 0.0) ? a6p : a6f;
+                const int ok17 = rho2 > 1.192809e-10;
+                rare_ |= (uint64_t)(ok16 & !ok17);
+                const double Cc2 = kingkong_table3_lmin_(rho2, kingkong_table3_lmax_(C2, -rho2));
+                const double sq2 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_lmax_(0.0, -Cc2*Cc2 + rr2));
+                const int ok18 = (sq2 <= 4.799632915264606e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.356066832158831e-13*rho2);
+                rare_ |= (uint64_t)(ok16 & ok18);
+                /* the second link's turn from the first at the first root (at the other, minus it) */
+                const double a23r = kingkong_table3_atan2_(sq2, -Cc2 - 0.425);
+                { /* the roots of 2: sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double t1 = sg3*sq2;
+                    const double x2 = Cc2*qx2 - qy2*t1;
+                    const double y2 = Cc2*qy2 + qx2*t1;
+                    const double a2 = kingkong_table3_atan2_(y2, x2);
+                    keep[2][i] = (uint64_t)(ok16);
+                    cand[2][0][i] = a1;
+                    cand[2][1][i] = a2;
+                    cand[2][2][i] = a23r*sg3;
+                    cand[2][3][i] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                    cand[2][4][i] = a5;
+                    cand[2][5][i] = a6;
+                }
+                { /* the roots of 2: sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double t1 = sg3*sq2;
+                    const double x2 = Cc2*qx2 - qy2*t1;
+                    const double y2 = Cc2*qy2 + qx2*t1;
+                    const double a2 = kingkong_table3_atan2_(y2, x2);
+                    keep[3][i] = (uint64_t)(ok16);
+                    cand[3][0][i] = a1;
+                    cand[3][1][i] = a2;
+                    cand[3][2][i] = a23r*sg3;
+                    cand[3][3][i] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                    cand[3][4][i] = a5;
+                    cand[3][5][i] = a6;
+                }
+            }
+        }
+        { /* the roots of 1: sg1 = -1 */
+            const double sg1 = -1.0;
+            const double t0 = sg1*sq1;
+            const double x1 = A1*Cc1 - t0*wx;
+            const double y1 = A1*t0 + Cc1*wx;
+            const double a1 = kingkong_table3_atan2_(y1, x1);
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double r11_1 = c1*r11 + r21*s1;
+            const double r13_1 = c1*r13 + r23*s1;
+            const double px_1 = c1*px + py*s1;
+            const double py_1 = pz - 0.089459;
+            const double r31_1 = -c1*r21 + r11*s1;
+            const double r33_1 = -c1*r23 + r13*s1;
+            /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+            /* Φ2 from the third column (Equation 30) */
+            const double sq5 = KINGKONG_TABLE3_IK_SQRT(r13_1*r13_1 + r33*r33);
+            const double a5p = kingkong_table3_atan2_(sq5, r33_1);
+            const int ok19 = sq5 <= 1e-10;
+            rare_ |= (uint64_t)(ok19 & ok2);
+            /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
+            const double u234px = -r13_1;
+            const double u234py = -r33;
+            const double t3 = 1.0/sq5;
+            const double a234p = kingkong_table3_atan2_(u234py, u234px);
+            const double c234p = t3*u234px;
+            const double s234p = t3*u234py;
+            /* Φ3 = what is left */
+            const double u6px = c234p*r11_1*r33_1 + r31*r33_1*s234p + r31_1*sq5;
+            const double u6py = c234p*r31 - r11_1*s234p;
+            const double u6pn2 = u6px*u6px + u6py*u6py;
+            const int ok20 = u6pn2 > 1e-24;
+            rare_ |= (uint64_t)(ok2 & !ok20);
+            const double a6p = kingkong_table3_atan2_(u6py, u6px);
+            { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = +1 */
+                const double sg2 = 1.0;
+                const double s5 = sg2*sq5;
+                const double c234 = c234p*sg2;
+                const double s234 = s234p*sg2;
+                const int ok21 = sq5 <= 0.0001;
+                rare_ |= (uint64_t)(ok2 & ok21);
+                /* θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2 */
+                const double t5 = 0.0823*s5;
+                const double qx2 = c234*t5 + px_1 - 0.09465*s234;
+                const double qy2 = 0.09465*c234 + py_1 + s234*t5;
+                /* θ2: law of cosines (Equation 35) */
+                const double t6 = qx2*qx2;
+                const double t7 = qy2*qy2;
+                const double C2 = -1.1764705882352942*t6 - 1.1764705882352942*t7 - 0.03148816176470589;
+                const double rr2 = t6 + t7;
+                const double rho2 = KINGKONG_TABLE3_IK_SQRT(rr2);
+                const int ok22 = (sq1 <= 0.0001192809) & (KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10);
+                rare_ |= (uint64_t)(ok2 & ok22);
+                const int ok23 = KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10;
+                const int ok24 = ok2 & !ok23;
+                const double a234f = (a234p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a234p));
+                const double a234 = (sg2 > 0.0) ? a234p : a234f;
+                const double a5 = a5p*sg2;
+                const double a6f = (a6p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a6p));
+                const double a6 = (sg2 > 0.0) ? a6p : a6f;
+                const int ok25 = rho2 > 1.192809e-10;
+                rare_ |= (uint64_t)(ok24 & !ok25);
+                const double Cc2 = kingkong_table3_lmin_(rho2, kingkong_table3_lmax_(C2, -rho2));
+                const double sq2 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_lmax_(0.0, -Cc2*Cc2 + rr2));
+                const int ok26 = (sq2 <= 4.799632915264606e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.356066832158831e-13*rho2);
+                rare_ |= (uint64_t)(ok24 & ok26);
+                /* the second link's turn from the first at the first root (at the other, minus it) */
+                const double a23r = kingkong_table3_atan2_(sq2, -Cc2 - 0.425);
+                { /* the roots of 2: sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double t1 = sg3*sq2;
+                    const double x2 = Cc2*qx2 - qy2*t1;
+                    const double y2 = Cc2*qy2 + qx2*t1;
+                    const double a2 = kingkong_table3_atan2_(y2, x2);
+                    keep[4][i] = (uint64_t)(ok24);
+                    cand[4][0][i] = a1;
+                    cand[4][1][i] = a2;
+                    cand[4][2][i] = a23r*sg3;
+                    cand[4][3][i] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                    cand[4][4][i] = a5;
+                    cand[4][5][i] = a6;
+                }
+                { /* the roots of 2: sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double t1 = sg3*sq2;
+                    const double x2 = Cc2*qx2 - qy2*t1;
+                    const double y2 = Cc2*qy2 + qx2*t1;
+                    const double a2 = kingkong_table3_atan2_(y2, x2);
+                    keep[5][i] = (uint64_t)(ok24);
+                    cand[5][0][i] = a1;
+                    cand[5][1][i] = a2;
+                    cand[5][2][i] = a23r*sg3;
+                    cand[5][3][i] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                    cand[5][4][i] = a5;
+                    cand[5][5][i] = a6;
+                }
+            }
+            { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = -1 */
+                const double sg2 = -1.0;
+                const double s5 = sg2*sq5;
+                const double c234 = c234p*sg2;
+                const double s234 = s234p*sg2;
+                const int ok27 = sq5 <= 0.0001;
+                rare_ |= (uint64_t)(ok2 & ok27);
+                /* θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2 */
+                const double t5 = 0.0823*s5;
+                const double qx2 = c234*t5 + px_1 - 0.09465*s234;
+                const double qy2 = 0.09465*c234 + py_1 + s234*t5;
+                /* θ2: law of cosines (Equation 35) */
+                const double t6 = qx2*qx2;
+                const double t7 = qy2*qy2;
+                const double C2 = -1.1764705882352942*t6 - 1.1764705882352942*t7 - 0.03148816176470589;
+                const double rr2 = t6 + t7;
+                const double rho2 = KINGKONG_TABLE3_IK_SQRT(rr2);
+                const int ok28 = (sq1 <= 0.0001192809) & (KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10);
+                rare_ |= (uint64_t)(ok2 & ok28);
+                const int ok29 = KINGKONG_TABLE3_IK_FABS(C2) > rho2 + 1.192809e-10;
+                const int ok30 = ok2 & !ok29;
+                const double a234f = (a234p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a234p));
+                const double a234 = (sg2 > 0.0) ? a234p : a234f;
+                const double a5 = a5p*sg2;
+                const double a6f = (a6p - KINGKONG_TABLE3_IK_COPYSIGN(3.141592653589793, a6p));
+                const double a6 = (sg2 > 0.0) ? a6p : a6f;
+                const int ok31 = rho2 > 1.192809e-10;
+                rare_ |= (uint64_t)(ok30 & !ok31);
+                const double Cc2 = kingkong_table3_lmin_(rho2, kingkong_table3_lmax_(C2, -rho2));
+                const double sq2 = KINGKONG_TABLE3_IK_SQRT(kingkong_table3_lmax_(0.0, -Cc2*Cc2 + rr2));
+                const int ok32 = (sq2 <= 4.799632915264606e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.356066832158831e-13*rho2);
+                rare_ |= (uint64_t)(ok30 & ok32);
+                /* the second link's turn from the first at the first root (at the other, minus it) */
+                const double a23r = kingkong_table3_atan2_(sq2, -Cc2 - 0.425);
+                { /* the roots of 2: sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double t1 = sg3*sq2;
+                    const double x2 = Cc2*qx2 - qy2*t1;
+                    const double y2 = Cc2*qy2 + qx2*t1;
+                    const double a2 = kingkong_table3_atan2_(y2, x2);
+                    keep[6][i] = (uint64_t)(ok30);
+                    cand[6][0][i] = a1;
+                    cand[6][1][i] = a2;
+                    cand[6][2][i] = a23r*sg3;
+                    cand[6][3][i] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                    cand[6][4][i] = a5;
+                    cand[6][5][i] = a6;
+                }
+                { /* the roots of 2: sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double t1 = sg3*sq2;
+                    const double x2 = Cc2*qx2 - qy2*t1;
+                    const double y2 = Cc2*qy2 + qx2*t1;
+                    const double a2 = kingkong_table3_atan2_(y2, x2);
+                    keep[7][i] = (uint64_t)(ok30);
+                    cand[7][0][i] = a1;
+                    cand[7][1][i] = a2;
+                    cand[7][2][i] = a23r*sg3;
+                    cand[7][3][i] = kingkong_table3_wrap_(a234 - kingkong_table3_wrap_(a2 + a23r*sg3));
+                    cand[7][4][i] = a5;
+                    cand[7][5][i] = a6;
+                }
+            }
+        }
+        rare[i] = rare_;
+    }
+}
+
+/* m <= KINGKONG_TABLE3_IK_LANES poses by the lanes, those they leave to it by the full solver */
+static void kingkong_table3_ik_block_(size_t m, const double *poses, double (*solutions)[KINGKONG_TABLE3_IK_DOF], int *counts)
+{
+    double lp[12][KINGKONG_TABLE3_IK_LANES];
+    uint64_t keep[KINGKONG_TABLE3_IK_CANDIDATES_][KINGKONG_TABLE3_IK_LANES];
+    double cand[KINGKONG_TABLE3_IK_CANDIDATES_][KINGKONG_TABLE3_IK_DOF][KINGKONG_TABLE3_IK_LANES];
+    uint64_t rare[KINGKONG_TABLE3_IK_LANES];
+    size_t i;
+    int e;
+    int k;
+    for (i = 0; i < KINGKONG_TABLE3_IK_LANES; ++i) {
+        const double *pose = poses + 16 * (i < m ? i : 0); /* (lanes beyond m: a copy of the first) */
+        for (e = 0; e < 12; ++e) {
+            lp[e][i] = pose[e];
+        }
+    }
+    kingkong_table3_lanes_((const double (*)[KINGKONG_TABLE3_IK_LANES])lp, keep, cand, rare);
+    for (i = 0; i < m; ++i) {
+        const double *pose = poses + 16 * i;
+        double (*sol)[KINGKONG_TABLE3_IK_DOF] = solutions + KINGKONG_TABLE3_IK_MAX_SOLUTIONS * i;
+        int c = 0;
+        if (rare[i] != 0u || !kingkong_table3_all_finite_(pose, 12) || kingkong_table3_beyond_(pose)) {
+            counts[i] = kingkong_table3_ik(pose, sol);
+            continue;
+        }
+        for (k = 0; k < KINGKONG_TABLE3_IK_CANDIDATES_; ++k) {
+            if (keep[k][i] != 0u) {
+                for (e = 0; e < KINGKONG_TABLE3_IK_DOF; ++e) {
+                    sol[c][e] = cand[k][e][i];
+                }
+                ++c;
+            }
+        }
+        counts[i] = c;
+    }
+}
+
+void kingkong_table3_ik_batch(size_t n, const double *poses, double (*solutions)[KINGKONG_TABLE3_IK_DOF], int *counts)
+{
+    long b;
+    const long blocks = (long)((n + KINGKONG_TABLE3_IK_LANES - 1) / KINGKONG_TABLE3_IK_LANES);
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (b = 0; b < blocks; ++b) {
+        const size_t first = (size_t)b * KINGKONG_TABLE3_IK_LANES;
+        const size_t m = (n - first < KINGKONG_TABLE3_IK_LANES) ? n - first : KINGKONG_TABLE3_IK_LANES;
+        kingkong_table3_ik_block_(m, poses + 16 * first, solutions + KINGKONG_TABLE3_IK_MAX_SOLUTIONS * first, counts + first);
+    }
+}
+#else
 void kingkong_table3_ik_batch(size_t n, const double *poses, double (*solutions)[KINGKONG_TABLE3_IK_DOF], int *counts)
 {
     long i;
@@ -607,6 +1181,7 @@ void kingkong_table3_ik_batch(size_t n, const double *poses, double (*solutions)
         counts[i] = kingkong_table3_ik(poses + 16 * i, solutions + KINGKONG_TABLE3_IK_MAX_SOLUTIONS * i);
     }
 }
+#endif
 
 void kingkong_table3_fk(const double q[KINGKONG_TABLE3_IK_STATIC KINGKONG_TABLE3_IK_DOF],
                         double pose[KINGKONG_TABLE3_IK_STATIC 16])

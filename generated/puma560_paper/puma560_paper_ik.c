@@ -104,17 +104,10 @@ PUMA560_PAPER_INLINE_ bool puma560_paper_all_finite_(const double *x, int n)
     return any == 0u;
 }
 
-/*
- * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
- * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
- * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
- * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
- * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
- * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
- * 0. libm's atan2 was three quarters of the solve time.
- */
-PUMA560_PAPER_INLINE_ double puma560_paper_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+/* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
+   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
+   random poses mispredict */
+PUMA560_PAPER_INLINE_ double puma560_paper_sel_(uint64_t m, double a, double b)
 {
     uint64_t ia;
     uint64_t ib;
@@ -125,6 +118,20 @@ PUMA560_PAPER_INLINE_ double puma560_paper_sel_(uint64_t m, double a, double b) 
     return a;
 }
 
+/*
+ * atan2 for the solver, without a branch or a select: the arctangent polynomial of fdlibm's atan
+ * (Sun Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is
+ * freely granted, provided that this notice is preserved") on |t| <= tan(pi/8), after one
+ * reduction that needs no choice: for 0 <= u = min/max of |x|, |y| <= 1, atan u = atan c +
+ * atan t with c = tan(pi/8) and t = (u - c)/(1 + c u), which maps [0, 1] onto [-c, c] (one
+ * division in all). The octant is put back with copysign alone: pi/2 - r where |y| > |x|,
+ * pi - r where x < 0, the sign of y. Absolute error below 5e-16 rad (2 ulp of pi; a result near
+ * 0 is good to that much, not to its own ulp, but atan2(0, x) is exactly 0 or pi); finite
+ * arguments only (the solver never passes others), and ones below 1e-300 in magnitude count as
+ * 0 (atan2(0, 0) = 0).
+ * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
+ * twice as long.
+ */
 PUMA560_PAPER_INLINE_ double puma560_paper_atan2_(double y, double x)
 {
     static const double aT[11] = {
@@ -134,38 +141,158 @@ PUMA560_PAPER_INLINE_ double puma560_paper_atan2_(double y, double x)
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = PUMA560_PAPER_IK_FABS(x);
     const double ay = PUMA560_PAPER_IK_FABS(y);
-    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = puma560_paper_sel_(sw, ax, ay);
-    const double den = puma560_paper_sel_(sw, ay, ax);
-    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = puma560_paper_sel_(k, num - den, num);
-    const double d2 = puma560_paper_sel_(k, den + num, den);
-    const double t = n2 / puma560_paper_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
+    const double num = puma560_paper_min_(ax, ay);
+    const double den = puma560_paper_max_(puma560_paper_max_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
     const double z = t * t;
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double p = t * (s1 + s2);
-    double r = puma560_paper_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
-    r = puma560_paper_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
-    r = puma560_paper_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return PUMA560_PAPER_IK_COPYSIGN(r, y);
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = (num > 0.0) ? r0 : 0.0;
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - PUMA560_PAPER_IK_COPYSIGN(0.7853981633974483, d)) + PUMA560_PAPER_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - PUMA560_PAPER_IK_COPYSIGN(1.5707963267948966, x)) + PUMA560_PAPER_IK_COPYSIGN(r1, x);
+    return PUMA560_PAPER_IK_COPYSIGN(r2, y);
 }
-/* x in (-3 pi, 3 pi) brought into [-pi, pi] */
-static double puma560_paper_wrap_(double x)
+/* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
+PUMA560_PAPER_INLINE_ double puma560_paper_wrap_(double x)
 {
-    return (x > 3.141592653589793) ? (x - 6.283185307179586)
-                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
+    const uint64_t out = -(uint64_t)(PUMA560_PAPER_IK_FABS(x) > 3.141592653589793);
+    return x - puma560_paper_sel_(out, PUMA560_PAPER_IK_COPYSIGN(6.283185307179586, x), 0.0);
 }
-/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
-   configuration that free angles keep in singular poses. */
-static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUMA560_PAPER_IK_DOF],
-                          double sol[][PUMA560_PAPER_IK_DOF])
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+PUMA560_PAPER_INLINE_ bool puma560_paper_beyond_(const double pose[16])
+{
+    return PUMA560_PAPER_IK_FABS(pose[3]) > 2.07 || PUMA560_PAPER_IK_FABS(pose[7]) > 2.07 || PUMA560_PAPER_IK_FABS(pose[11]) > 2.07;
+}
+
+/* The usual pose's solver: the steps below without their singular, degenerate and double-root
+   cases. It returns -2 where the pose is such a case; the full solver then solves it from the
+   start. */
+static int puma560_paper_usual_(const double pose[16], const double hint[2 * PUMA560_PAPER_IK_DOF],
+                               double sol[][PUMA560_PAPER_IK_DOF])
 {
     int n = 0;
-    if (!puma560_paper_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (PUMA560_PAPER_IK_FABS(pose[3]) > 2.07 || PUMA560_PAPER_IK_FABS(pose[7]) > 2.07 || PUMA560_PAPER_IK_FABS(pose[11]) > 2.07) return 0;
+    (void)hint;
+    {
+    const double r11 = pose[0];
+    const double r13 = pose[2];
+    const double px = pose[3];
+    const double r21 = pose[4];
+    const double r23 = pose[6];
+    const double py = pose[7];
+    const double r31 = pose[8];
+    const double r33 = pose[10];
+    const double pz = pose[11];
+    /* wrist point */
+    /* θ1 by 3.2.1: A cos θ + B sin θ = C */
+    const double A1 = -py;
+    const double rr1 = A1*A1 + px*px;
+    const double rho1 = PUMA560_PAPER_IK_SQRT(rr1);
+    if (0.15003 > rho1 + 1.03393e-10) return n; /* out of reach */
+    if (!(rho1 > 1.03393e-10)) return -2; /* a free angle where ρ = 0 */
+    const double Cc1 = puma560_paper_min_(rho1, puma560_paper_max_(0.15003, -rho1));
+    const double sq1 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -Cc1*Cc1 + rr1));
+    if (sq1 <= 1e-07*rho1) return -2; /* a double root */
+    const double i1 = 1.0/rr1;
+    for (int b1 = 0; b1 < 2; ++b1) { /* the roots of 1 */
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
+        const double t2 = sg1*sq1;
+        const double x1 = A1*Cc1 - px*t2;
+        const double y1 = A1*t2 + Cc1*px;
+        const double c1 = i1*x1;
+        const double s1 = i1*y1;
+        const double wx_1 = c1*px + py*s1;
+        /* θ2, θ3 by 3.2.2: planar two-link */
+        /* θ2: law of cosines */
+        const double t0 = pz*pz;
+        const double t1 = wx_1*wx_1;
+        const double C2 = 1.1579434923575729*t0 + 1.1579434923575729*t1 - 0.00047717693376564396;
+        const double rr2 = t0 + t1;
+        const double rho2 = PUMA560_PAPER_IK_SQRT(rr2);
+        if (PUMA560_PAPER_IK_FABS(C2) > rho2 + 1.03393e-10) continue; /* out of reach */
+        const double a1 = puma560_paper_atan2_(y1, x1);
+        const double r11_1 = c1*r11 + r21*s1;
+        const double r13_1 = c1*r13 + r23*s1;
+        const double r31_1 = -c1*r21 + r11*s1;
+        const double r33_1 = -c1*r23 + r13*s1;
+        if (!(rho2 > 1.03393e-10)) return -2; /* a free angle where ρ = 0 */
+        const double Cc2 = puma560_paper_min_(rho2, puma560_paper_max_(C2, -rho2));
+        const double sq2 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -Cc2*Cc2 + rr2));
+        if (sq2 <= 5.002759670788737e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2) return -2; /* a double root */
+        /* the second link's turn from the first at the first root (at the other, minus it) */
+        const double a2r = puma560_paper_atan2_(-sq2, Cc2 - 0.4318);
+        const double i2 = 1.0/rr2;
+        for (int b2 = 0; b2 < 2; ++b2) { /* the roots of 2 */
+            const double sg2 = (b2 != 0) ? -1.0 : 1.0;
+            const double t8 = sg2*sq2;
+            const double x2 = Cc2*wx_1 - pz*t8;
+            const double y2 = Cc2*pz + t8*wx_1;
+            const double a2 = puma560_paper_atan2_(y2, x2);
+            const double c2 = i2*x2;
+            const double s2 = i2*y2;
+            const double t9 = sg2*sq2;
+            const double t10 = 0.10863554663186188*Cc2 - 2.310779755450146*t9 - 0.046908829035637964;
+            const double t11 = -2.310779755450146*Cc2 - 0.10863554663186188*t9 + 0.9977946984033731;
+            const double t3 = c2*t10;
+            const double t4 = c2*t11;
+            const double t5 = s2*t10;
+            const double t6 = s2*t11;
+            const double t12 = 0.10863554663186188*Cc2 - 2.310779755450146*sg2*sq2 - 0.046908829035637964;
+            const double r11_3 = r11_1*t3 - r11_1*t6 + r31*t4 + r31*t5;
+            const double r13_3 = r13_1*t3 - r13_1*t6 + r33*t4 + r33*t5;
+            const double r21_3 = -r31_1;
+            const double r23_3 = -r33_1;
+            const double r31_3 = c2*r31*t12 - r11_1*t4 - r11_1*t5 - r31*t6;
+            const double r33_3 = c2*r33*t12 - r13_1*t4 - r13_1*t5 - r33*t6;
+            /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+            /* Φ2 from the third column (Equation 30) */
+            const double sq5 = PUMA560_PAPER_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+            const double a5p = puma560_paper_atan2_(sq5, r33_3);
+            /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+            const double u4px = -r13_3;
+            const double u4py = -r23_3;
+            if (!(sq5 > 1e-10)) return -2; /* singular: the angle keeps its hint value */
+            const double t7 = 1.0/sq5;
+            const double a4p = puma560_paper_atan2_(u4py, u4px);
+            const double c4p = t7*u4px;
+            const double s4p = t7*u4py;
+            /* Φ3 = what is left */
+            const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p + r31_3*sq5;
+            const double u6py = c4p*r21_3 - r11_3*s4p;
+            const double u6pn2 = u6px*u6px + u6py*u6py;
+            if (!(u6pn2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
+            const double a6p = puma560_paper_atan2_(u6py, u6px);
+            for (int b3 = 0; b3 < 2; ++b3) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
+                const double sg3 = (b3 != 0) ? -1.0 : 1.0;
+                const double a5 = a5p*sg3;
+                const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                sol[n][0] = a1;
+                sol[n][1] = a2;
+                sol[n][2] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                sol[n][3] = a4;
+                sol[n][4] = a5;
+                sol[n][5] = a6;
+                ++n;
+            }
+        }
+    }
+    }
+    return n;
+}
+
+/* Every case: the pose that the usual pose's solver bailed on. */
+static int puma560_paper_full_(const double pose[16], const double hint[2 * PUMA560_PAPER_IK_DOF],
+                              double sol[][PUMA560_PAPER_IK_DOF])
+{
+    int n = 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -193,9 +320,11 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
     const double rr1 = A1*A1 + px*px;
     const double rho1 = PUMA560_PAPER_IK_SQRT(rr1);
     if (0.15003 > rho1 + 1.03393e-10) return n; /* out of reach */
+    /* a free angle where ρ = 0 */
     const double deg1 = (rho1 > 1.03393e-10) ? 0.0 : 1.0;
     const double Cc1 = puma560_paper_min_(rho1, puma560_paper_max_(0.15003, -rho1));
     const double sq1 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -Cc1*Cc1 + rr1));
+    /* a double root */
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const double i1 = (puma560_paper_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
@@ -230,9 +359,11 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
         const double r13_1 = c1*r13 + r23*s1;
         const double r31_1 = -c1*r21 + r11*s1;
         const double r33_1 = -c1*r23 + r13*s1;
+        /* a free angle where ρ = 0 */
         const double deg2 = (rho2 > 1.03393e-10) ? 0.0 : 1.0;
         const double Cc2 = puma560_paper_min_(rho2, puma560_paper_max_(C2, -rho2));
         const double sq2 = PUMA560_PAPER_IK_SQRT(puma560_paper_max_(0.0, -Cc2*Cc2 + rr2));
+        /* a double root */
         const double one2 = (sq2 <= 5.002759670788737e-07*rho2 || -Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2) ? 1.0 : 0.0;
         /* the second link's turn from the first at the first root (at the other, minus it) */
         const double a2r = puma560_paper_atan2_(-sq2, Cc2 - 0.4318);
@@ -296,13 +427,12 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
             /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
             const double u4px = -r13_3;
             const double u4py = -r23_3;
-            const double u4pn2 = u4px*u4px + u4py*u4py;
             /* singular: the angle keeps its hint value */
-            const double u4pxs = (u4pn2 > 1.0000000000000001e-20) ? u4px : hc4;
-            const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? u4py : hs4;
-            const double u4pn = PUMA560_PAPER_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
-            const double a4p = puma560_paper_atan2_(u4pys, u4pxs);
+            const double u4pxs = (sq5 > 1e-10) ? u4px : hc4;
+            const double u4pys = (sq5 > 1e-10) ? u4py : hs4;
+            const double u4pn = (sq5 > 1e-10) ? sq5 : PUMA560_PAPER_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
             const double t7 = 1.0/u4pn;
+            const double a4p = puma560_paper_atan2_(u4pys, u4pxs);
             const double c4p = t7*u4pxs;
             const double s4p = t7*u4pys;
             /* Φ3 = what is left */
@@ -317,9 +447,9 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
                 const double sg3 = (b3 != 0) ? -1.0 : 1.0;
                 if (sq5 <= 1e-10 && sg3 < 0.0) continue; /* singular wrist: one solution */
                 const double a5 = a5p*sg3;
-                const double a4f = (a4p >= 0.0) ? a4p - 3.141592653589793 : a4p + 3.141592653589793;
+                const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
                 const double a4 = (sg3 > 0.0) ? a4p : a4f;
-                const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
+                const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
                 const double a6 = (sg3 > 0.0) ? a6p : a6f;
                 sol[n][0] = a1;
                 sol[n][1] = a2;
@@ -333,6 +463,18 @@ static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUM
     }
     }
     return n;
+}
+
+/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
+   configuration that free angles keep in singular poses. */
+static int puma560_paper_solve_(const double pose[16], const double hint[2 * PUMA560_PAPER_IK_DOF],
+                          double sol[][PUMA560_PAPER_IK_DOF])
+{
+    int n;
+    if (!puma560_paper_all_finite_(pose, 12)) return -1;
+    if (puma560_paper_beyond_(pose)) return 0;
+    n = puma560_paper_usual_(pose, hint, sol);
+    return (n != -2) ? n : puma560_paper_full_(pose, hint, sol);
 }
 
 int puma560_paper_ik(const double pose[PUMA560_PAPER_IK_STATIC 16],
@@ -463,6 +605,476 @@ int puma560_paper_ik_nearest(const double pose[PUMA560_PAPER_IK_STATIC 16],
     return found;
 }
 
+/*
+ * _ik_batch in SIMD lanes: the usual pose's solver on PUMA560_PAPER_IK_LANES poses at once, its loops
+ * unrolled into one straight line without a jump, each candidate solution with a flag that says
+ * whether it is one, so that the compiler runs the loop over the poses in vector lanes. It does
+ * where sqrt may be a vector instruction (-fno-math-errno, or -ffast-math) and the target has
+ * 256-bit vectors (-mavx2, -march=native on a recent x86-64): there a pose takes a fraction of
+ * the time of an _ik call (gcc 12 and clang 14, -O2 or -O3). Elsewhere the batch calls _ik pose by pose
+ * (the unrolled loop run one pose at a time would be slower than that); define
+ * PUMA560_PAPER_IK_USE_LANES to 1 or 0 to choose. The solutions are the same either way.
+ */
+#ifndef PUMA560_PAPER_IK_USE_LANES
+#if defined(__NO_MATH_ERRNO__) && (defined(__AVX2__) || defined(__AVX512F__))
+#define PUMA560_PAPER_IK_USE_LANES 1
+#else
+#define PUMA560_PAPER_IK_USE_LANES 0
+#endif
+#endif
+#if PUMA560_PAPER_IK_USE_LANES
+#ifndef PUMA560_PAPER_IK_LANES
+#define PUMA560_PAPER_IK_LANES 8
+#endif
+#define PUMA560_PAPER_IK_CANDIDATES_ 8
+
+/* max and min as bit-mask selects (a ?: here would let gcc split sqrt(max(0, x)) into two paths) */
+PUMA560_PAPER_INLINE_ double puma560_paper_lmax_(double a, double b) { return puma560_paper_sel_(-(uint64_t)(a > b), a, b); }
+PUMA560_PAPER_INLINE_ double puma560_paper_lmin_(double a, double b) { return puma560_paper_sel_(-(uint64_t)(a < b), a, b); }
+
+/* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
+   is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
+static void puma560_paper_lanes_(const double lp[12][PUMA560_PAPER_IK_LANES], uint64_t keep[PUMA560_PAPER_IK_CANDIDATES_][PUMA560_PAPER_IK_LANES],
+                               double cand[PUMA560_PAPER_IK_CANDIDATES_][PUMA560_PAPER_IK_DOF][PUMA560_PAPER_IK_LANES], uint64_t rare[PUMA560_PAPER_IK_LANES])
+{
+    int i;
+    for (i = 0; i < PUMA560_PAPER_IK_LANES; ++i) {
+        uint64_t rare_ = 0u;
+        const double r11 = lp[0][i];
+        const double r13 = lp[2][i];
+        const double px = lp[3][i];
+        const double r21 = lp[4][i];
+        const double r23 = lp[6][i];
+        const double py = lp[7][i];
+        const double r31 = lp[8][i];
+        const double r33 = lp[10][i];
+        const double pz = lp[11][i];
+        /* wrist point */
+        /* θ1 by 3.2.1: A cos θ + B sin θ = C */
+        const double A1 = -py;
+        const double rr1 = A1*A1 + px*px;
+        const double rho1 = PUMA560_PAPER_IK_SQRT(rr1);
+        const int ok1 = 0.15003 > rho1 + 1.03393e-10;
+        const int ok2 = !ok1;
+        const int ok3 = rho1 > 1.03393e-10;
+        rare_ |= (uint64_t)(ok2 & !ok3);
+        const double Cc1 = puma560_paper_lmin_(rho1, puma560_paper_lmax_(0.15003, -rho1));
+        const double sq1 = PUMA560_PAPER_IK_SQRT(puma560_paper_lmax_(0.0, -Cc1*Cc1 + rr1));
+        const int ok4 = sq1 <= 1e-07*rho1;
+        rare_ |= (uint64_t)(ok2 & ok4);
+        const double i1 = 1.0/rr1;
+        { /* the roots of 1: sg1 = +1 */
+            const double sg1 = 1.0;
+            const double t2 = sg1*sq1;
+            const double x1 = A1*Cc1 - px*t2;
+            const double y1 = A1*t2 + Cc1*px;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double wx_1 = c1*px + py*s1;
+            /* θ2, θ3 by 3.2.2: planar two-link */
+            /* θ2: law of cosines */
+            const double t0 = pz*pz;
+            const double t1 = wx_1*wx_1;
+            const double C2 = 1.1579434923575729*t0 + 1.1579434923575729*t1 - 0.00047717693376564396;
+            const double rr2 = t0 + t1;
+            const double rho2 = PUMA560_PAPER_IK_SQRT(rr2);
+            const int ok5 = PUMA560_PAPER_IK_FABS(C2) > rho2 + 1.03393e-10;
+            const int ok6 = ok2 & !ok5;
+            const double a1 = puma560_paper_atan2_(y1, x1);
+            const double r11_1 = c1*r11 + r21*s1;
+            const double r13_1 = c1*r13 + r23*s1;
+            const double r31_1 = -c1*r21 + r11*s1;
+            const double r33_1 = -c1*r23 + r13*s1;
+            const int ok7 = rho2 > 1.03393e-10;
+            rare_ |= (uint64_t)(ok6 & !ok7);
+            const double Cc2 = puma560_paper_lmin_(rho2, puma560_paper_lmax_(C2, -rho2));
+            const double sq2 = PUMA560_PAPER_IK_SQRT(puma560_paper_lmax_(0.0, -Cc2*Cc2 + rr2));
+            const int ok8 = (sq2 <= 5.002759670788737e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2);
+            rare_ |= (uint64_t)(ok6 & ok8);
+            /* the second link's turn from the first at the first root (at the other, minus it) */
+            const double a2r = puma560_paper_atan2_(-sq2, Cc2 - 0.4318);
+            const double i2 = 1.0/rr2;
+            { /* the roots of 2: sg2 = +1 */
+                const double sg2 = 1.0;
+                const double t8 = sg2*sq2;
+                const double x2 = Cc2*wx_1 - pz*t8;
+                const double y2 = Cc2*pz + t8*wx_1;
+                const double a2 = puma560_paper_atan2_(y2, x2);
+                const double c2 = i2*x2;
+                const double s2 = i2*y2;
+                const double t9 = sg2*sq2;
+                const double t10 = 0.10863554663186188*Cc2 - 2.310779755450146*t9 - 0.046908829035637964;
+                const double t11 = -2.310779755450146*Cc2 - 0.10863554663186188*t9 + 0.9977946984033731;
+                const double t3 = c2*t10;
+                const double t4 = c2*t11;
+                const double t5 = s2*t10;
+                const double t6 = s2*t11;
+                const double t12 = 0.10863554663186188*Cc2 - 2.310779755450146*sg2*sq2 - 0.046908829035637964;
+                const double r11_3 = r11_1*t3 - r11_1*t6 + r31*t4 + r31*t5;
+                const double r13_3 = r13_1*t3 - r13_1*t6 + r33*t4 + r33*t5;
+                const double r21_3 = -r31_1;
+                const double r23_3 = -r33_1;
+                const double r31_3 = c2*r31*t12 - r11_1*t4 - r11_1*t5 - r31*t6;
+                const double r33_3 = c2*r33*t12 - r13_1*t4 - r13_1*t5 - r33*t6;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = PUMA560_PAPER_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = puma560_paper_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const double u4px = -r13_3;
+                const double u4py = -r23_3;
+                const int ok9 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok6 & !ok9);
+                const double t7 = 1.0/sq5;
+                const double a4p = puma560_paper_atan2_(u4py, u4px);
+                const double c4p = t7*u4px;
+                const double s4p = t7*u4py;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p + r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok10 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok6 & !ok10);
+                const double a6p = puma560_paper_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[0][i] = (uint64_t)(ok6);
+                    cand[0][0][i] = a1;
+                    cand[0][1][i] = a2;
+                    cand[0][2][i] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                    cand[0][3][i] = a4;
+                    cand[0][4][i] = a5;
+                    cand[0][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[1][i] = (uint64_t)(ok6);
+                    cand[1][0][i] = a1;
+                    cand[1][1][i] = a2;
+                    cand[1][2][i] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                    cand[1][3][i] = a4;
+                    cand[1][4][i] = a5;
+                    cand[1][5][i] = a6;
+                }
+            }
+            { /* the roots of 2: sg2 = -1 */
+                const double sg2 = -1.0;
+                const double t8 = sg2*sq2;
+                const double x2 = Cc2*wx_1 - pz*t8;
+                const double y2 = Cc2*pz + t8*wx_1;
+                const double a2 = puma560_paper_atan2_(y2, x2);
+                const double c2 = i2*x2;
+                const double s2 = i2*y2;
+                const double t9 = sg2*sq2;
+                const double t10 = 0.10863554663186188*Cc2 - 2.310779755450146*t9 - 0.046908829035637964;
+                const double t11 = -2.310779755450146*Cc2 - 0.10863554663186188*t9 + 0.9977946984033731;
+                const double t3 = c2*t10;
+                const double t4 = c2*t11;
+                const double t5 = s2*t10;
+                const double t6 = s2*t11;
+                const double t12 = 0.10863554663186188*Cc2 - 2.310779755450146*sg2*sq2 - 0.046908829035637964;
+                const double r11_3 = r11_1*t3 - r11_1*t6 + r31*t4 + r31*t5;
+                const double r13_3 = r13_1*t3 - r13_1*t6 + r33*t4 + r33*t5;
+                const double r21_3 = -r31_1;
+                const double r23_3 = -r33_1;
+                const double r31_3 = c2*r31*t12 - r11_1*t4 - r11_1*t5 - r31*t6;
+                const double r33_3 = c2*r33*t12 - r13_1*t4 - r13_1*t5 - r33*t6;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = PUMA560_PAPER_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = puma560_paper_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const double u4px = -r13_3;
+                const double u4py = -r23_3;
+                const int ok11 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok6 & !ok11);
+                const double t7 = 1.0/sq5;
+                const double a4p = puma560_paper_atan2_(u4py, u4px);
+                const double c4p = t7*u4px;
+                const double s4p = t7*u4py;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p + r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok12 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok6 & !ok12);
+                const double a6p = puma560_paper_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[2][i] = (uint64_t)(ok6);
+                    cand[2][0][i] = a1;
+                    cand[2][1][i] = a2;
+                    cand[2][2][i] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                    cand[2][3][i] = a4;
+                    cand[2][4][i] = a5;
+                    cand[2][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[3][i] = (uint64_t)(ok6);
+                    cand[3][0][i] = a1;
+                    cand[3][1][i] = a2;
+                    cand[3][2][i] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                    cand[3][3][i] = a4;
+                    cand[3][4][i] = a5;
+                    cand[3][5][i] = a6;
+                }
+            }
+        }
+        { /* the roots of 1: sg1 = -1 */
+            const double sg1 = -1.0;
+            const double t2 = sg1*sq1;
+            const double x1 = A1*Cc1 - px*t2;
+            const double y1 = A1*t2 + Cc1*px;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double wx_1 = c1*px + py*s1;
+            /* θ2, θ3 by 3.2.2: planar two-link */
+            /* θ2: law of cosines */
+            const double t0 = pz*pz;
+            const double t1 = wx_1*wx_1;
+            const double C2 = 1.1579434923575729*t0 + 1.1579434923575729*t1 - 0.00047717693376564396;
+            const double rr2 = t0 + t1;
+            const double rho2 = PUMA560_PAPER_IK_SQRT(rr2);
+            const int ok13 = PUMA560_PAPER_IK_FABS(C2) > rho2 + 1.03393e-10;
+            const int ok14 = ok2 & !ok13;
+            const double a1 = puma560_paper_atan2_(y1, x1);
+            const double r11_1 = c1*r11 + r21*s1;
+            const double r13_1 = c1*r13 + r23*s1;
+            const double r31_1 = -c1*r21 + r11*s1;
+            const double r33_1 = -c1*r23 + r13*s1;
+            const int ok15 = rho2 > 1.03393e-10;
+            rare_ |= (uint64_t)(ok14 & !ok15);
+            const double Cc2 = puma560_paper_lmin_(rho2, puma560_paper_lmax_(C2, -rho2));
+            const double sq2 = PUMA560_PAPER_IK_SQRT(puma560_paper_lmax_(0.0, -Cc2*Cc2 + rr2));
+            const int ok16 = (sq2 <= 5.002759670788737e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.1754423212551046e-13*rho2);
+            rare_ |= (uint64_t)(ok14 & ok16);
+            /* the second link's turn from the first at the first root (at the other, minus it) */
+            const double a2r = puma560_paper_atan2_(-sq2, Cc2 - 0.4318);
+            const double i2 = 1.0/rr2;
+            { /* the roots of 2: sg2 = +1 */
+                const double sg2 = 1.0;
+                const double t8 = sg2*sq2;
+                const double x2 = Cc2*wx_1 - pz*t8;
+                const double y2 = Cc2*pz + t8*wx_1;
+                const double a2 = puma560_paper_atan2_(y2, x2);
+                const double c2 = i2*x2;
+                const double s2 = i2*y2;
+                const double t9 = sg2*sq2;
+                const double t10 = 0.10863554663186188*Cc2 - 2.310779755450146*t9 - 0.046908829035637964;
+                const double t11 = -2.310779755450146*Cc2 - 0.10863554663186188*t9 + 0.9977946984033731;
+                const double t3 = c2*t10;
+                const double t4 = c2*t11;
+                const double t5 = s2*t10;
+                const double t6 = s2*t11;
+                const double t12 = 0.10863554663186188*Cc2 - 2.310779755450146*sg2*sq2 - 0.046908829035637964;
+                const double r11_3 = r11_1*t3 - r11_1*t6 + r31*t4 + r31*t5;
+                const double r13_3 = r13_1*t3 - r13_1*t6 + r33*t4 + r33*t5;
+                const double r21_3 = -r31_1;
+                const double r23_3 = -r33_1;
+                const double r31_3 = c2*r31*t12 - r11_1*t4 - r11_1*t5 - r31*t6;
+                const double r33_3 = c2*r33*t12 - r13_1*t4 - r13_1*t5 - r33*t6;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = PUMA560_PAPER_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = puma560_paper_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const double u4px = -r13_3;
+                const double u4py = -r23_3;
+                const int ok17 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok14 & !ok17);
+                const double t7 = 1.0/sq5;
+                const double a4p = puma560_paper_atan2_(u4py, u4px);
+                const double c4p = t7*u4px;
+                const double s4p = t7*u4py;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p + r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok18 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok14 & !ok18);
+                const double a6p = puma560_paper_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[4][i] = (uint64_t)(ok14);
+                    cand[4][0][i] = a1;
+                    cand[4][1][i] = a2;
+                    cand[4][2][i] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                    cand[4][3][i] = a4;
+                    cand[4][4][i] = a5;
+                    cand[4][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[5][i] = (uint64_t)(ok14);
+                    cand[5][0][i] = a1;
+                    cand[5][1][i] = a2;
+                    cand[5][2][i] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                    cand[5][3][i] = a4;
+                    cand[5][4][i] = a5;
+                    cand[5][5][i] = a6;
+                }
+            }
+            { /* the roots of 2: sg2 = -1 */
+                const double sg2 = -1.0;
+                const double t8 = sg2*sq2;
+                const double x2 = Cc2*wx_1 - pz*t8;
+                const double y2 = Cc2*pz + t8*wx_1;
+                const double a2 = puma560_paper_atan2_(y2, x2);
+                const double c2 = i2*x2;
+                const double s2 = i2*y2;
+                const double t9 = sg2*sq2;
+                const double t10 = 0.10863554663186188*Cc2 - 2.310779755450146*t9 - 0.046908829035637964;
+                const double t11 = -2.310779755450146*Cc2 - 0.10863554663186188*t9 + 0.9977946984033731;
+                const double t3 = c2*t10;
+                const double t4 = c2*t11;
+                const double t5 = s2*t10;
+                const double t6 = s2*t11;
+                const double t12 = 0.10863554663186188*Cc2 - 2.310779755450146*sg2*sq2 - 0.046908829035637964;
+                const double r11_3 = r11_1*t3 - r11_1*t6 + r31*t4 + r31*t5;
+                const double r13_3 = r13_1*t3 - r13_1*t6 + r33*t4 + r33*t5;
+                const double r21_3 = -r31_1;
+                const double r23_3 = -r33_1;
+                const double r31_3 = c2*r31*t12 - r11_1*t4 - r11_1*t5 - r31*t6;
+                const double r33_3 = c2*r33*t12 - r13_1*t4 - r13_1*t5 - r33*t6;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = PUMA560_PAPER_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = puma560_paper_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const double u4px = -r13_3;
+                const double u4py = -r23_3;
+                const int ok19 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok14 & !ok19);
+                const double t7 = 1.0/sq5;
+                const double a4p = puma560_paper_atan2_(u4py, u4px);
+                const double c4p = t7*u4px;
+                const double s4p = t7*u4py;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p + r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok20 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok14 & !ok20);
+                const double a6p = puma560_paper_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[6][i] = (uint64_t)(ok14);
+                    cand[6][0][i] = a1;
+                    cand[6][1][i] = a2;
+                    cand[6][2][i] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                    cand[6][3][i] = a4;
+                    cand[6][4][i] = a5;
+                    cand[6][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - PUMA560_PAPER_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[7][i] = (uint64_t)(ok14);
+                    cand[7][0][i] = a1;
+                    cand[7][1][i] = a2;
+                    cand[7][2][i] = puma560_paper_wrap_(a2r*sg2 - 1.5238184104468135);
+                    cand[7][3][i] = a4;
+                    cand[7][4][i] = a5;
+                    cand[7][5][i] = a6;
+                }
+            }
+        }
+        rare[i] = rare_;
+    }
+}
+
+/* m <= PUMA560_PAPER_IK_LANES poses by the lanes, those they leave to it by the full solver */
+static void puma560_paper_ik_block_(size_t m, const double *poses, double (*solutions)[PUMA560_PAPER_IK_DOF], int *counts)
+{
+    double lp[12][PUMA560_PAPER_IK_LANES];
+    uint64_t keep[PUMA560_PAPER_IK_CANDIDATES_][PUMA560_PAPER_IK_LANES];
+    double cand[PUMA560_PAPER_IK_CANDIDATES_][PUMA560_PAPER_IK_DOF][PUMA560_PAPER_IK_LANES];
+    uint64_t rare[PUMA560_PAPER_IK_LANES];
+    size_t i;
+    int e;
+    int k;
+    for (i = 0; i < PUMA560_PAPER_IK_LANES; ++i) {
+        const double *pose = poses + 16 * (i < m ? i : 0); /* (lanes beyond m: a copy of the first) */
+        for (e = 0; e < 12; ++e) {
+            lp[e][i] = pose[e];
+        }
+    }
+    puma560_paper_lanes_((const double (*)[PUMA560_PAPER_IK_LANES])lp, keep, cand, rare);
+    for (i = 0; i < m; ++i) {
+        const double *pose = poses + 16 * i;
+        double (*sol)[PUMA560_PAPER_IK_DOF] = solutions + PUMA560_PAPER_IK_MAX_SOLUTIONS * i;
+        int c = 0;
+        if (rare[i] != 0u || !puma560_paper_all_finite_(pose, 12) || puma560_paper_beyond_(pose)) {
+            counts[i] = puma560_paper_ik(pose, sol);
+            continue;
+        }
+        for (k = 0; k < PUMA560_PAPER_IK_CANDIDATES_; ++k) {
+            if (keep[k][i] != 0u) {
+                for (e = 0; e < PUMA560_PAPER_IK_DOF; ++e) {
+                    sol[c][e] = cand[k][e][i];
+                }
+                ++c;
+            }
+        }
+        counts[i] = c;
+    }
+}
+
+void puma560_paper_ik_batch(size_t n, const double *poses, double (*solutions)[PUMA560_PAPER_IK_DOF], int *counts)
+{
+    long b;
+    const long blocks = (long)((n + PUMA560_PAPER_IK_LANES - 1) / PUMA560_PAPER_IK_LANES);
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (b = 0; b < blocks; ++b) {
+        const size_t first = (size_t)b * PUMA560_PAPER_IK_LANES;
+        const size_t m = (n - first < PUMA560_PAPER_IK_LANES) ? n - first : PUMA560_PAPER_IK_LANES;
+        puma560_paper_ik_block_(m, poses + 16 * first, solutions + PUMA560_PAPER_IK_MAX_SOLUTIONS * first, counts + first);
+    }
+}
+#else
 void puma560_paper_ik_batch(size_t n, const double *poses, double (*solutions)[PUMA560_PAPER_IK_DOF], int *counts)
 {
     long i;
@@ -474,6 +1086,7 @@ void puma560_paper_ik_batch(size_t n, const double *poses, double (*solutions)[P
         counts[i] = puma560_paper_ik(poses + 16 * i, solutions + PUMA560_PAPER_IK_MAX_SOLUTIONS * i);
     }
 }
+#endif
 
 void puma560_paper_fk(const double q[PUMA560_PAPER_IK_STATIC PUMA560_PAPER_IK_DOF],
                       double pose[PUMA560_PAPER_IK_STATIC 16])

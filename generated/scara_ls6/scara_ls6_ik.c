@@ -103,17 +103,10 @@ SCARA_LS6_INLINE_ bool scara_ls6_all_finite_(const double *x, int n)
     return any == 0u;
 }
 
-/*
- * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
- * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
- * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
- * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
- * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
- * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
- * 0. libm's atan2 was three quarters of the solve time.
- */
-SCARA_LS6_INLINE_ double scara_ls6_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+/* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
+   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
+   random poses mispredict */
+SCARA_LS6_INLINE_ double scara_ls6_sel_(uint64_t m, double a, double b)
 {
     uint64_t ia;
     uint64_t ib;
@@ -124,6 +117,20 @@ SCARA_LS6_INLINE_ double scara_ls6_sel_(uint64_t m, double a, double b) /* a whe
     return a;
 }
 
+/*
+ * atan2 for the solver, without a branch or a select: the arctangent polynomial of fdlibm's atan
+ * (Sun Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is
+ * freely granted, provided that this notice is preserved") on |t| <= tan(pi/8), after one
+ * reduction that needs no choice: for 0 <= u = min/max of |x|, |y| <= 1, atan u = atan c +
+ * atan t with c = tan(pi/8) and t = (u - c)/(1 + c u), which maps [0, 1] onto [-c, c] (one
+ * division in all). The octant is put back with copysign alone: pi/2 - r where |y| > |x|,
+ * pi - r where x < 0, the sign of y. Absolute error below 5e-16 rad (2 ulp of pi; a result near
+ * 0 is good to that much, not to its own ulp, but atan2(0, x) is exactly 0 or pi); finite
+ * arguments only (the solver never passes others), and ones below 1e-300 in magnitude count as
+ * 0 (atan2(0, 0) = 0).
+ * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
+ * twice as long.
+ */
 SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
 {
     static const double aT[11] = {
@@ -133,38 +140,131 @@ SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = SCARA_LS6_IK_FABS(x);
     const double ay = SCARA_LS6_IK_FABS(y);
-    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = scara_ls6_sel_(sw, ax, ay);
-    const double den = scara_ls6_sel_(sw, ay, ax);
-    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = scara_ls6_sel_(k, num - den, num);
-    const double d2 = scara_ls6_sel_(k, den + num, den);
-    const double t = n2 / scara_ls6_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
+    const double num = scara_ls6_min_(ax, ay);
+    const double den = scara_ls6_max_(scara_ls6_max_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
     const double z = t * t;
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double p = t * (s1 + s2);
-    double r = scara_ls6_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
-    r = scara_ls6_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
-    r = scara_ls6_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return SCARA_LS6_IK_COPYSIGN(r, y);
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = (num > 0.0) ? r0 : 0.0;
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - SCARA_LS6_IK_COPYSIGN(0.7853981633974483, d)) + SCARA_LS6_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - SCARA_LS6_IK_COPYSIGN(1.5707963267948966, x)) + SCARA_LS6_IK_COPYSIGN(r1, x);
+    return SCARA_LS6_IK_COPYSIGN(r2, y);
 }
-/* x in (-3 pi, 3 pi) brought into [-pi, pi] */
-static double scara_ls6_wrap_(double x)
+/* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
+SCARA_LS6_INLINE_ double scara_ls6_wrap_(double x)
 {
-    return (x > 3.141592653589793) ? (x - 6.283185307179586)
-                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
+    const uint64_t out = -(uint64_t)(SCARA_LS6_IK_FABS(x) > 3.141592653589793);
+    return x - scara_ls6_sel_(out, SCARA_LS6_IK_COPYSIGN(6.283185307179586, x), 0.0);
 }
-/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
-   configuration that free angles keep in singular poses. */
-static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_LS6_IK_DOF],
-                      double sol[][SCARA_LS6_IK_DOF])
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+SCARA_LS6_INLINE_ bool scara_ls6_beyond_(const double pose[16])
+{
+    return SCARA_LS6_IK_FABS(pose[3]) > 1730000.0 || SCARA_LS6_IK_FABS(pose[7]) > 1730000.0 || SCARA_LS6_IK_FABS(pose[11]) > 1730000.0;
+}
+
+/* The usual pose's solver: the steps below without their singular, degenerate and double-root
+   cases. It returns -2 where the pose is such a case; the full solver then solves it from the
+   start. */
+static int scara_ls6_usual_(const double pose[16], const double hint[2 * SCARA_LS6_IK_DOF],
+                           double sol[][SCARA_LS6_IK_DOF])
 {
     int n = 0;
-    if (!scara_ls6_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (SCARA_LS6_IK_FABS(pose[3]) > 1730000.0 || SCARA_LS6_IK_FABS(pose[7]) > 1730000.0 || SCARA_LS6_IK_FABS(pose[11]) > 1730000.0) return 0;
+    (void)hint;
+    {
+    const double r11 = pose[0];
+    const double r12 = pose[1];
+    const double r13 = pose[2];
+    const double px = pose[3];
+    const double r21 = pose[4];
+    const double r22 = pose[5];
+    const double r23 = pose[6];
+    const double py = pose[7];
+    const double r31 = pose[8];
+    const double r32 = pose[9];
+    const double r33 = pose[10];
+    const double pz = pose[11];
+    /* rotation step (3.3.2): R = Π Rotz(Φk) Rotx(αk) */
+    /* Φ1 from R = Rotz(Φ1) */
+    /* θ1, θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 1 */
+    /* θ1: law of cosines (Equation 35) */
+    const double t1 = px*px;
+    const double t2 = py*py;
+    const double C1 = 1.5384615384615383*t1 + 1.5384615384615383*t2 + 0.04615384615384615;
+    const double rr1 = t1 + t2;
+    const double rho1 = SCARA_LS6_IK_SQRT(rr1);
+    if (SCARA_LS6_IK_FABS(C1) > rho1 + 8.600000000000001e-11) return n; /* out of reach */
+    const double u1234n2 = r11*r11 + r21*r21;
+    if (!(u1234n2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
+    const double u1234n = SCARA_LS6_IK_SQRT(r11*r11 + r21*r21);
+    const double a1234 = scara_ls6_atan2_(r21, r11);
+    const double t0 = 1.0/u1234n;
+    const double c1234 = r11*t0;
+    const double s1234 = r21*t0;
+    if (!(rho1 > 8.600000000000001e-11)) return -2; /* a free angle where ρ = 0 */
+    const double Cc1 = scara_ls6_min_(rho1, scara_ls6_max_(C1, -rho1));
+    const double sq1 = SCARA_LS6_IK_SQRT(scara_ls6_max_(0.0, -Cc1*Cc1 + rr1));
+    if (sq1 <= 4.583333333333333e-07*rho1 || -Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) return -2; /* a double root */
+    /* the second link's turn from the first at the first root (at the other, minus it) */
+    const double a12r = scara_ls6_atan2_(-sq1, Cc1 - 0.325);
+    const double i1 = 1.0/rr1;
+    for (int b1 = 0; b1 < 2; ++b1) { /* the roots of 1 */
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
+        const double t3 = sg1*sq1;
+        const double x1 = Cc1*px - py*t3;
+        const double y1 = Cc1*py + px*t3;
+        const double c1 = i1*x1;
+        const double s1 = i1*y1;
+        const double t8 = 3.6363636363636362*Cc1 - 1.1818181818181819;
+        const double t9 = 3.6363636363636362*sg1*sq1;
+        const double t10 = c1*t8 + s1*t9;
+        const double t11 = -c1*t9 + s1*t8;
+        const double c2 = c1*t10 + s1*t11;
+        const double s2 = c1*t11 - s1*t10;
+        const double c4 = c1234*t10 + s1234*t11;
+        const double s4 = c1234*t11 - s1234*t10;
+        /* d3 by P.3: along axis 1 */
+        const double q3 = 0.14 - pz;
+        /* check: the candidate's FK must reproduce the pose */
+        const double f1_12 = -s1;
+        const double f1_14 = 0.325*c1;
+        const double f1_24 = 0.325*s1;
+        const double t4 = c1*c2;
+        const double t5 = f1_12*s2;
+        const double t6 = c1*s2;
+        const double t7 = c2*s1;
+        const double f2_11 = t4 + t5;
+        const double f2_12 = -c2*f1_12 + t6;
+        const double f2_14 = f1_14 + 0.275*t4 + 0.275*t5;
+        const double f2_21 = t6 + t7;
+        const double f2_22 = s1*s2 - t4;
+        const double f2_24 = f1_24 + 0.275*t6 + 0.275*t7;
+        const double f3_34 = 0.2 - q3;
+        const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (-r33 - 1.0)*(-r33 - 1.0) + (c4*f2_11 + f2_12*s4 - r11)*(c4*f2_11 + f2_12*s4 - r11) + (c4*f2_12 - f2_11*s4 - r12)*(c4*f2_12 - f2_11*s4 - r12) + (c4*f2_21 + f2_22*s4 - r21)*(c4*f2_21 + f2_22*s4 - r21) + (c4*f2_22 - f2_21*s4 - r22)*(c4*f2_22 - f2_21*s4 - r22);
+        const double err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06);
+        if (err_p > 7.396000000000001e-17 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
+        const double a1 = scara_ls6_atan2_(y1, x1);
+        sol[n][0] = a1;
+        sol[n][1] = a12r*sg1;
+        sol[n][2] = q3;
+        sol[n][3] = scara_ls6_wrap_(-a1234 + scara_ls6_wrap_(a1 + a12r*sg1));
+        ++n;
+    }
+    }
+    return n;
+}
+
+/* Every case: the pose that the usual pose's solver bailed on. */
+static int scara_ls6_full_(const double pose[16], const double hint[2 * SCARA_LS6_IK_DOF],
+                          double sol[][SCARA_LS6_IK_DOF])
+{
+    int n = 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -204,9 +304,11 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     const double t0 = 1.0/u1234n;
     const double c1234 = t0*u1234xs;
     const double s1234 = t0*u1234ys;
+    /* a free angle where ρ = 0 */
     const double deg1 = (rho1 > 8.600000000000001e-11) ? 0.0 : 1.0;
     const double Cc1 = scara_ls6_min_(rho1, scara_ls6_max_(C1, -rho1));
     const double sq1 = SCARA_LS6_IK_SQRT(scara_ls6_max_(0.0, -Cc1*Cc1 + rr1));
+    /* a double root */
     const double one1 = (sq1 <= 4.583333333333333e-07*rho1 || -Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) ? 1.0 : 0.0;
     /* the second link's turn from the first at the first root (at the other, minus it) */
     const double a12r = scara_ls6_atan2_(-sq1, Cc1 - 0.325);
@@ -283,6 +385,18 @@ static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_L
     }
     }
     return n;
+}
+
+/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
+   configuration that free angles keep in singular poses. */
+static int scara_ls6_solve_(const double pose[16], const double hint[2 * SCARA_LS6_IK_DOF],
+                      double sol[][SCARA_LS6_IK_DOF])
+{
+    int n;
+    if (!scara_ls6_all_finite_(pose, 12)) return -1;
+    if (scara_ls6_beyond_(pose)) return 0;
+    n = scara_ls6_usual_(pose, hint, sol);
+    return (n != -2) ? n : scara_ls6_full_(pose, hint, sol);
 }
 
 int scara_ls6_ik(const double pose[SCARA_LS6_IK_STATIC 16],
@@ -413,6 +527,223 @@ int scara_ls6_ik_nearest(const double pose[SCARA_LS6_IK_STATIC 16],
     return found;
 }
 
+/*
+ * _ik_batch in SIMD lanes: the usual pose's solver on SCARA_LS6_IK_LANES poses at once, its loops
+ * unrolled into one straight line without a jump, each candidate solution with a flag that says
+ * whether it is one, so that the compiler runs the loop over the poses in vector lanes. It does
+ * where sqrt may be a vector instruction (-fno-math-errno, or -ffast-math) and the target has
+ * 256-bit vectors (-mavx2, -march=native on a recent x86-64): there a pose takes a fraction of
+ * the time of an _ik call (gcc 12 and clang 14, -O2 or -O3). Elsewhere the batch calls _ik pose by pose
+ * (the unrolled loop run one pose at a time would be slower than that); define
+ * SCARA_LS6_IK_USE_LANES to 1 or 0 to choose. The solutions are the same either way.
+ */
+#ifndef SCARA_LS6_IK_USE_LANES
+#if defined(__NO_MATH_ERRNO__) && (defined(__AVX2__) || defined(__AVX512F__))
+#define SCARA_LS6_IK_USE_LANES 1
+#else
+#define SCARA_LS6_IK_USE_LANES 0
+#endif
+#endif
+#if SCARA_LS6_IK_USE_LANES
+#ifndef SCARA_LS6_IK_LANES
+#define SCARA_LS6_IK_LANES 8
+#endif
+#define SCARA_LS6_IK_CANDIDATES_ 2
+
+/* max and min as bit-mask selects (a ?: here would let gcc split sqrt(max(0, x)) into two paths) */
+SCARA_LS6_INLINE_ double scara_ls6_lmax_(double a, double b) { return scara_ls6_sel_(-(uint64_t)(a > b), a, b); }
+SCARA_LS6_INLINE_ double scara_ls6_lmin_(double a, double b) { return scara_ls6_sel_(-(uint64_t)(a < b), a, b); }
+
+/* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
+   is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
+static void scara_ls6_lanes_(const double lp[12][SCARA_LS6_IK_LANES], uint64_t keep[SCARA_LS6_IK_CANDIDATES_][SCARA_LS6_IK_LANES],
+                           double cand[SCARA_LS6_IK_CANDIDATES_][SCARA_LS6_IK_DOF][SCARA_LS6_IK_LANES], uint64_t rare[SCARA_LS6_IK_LANES])
+{
+    int i;
+    for (i = 0; i < SCARA_LS6_IK_LANES; ++i) {
+        uint64_t rare_ = 0u;
+        const double r11 = lp[0][i];
+        const double r12 = lp[1][i];
+        const double r13 = lp[2][i];
+        const double px = lp[3][i];
+        const double r21 = lp[4][i];
+        const double r22 = lp[5][i];
+        const double r23 = lp[6][i];
+        const double py = lp[7][i];
+        const double r31 = lp[8][i];
+        const double r32 = lp[9][i];
+        const double r33 = lp[10][i];
+        const double pz = lp[11][i];
+        /* rotation step (3.3.2): R = Π Rotz(Φk) Rotx(αk) */
+        /* Φ1 from R = Rotz(Φ1) */
+        /* θ1, θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 1 */
+        /* θ1: law of cosines (Equation 35) */
+        const double t1 = px*px;
+        const double t2 = py*py;
+        const double C1 = 1.5384615384615383*t1 + 1.5384615384615383*t2 + 0.04615384615384615;
+        const double rr1 = t1 + t2;
+        const double rho1 = SCARA_LS6_IK_SQRT(rr1);
+        const int ok1 = SCARA_LS6_IK_FABS(C1) > rho1 + 8.600000000000001e-11;
+        const int ok2 = !ok1;
+        const double u1234n2 = r11*r11 + r21*r21;
+        const int ok3 = u1234n2 > 1e-24;
+        rare_ |= (uint64_t)(ok2 & !ok3);
+        const double u1234n = SCARA_LS6_IK_SQRT(r11*r11 + r21*r21);
+        const double a1234 = scara_ls6_atan2_(r21, r11);
+        const double t0 = 1.0/u1234n;
+        const double c1234 = r11*t0;
+        const double s1234 = r21*t0;
+        const int ok4 = rho1 > 8.600000000000001e-11;
+        rare_ |= (uint64_t)(ok2 & !ok4);
+        const double Cc1 = scara_ls6_lmin_(rho1, scara_ls6_lmax_(C1, -rho1));
+        const double sq1 = SCARA_LS6_IK_SQRT(scara_ls6_lmax_(0.0, -Cc1*Cc1 + rr1));
+        const int ok5 = (sq1 <= 4.583333333333333e-07*rho1) | (-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1);
+        rare_ |= (uint64_t)(ok2 & ok5);
+        /* the second link's turn from the first at the first root (at the other, minus it) */
+        const double a12r = scara_ls6_atan2_(-sq1, Cc1 - 0.325);
+        const double i1 = 1.0/rr1;
+        { /* the roots of 1: sg1 = +1 */
+            const double sg1 = 1.0;
+            const double t3 = sg1*sq1;
+            const double x1 = Cc1*px - py*t3;
+            const double y1 = Cc1*py + px*t3;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double t8 = 3.6363636363636362*Cc1 - 1.1818181818181819;
+            const double t9 = 3.6363636363636362*sg1*sq1;
+            const double t10 = c1*t8 + s1*t9;
+            const double t11 = -c1*t9 + s1*t8;
+            const double c2 = c1*t10 + s1*t11;
+            const double s2 = c1*t11 - s1*t10;
+            const double c4 = c1234*t10 + s1234*t11;
+            const double s4 = c1234*t11 - s1234*t10;
+            /* d3 by P.3: along axis 1 */
+            const double q3 = 0.14 - pz;
+            /* check: the candidate's FK must reproduce the pose */
+            const double f1_12 = -s1;
+            const double f1_14 = 0.325*c1;
+            const double f1_24 = 0.325*s1;
+            const double t4 = c1*c2;
+            const double t5 = f1_12*s2;
+            const double t6 = c1*s2;
+            const double t7 = c2*s1;
+            const double f2_11 = t4 + t5;
+            const double f2_12 = -c2*f1_12 + t6;
+            const double f2_14 = f1_14 + 0.275*t4 + 0.275*t5;
+            const double f2_21 = t6 + t7;
+            const double f2_22 = s1*s2 - t4;
+            const double f2_24 = f1_24 + 0.275*t6 + 0.275*t7;
+            const double f3_34 = 0.2 - q3;
+            const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (-r33 - 1.0)*(-r33 - 1.0) + (c4*f2_11 + f2_12*s4 - r11)*(c4*f2_11 + f2_12*s4 - r11) + (c4*f2_12 - f2_11*s4 - r12)*(c4*f2_12 - f2_11*s4 - r12) + (c4*f2_21 + f2_22*s4 - r21)*(c4*f2_21 + f2_22*s4 - r21) + (c4*f2_22 - f2_21*s4 - r22)*(c4*f2_22 - f2_21*s4 - r22);
+            const double err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06);
+            const int ok6 = (err_p > 7.396000000000001e-17) | (err_r > 1.0000000000000001e-16);
+            const int ok7 = ok2 & !ok6;
+            const double a1 = scara_ls6_atan2_(y1, x1);
+            keep[0][i] = (uint64_t)(ok7);
+            cand[0][0][i] = a1;
+            cand[0][1][i] = a12r*sg1;
+            cand[0][2][i] = q3;
+            cand[0][3][i] = scara_ls6_wrap_(-a1234 + scara_ls6_wrap_(a1 + a12r*sg1));
+        }
+        { /* the roots of 1: sg1 = -1 */
+            const double sg1 = -1.0;
+            const double t3 = sg1*sq1;
+            const double x1 = Cc1*px - py*t3;
+            const double y1 = Cc1*py + px*t3;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double t8 = 3.6363636363636362*Cc1 - 1.1818181818181819;
+            const double t9 = 3.6363636363636362*sg1*sq1;
+            const double t10 = c1*t8 + s1*t9;
+            const double t11 = -c1*t9 + s1*t8;
+            const double c2 = c1*t10 + s1*t11;
+            const double s2 = c1*t11 - s1*t10;
+            const double c4 = c1234*t10 + s1234*t11;
+            const double s4 = c1234*t11 - s1234*t10;
+            /* d3 by P.3: along axis 1 */
+            const double q3 = 0.14 - pz;
+            /* check: the candidate's FK must reproduce the pose */
+            const double f1_12 = -s1;
+            const double f1_14 = 0.325*c1;
+            const double f1_24 = 0.325*s1;
+            const double t4 = c1*c2;
+            const double t5 = f1_12*s2;
+            const double t6 = c1*s2;
+            const double t7 = c2*s1;
+            const double f2_11 = t4 + t5;
+            const double f2_12 = -c2*f1_12 + t6;
+            const double f2_14 = f1_14 + 0.275*t4 + 0.275*t5;
+            const double f2_21 = t6 + t7;
+            const double f2_22 = s1*s2 - t4;
+            const double f2_24 = f1_24 + 0.275*t6 + 0.275*t7;
+            const double f3_34 = 0.2 - q3;
+            const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (-r33 - 1.0)*(-r33 - 1.0) + (c4*f2_11 + f2_12*s4 - r11)*(c4*f2_11 + f2_12*s4 - r11) + (c4*f2_12 - f2_11*s4 - r12)*(c4*f2_12 - f2_11*s4 - r12) + (c4*f2_21 + f2_22*s4 - r21)*(c4*f2_21 + f2_22*s4 - r21) + (c4*f2_22 - f2_21*s4 - r22)*(c4*f2_22 - f2_21*s4 - r22);
+            const double err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06);
+            const int ok8 = (err_p > 7.396000000000001e-17) | (err_r > 1.0000000000000001e-16);
+            const int ok9 = ok2 & !ok8;
+            const double a1 = scara_ls6_atan2_(y1, x1);
+            keep[1][i] = (uint64_t)(ok9);
+            cand[1][0][i] = a1;
+            cand[1][1][i] = a12r*sg1;
+            cand[1][2][i] = q3;
+            cand[1][3][i] = scara_ls6_wrap_(-a1234 + scara_ls6_wrap_(a1 + a12r*sg1));
+        }
+        rare[i] = rare_;
+    }
+}
+
+/* m <= SCARA_LS6_IK_LANES poses by the lanes, those they leave to it by the full solver */
+static void scara_ls6_ik_block_(size_t m, const double *poses, double (*solutions)[SCARA_LS6_IK_DOF], int *counts)
+{
+    double lp[12][SCARA_LS6_IK_LANES];
+    uint64_t keep[SCARA_LS6_IK_CANDIDATES_][SCARA_LS6_IK_LANES];
+    double cand[SCARA_LS6_IK_CANDIDATES_][SCARA_LS6_IK_DOF][SCARA_LS6_IK_LANES];
+    uint64_t rare[SCARA_LS6_IK_LANES];
+    size_t i;
+    int e;
+    int k;
+    for (i = 0; i < SCARA_LS6_IK_LANES; ++i) {
+        const double *pose = poses + 16 * (i < m ? i : 0); /* (lanes beyond m: a copy of the first) */
+        for (e = 0; e < 12; ++e) {
+            lp[e][i] = pose[e];
+        }
+    }
+    scara_ls6_lanes_((const double (*)[SCARA_LS6_IK_LANES])lp, keep, cand, rare);
+    for (i = 0; i < m; ++i) {
+        const double *pose = poses + 16 * i;
+        double (*sol)[SCARA_LS6_IK_DOF] = solutions + SCARA_LS6_IK_MAX_SOLUTIONS * i;
+        int c = 0;
+        if (rare[i] != 0u || !scara_ls6_all_finite_(pose, 12) || scara_ls6_beyond_(pose)) {
+            counts[i] = scara_ls6_ik(pose, sol);
+            continue;
+        }
+        for (k = 0; k < SCARA_LS6_IK_CANDIDATES_; ++k) {
+            if (keep[k][i] != 0u) {
+                for (e = 0; e < SCARA_LS6_IK_DOF; ++e) {
+                    sol[c][e] = cand[k][e][i];
+                }
+                ++c;
+            }
+        }
+        counts[i] = c;
+    }
+}
+
+void scara_ls6_ik_batch(size_t n, const double *poses, double (*solutions)[SCARA_LS6_IK_DOF], int *counts)
+{
+    long b;
+    const long blocks = (long)((n + SCARA_LS6_IK_LANES - 1) / SCARA_LS6_IK_LANES);
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (b = 0; b < blocks; ++b) {
+        const size_t first = (size_t)b * SCARA_LS6_IK_LANES;
+        const size_t m = (n - first < SCARA_LS6_IK_LANES) ? n - first : SCARA_LS6_IK_LANES;
+        scara_ls6_ik_block_(m, poses + 16 * first, solutions + SCARA_LS6_IK_MAX_SOLUTIONS * first, counts + first);
+    }
+}
+#else
 void scara_ls6_ik_batch(size_t n, const double *poses, double (*solutions)[SCARA_LS6_IK_DOF], int *counts)
 {
     long i;
@@ -424,6 +755,7 @@ void scara_ls6_ik_batch(size_t n, const double *poses, double (*solutions)[SCARA
         counts[i] = scara_ls6_ik(poses + 16 * i, solutions + SCARA_LS6_IK_MAX_SOLUTIONS * i);
     }
 }
+#endif
 
 void scara_ls6_fk(const double q[SCARA_LS6_IK_STATIC SCARA_LS6_IK_DOF],
                   double pose[SCARA_LS6_IK_STATIC 16])

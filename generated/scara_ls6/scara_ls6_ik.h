@@ -103,8 +103,11 @@ int scara_ls6_ik_nearest(const double pose[SCARA_LS6_IK_STATIC 16],
                          const double q_current[SCARA_LS6_IK_STATIC SCARA_LS6_IK_DOF],
                          const double weights[SCARA_LS6_IK_DOF], double q_out[SCARA_LS6_IK_STATIC SCARA_LS6_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
-   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX], the
+   same as scara_ls6_ik gives pose by pose. Built with -fno-math-errno for a target with 256-bit
+   vectors (-mavx2, -march=native), several poses at once in SIMD lanes (SCARA_LS6_IK_USE_LANES
+   in the .c says more). Built with OpenMP (-fopenmp), the poses are shared out over the
+   cores (OMP_NUM_THREADS). */
 void scara_ls6_ik_batch(size_t n, const double *poses, double (*solutions)[SCARA_LS6_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

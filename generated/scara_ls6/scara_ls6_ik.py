@@ -32,7 +32,7 @@ returns the one nearest the current configuration (Equation 40), or None.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 NAME = "scara_ls6"
 DOF = 4
@@ -49,46 +49,33 @@ UPPER = np.array([2.303834612632515, 2.6179938779914944, 0.2, 6.283185307179586]
 _LIMIT_SLACK = 1e-12
 
 
-_ATANHI = (4.63647609000806093515e-01, 7.85398163397448278999e-01)
-_ATANLO = (2.26987774529616870924e-17, 3.06161699786838301793e-17)
-
-
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _atan2(y, x):
-    """atan2 with the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993: "Permission
-    to use, copy, modify, and distribute this software is freely granted, provided that this
-    notice is preserved"); finite arguments only, atan2(0, 0) = 0. Faster than libm's here."""
+    """atan2 without a branch: the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993:
+    "Permission to use, copy, modify, and distribute this software is freely granted, provided
+    that this notice is preserved") on |t| <= tan(pi/8), after the reduction atan u = atan c +
+    atan t, c = tan(pi/8), t = (u - c)/(1 + c u) for u in [0, 1]; the octant put back with
+    copysign (the generated C's, which says more). Absolute error below 5e-16 rad, atan2(0, x)
+    exactly 0 or pi; finite arguments only, and ones below 1e-300 in magnitude count as 0. Faster than libm's here, and
+    LLVM runs it in SIMD lanes."""
     ax = abs(x)
     ay = abs(y)
-    swap = ay > ax
-    num = ax if swap else ay
-    den = ay if swap else ax
-    if den == 0.0:
-        return 0.0
-    t = num / den
-    idx = -1
-    if t >= 0.4375:
-        if t < 0.6875:
-            idx = 0
-            t = (2.0 * t - 1.0) / (2.0 + t)
-        else:
-            idx = 1
-            t = (t - 1.0) / (t + 1.0)
+    num = ax if ax < ay else ay
+    big = ax if ax > ay else ay
+    den = big if big > 1e-300 else 1e-300
+    t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num)
     z = t * t
     w = z * z
     s1 = z * (3.33333333333329318027e-01 + w * (1.42857142725034663711e-01 + w * (9.09088713343650656196e-02
          + w * (6.66107313738753120669e-02 + w * (4.97687799461593236017e-02 + w * 1.62858201153657823623e-02)))))
     s2 = w * (-1.99999999998764832476e-01 + w * (-1.11111104054623557880e-01 + w * (-7.69187620504482999495e-02
          + w * (-5.83357013379057348645e-02 + w * -3.65315727442169155270e-02))))
-    if idx < 0:
-        r = t - t * (s1 + s2)
-    else:
-        r = _ATANHI[idx] - ((t * (s1 + s2) - _ATANLO[idx]) - t)
-    if swap:
-        r = (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17
-    if x < 0.0:
-        r = (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16
-    return -r if y < 0.0 else r
+    r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18)
+    r = r0 if num > 0.0 else 0.0  # (exactly 0 where num is: c den / den need not round to c)
+    d = ax - ay
+    r1 = (0.7853981633974483 - math.copysign(0.7853981633974483, d)) + math.copysign(r, d)
+    r2 = (1.5707963267948966 - math.copysign(1.5707963267948966, x)) + math.copysign(r1, x)
+    return math.copysign(r2, y)
 
 
 @njit(cache=True)
@@ -102,17 +89,111 @@ def _wrap(x):
 
 
 @njit(cache=True)
-def _solve(pose, hint, out):
-    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
-    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
-    in the configuration that free angles keep in singular poses."""
+def _status(pose):
+    """-1 where the pose holds a NaN or an infinity; 0 beyond the arm's reach (no solution, and
+    no arithmetic that could overflow); 1 otherwise."""
     for i in range(3):
         for j in range(4):
             if not math.isfinite(pose[i, j]):
                 return -1
-    # beyond the arm's reach: no solution, and no arithmetic that could overflow
     if abs(pose[0, 3]) > 1730000.0 or abs(pose[1, 3]) > 1730000.0 or abs(pose[2, 3]) > 1730000.0:
         return 0
+    return 1
+
+
+@njit(cache=True)
+def _usual(pose, hint, out):
+    """The usual pose's solver: the steps of _full without their singular, degenerate and
+    double-root cases. It returns -2 where the pose is such a case; _full then solves it from
+    the start."""
+    n = 0
+    r11 = pose[0, 0]
+    r12 = pose[0, 1]
+    r13 = pose[0, 2]
+    px = pose[0, 3]
+    r21 = pose[1, 0]
+    r22 = pose[1, 1]
+    r23 = pose[1, 2]
+    py = pose[1, 3]
+    r31 = pose[2, 0]
+    r32 = pose[2, 1]
+    r33 = pose[2, 2]
+    pz = pose[2, 3]
+    # rotation step (3.3.2): R = Π Rotz(Φk) Rotx(αk)
+    # Φ1 from R = Rotz(Φ1)
+    # θ1, θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 1
+    # θ1: law of cosines (Equation 35)
+    t1 = px*px
+    t2 = py*py
+    C1 = 1.5384615384615383*t1 + 1.5384615384615383*t2 + 0.04615384615384615
+    rr1 = t1 + t2
+    rho1 = math.sqrt(rr1)
+    if (abs(C1) > rho1 + 8.600000000000001e-11):  # out of reach
+        return n
+    u1234n2 = r11*r11 + r21*r21
+    if not (u1234n2 > 1e-24):  # singular: the angle keeps its hint value
+        return -2
+    u1234n = math.sqrt(r11*r11 + r21*r21)
+    a1234 = _atan2(r21, r11)
+    t0 = 1.0/u1234n
+    c1234 = r11*t0
+    s1234 = r21*t0
+    if not (rho1 > 8.600000000000001e-11):  # a free angle where ρ = 0
+        return -2
+    Cc1 = min(rho1, max(C1, -rho1))
+    sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
+    if (sq1 <= 4.583333333333333e-07*rho1) or (-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1):  # a double root
+        return -2
+    # the second link's turn from the first at the first root (at the other, minus it)
+    a12r = _atan2(-sq1, Cc1 - 0.325)
+    i1 = 1.0/rr1
+    for sg1 in (1.0, -1.0):  # the roots of 1
+        t3 = sg1*sq1
+        x1 = Cc1*px - py*t3
+        y1 = Cc1*py + px*t3
+        c1 = i1*x1
+        s1 = i1*y1
+        t8 = 3.6363636363636362*Cc1 - 1.1818181818181819
+        t9 = 3.6363636363636362*sg1*sq1
+        t10 = c1*t8 + s1*t9
+        t11 = -c1*t9 + s1*t8
+        c2 = c1*t10 + s1*t11
+        s2 = c1*t11 - s1*t10
+        c4 = c1234*t10 + s1234*t11
+        s4 = c1234*t11 - s1234*t10
+        # d3 by P.3: along axis 1
+        q3 = 0.14 - pz
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.325*c1
+        f1_24 = 0.325*s1
+        t4 = c1*c2
+        t5 = f1_12*s2
+        t6 = c1*s2
+        t7 = c2*s1
+        f2_11 = t4 + t5
+        f2_12 = -c2*f1_12 + t6
+        f2_14 = f1_14 + 0.275*t4 + 0.275*t5
+        f2_21 = t6 + t7
+        f2_22 = s1*s2 - t4
+        f2_24 = f1_24 + 0.275*t6 + 0.275*t7
+        f3_34 = 0.2 - q3
+        err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (-r33 - 1.0)*(-r33 - 1.0) + (c4*f2_11 + f2_12*s4 - r11)*(c4*f2_11 + f2_12*s4 - r11) + (c4*f2_12 - f2_11*s4 - r12)*(c4*f2_12 - f2_11*s4 - r12) + (c4*f2_21 + f2_22*s4 - r21)*(c4*f2_21 + f2_22*s4 - r21) + (c4*f2_22 - f2_21*s4 - r22)*(c4*f2_22 - f2_21*s4 - r22)
+        err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06)
+        if (err_p > 7.396000000000001e-17) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
+            continue
+        a1 = _atan2(y1, x1)
+        out[n, 0] = a1
+        out[n, 1] = a12r*sg1
+        out[n, 2] = q3
+        out[n, 3] = _wrap(-a1234 + _wrap(a1 + a12r*sg1))
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def _full(pose, hint, out):
+    """Every case: the pose that _usual bailed on."""
     n = 0
     r11 = pose[0, 0]
     r12 = pose[0, 1]
@@ -152,9 +233,11 @@ def _solve(pose, hint, out):
     t0 = 1.0/u1234n
     c1234 = t0*u1234xs
     s1234 = t0*u1234ys
+    # a free angle where ρ = 0
     deg1 = 0.0 if (rho1 > 8.600000000000001e-11) else 1.0
     Cc1 = min(rho1, max(C1, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
+    # a double root
     one1 = 1.0 if (sq1 <= 4.583333333333333e-07*rho1) or (-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1) else 0.0
     # the second link's turn from the first at the first root (at the other, minus it)
     a12r = _atan2(-sq1, Cc1 - 0.325)
@@ -232,15 +315,220 @@ def _solve(pose, hint, out):
 
 
 @njit(cache=True)
+def _solve(pose, hint, out):
+    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
+    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
+    in the configuration that free angles keep in singular poses."""
+    status = _status(pose)
+    if status <= 0:
+        return status
+    n = _usual(pose, hint, out)
+    return n if n != -2 else _full(pose, hint, out)
+
+
+# ik_batch in SIMD lanes: the usual pose's solver on _LANES poses at once, its loops unrolled into
+# one straight line without a jump, each candidate solution with a flag that says whether it is
+# one, so that LLVM runs the loop over the poses in vector lanes; the poses it flags rare go to
+# _solve. Its wrap, max and min are selects only (the branches of _wrap, and the NaN tests of
+# max and min, would keep the loop scalar), and its divisions are numpy's (no test for a zero
+# divisor).
+_LANES = 64
+_CANDIDATES = 2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lmax(a, b):
+    return a if a > b else b
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lmin(a, b):
+    return a if a < b else b
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lwrap(x):
+    return x - math.copysign(2.0 * math.pi, x) if abs(x) > math.pi else x
+
+
+@njit(cache=True, error_model="numpy")
+def _lanes(lp, keep, cand, rare):
+    """keep[k * _LANES + i]: candidate k of pose i is a solution, its joint e cand[(k * DOF + e)
+    * _LANES + i]; rare[i]: pose i is one that _solve takes. lp[e, i]: entry e (row-major, 12)
+    of pose i's 4x4."""
+    for i in range(lp.shape[1]):
+        rare_ = False
+        r11 = lp[0, i]
+        r12 = lp[1, i]
+        r13 = lp[2, i]
+        px = lp[3, i]
+        r21 = lp[4, i]
+        r22 = lp[5, i]
+        r23 = lp[6, i]
+        py = lp[7, i]
+        r31 = lp[8, i]
+        r32 = lp[9, i]
+        r33 = lp[10, i]
+        pz = lp[11, i]
+        # rotation step (3.3.2): R = Π Rotz(Φk) Rotx(αk)
+        # Φ1 from R = Rotz(Φ1)
+        # θ1, θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 1
+        # θ1: law of cosines (Equation 35)
+        t1 = px*px
+        t2 = py*py
+        C1 = 1.5384615384615383*t1 + 1.5384615384615383*t2 + 0.04615384615384615
+        rr1 = t1 + t2
+        rho1 = math.sqrt(rr1)
+        ok1 = (abs(C1) > rho1 + 8.600000000000001e-11)
+        ok2 = (not ok1)
+        u1234n2 = r11*r11 + r21*r21
+        ok3 = (u1234n2 > 1e-24)
+        rare_ = rare_ | (ok2 & (not ok3))
+        u1234n = math.sqrt(r11*r11 + r21*r21)
+        a1234 = _atan2(r21, r11)
+        t0 = 1.0/u1234n
+        c1234 = r11*t0
+        s1234 = r21*t0
+        ok4 = (rho1 > 8.600000000000001e-11)
+        rare_ = rare_ | (ok2 & (not ok4))
+        Cc1 = _lmin(rho1, _lmax(C1, -rho1))
+        sq1 = math.sqrt(_lmax(0.0, -Cc1*Cc1 + rr1))
+        ok5 = ((sq1 <= 4.583333333333333e-07*rho1)) | ((-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1))
+        rare_ = rare_ | (ok2 & ok5)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a12r = _atan2(-sq1, Cc1 - 0.325)
+        i1 = 1.0/rr1
+        # the roots of 1: sg1 = +1
+        sg1 = 1.0
+        t3 = sg1*sq1
+        x1 = Cc1*px - py*t3
+        y1 = Cc1*py + px*t3
+        c1 = i1*x1
+        s1 = i1*y1
+        t8 = 3.6363636363636362*Cc1 - 1.1818181818181819
+        t9 = 3.6363636363636362*sg1*sq1
+        t10 = c1*t8 + s1*t9
+        t11 = -c1*t9 + s1*t8
+        c2 = c1*t10 + s1*t11
+        s2 = c1*t11 - s1*t10
+        c4 = c1234*t10 + s1234*t11
+        s4 = c1234*t11 - s1234*t10
+        # d3 by P.3: along axis 1
+        q3 = 0.14 - pz
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.325*c1
+        f1_24 = 0.325*s1
+        t4 = c1*c2
+        t5 = f1_12*s2
+        t6 = c1*s2
+        t7 = c2*s1
+        f2_11 = t4 + t5
+        f2_12 = -c2*f1_12 + t6
+        f2_14 = f1_14 + 0.275*t4 + 0.275*t5
+        f2_21 = t6 + t7
+        f2_22 = s1*s2 - t4
+        f2_24 = f1_24 + 0.275*t6 + 0.275*t7
+        f3_34 = 0.2 - q3
+        err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (-r33 - 1.0)*(-r33 - 1.0) + (c4*f2_11 + f2_12*s4 - r11)*(c4*f2_11 + f2_12*s4 - r11) + (c4*f2_12 - f2_11*s4 - r12)*(c4*f2_12 - f2_11*s4 - r12) + (c4*f2_21 + f2_22*s4 - r21)*(c4*f2_21 + f2_22*s4 - r21) + (c4*f2_22 - f2_21*s4 - r22)*(c4*f2_22 - f2_21*s4 - r22)
+        err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06)
+        ok6 = ((err_p > 7.396000000000001e-17)) | ((err_r > 1.0000000000000001e-16))
+        ok7 = ok2 & (not ok6)
+        a1 = _atan2(y1, x1)
+        keep[0 * _LANES + i] = ok7
+        cand[(0 * DOF + 0) * _LANES + i] = a1
+        cand[(0 * DOF + 1) * _LANES + i] = a12r*sg1
+        cand[(0 * DOF + 2) * _LANES + i] = q3
+        cand[(0 * DOF + 3) * _LANES + i] = _lwrap(-a1234 + _lwrap(a1 + a12r*sg1))
+        # the roots of 1: sg1 = -1
+        sg1 = -1.0
+        t3 = sg1*sq1
+        x1 = Cc1*px - py*t3
+        y1 = Cc1*py + px*t3
+        c1 = i1*x1
+        s1 = i1*y1
+        t8 = 3.6363636363636362*Cc1 - 1.1818181818181819
+        t9 = 3.6363636363636362*sg1*sq1
+        t10 = c1*t8 + s1*t9
+        t11 = -c1*t9 + s1*t8
+        c2 = c1*t10 + s1*t11
+        s2 = c1*t11 - s1*t10
+        c4 = c1234*t10 + s1234*t11
+        s4 = c1234*t11 - s1234*t10
+        # d3 by P.3: along axis 1
+        q3 = 0.14 - pz
+        # check: the candidate's FK must reproduce the pose
+        f1_12 = -s1
+        f1_14 = 0.325*c1
+        f1_24 = 0.325*s1
+        t4 = c1*c2
+        t5 = f1_12*s2
+        t6 = c1*s2
+        t7 = c2*s1
+        f2_11 = t4 + t5
+        f2_12 = -c2*f1_12 + t6
+        f2_14 = f1_14 + 0.275*t4 + 0.275*t5
+        f2_21 = t6 + t7
+        f2_22 = s1*s2 - t4
+        f2_24 = f1_24 + 0.275*t6 + 0.275*t7
+        f3_34 = 0.2 - q3
+        err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (-r33 - 1.0)*(-r33 - 1.0) + (c4*f2_11 + f2_12*s4 - r11)*(c4*f2_11 + f2_12*s4 - r11) + (c4*f2_12 - f2_11*s4 - r12)*(c4*f2_12 - f2_11*s4 - r12) + (c4*f2_21 + f2_22*s4 - r21)*(c4*f2_21 + f2_22*s4 - r21) + (c4*f2_22 - f2_21*s4 - r22)*(c4*f2_22 - f2_21*s4 - r22)
+        err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06)
+        ok8 = ((err_p > 7.396000000000001e-17)) | ((err_r > 1.0000000000000001e-16))
+        ok9 = ok2 & (not ok8)
+        a1 = _atan2(y1, x1)
+        keep[1 * _LANES + i] = ok9
+        cand[(1 * DOF + 0) * _LANES + i] = a1
+        cand[(1 * DOF + 1) * _LANES + i] = a12r*sg1
+        cand[(1 * DOF + 2) * _LANES + i] = q3
+        cand[(1 * DOF + 3) * _LANES + i] = _lwrap(-a1234 + _lwrap(a1 + a12r*sg1))
+        rare[i] = rare_
+
+
+@njit(cache=True)
+def _batch_block(poses, sols, counts, lp, keep, cand, rare):
+    """Up to _LANES poses by the lanes, those they leave to it by _solve."""
+    n = poses.shape[0]
+    for i in range(_LANES):
+        src = i if i < n else 0  # (lanes beyond n: a copy of the first pose)
+        for e in range(12):
+            lp[e, i] = poses[src, e // 4, e % 4]
+    _lanes(lp, keep, cand, rare)
+    for i in range(n):
+        if rare[i] or _status(poses[i]) <= 0:
+            counts[i] = _solve(poses[i], _HINT0, sols[i])
+            continue
+        c = 0
+        for k in range(_CANDIDATES):
+            if keep[k * _LANES + i]:
+                for e in range(DOF):
+                    sols[i, c, e] = cand[(k * DOF + e) * _LANES + i]
+                c += 1
+        counts[i] = c
+
+
+@njit(cache=True)
 def _solve_batch(poses, sols, counts):
-    for i in range(poses.shape[0]):
-        counts[i] = _solve(poses[i], _HINT0, sols[i])
+    lp = np.empty((12, _LANES))
+    keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
+    cand = np.empty(_CANDIDATES * DOF * _LANES)
+    rare = np.empty(_LANES, dtype=np.bool_)
+    for b in range(0, poses.shape[0], _LANES):
+        _batch_block(poses[b:b + _LANES], sols[b:b + _LANES], counts[b:b + _LANES], lp, keep, cand, rare)
 
 
 @njit(cache=True, parallel=True)
 def _solve_batch_parallel(poses, sols, counts):
-    for i in prange(poses.shape[0]):
-        counts[i] = _solve(poses[i], _HINT0, sols[i])
+    blocks = (poses.shape[0] + _LANES - 1) // _LANES
+    threads = min(blocks, get_num_threads())
+    for t in prange(threads):  # (each thread a run of blocks, its buffers made once)
+        lp = np.empty((12, _LANES))
+        keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
+        cand = np.empty(_CANDIDATES * DOF * _LANES)
+        rare = np.empty(_LANES, dtype=np.bool_)
+        for b in range(t * blocks // threads, (t + 1) * blocks // threads):
+            lo = b * _LANES
+            _batch_block(poses[lo:lo + _LANES], sols[lo:lo + _LANES], counts[lo:lo + _LANES], lp, keep, cand, rare)
 
 
 @njit(cache=True)

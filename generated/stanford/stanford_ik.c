@@ -106,26 +106,19 @@ STANFORD_INLINE_ bool stanford_all_finite_(const double *x, int n)
 }
 
 /*
- * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
- * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
- * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
- * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
- * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
- * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
- * 0. libm's atan2 was three quarters of the solve time.
+ * atan2 for the solver, without a branch or a select: the arctangent polynomial of fdlibm's atan
+ * (Sun Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is
+ * freely granted, provided that this notice is preserved") on |t| <= tan(pi/8), after one
+ * reduction that needs no choice: for 0 <= u = min/max of |x|, |y| <= 1, atan u = atan c +
+ * atan t with c = tan(pi/8) and t = (u - c)/(1 + c u), which maps [0, 1] onto [-c, c] (one
+ * division in all). The octant is put back with copysign alone: pi/2 - r where |y| > |x|,
+ * pi - r where x < 0, the sign of y. Absolute error below 5e-16 rad (2 ulp of pi; a result near
+ * 0 is good to that much, not to its own ulp, but atan2(0, x) is exactly 0 or pi); finite
+ * arguments only (the solver never passes others), and ones below 1e-300 in magnitude count as
+ * 0 (atan2(0, 0) = 0).
+ * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
+ * twice as long.
  */
-STANFORD_INLINE_ double stanford_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
-{
-    uint64_t ia;
-    uint64_t ib;
-    STANFORD_IK_BITS_(ia, a);
-    STANFORD_IK_BITS_(ib, b);
-    ia = (ia & m) | (ib & ~m);
-    STANFORD_IK_BITS_(a, ia);
-    return a;
-}
-
 STANFORD_INLINE_ double stanford_atan2_(double y, double x)
 {
     static const double aT[11] = {
@@ -135,32 +128,145 @@ STANFORD_INLINE_ double stanford_atan2_(double y, double x)
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = STANFORD_IK_FABS(x);
     const double ay = STANFORD_IK_FABS(y);
-    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = stanford_sel_(sw, ax, ay);
-    const double den = stanford_sel_(sw, ay, ax);
-    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = stanford_sel_(k, num - den, num);
-    const double d2 = stanford_sel_(k, den + num, den);
-    const double t = n2 / stanford_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
+    const double num = stanford_min_(ax, ay);
+    const double den = stanford_max_(stanford_max_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
     const double z = t * t;
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double p = t * (s1 + s2);
-    double r = stanford_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
-    r = stanford_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
-    r = stanford_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return STANFORD_IK_COPYSIGN(r, y);
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = (num > 0.0) ? r0 : 0.0;
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - STANFORD_IK_COPYSIGN(0.7853981633974483, d)) + STANFORD_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - STANFORD_IK_COPYSIGN(1.5707963267948966, x)) + STANFORD_IK_COPYSIGN(r1, x);
+    return STANFORD_IK_COPYSIGN(r2, y);
 }
-/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
-   configuration that free angles keep in singular poses. */
-static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD_IK_DOF],
-                     double sol[][STANFORD_IK_DOF])
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+STANFORD_INLINE_ bool stanford_beyond_(const double pose[16])
+{
+    return STANFORD_IK_FABS(pose[3]) > 1660000.0 || STANFORD_IK_FABS(pose[7]) > 1660000.0 || STANFORD_IK_FABS(pose[11]) > 1660000.0;
+}
+
+/* The usual pose's solver: the steps below without their singular, degenerate and double-root
+   cases. It returns -2 where the pose is such a case; the full solver then solves it from the
+   start. */
+static int stanford_usual_(const double pose[16], const double hint[2 * STANFORD_IK_DOF],
+                          double sol[][STANFORD_IK_DOF])
 {
     int n = 0;
-    if (!stanford_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (STANFORD_IK_FABS(pose[3]) > 1660000.0 || STANFORD_IK_FABS(pose[7]) > 1660000.0 || STANFORD_IK_FABS(pose[11]) > 1660000.0) return 0;
+    (void)hint;
+    {
+    const double r11 = pose[0];
+    const double r13 = pose[2];
+    const double px = pose[3];
+    const double r21 = pose[4];
+    const double r23 = pose[6];
+    const double py = pose[7];
+    const double r31 = pose[8];
+    const double r33 = pose[10];
+    const double pz = pose[11];
+    /* wrist point */
+    const double wx = px - 0.263*r13;
+    const double wy = py - 0.263*r23;
+    /* θ1 by 3.2.1: A cos θ + B sin θ = C */
+    const double B1 = -wx;
+    const double rr1 = B1*B1 + wy*wy;
+    const double rho1 = STANFORD_IK_SQRT(rr1);
+    if (0.154 > rho1 + 8.289999999999999e-11) return n; /* out of reach */
+    const double wz = pz - 0.263*r33;
+    if (!(rho1 > 8.289999999999999e-11)) return -2; /* a free angle where ρ = 0 */
+    const double Cc1 = stanford_min_(rho1, stanford_max_(0.154, -rho1));
+    const double sq1 = STANFORD_IK_SQRT(stanford_max_(0.0, -Cc1*Cc1 + rr1));
+    if (sq1 <= 1e-07*rho1) return -2; /* a double root */
+    const double i1 = 1.0/rr1;
+    for (int b1 = 0; b1 < 2; ++b1) { /* the roots of 1 */
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
+        const double t2 = sg1*sq1;
+        const double x1 = -B1*t2 + Cc1*wy;
+        const double y1 = B1*Cc1 + t2*wy;
+        const double c1 = i1*x1;
+        const double s1 = i1*y1;
+        const double wx_1 = c1*wx + s1*wy;
+        const double wy_1 = 0.412 - wz;
+        /* θ2, d3 by P.2: |F_xy(q)| = |point_xy|, a quadratic in q */
+        const double R2_3 = wx_1*wx_1 + wy_1*wy_1;
+        const double disc3 = 4.0*R2_3;
+        if (disc3 < -2.7489639999999994e-10) continue; /* out of reach */
+        const double a1 = stanford_atan2_(y1, x1);
+        const double r11_1 = c1*r11 + r21*s1;
+        const double r13_1 = c1*r13 + r23*s1;
+        const double r21_1 = -r31;
+        const double r23_1 = -r33;
+        const double r31_1 = c1*r21 - r11*s1;
+        const double r33_1 = c1*r23 - r13*s1;
+        const double sq3 = STANFORD_IK_SQRT(stanford_max_(0.0, disc3));
+        for (int b2 = 0; b2 < 2; ++b2) { /* the two roots of the slide 3 */
+            const double sg2 = (b2 != 0) ? -1.0 : 1.0;
+            if (sq3 <= 8.29e-08 && sg2 < 0.0) continue; /* a single root */
+            const double q3 = (0.5)*sg2*sq3;
+            const double fy3 = -q3;
+            /* θ2: the angle from F_xy to the point */
+            const double u2x = fy3*wy_1;
+            const double u2y = -fy3*wx_1;
+            const double u2n2 = u2x*u2x + u2y*u2y;
+            if (!(u2n2 > 4.723001920809998e-49)) return -2; /* singular: the angle keeps its hint value */
+            const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
+            const double a2 = stanford_atan2_(u2y, u2x);
+            const double t0 = 1.0/u2n;
+            const double c2 = t0*u2x;
+            const double s2 = t0*u2y;
+            const double r11_3 = -r31_1;
+            const double r13_3 = -r33_1;
+            const double r21_3 = c2*r11_1 + r21_1*s2;
+            const double r23_3 = c2*r13_1 + r23_1*s2;
+            const double r31_3 = -c2*r21_1 + r11_1*s2;
+            const double r33_3 = -c2*r23_1 + r13_1*s2;
+            /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+            /* Φ2 from the third column (Equation 30) */
+            const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+            const double a5p = stanford_atan2_(sq5, r33_3);
+            /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+            if (!(sq5 > 1e-10)) return -2; /* singular: the angle keeps its hint value */
+            const double t1 = 1.0/sq5;
+            const double a4p = stanford_atan2_(r23_3, r13_3);
+            const double c4p = r13_3*t1;
+            const double s4p = r23_3*t1;
+            /* Φ3 = what is left */
+            const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+            const double u6py = c4p*r21_3 - r11_3*s4p;
+            const double u6pn2 = u6px*u6px + u6py*u6py;
+            if (!(u6pn2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
+            const double a6p = stanford_atan2_(u6py, u6px);
+            for (int b3 = 0; b3 < 2; ++b3) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
+                const double sg3 = (b3 != 0) ? -1.0 : 1.0;
+                const double a5 = a5p*sg3;
+                const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                sol[n][0] = a1;
+                sol[n][1] = a2;
+                sol[n][2] = q3;
+                sol[n][3] = a4;
+                sol[n][4] = a5;
+                sol[n][5] = a6;
+                ++n;
+            }
+        }
+    }
+    }
+    return n;
+}
+
+/* Every case: the pose that the usual pose's solver bailed on. */
+static int stanford_full_(const double pose[16], const double hint[2 * STANFORD_IK_DOF],
+                         double sol[][STANFORD_IK_DOF])
+{
+    int n = 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -189,9 +295,11 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     const double rho1 = STANFORD_IK_SQRT(rr1);
     if (0.154 > rho1 + 8.289999999999999e-11) return n; /* out of reach */
     const double wz = pz - 0.263*r33;
+    /* a free angle where ρ = 0 */
     const double deg1 = (rho1 > 8.289999999999999e-11) ? 0.0 : 1.0;
     const double Cc1 = stanford_min_(rho1, stanford_max_(0.154, -rho1));
     const double sq1 = STANFORD_IK_SQRT(stanford_max_(0.0, -Cc1*Cc1 + rr1));
+    /* a double root */
     const double one1 = (sq1 <= 1e-07*rho1) ? 1.0 : 0.0;
     const double i1 = (stanford_eq_(deg1, 0.0)) ? 1.0/rr1 : 1.0;
     const double nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0;
@@ -254,13 +362,12 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
             const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
             const double a5p = stanford_atan2_(sq5, r33_3);
             /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
-            const double u4pn2 = r13_3*r13_3 + r23_3*r23_3;
             /* singular: the angle keeps its hint value */
-            const double u4pxs = (u4pn2 > 1.0000000000000001e-20) ? r13_3 : hc4;
-            const double u4pys = (u4pn2 > 1.0000000000000001e-20) ? r23_3 : hs4;
-            const double u4pn = STANFORD_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
-            const double a4p = stanford_atan2_(u4pys, u4pxs);
+            const double u4pxs = (sq5 > 1e-10) ? r13_3 : hc4;
+            const double u4pys = (sq5 > 1e-10) ? r23_3 : hs4;
+            const double u4pn = (sq5 > 1e-10) ? sq5 : STANFORD_IK_SQRT(u4pxs*u4pxs + u4pys*u4pys);
             const double t1 = 1.0/u4pn;
+            const double a4p = stanford_atan2_(u4pys, u4pxs);
             const double c4p = t1*u4pxs;
             const double s4p = t1*u4pys;
             /* Φ3 = what is left */
@@ -275,9 +382,9 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
                 const double sg3 = (b3 != 0) ? -1.0 : 1.0;
                 if (sq5 <= 1e-10 && sg3 < 0.0) continue; /* singular wrist: one solution */
                 const double a5 = a5p*sg3;
-                const double a4f = (a4p >= 0.0) ? a4p - 3.141592653589793 : a4p + 3.141592653589793;
+                const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
                 const double a4 = (sg3 > 0.0) ? a4p : a4f;
-                const double a6f = (a6p >= 0.0) ? a6p - 3.141592653589793 : a6p + 3.141592653589793;
+                const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
                 const double a6 = (sg3 > 0.0) ? a6p : a6f;
                 sol[n][0] = a1;
                 sol[n][1] = a2;
@@ -291,6 +398,18 @@ static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD
     }
     }
     return n;
+}
+
+/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
+   configuration that free angles keep in singular poses. */
+static int stanford_solve_(const double pose[16], const double hint[2 * STANFORD_IK_DOF],
+                     double sol[][STANFORD_IK_DOF])
+{
+    int n;
+    if (!stanford_all_finite_(pose, 12)) return -1;
+    if (stanford_beyond_(pose)) return 0;
+    n = stanford_usual_(pose, hint, sol);
+    return (n != -2) ? n : stanford_full_(pose, hint, sol);
 }
 
 int stanford_ik(const double pose[STANFORD_IK_STATIC 16],
@@ -421,6 +540,471 @@ int stanford_ik_nearest(const double pose[STANFORD_IK_STATIC 16],
     return found;
 }
 
+/*
+ * _ik_batch in SIMD lanes: the usual pose's solver on STANFORD_IK_LANES poses at once, its loops
+ * unrolled into one straight line without a jump, each candidate solution with a flag that says
+ * whether it is one, so that the compiler runs the loop over the poses in vector lanes. It does
+ * where sqrt may be a vector instruction (-fno-math-errno, or -ffast-math) and the target has
+ * 256-bit vectors (-mavx2, -march=native on a recent x86-64): there a pose takes a fraction of
+ * the time of an _ik call (gcc 12 and clang 14, -O2 or -O3). Elsewhere the batch calls _ik pose by pose
+ * (the unrolled loop run one pose at a time would be slower than that); define
+ * STANFORD_IK_USE_LANES to 1 or 0 to choose. The solutions are the same either way.
+ */
+#ifndef STANFORD_IK_USE_LANES
+#if defined(__NO_MATH_ERRNO__) && (defined(__AVX2__) || defined(__AVX512F__))
+#define STANFORD_IK_USE_LANES 1
+#else
+#define STANFORD_IK_USE_LANES 0
+#endif
+#endif
+#if STANFORD_IK_USE_LANES
+#ifndef STANFORD_IK_LANES
+#define STANFORD_IK_LANES 8
+#endif
+#define STANFORD_IK_CANDIDATES_ 8
+/* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
+   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
+   random poses mispredict */
+STANFORD_INLINE_ double stanford_sel_(uint64_t m, double a, double b)
+{
+    uint64_t ia;
+    uint64_t ib;
+    STANFORD_IK_BITS_(ia, a);
+    STANFORD_IK_BITS_(ib, b);
+    ia = (ia & m) | (ib & ~m);
+    STANFORD_IK_BITS_(a, ia);
+    return a;
+}
+
+
+/* max and min as bit-mask selects (a ?: here would let gcc split sqrt(max(0, x)) into two paths) */
+STANFORD_INLINE_ double stanford_lmax_(double a, double b) { return stanford_sel_(-(uint64_t)(a > b), a, b); }
+STANFORD_INLINE_ double stanford_lmin_(double a, double b) { return stanford_sel_(-(uint64_t)(a < b), a, b); }
+
+/* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
+   is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
+static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t keep[STANFORD_IK_CANDIDATES_][STANFORD_IK_LANES],
+                          double cand[STANFORD_IK_CANDIDATES_][STANFORD_IK_DOF][STANFORD_IK_LANES], uint64_t rare[STANFORD_IK_LANES])
+{
+    int i;
+    for (i = 0; i < STANFORD_IK_LANES; ++i) {
+        uint64_t rare_ = 0u;
+        const double r11 = lp[0][i];
+        const double r13 = lp[2][i];
+        const double px = lp[3][i];
+        const double r21 = lp[4][i];
+        const double r23 = lp[6][i];
+        const double py = lp[7][i];
+        const double r31 = lp[8][i];
+        const double r33 = lp[10][i];
+        const double pz = lp[11][i];
+        /* wrist point */
+        const double wx = px - 0.263*r13;
+        const double wy = py - 0.263*r23;
+        /* θ1 by 3.2.1: A cos θ + B sin θ = C */
+        const double B1 = -wx;
+        const double rr1 = B1*B1 + wy*wy;
+        const double rho1 = STANFORD_IK_SQRT(rr1);
+        const int ok1 = 0.154 > rho1 + 8.289999999999999e-11;
+        const int ok2 = !ok1;
+        const double wz = pz - 0.263*r33;
+        const int ok3 = rho1 > 8.289999999999999e-11;
+        rare_ |= (uint64_t)(ok2 & !ok3);
+        const double Cc1 = stanford_lmin_(rho1, stanford_lmax_(0.154, -rho1));
+        const double sq1 = STANFORD_IK_SQRT(stanford_lmax_(0.0, -Cc1*Cc1 + rr1));
+        const int ok4 = sq1 <= 1e-07*rho1;
+        rare_ |= (uint64_t)(ok2 & ok4);
+        const double i1 = 1.0/rr1;
+        { /* the roots of 1: sg1 = +1 */
+            const double sg1 = 1.0;
+            const double t2 = sg1*sq1;
+            const double x1 = -B1*t2 + Cc1*wy;
+            const double y1 = B1*Cc1 + t2*wy;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double wx_1 = c1*wx + s1*wy;
+            const double wy_1 = 0.412 - wz;
+            /* θ2, d3 by P.2: |F_xy(q)| = |point_xy|, a quadratic in q */
+            const double R2_3 = wx_1*wx_1 + wy_1*wy_1;
+            const double disc3 = 4.0*R2_3;
+            const int ok5 = disc3 < -2.7489639999999994e-10;
+            const int ok6 = ok2 & !ok5;
+            const double a1 = stanford_atan2_(y1, x1);
+            const double r11_1 = c1*r11 + r21*s1;
+            const double r13_1 = c1*r13 + r23*s1;
+            const double r21_1 = -r31;
+            const double r23_1 = -r33;
+            const double r31_1 = c1*r21 - r11*s1;
+            const double r33_1 = c1*r23 - r13*s1;
+            const double sq3 = STANFORD_IK_SQRT(stanford_lmax_(0.0, disc3));
+            { /* the two roots of the slide 3: sg2 = +1 */
+                const double sg2 = 1.0;
+                const int ok7 = (sq3 <= 8.29e-08) & (sg2 < 0.0);
+                const int ok8 = ok6 & !ok7;
+                const double q3 = (0.5)*sg2*sq3;
+                const double fy3 = -q3;
+                /* θ2: the angle from F_xy to the point */
+                const double u2x = fy3*wy_1;
+                const double u2y = -fy3*wx_1;
+                const double u2n2 = u2x*u2x + u2y*u2y;
+                const int ok9 = u2n2 > 4.723001920809998e-49;
+                rare_ |= (uint64_t)(ok8 & !ok9);
+                const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
+                const double a2 = stanford_atan2_(u2y, u2x);
+                const double t0 = 1.0/u2n;
+                const double c2 = t0*u2x;
+                const double s2 = t0*u2y;
+                const double r11_3 = -r31_1;
+                const double r13_3 = -r33_1;
+                const double r21_3 = c2*r11_1 + r21_1*s2;
+                const double r23_3 = c2*r13_1 + r23_1*s2;
+                const double r31_3 = -c2*r21_1 + r11_1*s2;
+                const double r33_3 = -c2*r23_1 + r13_1*s2;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = stanford_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const int ok10 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok8 & !ok10);
+                const double t1 = 1.0/sq5;
+                const double a4p = stanford_atan2_(r23_3, r13_3);
+                const double c4p = r13_3*t1;
+                const double s4p = r23_3*t1;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok11 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok8 & !ok11);
+                const double a6p = stanford_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[0][i] = (uint64_t)(ok8);
+                    cand[0][0][i] = a1;
+                    cand[0][1][i] = a2;
+                    cand[0][2][i] = q3;
+                    cand[0][3][i] = a4;
+                    cand[0][4][i] = a5;
+                    cand[0][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[1][i] = (uint64_t)(ok8);
+                    cand[1][0][i] = a1;
+                    cand[1][1][i] = a2;
+                    cand[1][2][i] = q3;
+                    cand[1][3][i] = a4;
+                    cand[1][4][i] = a5;
+                    cand[1][5][i] = a6;
+                }
+            }
+            { /* the two roots of the slide 3: sg2 = -1 */
+                const double sg2 = -1.0;
+                const int ok12 = (sq3 <= 8.29e-08) & (sg2 < 0.0);
+                const int ok13 = ok6 & !ok12;
+                const double q3 = (0.5)*sg2*sq3;
+                const double fy3 = -q3;
+                /* θ2: the angle from F_xy to the point */
+                const double u2x = fy3*wy_1;
+                const double u2y = -fy3*wx_1;
+                const double u2n2 = u2x*u2x + u2y*u2y;
+                const int ok14 = u2n2 > 4.723001920809998e-49;
+                rare_ |= (uint64_t)(ok13 & !ok14);
+                const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
+                const double a2 = stanford_atan2_(u2y, u2x);
+                const double t0 = 1.0/u2n;
+                const double c2 = t0*u2x;
+                const double s2 = t0*u2y;
+                const double r11_3 = -r31_1;
+                const double r13_3 = -r33_1;
+                const double r21_3 = c2*r11_1 + r21_1*s2;
+                const double r23_3 = c2*r13_1 + r23_1*s2;
+                const double r31_3 = -c2*r21_1 + r11_1*s2;
+                const double r33_3 = -c2*r23_1 + r13_1*s2;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = stanford_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const int ok15 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok13 & !ok15);
+                const double t1 = 1.0/sq5;
+                const double a4p = stanford_atan2_(r23_3, r13_3);
+                const double c4p = r13_3*t1;
+                const double s4p = r23_3*t1;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok16 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok13 & !ok16);
+                const double a6p = stanford_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[2][i] = (uint64_t)(ok13);
+                    cand[2][0][i] = a1;
+                    cand[2][1][i] = a2;
+                    cand[2][2][i] = q3;
+                    cand[2][3][i] = a4;
+                    cand[2][4][i] = a5;
+                    cand[2][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[3][i] = (uint64_t)(ok13);
+                    cand[3][0][i] = a1;
+                    cand[3][1][i] = a2;
+                    cand[3][2][i] = q3;
+                    cand[3][3][i] = a4;
+                    cand[3][4][i] = a5;
+                    cand[3][5][i] = a6;
+                }
+            }
+        }
+        { /* the roots of 1: sg1 = -1 */
+            const double sg1 = -1.0;
+            const double t2 = sg1*sq1;
+            const double x1 = -B1*t2 + Cc1*wy;
+            const double y1 = B1*Cc1 + t2*wy;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double wx_1 = c1*wx + s1*wy;
+            const double wy_1 = 0.412 - wz;
+            /* θ2, d3 by P.2: |F_xy(q)| = |point_xy|, a quadratic in q */
+            const double R2_3 = wx_1*wx_1 + wy_1*wy_1;
+            const double disc3 = 4.0*R2_3;
+            const int ok17 = disc3 < -2.7489639999999994e-10;
+            const int ok18 = ok2 & !ok17;
+            const double a1 = stanford_atan2_(y1, x1);
+            const double r11_1 = c1*r11 + r21*s1;
+            const double r13_1 = c1*r13 + r23*s1;
+            const double r21_1 = -r31;
+            const double r23_1 = -r33;
+            const double r31_1 = c1*r21 - r11*s1;
+            const double r33_1 = c1*r23 - r13*s1;
+            const double sq3 = STANFORD_IK_SQRT(stanford_lmax_(0.0, disc3));
+            { /* the two roots of the slide 3: sg2 = +1 */
+                const double sg2 = 1.0;
+                const int ok19 = (sq3 <= 8.29e-08) & (sg2 < 0.0);
+                const int ok20 = ok18 & !ok19;
+                const double q3 = (0.5)*sg2*sq3;
+                const double fy3 = -q3;
+                /* θ2: the angle from F_xy to the point */
+                const double u2x = fy3*wy_1;
+                const double u2y = -fy3*wx_1;
+                const double u2n2 = u2x*u2x + u2y*u2y;
+                const int ok21 = u2n2 > 4.723001920809998e-49;
+                rare_ |= (uint64_t)(ok20 & !ok21);
+                const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
+                const double a2 = stanford_atan2_(u2y, u2x);
+                const double t0 = 1.0/u2n;
+                const double c2 = t0*u2x;
+                const double s2 = t0*u2y;
+                const double r11_3 = -r31_1;
+                const double r13_3 = -r33_1;
+                const double r21_3 = c2*r11_1 + r21_1*s2;
+                const double r23_3 = c2*r13_1 + r23_1*s2;
+                const double r31_3 = -c2*r21_1 + r11_1*s2;
+                const double r33_3 = -c2*r23_1 + r13_1*s2;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = stanford_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const int ok22 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok20 & !ok22);
+                const double t1 = 1.0/sq5;
+                const double a4p = stanford_atan2_(r23_3, r13_3);
+                const double c4p = r13_3*t1;
+                const double s4p = r23_3*t1;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok23 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok20 & !ok23);
+                const double a6p = stanford_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[4][i] = (uint64_t)(ok20);
+                    cand[4][0][i] = a1;
+                    cand[4][1][i] = a2;
+                    cand[4][2][i] = q3;
+                    cand[4][3][i] = a4;
+                    cand[4][4][i] = a5;
+                    cand[4][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[5][i] = (uint64_t)(ok20);
+                    cand[5][0][i] = a1;
+                    cand[5][1][i] = a2;
+                    cand[5][2][i] = q3;
+                    cand[5][3][i] = a4;
+                    cand[5][4][i] = a5;
+                    cand[5][5][i] = a6;
+                }
+            }
+            { /* the two roots of the slide 3: sg2 = -1 */
+                const double sg2 = -1.0;
+                const int ok24 = (sq3 <= 8.29e-08) & (sg2 < 0.0);
+                const int ok25 = ok18 & !ok24;
+                const double q3 = (0.5)*sg2*sq3;
+                const double fy3 = -q3;
+                /* θ2: the angle from F_xy to the point */
+                const double u2x = fy3*wy_1;
+                const double u2y = -fy3*wx_1;
+                const double u2n2 = u2x*u2x + u2y*u2y;
+                const int ok26 = u2n2 > 4.723001920809998e-49;
+                rare_ |= (uint64_t)(ok25 & !ok26);
+                const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
+                const double a2 = stanford_atan2_(u2y, u2x);
+                const double t0 = 1.0/u2n;
+                const double c2 = t0*u2x;
+                const double s2 = t0*u2y;
+                const double r11_3 = -r31_1;
+                const double r13_3 = -r33_1;
+                const double r21_3 = c2*r11_1 + r21_1*s2;
+                const double r23_3 = c2*r13_1 + r23_1*s2;
+                const double r31_3 = -c2*r21_1 + r11_1*s2;
+                const double r33_3 = -c2*r23_1 + r13_1*s2;
+                /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
+                /* Φ2 from the third column (Equation 30) */
+                const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
+                const double a5p = stanford_atan2_(sq5, r33_3);
+                /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
+                const int ok27 = sq5 > 1e-10;
+                rare_ |= (uint64_t)(ok25 & !ok27);
+                const double t1 = 1.0/sq5;
+                const double a4p = stanford_atan2_(r23_3, r13_3);
+                const double c4p = r13_3*t1;
+                const double s4p = r23_3*t1;
+                /* Φ3 = what is left */
+                const double u6px = c4p*r11_3*r33_3 + r21_3*r33_3*s4p - r31_3*sq5;
+                const double u6py = c4p*r21_3 - r11_3*s4p;
+                const double u6pn2 = u6px*u6px + u6py*u6py;
+                const int ok28 = u6pn2 > 1e-24;
+                rare_ |= (uint64_t)(ok25 & !ok28);
+                const double a6p = stanford_atan2_(u6py, u6px);
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
+                    const double sg3 = 1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[6][i] = (uint64_t)(ok25);
+                    cand[6][0][i] = a1;
+                    cand[6][1][i] = a2;
+                    cand[6][2][i] = q3;
+                    cand[6][3][i] = a4;
+                    cand[6][4][i] = a5;
+                    cand[6][5][i] = a6;
+                }
+                { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = -1 */
+                    const double sg3 = -1.0;
+                    const double a5 = a5p*sg3;
+                    const double a4f = (a4p - STANFORD_IK_COPYSIGN(3.141592653589793, a4p));
+                    const double a4 = (sg3 > 0.0) ? a4p : a4f;
+                    const double a6f = (a6p - STANFORD_IK_COPYSIGN(3.141592653589793, a6p));
+                    const double a6 = (sg3 > 0.0) ? a6p : a6f;
+                    keep[7][i] = (uint64_t)(ok25);
+                    cand[7][0][i] = a1;
+                    cand[7][1][i] = a2;
+                    cand[7][2][i] = q3;
+                    cand[7][3][i] = a4;
+                    cand[7][4][i] = a5;
+                    cand[7][5][i] = a6;
+                }
+            }
+        }
+        rare[i] = rare_;
+    }
+}
+
+/* m <= STANFORD_IK_LANES poses by the lanes, those they leave to it by the full solver */
+static void stanford_ik_block_(size_t m, const double *poses, double (*solutions)[STANFORD_IK_DOF], int *counts)
+{
+    double lp[12][STANFORD_IK_LANES];
+    uint64_t keep[STANFORD_IK_CANDIDATES_][STANFORD_IK_LANES];
+    double cand[STANFORD_IK_CANDIDATES_][STANFORD_IK_DOF][STANFORD_IK_LANES];
+    uint64_t rare[STANFORD_IK_LANES];
+    size_t i;
+    int e;
+    int k;
+    for (i = 0; i < STANFORD_IK_LANES; ++i) {
+        const double *pose = poses + 16 * (i < m ? i : 0); /* (lanes beyond m: a copy of the first) */
+        for (e = 0; e < 12; ++e) {
+            lp[e][i] = pose[e];
+        }
+    }
+    stanford_lanes_((const double (*)[STANFORD_IK_LANES])lp, keep, cand, rare);
+    for (i = 0; i < m; ++i) {
+        const double *pose = poses + 16 * i;
+        double (*sol)[STANFORD_IK_DOF] = solutions + STANFORD_IK_MAX_SOLUTIONS * i;
+        int c = 0;
+        if (rare[i] != 0u || !stanford_all_finite_(pose, 12) || stanford_beyond_(pose)) {
+            counts[i] = stanford_ik(pose, sol);
+            continue;
+        }
+        for (k = 0; k < STANFORD_IK_CANDIDATES_; ++k) {
+            if (keep[k][i] != 0u) {
+                for (e = 0; e < STANFORD_IK_DOF; ++e) {
+                    sol[c][e] = cand[k][e][i];
+                }
+                ++c;
+            }
+        }
+        counts[i] = c;
+    }
+}
+
+void stanford_ik_batch(size_t n, const double *poses, double (*solutions)[STANFORD_IK_DOF], int *counts)
+{
+    long b;
+    const long blocks = (long)((n + STANFORD_IK_LANES - 1) / STANFORD_IK_LANES);
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (b = 0; b < blocks; ++b) {
+        const size_t first = (size_t)b * STANFORD_IK_LANES;
+        const size_t m = (n - first < STANFORD_IK_LANES) ? n - first : STANFORD_IK_LANES;
+        stanford_ik_block_(m, poses + 16 * first, solutions + STANFORD_IK_MAX_SOLUTIONS * first, counts + first);
+    }
+}
+#else
 void stanford_ik_batch(size_t n, const double *poses, double (*solutions)[STANFORD_IK_DOF], int *counts)
 {
     long i;
@@ -432,6 +1016,7 @@ void stanford_ik_batch(size_t n, const double *poses, double (*solutions)[STANFO
         counts[i] = stanford_ik(poses + 16 * i, solutions + STANFORD_IK_MAX_SOLUTIONS * i);
     }
 }
+#endif
 
 void stanford_fk(const double q[STANFORD_IK_STATIC STANFORD_IK_DOF],
                  double pose[STANFORD_IK_STATIC 16])

@@ -100,17 +100,10 @@ TABLE7_INLINE_ bool table7_all_finite_(const double *x, int n)
     return any == 0u;
 }
 
-/*
- * atan2 for the solver, without branches: the arctangent polynomial of fdlibm's atan (Sun
- * Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is freely
- * granted, provided that this notice is preserved"), on |t| <= tan(pi/8) after one reduction
- * by pi/4 (t = (n - d)/(n + d), one division in all). Its choices are bit-mask selects (a
- * comparison makes an all-ones or all-zeros mask, and the mask picks one of two values), which
- * compilers emit as setcc/and/or, not as jumps: random poses cost no branch mispredictions here;
- * error within 2 ulp. Finite arguments only (the solver never passes others); atan2(0, 0) gives
- * 0. libm's atan2 was three quarters of the solve time.
- */
-TABLE7_INLINE_ double table7_sel_(uint64_t m, double a, double b) /* a where m is all ones, b where 0 */
+/* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
+   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
+   random poses mispredict */
+TABLE7_INLINE_ double table7_sel_(uint64_t m, double a, double b)
 {
     uint64_t ia;
     uint64_t ib;
@@ -121,6 +114,20 @@ TABLE7_INLINE_ double table7_sel_(uint64_t m, double a, double b) /* a where m i
     return a;
 }
 
+/*
+ * atan2 for the solver, without a branch or a select: the arctangent polynomial of fdlibm's atan
+ * (Sun Microsystems, 1993: "Permission to use, copy, modify, and distribute this software is
+ * freely granted, provided that this notice is preserved") on |t| <= tan(pi/8), after one
+ * reduction that needs no choice: for 0 <= u = min/max of |x|, |y| <= 1, atan u = atan c +
+ * atan t with c = tan(pi/8) and t = (u - c)/(1 + c u), which maps [0, 1] onto [-c, c] (one
+ * division in all). The octant is put back with copysign alone: pi/2 - r where |y| > |x|,
+ * pi - r where x < 0, the sign of y. Absolute error below 5e-16 rad (2 ulp of pi; a result near
+ * 0 is good to that much, not to its own ulp, but atan2(0, x) is exactly 0 or pi); finite
+ * arguments only (the solver never passes others), and ones below 1e-300 in magnitude count as
+ * 0 (atan2(0, 0) = 0).
+ * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
+ * twice as long.
+ */
 TABLE7_INLINE_ double table7_atan2_(double y, double x)
 {
     static const double aT[11] = {
@@ -130,38 +137,133 @@ TABLE7_INLINE_ double table7_atan2_(double y, double x)
         -3.65315727442169155270e-02, 1.62858201153657823623e-02};
     const double ax = TABLE7_IK_FABS(x);
     const double ay = TABLE7_IK_FABS(y);
-    const uint64_t sw = -(uint64_t)(ay > ax); /* take atan(|x|/|y|) and reflect about pi/4 */
-    const double num = table7_sel_(sw, ax, ay);
-    const double den = table7_sel_(sw, ay, ax);
-    const uint64_t k = -(uint64_t)(num > 0.41421356237309503 * den); /* reduce by pi/4 */
-    const double n2 = table7_sel_(k, num - den, num);
-    const double d2 = table7_sel_(k, den + num, den);
-    const double t = n2 / table7_sel_(-(uint64_t)(d2 <= 0.0), 1.0, d2); /* (d2 >= 0) */
+    const double num = table7_min_(ax, ay);
+    const double den = table7_max_(table7_max_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
     const double z = t * t;
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    const double p = t * (s1 + s2);
-    double r = table7_sel_(k, 7.85398163397448278999e-01 - ((p - 3.06161699786838301793e-17) - t), t - p);
-    r = table7_sel_(sw, (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17, r);
-    r = table7_sel_(-(uint64_t)(x < 0.0), (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16, r);
-    return TABLE7_IK_COPYSIGN(r, y);
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = (num > 0.0) ? r0 : 0.0;
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - TABLE7_IK_COPYSIGN(0.7853981633974483, d)) + TABLE7_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - TABLE7_IK_COPYSIGN(1.5707963267948966, x)) + TABLE7_IK_COPYSIGN(r1, x);
+    return TABLE7_IK_COPYSIGN(r2, y);
 }
-/* x in (-3 pi, 3 pi) brought into [-pi, pi] */
-static double table7_wrap_(double x)
+/* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
+TABLE7_INLINE_ double table7_wrap_(double x)
 {
-    return (x > 3.141592653589793) ? (x - 6.283185307179586)
-                                   : ((x < -3.141592653589793) ? (x + 6.283185307179586) : x);
+    const uint64_t out = -(uint64_t)(TABLE7_IK_FABS(x) > 3.141592653589793);
+    return x - table7_sel_(out, TABLE7_IK_COPYSIGN(6.283185307179586, x), 0.0);
 }
-/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
-   configuration that free angles keep in singular poses. */
-static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_DOF],
-                   double sol[][TABLE7_IK_DOF])
+/* beyond the arm's reach: no solution, and no arithmetic that could overflow */
+TABLE7_INLINE_ bool table7_beyond_(const double pose[16])
+{
+    return TABLE7_IK_FABS(pose[3]) > 1.8 || TABLE7_IK_FABS(pose[7]) > 1.8 || TABLE7_IK_FABS(pose[11]) > 1.8;
+}
+
+/* The usual pose's solver: the steps below without their singular, degenerate and double-root
+   cases. It returns -2 where the pose is such a case; the full solver then solves it from the
+   start. */
+static int table7_usual_(const double pose[16], const double hint[2 * TABLE7_IK_DOF],
+                        double sol[][TABLE7_IK_DOF])
 {
     int n = 0;
-    if (!table7_all_finite_(pose, 12)) return -1;
-    /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
-    if (TABLE7_IK_FABS(pose[3]) > 1.8 || TABLE7_IK_FABS(pose[7]) > 1.8 || TABLE7_IK_FABS(pose[11]) > 1.8) return 0;
+    (void)hint;
+    {
+    const double r11 = pose[0];
+    const double r12 = pose[1];
+    const double r13 = pose[2];
+    const double px = pose[3];
+    const double r21 = pose[4];
+    const double r22 = pose[5];
+    const double r23 = pose[6];
+    const double py = pose[7];
+    const double r31 = pose[8];
+    const double r32 = pose[9];
+    const double r33 = pose[10];
+    const double pz = pose[11];
+    /* rotation step (3.3.2): R = Π Rotz(Φk) Rotx(αk) */
+    /* Φ1 from R = Rotz(Φ1) */
+    const double u123n2 = r11*r11 + r21*r21;
+    if (!(u123n2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
+    const double u123n = TABLE7_IK_SQRT(r11*r11 + r21*r21);
+    const double t0 = 1.0/u123n;
+    const double c123 = r11*t0;
+    const double s123 = r21*t0;
+    /* θ1, θ2, θ3 by 3.4.2: planar in the frame of axis 1 */
+    const double qx1 = -0.3*c123 + px;
+    const double qy1 = py - 0.3*s123;
+    /* θ1: law of cosines (Equation 35) */
+    const double t1 = qx1*qx1;
+    const double t2 = qy1*qy1;
+    const double C1 = 5.0*t1 + 5.0*t2 - 0.15000000000000002;
+    const double rr1 = t1 + t2;
+    const double rho1 = TABLE7_IK_SQRT(rr1);
+    if (TABLE7_IK_FABS(C1) > rho1 + 9e-11) return n; /* out of reach */
+    const double a123 = table7_atan2_(r21, r11);
+    if (!(rho1 > 9e-11)) return -2; /* a free angle where ρ = 0 */
+    const double Cc1 = table7_min_(rho1, table7_max_(C1, -rho1));
+    const double sq1 = TABLE7_IK_SQRT(table7_max_(0.0, -Cc1*Cc1 + rr1));
+    if (sq1 <= 6.666666666666666e-07*rho1 || -Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) return -2; /* a double root */
+    /* the second link's turn from the first at the first root (at the other, minus it) */
+    const double a12r = table7_atan2_(sq1, 0.1 - Cc1);
+    const double i1 = 1.0/rr1;
+    for (int b1 = 0; b1 < 2; ++b1) { /* the roots of 1 */
+        const double sg1 = (b1 != 0) ? -1.0 : 1.0;
+        const double t3 = sg1*sq1;
+        const double x1 = Cc1*qx1 - qy1*t3;
+        const double y1 = Cc1*qy1 + qx1*t3;
+        const double c1 = i1*x1;
+        const double s1 = i1*y1;
+        const double t12 = 0.5 - 5.0*Cc1;
+        const double t13 = 5.0*sg1*sq1;
+        const double t14 = c1*t12 - s1*t13;
+        const double t15 = c1*t13 + s1*t12;
+        const double c2 = c1*t14 + s1*t15;
+        const double s2 = c1*t15 - s1*t14;
+        const double c3 = c123*t14 + s123*t15;
+        const double s3 = -c123*t15 + s123*t14;
+        /* check: the candidate's FK must reproduce the pose */
+        const double f1_12 = -s1;
+        const double f1_14 = 0.1*c1;
+        const double f1_24 = 0.1*s1;
+        const double t4 = c1*c2;
+        const double t5 = f1_12*s2;
+        const double t6 = c1*s2;
+        const double t7 = c2*s1;
+        const double f2_11 = t4 + t5;
+        const double f2_12 = c2*f1_12 - t6;
+        const double f2_14 = f1_14 - 0.2*t4 - 0.2*t5;
+        const double f2_21 = t6 + t7;
+        const double f2_22 = -s1*s2 + t4;
+        const double f2_24 = f1_24 - 0.2*t6 - 0.2*t7;
+        const double t8 = c3*f2_11;
+        const double t9 = f2_12*s3;
+        const double t10 = c3*f2_21;
+        const double t11 = f2_22*s3;
+        const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (1.0 - r33)*(1.0 - r33) + (-r11 + t8 + t9)*(-r11 + t8 + t9) + (-r21 + t10 + t11)*(-r21 + t10 + t11) + (c3*f2_12 - f2_11*s3 - r12)*(c3*f2_12 - f2_11*s3 - r12) + (c3*f2_22 - f2_21*s3 - r22)*(c3*f2_22 - f2_21*s3 - r22);
+        const double err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11);
+        if (err_p > 8.100000000000002e-17 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
+        const double a1 = table7_atan2_(y1, x1);
+        sol[n][0] = a1;
+        sol[n][1] = a12r*sg1;
+        sol[n][2] = table7_wrap_(a123 - table7_wrap_(a1 + a12r*sg1));
+        ++n;
+    }
+    }
+    return n;
+}
+
+/* Every case: the pose that the usual pose's solver bailed on. */
+static int table7_full_(const double pose[16], const double hint[2 * TABLE7_IK_DOF],
+                       double sol[][TABLE7_IK_DOF])
+{
+    int n = 0;
     (void)hint;
     {
     const double r11 = pose[0];
@@ -203,9 +305,11 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     const double rho1 = TABLE7_IK_SQRT(rr1);
     if (TABLE7_IK_FABS(C1) > rho1 + 9e-11) return n; /* out of reach */
     const double a123 = table7_atan2_(u123ys, u123xs);
+    /* a free angle where ρ = 0 */
     const double deg1 = (rho1 > 9e-11) ? 0.0 : 1.0;
     const double Cc1 = table7_min_(rho1, table7_max_(C1, -rho1));
     const double sq1 = TABLE7_IK_SQRT(table7_max_(0.0, -Cc1*Cc1 + rr1));
+    /* a double root */
     const double one1 = (sq1 <= 6.666666666666666e-07*rho1 || -Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1) ? 1.0 : 0.0;
     /* the second link's turn from the first at the first root (at the other, minus it) */
     const double a12r = table7_atan2_(sq1, 0.1 - Cc1);
@@ -282,6 +386,18 @@ static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_
     }
     }
     return n;
+}
+
+/* The solver: every solution into sol; hint holds cos and sin of each joint's theta in the
+   configuration that free angles keep in singular poses. */
+static int table7_solve_(const double pose[16], const double hint[2 * TABLE7_IK_DOF],
+                   double sol[][TABLE7_IK_DOF])
+{
+    int n;
+    if (!table7_all_finite_(pose, 12)) return -1;
+    if (table7_beyond_(pose)) return 0;
+    n = table7_usual_(pose, hint, sol);
+    return (n != -2) ? n : table7_full_(pose, hint, sol);
 }
 
 int table7_ik(const double pose[TABLE7_IK_STATIC 16],
@@ -412,6 +528,225 @@ int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
     return found;
 }
 
+/*
+ * _ik_batch in SIMD lanes: the usual pose's solver on TABLE7_IK_LANES poses at once, its loops
+ * unrolled into one straight line without a jump, each candidate solution with a flag that says
+ * whether it is one, so that the compiler runs the loop over the poses in vector lanes. It does
+ * where sqrt may be a vector instruction (-fno-math-errno, or -ffast-math) and the target has
+ * 256-bit vectors (-mavx2, -march=native on a recent x86-64): there a pose takes a fraction of
+ * the time of an _ik call (gcc 12 and clang 14, -O2 or -O3). Elsewhere the batch calls _ik pose by pose
+ * (the unrolled loop run one pose at a time would be slower than that); define
+ * TABLE7_IK_USE_LANES to 1 or 0 to choose. The solutions are the same either way.
+ */
+#ifndef TABLE7_IK_USE_LANES
+#if defined(__NO_MATH_ERRNO__) && (defined(__AVX2__) || defined(__AVX512F__))
+#define TABLE7_IK_USE_LANES 1
+#else
+#define TABLE7_IK_USE_LANES 0
+#endif
+#endif
+#if TABLE7_IK_USE_LANES
+#ifndef TABLE7_IK_LANES
+#define TABLE7_IK_LANES 8
+#endif
+#define TABLE7_IK_CANDIDATES_ 2
+
+/* max and min as bit-mask selects (a ?: here would let gcc split sqrt(max(0, x)) into two paths) */
+TABLE7_INLINE_ double table7_lmax_(double a, double b) { return table7_sel_(-(uint64_t)(a > b), a, b); }
+TABLE7_INLINE_ double table7_lmin_(double a, double b) { return table7_sel_(-(uint64_t)(a < b), a, b); }
+
+/* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
+   is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
+static void table7_lanes_(const double lp[12][TABLE7_IK_LANES], uint64_t keep[TABLE7_IK_CANDIDATES_][TABLE7_IK_LANES],
+                        double cand[TABLE7_IK_CANDIDATES_][TABLE7_IK_DOF][TABLE7_IK_LANES], uint64_t rare[TABLE7_IK_LANES])
+{
+    int i;
+    for (i = 0; i < TABLE7_IK_LANES; ++i) {
+        uint64_t rare_ = 0u;
+        const double r11 = lp[0][i];
+        const double r12 = lp[1][i];
+        const double r13 = lp[2][i];
+        const double px = lp[3][i];
+        const double r21 = lp[4][i];
+        const double r22 = lp[5][i];
+        const double r23 = lp[6][i];
+        const double py = lp[7][i];
+        const double r31 = lp[8][i];
+        const double r32 = lp[9][i];
+        const double r33 = lp[10][i];
+        const double pz = lp[11][i];
+        /* rotation step (3.3.2): R = Π Rotz(Φk) Rotx(αk) */
+        /* Φ1 from R = Rotz(Φ1) */
+        const double u123n2 = r11*r11 + r21*r21;
+        const int ok1 = u123n2 > 1e-24;
+        rare_ |= (uint64_t)(!ok1);
+        const double u123n = TABLE7_IK_SQRT(r11*r11 + r21*r21);
+        const double t0 = 1.0/u123n;
+        const double c123 = r11*t0;
+        const double s123 = r21*t0;
+        /* θ1, θ2, θ3 by 3.4.2: planar in the frame of axis 1 */
+        const double qx1 = -0.3*c123 + px;
+        const double qy1 = py - 0.3*s123;
+        /* θ1: law of cosines (Equation 35) */
+        const double t1 = qx1*qx1;
+        const double t2 = qy1*qy1;
+        const double C1 = 5.0*t1 + 5.0*t2 - 0.15000000000000002;
+        const double rr1 = t1 + t2;
+        const double rho1 = TABLE7_IK_SQRT(rr1);
+        const int ok2 = TABLE7_IK_FABS(C1) > rho1 + 9e-11;
+        const int ok3 = !ok2;
+        const double a123 = table7_atan2_(r21, r11);
+        const int ok4 = rho1 > 9e-11;
+        rare_ |= (uint64_t)(ok3 & !ok4);
+        const double Cc1 = table7_lmin_(rho1, table7_lmax_(C1, -rho1));
+        const double sq1 = TABLE7_IK_SQRT(table7_lmax_(0.0, -Cc1*Cc1 + rr1));
+        const int ok5 = (sq1 <= 6.666666666666666e-07*rho1) | (-Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1);
+        rare_ |= (uint64_t)(ok3 & ok5);
+        /* the second link's turn from the first at the first root (at the other, minus it) */
+        const double a12r = table7_atan2_(sq1, 0.1 - Cc1);
+        const double i1 = 1.0/rr1;
+        { /* the roots of 1: sg1 = +1 */
+            const double sg1 = 1.0;
+            const double t3 = sg1*sq1;
+            const double x1 = Cc1*qx1 - qy1*t3;
+            const double y1 = Cc1*qy1 + qx1*t3;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double t12 = 0.5 - 5.0*Cc1;
+            const double t13 = 5.0*sg1*sq1;
+            const double t14 = c1*t12 - s1*t13;
+            const double t15 = c1*t13 + s1*t12;
+            const double c2 = c1*t14 + s1*t15;
+            const double s2 = c1*t15 - s1*t14;
+            const double c3 = c123*t14 + s123*t15;
+            const double s3 = -c123*t15 + s123*t14;
+            /* check: the candidate's FK must reproduce the pose */
+            const double f1_12 = -s1;
+            const double f1_14 = 0.1*c1;
+            const double f1_24 = 0.1*s1;
+            const double t4 = c1*c2;
+            const double t5 = f1_12*s2;
+            const double t6 = c1*s2;
+            const double t7 = c2*s1;
+            const double f2_11 = t4 + t5;
+            const double f2_12 = c2*f1_12 - t6;
+            const double f2_14 = f1_14 - 0.2*t4 - 0.2*t5;
+            const double f2_21 = t6 + t7;
+            const double f2_22 = -s1*s2 + t4;
+            const double f2_24 = f1_24 - 0.2*t6 - 0.2*t7;
+            const double t8 = c3*f2_11;
+            const double t9 = f2_12*s3;
+            const double t10 = c3*f2_21;
+            const double t11 = f2_22*s3;
+            const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (1.0 - r33)*(1.0 - r33) + (-r11 + t8 + t9)*(-r11 + t8 + t9) + (-r21 + t10 + t11)*(-r21 + t10 + t11) + (c3*f2_12 - f2_11*s3 - r12)*(c3*f2_12 - f2_11*s3 - r12) + (c3*f2_22 - f2_21*s3 - r22)*(c3*f2_22 - f2_21*s3 - r22);
+            const double err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11);
+            const int ok6 = (err_p > 8.100000000000002e-17) | (err_r > 1.0000000000000001e-16);
+            const int ok7 = ok3 & !ok6;
+            const double a1 = table7_atan2_(y1, x1);
+            keep[0][i] = (uint64_t)(ok7);
+            cand[0][0][i] = a1;
+            cand[0][1][i] = a12r*sg1;
+            cand[0][2][i] = table7_wrap_(a123 - table7_wrap_(a1 + a12r*sg1));
+        }
+        { /* the roots of 1: sg1 = -1 */
+            const double sg1 = -1.0;
+            const double t3 = sg1*sq1;
+            const double x1 = Cc1*qx1 - qy1*t3;
+            const double y1 = Cc1*qy1 + qx1*t3;
+            const double c1 = i1*x1;
+            const double s1 = i1*y1;
+            const double t12 = 0.5 - 5.0*Cc1;
+            const double t13 = 5.0*sg1*sq1;
+            const double t14 = c1*t12 - s1*t13;
+            const double t15 = c1*t13 + s1*t12;
+            const double c2 = c1*t14 + s1*t15;
+            const double s2 = c1*t15 - s1*t14;
+            const double c3 = c123*t14 + s123*t15;
+            const double s3 = -c123*t15 + s123*t14;
+            /* check: the candidate's FK must reproduce the pose */
+            const double f1_12 = -s1;
+            const double f1_14 = 0.1*c1;
+            const double f1_24 = 0.1*s1;
+            const double t4 = c1*c2;
+            const double t5 = f1_12*s2;
+            const double t6 = c1*s2;
+            const double t7 = c2*s1;
+            const double f2_11 = t4 + t5;
+            const double f2_12 = c2*f1_12 - t6;
+            const double f2_14 = f1_14 - 0.2*t4 - 0.2*t5;
+            const double f2_21 = t6 + t7;
+            const double f2_22 = -s1*s2 + t4;
+            const double f2_24 = f1_24 - 0.2*t6 - 0.2*t7;
+            const double t8 = c3*f2_11;
+            const double t9 = f2_12*s3;
+            const double t10 = c3*f2_21;
+            const double t11 = f2_22*s3;
+            const double err_r = r13*r13 + r23*r23 + r31*r31 + r32*r32 + (1.0 - r33)*(1.0 - r33) + (-r11 + t8 + t9)*(-r11 + t8 + t9) + (-r21 + t10 + t11)*(-r21 + t10 + t11) + (c3*f2_12 - f2_11*s3 - r12)*(c3*f2_12 - f2_11*s3 - r12) + (c3*f2_22 - f2_21*s3 - r22)*(c3*f2_22 - f2_21*s3 - r22);
+            const double err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11);
+            const int ok8 = (err_p > 8.100000000000002e-17) | (err_r > 1.0000000000000001e-16);
+            const int ok9 = ok3 & !ok8;
+            const double a1 = table7_atan2_(y1, x1);
+            keep[1][i] = (uint64_t)(ok9);
+            cand[1][0][i] = a1;
+            cand[1][1][i] = a12r*sg1;
+            cand[1][2][i] = table7_wrap_(a123 - table7_wrap_(a1 + a12r*sg1));
+        }
+        rare[i] = rare_;
+    }
+}
+
+/* m <= TABLE7_IK_LANES poses by the lanes, those they leave to it by the full solver */
+static void table7_ik_block_(size_t m, const double *poses, double (*solutions)[TABLE7_IK_DOF], int *counts)
+{
+    double lp[12][TABLE7_IK_LANES];
+    uint64_t keep[TABLE7_IK_CANDIDATES_][TABLE7_IK_LANES];
+    double cand[TABLE7_IK_CANDIDATES_][TABLE7_IK_DOF][TABLE7_IK_LANES];
+    uint64_t rare[TABLE7_IK_LANES];
+    size_t i;
+    int e;
+    int k;
+    for (i = 0; i < TABLE7_IK_LANES; ++i) {
+        const double *pose = poses + 16 * (i < m ? i : 0); /* (lanes beyond m: a copy of the first) */
+        for (e = 0; e < 12; ++e) {
+            lp[e][i] = pose[e];
+        }
+    }
+    table7_lanes_((const double (*)[TABLE7_IK_LANES])lp, keep, cand, rare);
+    for (i = 0; i < m; ++i) {
+        const double *pose = poses + 16 * i;
+        double (*sol)[TABLE7_IK_DOF] = solutions + TABLE7_IK_MAX_SOLUTIONS * i;
+        int c = 0;
+        if (rare[i] != 0u || !table7_all_finite_(pose, 12) || table7_beyond_(pose)) {
+            counts[i] = table7_ik(pose, sol);
+            continue;
+        }
+        for (k = 0; k < TABLE7_IK_CANDIDATES_; ++k) {
+            if (keep[k][i] != 0u) {
+                for (e = 0; e < TABLE7_IK_DOF; ++e) {
+                    sol[c][e] = cand[k][e][i];
+                }
+                ++c;
+            }
+        }
+        counts[i] = c;
+    }
+}
+
+void table7_ik_batch(size_t n, const double *poses, double (*solutions)[TABLE7_IK_DOF], int *counts)
+{
+    long b;
+    const long blocks = (long)((n + TABLE7_IK_LANES - 1) / TABLE7_IK_LANES);
+    /* the poses are independent: built with OpenMP (-fopenmp), they are shared out over the cores */
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (b = 0; b < blocks; ++b) {
+        const size_t first = (size_t)b * TABLE7_IK_LANES;
+        const size_t m = (n - first < TABLE7_IK_LANES) ? n - first : TABLE7_IK_LANES;
+        table7_ik_block_(m, poses + 16 * first, solutions + TABLE7_IK_MAX_SOLUTIONS * first, counts + first);
+    }
+}
+#else
 void table7_ik_batch(size_t n, const double *poses, double (*solutions)[TABLE7_IK_DOF], int *counts)
 {
     long i;
@@ -423,6 +758,7 @@ void table7_ik_batch(size_t n, const double *poses, double (*solutions)[TABLE7_I
         counts[i] = table7_ik(poses + 16 * i, solutions + TABLE7_IK_MAX_SOLUTIONS * i);
     }
 }
+#endif
 
 void table7_fk(const double q[TABLE7_IK_STATIC TABLE7_IK_DOF],
                double pose[TABLE7_IK_STATIC 16])

@@ -100,8 +100,11 @@ int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
                       const double q_current[TABLE7_IK_STATIC TABLE7_IK_DOF],
                       const double weights[TABLE7_IK_DOF], double q_out[TABLE7_IK_STATIC TABLE7_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
-   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX], the
+   same as table7_ik gives pose by pose. Built with -fno-math-errno for a target with 256-bit
+   vectors (-mavx2, -march=native), several poses at once in SIMD lanes (TABLE7_IK_USE_LANES
+   in the .c says more). Built with OpenMP (-fopenmp), the poses are shared out over the
+   cores (OMP_NUM_THREADS). */
 void table7_ik_batch(size_t n, const double *poses, double (*solutions)[TABLE7_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

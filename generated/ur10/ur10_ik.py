@@ -33,7 +33,7 @@ returns the one nearest the current configuration (Equation 40), or None.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 NAME = "ur10"
 DOF = 6
@@ -50,46 +50,33 @@ UPPER = np.array([6.283185307179586, 6.283185307179586, 6.283185307179586, 6.283
 _LIMIT_SLACK = 1e-12
 
 
-_ATANHI = (4.63647609000806093515e-01, 7.85398163397448278999e-01)
-_ATANLO = (2.26987774529616870924e-17, 3.06161699786838301793e-17)
-
-
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _atan2(y, x):
-    """atan2 with the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993: "Permission
-    to use, copy, modify, and distribute this software is freely granted, provided that this
-    notice is preserved"); finite arguments only, atan2(0, 0) = 0. Faster than libm's here."""
+    """atan2 without a branch: the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993:
+    "Permission to use, copy, modify, and distribute this software is freely granted, provided
+    that this notice is preserved") on |t| <= tan(pi/8), after the reduction atan u = atan c +
+    atan t, c = tan(pi/8), t = (u - c)/(1 + c u) for u in [0, 1]; the octant put back with
+    copysign (the generated C's, which says more). Absolute error below 5e-16 rad, atan2(0, x)
+    exactly 0 or pi; finite arguments only, and ones below 1e-300 in magnitude count as 0. Faster than libm's here, and
+    LLVM runs it in SIMD lanes."""
     ax = abs(x)
     ay = abs(y)
-    swap = ay > ax
-    num = ax if swap else ay
-    den = ay if swap else ax
-    if den == 0.0:
-        return 0.0
-    t = num / den
-    idx = -1
-    if t >= 0.4375:
-        if t < 0.6875:
-            idx = 0
-            t = (2.0 * t - 1.0) / (2.0 + t)
-        else:
-            idx = 1
-            t = (t - 1.0) / (t + 1.0)
+    num = ax if ax < ay else ay
+    big = ax if ax > ay else ay
+    den = big if big > 1e-300 else 1e-300
+    t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num)
     z = t * t
     w = z * z
     s1 = z * (3.33333333333329318027e-01 + w * (1.42857142725034663711e-01 + w * (9.09088713343650656196e-02
          + w * (6.66107313738753120669e-02 + w * (4.97687799461593236017e-02 + w * 1.62858201153657823623e-02)))))
     s2 = w * (-1.99999999998764832476e-01 + w * (-1.11111104054623557880e-01 + w * (-7.69187620504482999495e-02
          + w * (-5.83357013379057348645e-02 + w * -3.65315727442169155270e-02))))
-    if idx < 0:
-        r = t - t * (s1 + s2)
-    else:
-        r = _ATANHI[idx] - ((t * (s1 + s2) - _ATANLO[idx]) - t)
-    if swap:
-        r = (1.57079632679489655800e+00 - r) + 6.12323399573676603587e-17
-    if x < 0.0:
-        r = (3.14159265358979311600e+00 - r) + 1.22464679914735317720e-16
-    return -r if y < 0.0 else r
+    r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18)
+    r = r0 if num > 0.0 else 0.0  # (exactly 0 where num is: c den / den need not round to c)
+    d = ax - ay
+    r1 = (0.7853981633974483 - math.copysign(0.7853981633974483, d)) + math.copysign(r, d)
+    r2 = (1.5707963267948966 - math.copysign(1.5707963267948966, x)) + math.copysign(r1, x)
+    return math.copysign(r2, y)
 
 
 @njit(cache=True)
@@ -103,17 +90,133 @@ def _wrap(x):
 
 
 @njit(cache=True)
-def _solve(pose, hint, out):
-    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
-    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
-    in the configuration that free angles keep in singular poses."""
+def _status(pose):
+    """-1 where the pose holds a NaN or an infinity; 0 beyond the arm's reach (no solution, and
+    no arithmetic that could overflow); 1 otherwise."""
     for i in range(3):
         for j in range(4):
             if not math.isfinite(pose[i, j]):
                 return -1
-    # beyond the arm's reach: no solution, and no arithmetic that could overflow
     if abs(pose[0, 3]) > 3.37 or abs(pose[1, 3]) > 3.37 or abs(pose[2, 3]) > 3.37:
         return 0
+    return 1
+
+
+@njit(cache=True)
+def _usual(pose, hint, out):
+    """The usual pose's solver: the steps of _full without their singular, degenerate and
+    double-root cases. It returns -2 where the pose is such a case; _full then solves it from
+    the start."""
+    n = 0
+    r11 = pose[0, 0]
+    r13 = pose[0, 2]
+    px = pose[0, 3]
+    r21 = pose[1, 0]
+    r23 = pose[1, 2]
+    py = pose[1, 3]
+    r31 = pose[2, 0]
+    r33 = pose[2, 2]
+    pz = pose[2, 3]
+    # wrist point
+    wx = px - 0.0922*r13
+    wy = py - 0.0922*r23
+    # θ1 by 3.2.1: A cos θ + B sin θ = C
+    A1 = -wy
+    rr1 = A1*A1 + wx*wx
+    rho1 = math.sqrt(rr1)
+    if (0.163941 > rho1 + 1.6834409999999997e-10):  # out of reach
+        return n
+    if not (rho1 > 1.6834409999999997e-10):  # a free angle where ρ = 0
+        return -2
+    Cc1 = min(rho1, max(0.163941, -rho1))
+    sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
+    if (sq1 <= 1e-07*rho1):  # a double root
+        return -2
+    i1 = 1.0/rr1
+    for sg1 in (1.0, -1.0):  # the roots of 1
+        t0 = sg1*sq1
+        x1 = A1*Cc1 - t0*wx
+        y1 = A1*t0 + Cc1*wx
+        a1 = _atan2(y1, x1)
+        c1 = i1*x1
+        s1 = i1*y1
+        r11_1 = c1*r11 + r21*s1
+        r13_1 = c1*r13 + r23*s1
+        px_1 = c1*px + py*s1
+        py_1 = pz - 0.1273
+        r31_1 = -c1*r21 + r11*s1
+        r33_1 = -c1*r23 + r13*s1
+        # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
+        # Φ2 from the third column (Equation 30)
+        sq5 = math.sqrt(r13_1*r13_1 + r33*r33)
+        a5p = _atan2(sq5, r33_1)
+        if (sq5 <= 1e-10):  # singular wrist: Φ1 nearest its hint among the values the planar step can reach
+            return -2
+        # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
+        u234px = -r13_1
+        u234py = -r33
+        t3 = 1.0/sq5
+        a234p = _atan2(u234py, u234px)
+        c234p = t3*u234px
+        s234p = t3*u234py
+        # Φ3 = what is left
+        u6px = c234p*r11_1*r33_1 + r31*r33_1*s234p + r31_1*sq5
+        u6py = c234p*r31 - r11_1*s234p
+        u6pn2 = u6px*u6px + u6py*u6py
+        if not (u6pn2 > 1e-24):  # singular: the angle keeps its hint value
+            return -2
+        a6p = _atan2(u6py, u6px)
+        for sg2 in (1.0, -1.0):  # the two wrist solutions (sin Φ2 >= 0, and its mirror)
+            s5 = sg2*sq5
+            c234 = c234p*sg2
+            s234 = s234p*sg2
+            if (sq5 <= 0.0001):  # near the singular wrist: Φ1 into the planar step's reach if the pose allows it
+                return -2
+            # θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2
+            t5 = 0.0922*s5
+            qx2 = c234*t5 + px_1 - 0.1157*s234
+            qy2 = 0.1157*c234 + py_1 + s234*t5
+            # θ2: law of cosines (Equation 35)
+            t6 = qx2*qx2
+            t7 = qy2*qy2
+            C2 = -0.8169934640522876*t6 - 0.8169934640522876*t7 - 0.0384123447712418
+            rr2 = t6 + t7
+            rho2 = math.sqrt(rr2)
+            if (sq1 <= 0.0001683441) and (abs(C2) > rho2 + 1.6834409999999997e-10):  # out of reach near a double root of an earlier equation: its angle turned into this step's reach if the pose allows it
+                return -2
+            if (abs(C2) > rho2 + 1.6834409999999997e-10):  # out of reach
+                continue
+            a234f = (a234p - math.copysign(math.pi, a234p))
+            a234 = a234p if (sg2 > 0.0) else a234f
+            a5 = a5p*sg2
+            a6f = (a6p - math.copysign(math.pi, a6p))
+            a6 = a6p if (sg2 > 0.0) else a6f
+            if not (rho2 > 1.6834409999999997e-10):  # a free angle where ρ = 0
+                return -2
+            Cc2 = min(rho2, max(C2, -rho2))
+            sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + rr2))
+            if (sq2 <= 4.832390441611078e-07*rho2) or (-Cc2*Cc2 + rr2 <= 1.9138508378091498e-13*rho2):  # a double root
+                return -2
+            # the second link's turn from the first at the first root (at the other, minus it)
+            a23r = _atan2(sq2, -Cc2 - 0.612)
+            for sg3 in (1.0, -1.0):  # the roots of 2
+                t1 = sg3*sq2
+                x2 = Cc2*qx2 - qy2*t1
+                y2 = Cc2*qy2 + qx2*t1
+                a2 = _atan2(y2, x2)
+                out[n, 0] = a1
+                out[n, 1] = a2
+                out[n, 2] = a23r*sg3
+                out[n, 3] = _wrap(a234 - _wrap(a2 + a23r*sg3))
+                out[n, 4] = a5
+                out[n, 5] = a6
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def _full(pose, hint, out):
+    """Every case: the pose that _usual bailed on."""
     n = 0
     r11 = pose[0, 0]
     r13 = pose[0, 2]
@@ -143,9 +246,11 @@ def _solve(pose, hint, out):
     rho1 = math.sqrt(rr1)
     if (0.163941 > rho1 + 1.6834409999999997e-10):  # out of reach
         return n
+    # a free angle where ρ = 0
     deg1 = 0.0 if (rho1 > 1.6834409999999997e-10) else 1.0
     Cc1 = min(rho1, max(0.163941, -rho1))
     sq1 = math.sqrt(max(0.0, -Cc1*Cc1 + rr1))
+    # a double root
     one1 = 1.0 if (sq1 <= 1e-07*rho1) else 0.0
     i1 = 1.0/rr1 if (deg1 == 0.0) else 1.0
     nt1 = (1.0 - deg1)*(one1 + 1.0) + 1.0
@@ -204,13 +309,12 @@ def _solve(pose, hint, out):
         # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
         u234px = -r13_1
         u234py = -r33
-        u234pn2 = u234px*u234px + u234py*u234py
         # singular: the angle keeps its hint value
-        u234pxs = u234px if (u234pn2 > 1.0000000000000001e-20) else bx234
-        u234pys = u234py if (u234pn2 > 1.0000000000000001e-20) else by234
-        u234pn = math.sqrt(u234pxs*u234pxs + u234pys*u234pys)
-        a234p = _atan2(u234pys, u234pxs)
+        u234pxs = u234px if (sq5 > 1e-10) else bx234
+        u234pys = u234py if (sq5 > 1e-10) else by234
+        u234pn = sq5 if (sq5 > 1e-10) else math.sqrt(u234pxs*u234pxs + u234pys*u234pys)
         t3 = 1.0/u234pn
+        a234p = _atan2(u234pys, u234pxs)
         c234p = t3*u234pxs
         s234p = t3*u234pys
         # Φ3 = what is left
@@ -231,7 +335,7 @@ def _solve(pose, hint, out):
             s5 = sg2*sq5
             c234 = c234p*sg2
             s234 = s234p*sg2
-            a234f = a234p - math.pi if (a234p >= 0.0) else a234p + math.pi
+            a234f = (a234p - math.copysign(math.pi, a234p))
             a234 = a234p if (sg2 > 0.0) else a234f
             c6 = c6p*sg2
             s6 = s6p*sg2
@@ -291,14 +395,14 @@ def _solve(pose, hint, out):
             ta2_02 = a234n
             if (deg1 == 0.0) and (sq1 <= 0.0001683441) and (sq5 > 0.0001) and (abs(C2) > rho2 + 1.6834409999999997e-10) and (m234n != 1.0):
                 r13_1_t1 = c1*r23 - r13*s1
-                u234pxs_t1 = -r13_1_t1 if (u234pn2 > 1.0000000000000001e-20) else 0.0
-                u234pn_t1 = u234pxs*u234pxs_t1/u234pn
+                sq5_t1 = r13_1*r13_1_t1/sq5
+                u234pxs_t1 = -r13_1_t1 if (sq5 > 1e-10) else 0.0
+                u234pn_t1 = sq5_t1 if (sq5 > 1e-10) else u234pxs*u234pxs_t1/math.sqrt(u234pxs*u234pxs + u234pys*u234pys)
                 c234p_t1 = u234pxs_t1/u234pn - u234pn_t1*u234pxs/(u234pn*u234pn)
                 c234_t1 = c234p_t1*sg2
                 px_1_t1 = c1*py - px*s1
                 s234p_t1 = -u234pn_t1*u234pys/(u234pn*u234pn)
                 s234_t1 = s234p_t1*sg2
-                sq5_t1 = r13_1*r13_1_t1/sq5
                 s5_t1 = sg2*sq5_t1
                 t8 = 0.0922*s5
                 t9 = 0.0922*s5_t1
@@ -348,12 +452,14 @@ def _solve(pose, hint, out):
             if (abs(tC2) > trho2 + 1.6834409999999997e-10):  # out of reach
                 continue
             a5 = a5p*sg2
-            a6f = a6p - math.pi if (a6p >= 0.0) else a6p + math.pi
+            a6f = (a6p - math.copysign(math.pi, a6p))
             a6 = a6p if (sg2 > 0.0) else a6f
             a6n = _atan2(s6n, c6n) if (m234n == 1.0) else a6
+            # a free angle where ρ = 0
             deg2 = 0.0 if (trho2 > 1.6834409999999997e-10) else 1.0
             Cc2 = min(trho2, max(tC2, -trho2))
             sq2 = math.sqrt(max(0.0, -Cc2*Cc2 + trr2))
+            # a double root
             one2 = 1.0 if (sq2 <= 4.832390441611078e-07*trho2) or (-Cc2*Cc2 + trr2 <= 1.9138508378091498e-13*trho2) else 0.0
             # the joints solved before the turn, turned with it
             tdq1_2_q = a1
@@ -408,15 +514,429 @@ def _solve(pose, hint, out):
 
 
 @njit(cache=True)
+def _solve(pose, hint, out):
+    """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
+    or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
+    in the configuration that free angles keep in singular poses."""
+    status = _status(pose)
+    if status <= 0:
+        return status
+    n = _usual(pose, hint, out)
+    return n if n != -2 else _full(pose, hint, out)
+
+
+# ik_batch in SIMD lanes: the usual pose's solver on _LANES poses at once, its loops unrolled into
+# one straight line without a jump, each candidate solution with a flag that says whether it is
+# one, so that LLVM runs the loop over the poses in vector lanes; the poses it flags rare go to
+# _solve. Its wrap, max and min are selects only (the branches of _wrap, and the NaN tests of
+# max and min, would keep the loop scalar), and its divisions are numpy's (no test for a zero
+# divisor).
+_LANES = 64
+_CANDIDATES = 8
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lmax(a, b):
+    return a if a > b else b
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lmin(a, b):
+    return a if a < b else b
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lwrap(x):
+    return x - math.copysign(2.0 * math.pi, x) if abs(x) > math.pi else x
+
+
+@njit(cache=True, error_model="numpy")
+def _lanes(lp, keep, cand, rare):
+    """keep[k * _LANES + i]: candidate k of pose i is a solution, its joint e cand[(k * DOF + e)
+    * _LANES + i]; rare[i]: pose i is one that _solve takes. lp[e, i]: entry e (row-major, 12)
+    of pose i's 4x4."""
+    for i in range(lp.shape[1]):
+        rare_ = False
+        r11 = lp[0, i]
+        r13 = lp[2, i]
+        px = lp[3, i]
+        r21 = lp[4, i]
+        r23 = lp[6, i]
+        py = lp[7, i]
+        r31 = lp[8, i]
+        r33 = lp[10, i]
+        pz = lp[11, i]
+        # wrist point
+        wx = px - 0.0922*r13
+        wy = py - 0.0922*r23
+        # θ1 by 3.2.1: A cos θ + B sin θ = C
+        A1 = -wy
+        rr1 = A1*A1 + wx*wx
+        rho1 = math.sqrt(rr1)
+        ok1 = (0.163941 > rho1 + 1.6834409999999997e-10)
+        ok2 = (not ok1)
+        ok3 = (rho1 > 1.6834409999999997e-10)
+        rare_ = rare_ | (ok2 & (not ok3))
+        Cc1 = _lmin(rho1, _lmax(0.163941, -rho1))
+        sq1 = math.sqrt(_lmax(0.0, -Cc1*Cc1 + rr1))
+        ok4 = (sq1 <= 1e-07*rho1)
+        rare_ = rare_ | (ok2 & ok4)
+        i1 = 1.0/rr1
+        # the roots of 1: sg1 = +1
+        sg1 = 1.0
+        t0 = sg1*sq1
+        x1 = A1*Cc1 - t0*wx
+        y1 = A1*t0 + Cc1*wx
+        a1 = _atan2(y1, x1)
+        c1 = i1*x1
+        s1 = i1*y1
+        r11_1 = c1*r11 + r21*s1
+        r13_1 = c1*r13 + r23*s1
+        px_1 = c1*px + py*s1
+        py_1 = pz - 0.1273
+        r31_1 = -c1*r21 + r11*s1
+        r33_1 = -c1*r23 + r13*s1
+        # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
+        # Φ2 from the third column (Equation 30)
+        sq5 = math.sqrt(r13_1*r13_1 + r33*r33)
+        a5p = _atan2(sq5, r33_1)
+        ok5 = (sq5 <= 1e-10)
+        rare_ = rare_ | (ok2 & ok5)
+        # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
+        u234px = -r13_1
+        u234py = -r33
+        t3 = 1.0/sq5
+        a234p = _atan2(u234py, u234px)
+        c234p = t3*u234px
+        s234p = t3*u234py
+        # Φ3 = what is left
+        u6px = c234p*r11_1*r33_1 + r31*r33_1*s234p + r31_1*sq5
+        u6py = c234p*r31 - r11_1*s234p
+        u6pn2 = u6px*u6px + u6py*u6py
+        ok6 = (u6pn2 > 1e-24)
+        rare_ = rare_ | (ok2 & (not ok6))
+        a6p = _atan2(u6py, u6px)
+        # the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = +1
+        sg2 = 1.0
+        s5 = sg2*sq5
+        c234 = c234p*sg2
+        s234 = s234p*sg2
+        ok7 = (sq5 <= 0.0001)
+        rare_ = rare_ | (ok2 & ok7)
+        # θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2
+        t5 = 0.0922*s5
+        qx2 = c234*t5 + px_1 - 0.1157*s234
+        qy2 = 0.1157*c234 + py_1 + s234*t5
+        # θ2: law of cosines (Equation 35)
+        t6 = qx2*qx2
+        t7 = qy2*qy2
+        C2 = -0.8169934640522876*t6 - 0.8169934640522876*t7 - 0.0384123447712418
+        rr2 = t6 + t7
+        rho2 = math.sqrt(rr2)
+        ok8 = ((sq1 <= 0.0001683441)) & ((abs(C2) > rho2 + 1.6834409999999997e-10))
+        rare_ = rare_ | (ok2 & ok8)
+        ok9 = (abs(C2) > rho2 + 1.6834409999999997e-10)
+        ok10 = ok2 & (not ok9)
+        a234f = (a234p - math.copysign(math.pi, a234p))
+        a234 = a234p if (sg2 > 0.0) else a234f
+        a5 = a5p*sg2
+        a6f = (a6p - math.copysign(math.pi, a6p))
+        a6 = a6p if (sg2 > 0.0) else a6f
+        ok11 = (rho2 > 1.6834409999999997e-10)
+        rare_ = rare_ | (ok10 & (not ok11))
+        Cc2 = _lmin(rho2, _lmax(C2, -rho2))
+        sq2 = math.sqrt(_lmax(0.0, -Cc2*Cc2 + rr2))
+        ok12 = ((sq2 <= 4.832390441611078e-07*rho2)) | ((-Cc2*Cc2 + rr2 <= 1.9138508378091498e-13*rho2))
+        rare_ = rare_ | (ok10 & ok12)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a23r = _atan2(sq2, -Cc2 - 0.612)
+        # the roots of 2: sg3 = +1
+        sg3 = 1.0
+        t1 = sg3*sq2
+        x2 = Cc2*qx2 - qy2*t1
+        y2 = Cc2*qy2 + qx2*t1
+        a2 = _atan2(y2, x2)
+        keep[0 * _LANES + i] = ok10
+        cand[(0 * DOF + 0) * _LANES + i] = a1
+        cand[(0 * DOF + 1) * _LANES + i] = a2
+        cand[(0 * DOF + 2) * _LANES + i] = a23r*sg3
+        cand[(0 * DOF + 3) * _LANES + i] = _lwrap(a234 - _lwrap(a2 + a23r*sg3))
+        cand[(0 * DOF + 4) * _LANES + i] = a5
+        cand[(0 * DOF + 5) * _LANES + i] = a6
+        # the roots of 2: sg3 = -1
+        sg3 = -1.0
+        t1 = sg3*sq2
+        x2 = Cc2*qx2 - qy2*t1
+        y2 = Cc2*qy2 + qx2*t1
+        a2 = _atan2(y2, x2)
+        keep[1 * _LANES + i] = ok10
+        cand[(1 * DOF + 0) * _LANES + i] = a1
+        cand[(1 * DOF + 1) * _LANES + i] = a2
+        cand[(1 * DOF + 2) * _LANES + i] = a23r*sg3
+        cand[(1 * DOF + 3) * _LANES + i] = _lwrap(a234 - _lwrap(a2 + a23r*sg3))
+        cand[(1 * DOF + 4) * _LANES + i] = a5
+        cand[(1 * DOF + 5) * _LANES + i] = a6
+        # the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = -1
+        sg2 = -1.0
+        s5 = sg2*sq5
+        c234 = c234p*sg2
+        s234 = s234p*sg2
+        ok13 = (sq5 <= 0.0001)
+        rare_ = rare_ | (ok13 & ok2)
+        # θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2
+        t5 = 0.0922*s5
+        qx2 = c234*t5 + px_1 - 0.1157*s234
+        qy2 = 0.1157*c234 + py_1 + s234*t5
+        # θ2: law of cosines (Equation 35)
+        t6 = qx2*qx2
+        t7 = qy2*qy2
+        C2 = -0.8169934640522876*t6 - 0.8169934640522876*t7 - 0.0384123447712418
+        rr2 = t6 + t7
+        rho2 = math.sqrt(rr2)
+        ok14 = ((sq1 <= 0.0001683441)) & ((abs(C2) > rho2 + 1.6834409999999997e-10))
+        rare_ = rare_ | (ok14 & ok2)
+        ok15 = (abs(C2) > rho2 + 1.6834409999999997e-10)
+        ok16 = ok2 & (not ok15)
+        a234f = (a234p - math.copysign(math.pi, a234p))
+        a234 = a234p if (sg2 > 0.0) else a234f
+        a5 = a5p*sg2
+        a6f = (a6p - math.copysign(math.pi, a6p))
+        a6 = a6p if (sg2 > 0.0) else a6f
+        ok17 = (rho2 > 1.6834409999999997e-10)
+        rare_ = rare_ | (ok16 & (not ok17))
+        Cc2 = _lmin(rho2, _lmax(C2, -rho2))
+        sq2 = math.sqrt(_lmax(0.0, -Cc2*Cc2 + rr2))
+        ok18 = ((sq2 <= 4.832390441611078e-07*rho2)) | ((-Cc2*Cc2 + rr2 <= 1.9138508378091498e-13*rho2))
+        rare_ = rare_ | (ok16 & ok18)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a23r = _atan2(sq2, -Cc2 - 0.612)
+        # the roots of 2: sg3 = +1
+        sg3 = 1.0
+        t1 = sg3*sq2
+        x2 = Cc2*qx2 - qy2*t1
+        y2 = Cc2*qy2 + qx2*t1
+        a2 = _atan2(y2, x2)
+        keep[2 * _LANES + i] = ok16
+        cand[(2 * DOF + 0) * _LANES + i] = a1
+        cand[(2 * DOF + 1) * _LANES + i] = a2
+        cand[(2 * DOF + 2) * _LANES + i] = a23r*sg3
+        cand[(2 * DOF + 3) * _LANES + i] = _lwrap(a234 - _lwrap(a2 + a23r*sg3))
+        cand[(2 * DOF + 4) * _LANES + i] = a5
+        cand[(2 * DOF + 5) * _LANES + i] = a6
+        # the roots of 2: sg3 = -1
+        sg3 = -1.0
+        t1 = sg3*sq2
+        x2 = Cc2*qx2 - qy2*t1
+        y2 = Cc2*qy2 + qx2*t1
+        a2 = _atan2(y2, x2)
+        keep[3 * _LANES + i] = ok16
+        cand[(3 * DOF + 0) * _LANES + i] = a1
+        cand[(3 * DOF + 1) * _LANES + i] = a2
+        cand[(3 * DOF + 2) * _LANES + i] = a23r*sg3
+        cand[(3 * DOF + 3) * _LANES + i] = _lwrap(a234 - _lwrap(a2 + a23r*sg3))
+        cand[(3 * DOF + 4) * _LANES + i] = a5
+        cand[(3 * DOF + 5) * _LANES + i] = a6
+        # the roots of 1: sg1 = -1
+        sg1 = -1.0
+        t0 = sg1*sq1
+        x1 = A1*Cc1 - t0*wx
+        y1 = A1*t0 + Cc1*wx
+        a1 = _atan2(y1, x1)
+        c1 = i1*x1
+        s1 = i1*y1
+        r11_1 = c1*r11 + r21*s1
+        r13_1 = c1*r13 + r23*s1
+        px_1 = c1*px + py*s1
+        py_1 = pz - 0.1273
+        r31_1 = -c1*r21 + r11*s1
+        r33_1 = -c1*r23 + r13*s1
+        # rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk)
+        # Φ2 from the third column (Equation 30)
+        sq5 = math.sqrt(r13_1*r13_1 + r33*r33)
+        a5p = _atan2(sq5, r33_1)
+        ok19 = (sq5 <= 1e-10)
+        rare_ = rare_ | (ok19 & ok2)
+        # Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest)
+        u234px = -r13_1
+        u234py = -r33
+        t3 = 1.0/sq5
+        a234p = _atan2(u234py, u234px)
+        c234p = t3*u234px
+        s234p = t3*u234py
+        # Φ3 = what is left
+        u6px = c234p*r11_1*r33_1 + r31*r33_1*s234p + r31_1*sq5
+        u6py = c234p*r31 - r11_1*s234p
+        u6pn2 = u6px*u6px + u6py*u6py
+        ok20 = (u6pn2 > 1e-24)
+        rare_ = rare_ | (ok2 & (not ok20))
+        a6p = _atan2(u6py, u6px)
+        # the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = +1
+        sg2 = 1.0
+        s5 = sg2*sq5
+        c234 = c234p*sg2
+        s234 = s234p*sg2
+        ok21 = (sq5 <= 0.0001)
+        rare_ = rare_ | (ok2 & ok21)
+        # θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2
+        t5 = 0.0922*s5
+        qx2 = c234*t5 + px_1 - 0.1157*s234
+        qy2 = 0.1157*c234 + py_1 + s234*t5
+        # θ2: law of cosines (Equation 35)
+        t6 = qx2*qx2
+        t7 = qy2*qy2
+        C2 = -0.8169934640522876*t6 - 0.8169934640522876*t7 - 0.0384123447712418
+        rr2 = t6 + t7
+        rho2 = math.sqrt(rr2)
+        ok22 = ((sq1 <= 0.0001683441)) & ((abs(C2) > rho2 + 1.6834409999999997e-10))
+        rare_ = rare_ | (ok2 & ok22)
+        ok23 = (abs(C2) > rho2 + 1.6834409999999997e-10)
+        ok24 = ok2 & (not ok23)
+        a234f = (a234p - math.copysign(math.pi, a234p))
+        a234 = a234p if (sg2 > 0.0) else a234f
+        a5 = a5p*sg2
+        a6f = (a6p - math.copysign(math.pi, a6p))
+        a6 = a6p if (sg2 > 0.0) else a6f
+        ok25 = (rho2 > 1.6834409999999997e-10)
+        rare_ = rare_ | (ok24 & (not ok25))
+        Cc2 = _lmin(rho2, _lmax(C2, -rho2))
+        sq2 = math.sqrt(_lmax(0.0, -Cc2*Cc2 + rr2))
+        ok26 = ((sq2 <= 4.832390441611078e-07*rho2)) | ((-Cc2*Cc2 + rr2 <= 1.9138508378091498e-13*rho2))
+        rare_ = rare_ | (ok24 & ok26)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a23r = _atan2(sq2, -Cc2 - 0.612)
+        # the roots of 2: sg3 = +1
+        sg3 = 1.0
+        t1 = sg3*sq2
+        x2 = Cc2*qx2 - qy2*t1
+        y2 = Cc2*qy2 + qx2*t1
+        a2 = _atan2(y2, x2)
+        keep[4 * _LANES + i] = ok24
+        cand[(4 * DOF + 0) * _LANES + i] = a1
+        cand[(4 * DOF + 1) * _LANES + i] = a2
+        cand[(4 * DOF + 2) * _LANES + i] = a23r*sg3
+        cand[(4 * DOF + 3) * _LANES + i] = _lwrap(a234 - _lwrap(a2 + a23r*sg3))
+        cand[(4 * DOF + 4) * _LANES + i] = a5
+        cand[(4 * DOF + 5) * _LANES + i] = a6
+        # the roots of 2: sg3 = -1
+        sg3 = -1.0
+        t1 = sg3*sq2
+        x2 = Cc2*qx2 - qy2*t1
+        y2 = Cc2*qy2 + qx2*t1
+        a2 = _atan2(y2, x2)
+        keep[5 * _LANES + i] = ok24
+        cand[(5 * DOF + 0) * _LANES + i] = a1
+        cand[(5 * DOF + 1) * _LANES + i] = a2
+        cand[(5 * DOF + 2) * _LANES + i] = a23r*sg3
+        cand[(5 * DOF + 3) * _LANES + i] = _lwrap(a234 - _lwrap(a2 + a23r*sg3))
+        cand[(5 * DOF + 4) * _LANES + i] = a5
+        cand[(5 * DOF + 5) * _LANES + i] = a6
+        # the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = -1
+        sg2 = -1.0
+        s5 = sg2*sq5
+        c234 = c234p*sg2
+        s234 = s234p*sg2
+        ok27 = (sq5 <= 0.0001)
+        rare_ = rare_ | (ok2 & ok27)
+        # θ2, θ3, θ4 by 3.4.2: planar in the frame of axis 2
+        t5 = 0.0922*s5
+        qx2 = c234*t5 + px_1 - 0.1157*s234
+        qy2 = 0.1157*c234 + py_1 + s234*t5
+        # θ2: law of cosines (Equation 35)
+        t6 = qx2*qx2
+        t7 = qy2*qy2
+        C2 = -0.8169934640522876*t6 - 0.8169934640522876*t7 - 0.0384123447712418
+        rr2 = t6 + t7
+        rho2 = math.sqrt(rr2)
+        ok28 = ((sq1 <= 0.0001683441)) & ((abs(C2) > rho2 + 1.6834409999999997e-10))
+        rare_ = rare_ | (ok2 & ok28)
+        ok29 = (abs(C2) > rho2 + 1.6834409999999997e-10)
+        ok30 = ok2 & (not ok29)
+        a234f = (a234p - math.copysign(math.pi, a234p))
+        a234 = a234p if (sg2 > 0.0) else a234f
+        a5 = a5p*sg2
+        a6f = (a6p - math.copysign(math.pi, a6p))
+        a6 = a6p if (sg2 > 0.0) else a6f
+        ok31 = (rho2 > 1.6834409999999997e-10)
+        rare_ = rare_ | (ok30 & (not ok31))
+        Cc2 = _lmin(rho2, _lmax(C2, -rho2))
+        sq2 = math.sqrt(_lmax(0.0, -Cc2*Cc2 + rr2))
+        ok32 = ((sq2 <= 4.832390441611078e-07*rho2)) | ((-Cc2*Cc2 + rr2 <= 1.9138508378091498e-13*rho2))
+        rare_ = rare_ | (ok30 & ok32)
+        # the second link's turn from the first at the first root (at the other, minus it)
+        a23r = _atan2(sq2, -Cc2 - 0.612)
+        # the roots of 2: sg3 = +1
+        sg3 = 1.0
+        t1 = sg3*sq2
+        x2 = Cc2*qx2 - qy2*t1
+        y2 = Cc2*qy2 + qx2*t1
+        a2 = _atan2(y2, x2)
+        keep[6 * _LANES + i] = ok30
+        cand[(6 * DOF + 0) * _LANES + i] = a1
+        cand[(6 * DOF + 1) * _LANES + i] = a2
+        cand[(6 * DOF + 2) * _LANES + i] = a23r*sg3
+        cand[(6 * DOF + 3) * _LANES + i] = _lwrap(a234 - _lwrap(a2 + a23r*sg3))
+        cand[(6 * DOF + 4) * _LANES + i] = a5
+        cand[(6 * DOF + 5) * _LANES + i] = a6
+        # the roots of 2: sg3 = -1
+        sg3 = -1.0
+        t1 = sg3*sq2
+        x2 = Cc2*qx2 - qy2*t1
+        y2 = Cc2*qy2 + qx2*t1
+        a2 = _atan2(y2, x2)
+        keep[7 * _LANES + i] = ok30
+        cand[(7 * DOF + 0) * _LANES + i] = a1
+        cand[(7 * DOF + 1) * _LANES + i] = a2
+        cand[(7 * DOF + 2) * _LANES + i] = a23r*sg3
+        cand[(7 * DOF + 3) * _LANES + i] = _lwrap(a234 - _lwrap(a2 + a23r*sg3))
+        cand[(7 * DOF + 4) * _LANES + i] = a5
+        cand[(7 * DOF + 5) * _LANES + i] = a6
+        rare[i] = rare_
+
+
+@njit(cache=True)
+def _batch_block(poses, sols, counts, lp, keep, cand, rare):
+    """Up to _LANES poses by the lanes, those they leave to it by _solve."""
+    n = poses.shape[0]
+    for i in range(_LANES):
+        src = i if i < n else 0  # (lanes beyond n: a copy of the first pose)
+        for e in range(12):
+            lp[e, i] = poses[src, e // 4, e % 4]
+    _lanes(lp, keep, cand, rare)
+    for i in range(n):
+        if rare[i] or _status(poses[i]) <= 0:
+            counts[i] = _solve(poses[i], _HINT0, sols[i])
+            continue
+        c = 0
+        for k in range(_CANDIDATES):
+            if keep[k * _LANES + i]:
+                for e in range(DOF):
+                    sols[i, c, e] = cand[(k * DOF + e) * _LANES + i]
+                c += 1
+        counts[i] = c
+
+
+@njit(cache=True)
 def _solve_batch(poses, sols, counts):
-    for i in range(poses.shape[0]):
-        counts[i] = _solve(poses[i], _HINT0, sols[i])
+    lp = np.empty((12, _LANES))
+    keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
+    cand = np.empty(_CANDIDATES * DOF * _LANES)
+    rare = np.empty(_LANES, dtype=np.bool_)
+    for b in range(0, poses.shape[0], _LANES):
+        _batch_block(poses[b:b + _LANES], sols[b:b + _LANES], counts[b:b + _LANES], lp, keep, cand, rare)
 
 
 @njit(cache=True, parallel=True)
 def _solve_batch_parallel(poses, sols, counts):
-    for i in prange(poses.shape[0]):
-        counts[i] = _solve(poses[i], _HINT0, sols[i])
+    blocks = (poses.shape[0] + _LANES - 1) // _LANES
+    threads = min(blocks, get_num_threads())
+    for t in prange(threads):  # (each thread a run of blocks, its buffers made once)
+        lp = np.empty((12, _LANES))
+        keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
+        cand = np.empty(_CANDIDATES * DOF * _LANES)
+        rare = np.empty(_LANES, dtype=np.bool_)
+        for b in range(t * blocks // threads, (t + 1) * blocks // threads):
+            lo = b * _LANES
+            _batch_block(poses[lo:lo + _LANES], sols[lo:lo + _LANES], counts[lo:lo + _LANES], lp, keep, cand, rare)
 
 
 @njit(cache=True)

@@ -104,8 +104,11 @@ int ur3e_ik_nearest(const double pose[UR3E_IK_STATIC 16],
                     const double q_current[UR3E_IK_STATIC UR3E_IK_DOF],
                     const double weights[UR3E_IK_DOF], double q_out[UR3E_IK_STATIC UR3E_IK_DOF]);
 
-/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX].
-   Built with OpenMP (-fopenmp), the poses are shared out over the cores (OMP_NUM_THREADS). */
+/* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX], the
+   same as ur3e_ik gives pose by pose. Built with -fno-math-errno for a target with 256-bit
+   vectors (-mavx2, -march=native), several poses at once in SIMD lanes (UR3E_IK_USE_LANES
+   in the .c says more). Built with OpenMP (-fopenmp), the poses are shared out over the
+   cores (OMP_NUM_THREADS). */
 void ur3e_ik_batch(size_t n, const double *poses, double (*solutions)[UR3E_IK_DOF], int *counts);
 
 /* The tool pose (4x4, row-major) in the world frame for joint values q, radians. */

@@ -4,10 +4,15 @@ and the passes that tidy it: dead-code removal and common-subexpression eliminat
 A program is a flat list of nodes. ``Branch`` opens a loop over a sign (+1, -1) that lasts to
 the end of the program; ``Reject`` abandons the current branch (returns, outside any branch);
 ``Store`` emits one solution.
+
+``usual_path`` derives from a program the one for the usual pose: the same solutions, none of the
+rare cases' work (singular and degenerate poses, double roots), a ``Bail`` where one would begin.
+A solver runs it first and the whole program only where it bailed.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields, replace
 from typing import ClassVar
 
@@ -19,6 +24,13 @@ from ..robot.model import Robot
 
 class Wrap(sp.Function):
     """An angle brought back into [-π, π]; the argument is known to lie within (-3π, 3π)."""
+
+    nargs = 1
+
+
+class HalfTurn(sp.Function):
+    """The angle opposite to one in [-π, π], in [-π, π] too: a − π where a ≥ 0, a + π below
+    (a − copysign(π, a), which takes no branch)."""
 
     nargs = 1
 
@@ -71,7 +83,8 @@ class Reject(Node):
 
 @dataclass
 class Select(Node):
-    """``var = then if cond else other``."""
+    """``var = then if cond else other``. ``usual``: whether ``cond`` holds in the usual pose,
+    where the other side is a rare case's (None: both sides are usual)."""
 
     kind: ClassVar[str] = "select"
     pure: ClassVar[bool] = True
@@ -79,6 +92,18 @@ class Select(Node):
     cond: sp.Basic
     then: sp.Expr
     other: sp.Expr
+    comment: str = ""
+    usual: bool | None = None
+
+
+@dataclass
+class Bail(Node):
+    """Leave the usual pose's program where ``cond`` holds (with ``unless``, where it does not:
+    so that a NaN leaves too): the pose is a rare one, which the whole program solves."""
+
+    kind: ClassVar[str] = "bail"
+    cond: sp.Basic
+    unless: bool = False
     comment: str = ""
 
 
@@ -170,6 +195,8 @@ class Program:
     # a plan on the chain read from tool to base: ``robot`` is that chain, ``original`` the robot
     # as given (the solver's interface); None otherwise
     original: Robot | None = None
+    # the nodes for the usual pose (``usual_path``), run before ``nodes``; None: ``nodes`` alone
+    usual: list | None = None
 
     @property
     def user(self) -> Robot:
@@ -243,7 +270,10 @@ def prune(nodes: list) -> list:
 def cse_blocks(nodes: list) -> list:
     """Share common subexpressions inside each run of consecutive assignments (sympy.cse)."""
     out: list = []
-    temps = sp.numbered_symbols("t")
+    taken: set = set()  # (names an earlier pass already numbered: the usual path's are among them)
+    for nd in nodes:
+        taken |= _uses(nd) | {getattr(nd, "var", None)}
+    temps = sp.numbered_symbols("t", exclude=taken)
     block: list[Assign] = []
 
     def flush() -> None:
@@ -301,11 +331,63 @@ def _repeats(exprs: list) -> bool:
 
 def _subs_node(nd, repl: dict):
     """``nd`` with ``repl`` substituted in everything it reads."""
+    return _map_node(nd, lambda e: e.xreplace(repl))
+
+
+def _map_node(nd, fn):
+    """``nd`` with ``fn`` applied to every expression it reads."""
     changes = {}
     for name in _read_fields(nd):
         v = getattr(nd, name)
-        changes[name] = [e.xreplace(repl) for e in v] if isinstance(v, list) else v.xreplace(repl)
+        changes[name] = [fn(e) for e in v] if isinstance(v, list) else fn(v)
     return replace(nd, **changes) if changes else nd
+
+
+def unwrap(nodes: list) -> list:
+    """Wraps that cannot change their argument dropped (its bound, from the atan2 angles, wraps
+    and branch signs it is made of, is at most π), and a wrap inside a wrap's sum taken out
+    where the sum stays within (-3π, 3π): Wrap(-a + Wrap(a + b)) is b for angles a, b."""
+    bound: dict = {}
+    out = []
+    for nd in nodes:
+        nd = _map_node(nd, lambda e: e.replace(Wrap, lambda u: _unwrapped(u, bound)))
+        if isinstance(nd, Assign):
+            bound[nd.var] = _bound(nd.expr, bound)
+        elif isinstance(nd, Select):
+            a, b = _bound(nd.then, bound), _bound(nd.other, bound)
+            bound[nd.var] = None if a is None or b is None else max(a, b)
+        elif isinstance(nd, Branch):
+            bound[nd.sign] = 1.0
+        out.append(nd)
+    return out
+
+
+def _unwrapped(u, bound: dict) -> sp.Expr:
+    """Wrap(u), simplified as ``unwrap`` says."""
+    inner = sp.Add(*[t.args[0] if isinstance(t, Wrap) else -t.args[1].args[0]
+                     if t.is_Mul and len(t.args) == 2 and t.args[0] == -1 and isinstance(t.args[1], Wrap) else t
+                     for t in sp.Add.make_args(u)])
+    b = _bound(inner, bound)
+    if inner != u and b is not None and b < 3 * math.pi:
+        u = inner
+    b = _bound(u, bound)
+    return u if b is not None and b <= math.pi else Wrap(u)
+
+
+def _bound(e, bound: dict) -> float | None:
+    """An upper bound of |e| (None: unknown)."""
+    if e.is_Number:
+        return abs(float(e))
+    if e.is_Symbol:
+        return bound.get(e)
+    if isinstance(e, (sp.atan2, Wrap, HalfTurn)):
+        return math.pi
+    if e.is_Add or e.is_Mul:
+        parts = [_bound(a, bound) for a in e.args]
+        if any(p is None for p in parts):
+            return None
+        return math.fsum(parts) if e.is_Add else math.prod(parts)
+    return None
 
 
 def inline_trivial(nodes: list) -> list:
@@ -318,7 +400,7 @@ def inline_trivial(nodes: list) -> list:
         # conditions that the robot's numbers already decide
         if isinstance(nd, Select) and nd.cond in (sp.true, sp.false):
             nd = Assign(nd.var, nd.then if nd.cond == sp.true else nd.other, nd.comment)
-        if isinstance(nd, Reject) and nd.cond == sp.false:
+        if isinstance(nd, (Reject, Bail)) and nd.cond == (sp.true if getattr(nd, "unless", False) else sp.false):
             continue
         if isinstance(nd, Assign) and (nd.expr.is_Number or nd.expr.is_Symbol):
             repl[nd.var] = nd.expr
@@ -369,10 +451,66 @@ def _block_end(nodes: list, j: int) -> int:
     raise ValueError("a guarded block without its end")
 
 
+def usual_path(nodes: list) -> list | None:
+    """The program for the usual pose, from the optimised ``nodes``: each guarded block (work that
+    only rare poses need) and each ``Select`` with a ``usual`` side become a ``Bail`` where they
+    would run, and what they define takes its usual value (the block's defaults, the select's
+    usual side), so that later flags and tests they decide fold away. None when ``nodes`` has no
+    rare case."""
+    repl: dict = {}
+    out: list = []
+    rare = False
+    i = 0
+    while i < len(nodes):
+        nd = _subs_node(nodes[i], repl)
+        if isinstance(nd, Guard):
+            repl.update(zip(nd.outputs, nd.defaults))
+            if nd.cond != sp.false:
+                out.append(Bail(nd.cond, comment=nd.comment))
+                repl.update({nd.cond: sp.false, sp.Not(nd.cond): sp.true})
+            rare = True
+            i = _block_end(nodes, i) + 1
+            continue
+        if isinstance(nd, Select) and nd.usual is not None:
+            if nd.cond not in (sp.true, sp.false):
+                out.append(Bail(nd.cond, unless=nd.usual, comment=nd.comment))
+                repl.update({nd.cond: sp.sympify(nd.usual), sp.Not(nd.cond): sp.sympify(not nd.usual)})
+            # (its comment is the rare case's)
+            nd = Assign(nd.var, nd.then if (nd.cond == sp.true or (nd.cond != sp.false and nd.usual)) else nd.other)
+            if nd.expr.is_Number:  # a flag: the guards and selects on it decided at once
+                repl[nd.var] = nd.expr
+            rare = True
+        out.append(nd)
+        i += 1
+    if not rare:
+        return None
+    nodes = prune(unwrap(inline_trivial(out)))
+    nodes = prune(inline_trivial(cse_blocks(nodes)))
+    return _plain_branches(sink(nodes))
+
+
+def _plain_branches(nodes: list) -> list:
+    """Counted loops whose count the usual pose fixes at two roots, sign 1 - 2k, as loops over
+    the sign; a loop's count of solutions before it dropped where nothing reads it."""
+    used: set = set()
+    for nd in nodes:
+        used |= _uses(nd)
+    out = []
+    for nd in nodes:
+        if isinstance(nd, Branch):
+            if nd.trips == 2 and nd.sign_of == 1 - 2 * sp.Symbol(nd.index):
+                nd = replace(nd, trips=None, index="", sign_of=None)
+            if nd.count and sp.Symbol(nd.count) not in used:
+                nd = replace(nd, count="")
+        out.append(nd)
+    return out
+
+
 def optimize(program: Program) -> Program:
     """Prune, share subexpressions, prune again (cse can make a named value dead), then sink
-    values below the rejections that can make them unneeded."""
+    values below the rejections that can make them unneeded; derive the usual pose's program."""
     nodes = prune(inline_trivial(program.nodes))
     nodes = prune(inline_trivial(cse_blocks(nodes)))
     program.nodes = sink(nodes)
+    program.usual = usual_path(program.nodes)
     return program

@@ -242,14 +242,22 @@ class Lowerer:
             c, s = c * hc - s * sg * hs, s * hc + c * sg * hs
         return sp.expand(c), sp.expand(s)
 
-    def unit(self, name: str, x, y, on_zero, comment: str = "", scale: float = 1.0, eps: float = UNIT_EPS
-             ) -> tuple[sp.Symbol, sp.Symbol]:
+    def unit(self, name: str, x, y, on_zero, comment: str = "", scale: float = 1.0, eps: float = UNIT_EPS,
+             norm=None) -> tuple[sp.Symbol, sp.Symbol]:
         """(cos, sin) of the direction of (x, y); a vector shorter than eps·scale has none:
         on_zero = 'reject' abandons the branch; a (cos, sin) pair (from ``hint``) is the value
         the angle keeps (a singular configuration). The angle itself is atan2 of the raw vector
-        (no normalisation needed); the normalised pair is computed only where something uses it."""
+        (no normalisation needed); the normalised pair is computed only where something uses it.
+        ``norm``: the vector's length where the caller has it already (a pair, not a reject)."""
         x = self.assign(f"u{name}x", x, comment)
         y = self.assign(f"u{name}y", y)
+        if norm is not None:
+            xs, ys, nn = sp.Symbol(f"u{name}xs"), sp.Symbol(f"u{name}ys"), sp.Symbol(f"u{name}n")
+            has = norm > sp.Float(eps * scale)
+            self.nodes.append(Select(xs, has, x, on_zero[0], "singular: the angle keeps its hint value", usual=True))
+            self.nodes.append(Select(ys, has, y, on_zero[1], usual=True))
+            self.nodes.append(Select(nn, has, norm, sp.sqrt(xs**2 + ys**2), usual=True))
+            return self._pair(name, xs, ys, 1 / nn)
         n2 = self.assign(f"u{name}n2", x**2 + y**2)
         tiny2 = sp.Float((eps * scale) ** 2)
         if on_zero == "reject":
@@ -258,8 +266,9 @@ class Lowerer:
             nn = self.assign(f"u{name}n", sp.sqrt(n2))
         else:
             xs, ys = sp.Symbol(f"u{name}xs"), sp.Symbol(f"u{name}ys")
-            self.nodes.append(Select(xs, n2 > tiny2, x, on_zero[0], "singular: the angle keeps its hint value"))
-            self.nodes.append(Select(ys, n2 > tiny2, y, on_zero[1]))
+            self.nodes.append(Select(xs, n2 > tiny2, x, on_zero[0], "singular: the angle keeps its hint value",
+                                     usual=True))
+            self.nodes.append(Select(ys, n2 > tiny2, y, on_zero[1], usual=True))
             nn = self.assign(f"u{name}n", sp.sqrt(xs**2 + ys**2))
         return self._pair(name, xs, ys, 1 / nn)
 
@@ -317,7 +326,7 @@ class Lowerer:
                 A, B, C, rho2, rho = turned
         self.nodes.append(Reject(sp.Abs(C) > rho + eps, "out of reach"))
         deg = sp.Symbol(f"deg{name}")
-        self.nodes.append(Select(deg, rho > eps, sp.Integer(0), sp.Integer(1)))
+        self.nodes.append(Select(deg, rho > eps, sp.Integer(0), sp.Integer(1), "a free angle where ρ = 0", usual=True))
         cc = self.assign(f"Cc{name}", sp.Min(sp.Max(C, -rho, evaluate=False), rho, evaluate=False))
         disc = self.assign(f"sq{name}", sp.sqrt(sp.Max(rho2 - cc**2, 0, evaluate=False)))
         # a double root: round-off of order √ε·ρ in the discriminant would split it in two
@@ -328,7 +337,7 @@ class Lowerer:
             # and within round-off: A, B, C carry errors of order ε times the robot's size (not
             # ρ), which put ρ² − C² at up to DUP_NOISE·size·ρ where the root is exactly double
             double = sp.Or(double, rho2 - cc**2 <= sp.Float(DUP_NOISE * self.scale) * rho)
-        self.nodes.append(Select(one, double, sp.Integer(1), sp.Integer(0)))
+        self.nodes.append(Select(one, double, sp.Integer(1), sp.Integer(0), "a double root", usual=False))
         # sg = 0 is the root θ0 where the two meet, sg = ±1 the roots θ0 ± β. The loop turns once
         # for a free angle (sg = 0, its hint), twice for two roots (sg = +1, -1), three times for a
         # double one (sg = 0, +1, -1): that is one configuration, θ0, and θ0 ± β only if θ0 gave no

@@ -17,10 +17,21 @@ def _float_literal(x: sp.Float) -> str:
 
 
 class _Literals:
-    """What both printers print alike: exact literals, and small powers as products (pow and
-    ** cost more and read worse). ``_SQRT`` names the square root."""
+    """What both printers print alike: exact literals, small powers as products (pow and
+    ** cost more and read worse), max and min of several as nested calls of two. ``_SQRT`` names
+    the square root; ``blocks``: the language has block scopes (a lane program's unrolled loop
+    turns are blocks of their own, or, without, follow one another at one indentation)."""
 
     _SQRT = "sqrt"
+    blocks = True
+
+    def _fold(self, fn: str, expr) -> str:
+        # two arguments each: nest them left to right
+        args = [self._print(a) for a in expr.args]
+        out = args[0]
+        for a in args[1:]:
+            out = f"{fn}({out}, {a})"
+        return out
 
     def _print_Float(self, expr):
         return _float_literal(expr)
@@ -76,17 +87,56 @@ class PyPrinter(_Literals, PythonCodePrinter):
     """Python for numba: math.* functions, exact float literals, small powers multiplied out."""
 
     _SQRT = "math.sqrt"
+    blocks = False
 
     def __init__(self, prefix: str = "") -> None:
         # the module's own names (_wrap, _atan2) need no prefix: a module is its namespace
         super().__init__({"fully_qualified_modules": True, "standard": "python3"})
         self.prefix = prefix
 
+    # In the lane program of a batch (``lanes``: a loop that LLVM runs in SIMD lanes), truth
+    # values are joined by & and | (and and or are jumps), and wrap, max and min are the
+    # module's select-only versions.
+    lanes: bool = False
+
     def _print_Abs(self, expr):
         return f"abs({self._print(expr.args[0])})"
 
+    def _print_Not(self, expr):
+        # a comparison prints in parentheses already
+        inner = self._print(expr.args[0])
+        if self.lanes:
+            return f"(not {inner})"
+        return f"not {inner}" if isinstance(expr.args[0], sp.core.relational.Relational) else f"not ({inner})"
+
+    def _print_And(self, expr):
+        if self.lanes:
+            return " & ".join(self._print(a) if a.is_Symbol or isinstance(a, sp.Not) else f"({self._print(a)})"
+                              for a in expr.args)
+        return super()._print_And(expr)
+
+    def _print_Or(self, expr):
+        if self.lanes:
+            return " | ".join(self._print(a) if a.is_Symbol else f"({self._print(a)})" for a in expr.args)
+        return super()._print_Or(expr)
+
+    def _print_Max(self, expr):
+        if self.lanes:
+            return self._fold("_lmax", expr)
+        return super()._print_Max(expr)
+
+    def _print_Min(self, expr):
+        if self.lanes:
+            return self._fold("_lmin", expr)
+        return super()._print_Min(expr)
+
+
     def _print_Wrap(self, expr):
-        return f"_wrap({self._print(expr.args[0])})"
+        return f"_{'l' if self.lanes else ''}wrap({self._print(expr.args[0])})"
+
+    def _print_HalfTurn(self, expr):
+        a = self._print(expr.args[0])
+        return f"({a} - math.copysign(math.pi, {a}))"
 
     def _print_atan2(self, expr):
         return f"_atan2({self._print(expr.args[0])}, {self._print(expr.args[1])})"
@@ -107,6 +157,7 @@ class CPrinter(_Literals, C99CodePrinter):
         self.prefix = prefix
         macro = {fn: f"{prefix.upper()}IK_{m}" for m, fn in C_MATH.items()}
         self._SQRT = macro["sqrt"]
+        self._COPYSIGN = macro["copysign"]
         self.known_functions = {**self.known_functions, "Abs": macro["fabs"], "sin": macro["sin"],
                                 "cos": macro["cos"], "floor": macro["floor"], "ceiling": macro["ceil"],
                                 "sqrt": macro["sqrt"]}
@@ -138,12 +189,25 @@ class CPrinter(_Literals, C99CodePrinter):
     def _print_Unequality(self, expr):
         return self._equal(expr, "!=")
 
+    # In the lane program of a batch (``lanes``: a loop that compilers run in SIMD lanes), the
+    # truth values are ints joined by & and |, and max, min are bit-mask selects: && and || are
+    # jumps, and gcc splits sqrt(max(0, x)) at x = 0 into two paths; either keeps the loop scalar.
+    lanes: bool = False
+
     def _print_Or(self, expr):
         # && inside || in parentheses, as -Wparentheses (in -Wall) asks
         from sympy.printing.precedence import precedence
 
+        if self.lanes:
+            return " | ".join(self._print(a) if a.is_Symbol else f"({self._print(a)})" for a in expr.args)
         return " || ".join(f"({self._print(a)})" if isinstance(a, sp.And) else self.parenthesize(a, precedence(expr))
                            for a in expr.args)
+
+    def _print_And(self, expr):
+        if self.lanes:
+            return " & ".join(f"({self._print(a)})" if not (a.is_Symbol or isinstance(a, sp.Not)) else self._print(a)
+                              for a in expr.args)
+        return super()._print_And(expr)
 
     def _element(self, array: str, index: list[int], shape) -> str:
         # C arrays here are flat: row-major offset of a multi-dimensional subscript
@@ -154,6 +218,10 @@ class CPrinter(_Literals, C99CodePrinter):
 
     def _print_Wrap(self, expr):
         return f"{self.prefix}wrap_({self._print(expr.args[0])})"
+
+    def _print_HalfTurn(self, expr):
+        a = self._print(expr.args[0])
+        return f"({a} - {self._COPYSIGN}(3.141592653589793, {a}))"
 
     def _print_Pi(self, expr):
         return "3.141592653589793"  # M_PI is not C99
@@ -171,18 +239,11 @@ class CPrinter(_Literals, C99CodePrinter):
     def _print_BooleanFalse(self, expr):
         return "0"
 
-    def _fold(self, fn: str, expr) -> str:
-        # two arguments each: nest them left to right
-        args = [self._print(a) for a in expr.args]
-        out = args[0]
-        for a in args[1:]:
-            out = f"{fn}({out}, {a})"
-        return out
 
     # the solver's own max/min (the template defines them): a comparison and a select, where
     # C99's fmax/fmin are library calls unless -ffinite-math-only
     def _print_Max(self, expr):
-        return self._fold(f"{self.prefix}max_", expr)
+        return self._fold(f"{self.prefix}{'l' if self.lanes else ''}max_", expr)
 
     def _print_Min(self, expr):
-        return self._fold(f"{self.prefix}min_", expr)
+        return self._fold(f"{self.prefix}{'l' if self.lanes else ''}min_", expr)

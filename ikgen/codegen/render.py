@@ -88,6 +88,8 @@ def _lines(nodes: list, printer) -> list[SimpleNamespace]:
         rec = dict(kind=nd.kind, depth=depth, n=seen[nd.kind])
         for f in fields(nd):
             v = getattr(nd, f.name)
+            if f.name == "cond" and getattr(nd, "unless", False):
+                v = sp.Not(v, evaluate=False)  # (not folded into the opposite test, which a NaN passes)
             if isinstance(v, sp.Symbol) and f.metadata.get("defines"):
                 rec[f.name] = str(v)
             elif isinstance(v, sp.Basic):
@@ -102,12 +104,12 @@ def _lines(nodes: list, printer) -> list[SimpleNamespace]:
     return out
 
 
-def _loads(program: Program) -> list[Assign]:
+def _loads(program: Program, nodes: list) -> list[Assign]:
     """The solver's first nodes: read the pose entries (row-major) and the hint entries (cos,
-    sin of each joint's theta) that the program uses; loading the others would be dead code
-    (and a warning in C)."""
+    sin of each joint's theta) that ``nodes`` use; loading the others would be dead code (and a
+    warning in C)."""
     used: set = set()
-    for nd in program.nodes:
+    for nd in nodes:
         used |= _uses(nd)
     pose = [Assign(s, POSE[k // 4, k % 4]) for k, s in enumerate(program.inputs) if s in used]
     hint = [Assign(h, HINT[2 * k + i]) for k, pair in enumerate(program.hints) for i, h in enumerate(pair) if h in used]
@@ -160,7 +162,8 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         slides=[str(k + 1) for k, j in enumerate(r.joints) if j.prismatic],
         lower=[repr(j.limits[0]) if j.limits else "-1e300" for j in r.joints],
         upper=[repr(j.limits[1]) if j.limits else "1e300" for j in r.joints],
-        lines=_lines(_loads(program) + program.nodes, printer),
+        lines=_lines(_loads(program, program.nodes) + program.nodes, printer),
+        usual_lines=program.usual and _lines(_loads(program, program.usual) + program.usual, printer),
         fk_lines=_lines(exact_fk_nodes(r) if program.plan.reversed else fk_nodes(program), printer),
         verify=program.verify,
         tolerance=program.plan.tolerance,
@@ -171,11 +174,36 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         exact=([[repr(float(x)) for x in f[:3].ravel()] for f in exact_frames(program.robot)]
                if program.plan.refined else []),
         reverse=_reverse(program),
+        lanes=_lanes(program, spec.printer_class()(f"{r.name}_"), printer.ints),
     )
     env = _env(spec.text_escaper())
     return {pat.format(name=r.name): _unused_math_dropped(env.get_template(f"{spec.templates}/{tpl}").render(**ctx),
                                                           r.name.upper())
             for tpl, pat in spec.files}
+
+
+def _lanes(program: Program, printer, ints: frozenset) -> SimpleNamespace | None:
+    """The lane program of the usual pose's solver (``ikgen.codegen.lanes``), printed for the
+    batch by ``printer`` (set to print lanes): None for a solver without one (refined, reversed,
+    or no usual path)."""
+    from .lanes import lanes
+
+    if not hasattr(printer, "lanes") or program.usual is None or program.plan.refined or program.plan.reversed:
+        return None  # (a printer without ``lanes`` prints no lane program)
+    printer.lanes, printer.ints = True, ints
+    ln = lanes(program.usual)
+    if ln is None:
+        return None
+    used: set = set()
+    for nd in ln.nodes:
+        used |= _uses(nd)
+    lines = _lines(ln.nodes, printer)[:-1]
+    for rec in lines:  # (inside the loop over the lanes)
+        rec.depth = rec.depth + 1 if getattr(printer, "blocks", True) else 1
+    exprs = [e for nd in ln.nodes for e in _node_exprs(nd)]
+    return SimpleNamespace(candidates=ln.candidates, lines=lines,
+                           loads=[(str(s), k) for k, s in enumerate(program.inputs) if s in used],
+                           max=any(e.has(sp.Max) for e in exprs), min=any(e.has(sp.Min) for e in exprs))
 
 
 def _reverse(program: Program) -> SimpleNamespace | None:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .ir import Assign, Branch, EndGuard, Guard, Select, Wrap
+from .ir import Assign, Branch, EndGuard, Guard, HalfTurn, Select, Wrap
 
 
 class NotSmooth(Exception):
@@ -46,7 +46,7 @@ def _visible(nodes: list) -> dict:
 def _smooth(expr):
     """``expr`` with Wrap (a shift by whole turns), Max, Min and Abs written as pieces sympy can
     differentiate."""
-    expr = sp.sympify(expr).replace(Wrap, lambda u: u)
+    expr = sp.sympify(expr).replace(Wrap, lambda u: u).replace(HalfTurn, lambda u: u)
     expr = expr.replace(sp.Abs, lambda u: sp.Piecewise((u, u >= 0), (-u, True)))
     return expr.replace(lambda e: isinstance(e, (sp.Max, sp.Min)), lambda e: e.rewrite(sp.Piecewise))
 

@@ -34,7 +34,9 @@ from .tolerances import ORTHO_TOL, ROW_TOL  # noqa: F401  (ikgen.build.ORTHO_TOL
 if TYPE_CHECKING:
     from ..codegen.ir import Program
 
-C_FLAGS = ["-std=c99", "-O2", "-fPIC", "-shared"]
+# (-fno-math-errno: the solver never reads errno, and with it sqrt can be a vector instruction,
+# which ik_batch's SIMD lanes need)
+C_FLAGS = ["-std=c99", "-O2", "-fno-math-errno", "-fPIC", "-shared"]
 # ik_batch(parallel=True) gives each thread at least this many poses (fewer: one thread does all)
 PARALLEL_MIN = 500
 
@@ -149,9 +151,23 @@ class NumbaSolver:
         self.ik_limited, self.ik_nearest = module.ik_limited, module.ik_nearest
 
 
+def vector_flags() -> list[str]:
+    """The flags for this machine's 256-bit vectors, which ik_batch's SIMD lanes run in: AVX2
+    and FMA where the processor has both (read from /proc/cpuinfo), else none."""
+    try:
+        text = Path("/proc/cpuinfo").read_text(errors="replace")
+    except OSError:
+        return []
+    flags = next((line.split(":", 1)[1].split() for line in text.splitlines() if line.startswith("flags")), [])
+    return ["-mavx2", "-mfma"] if {"avx2", "fma"} <= set(flags) else []
+
+
 def compile_c(src_dir: Path, name: str) -> Path:
-    """Compile ``<name>_ik.c`` in src_dir into a shared library (once); returns its path."""
-    lib = src_dir / f"lib{name}_ik.so"
+    """Compile ``<name>_ik.c`` in src_dir into a shared library (once); returns its path. A
+    library built for this machine's vectors is named for them, so that a cache shared with a
+    machine without them never loads it there."""
+    vec = vector_flags()
+    lib = src_dir / f"lib{name}_ik{'.avx2' if vec else ''}.so"
     src = src_dir / f"{name}_ik.c"
     if lib.exists() and lib.stat().st_mtime >= src.stat().st_mtime:
         return lib
@@ -159,7 +175,7 @@ def compile_c(src_dir: Path, name: str) -> Path:
     if not cc:
         raise IkgenError("no C compiler found (set CC or install cc/gcc) to build the C backend")
     tmp = lib.with_suffix(f".tmp{os.getpid()}.so")
-    r = subprocess.run([cc, *C_FLAGS, "-o", str(tmp), str(src), "-lm"], capture_output=True, text=True)
+    r = subprocess.run([cc, *C_FLAGS, *vec, "-o", str(tmp), str(src), "-lm"], capture_output=True, text=True)
     if r.returncode != 0:
         raise IkgenError(f"compiling {src} failed:\n{r.stderr.strip()}")
     tmp.replace(lib)

@@ -97,7 +97,9 @@ class Rotation(RotationProblem):
             free = _free_sum(lw, step, names[0], (cb, sq), T, Rm)
             what = "keeps its hint value" if free is None else "is the value above"
             cs1 = lw.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], free or lw.hint_chain(0),
-                          f"Φ1 (singular when sin Φ2 = 0: Φ1 {what}, Φ3 takes the rest)", eps=SING_EPS)
+                          f"Φ1 (singular when sin Φ2 = 0: Φ1 {what}, Φ3 takes the rest)", eps=SING_EPS, norm=sq)
+            # (not from R's third row, which Rotz(Φ1) leaves alone: near sin Φ2 = 0 its entries are
+            # small and their round-off would cost up to 1e-16 / sin Φ2 rad in Φ3)
             cs3 = lw.unit(f"{names[2]}p", *_left(cs1, (cb, sq), E, Rm), lw.hint_chain(2), "Φ3 = what is left")
             axial = _axial(lw, E, Rm, T) if free is None else None
             sg = lw.branch("the two wrist solutions (sin Φ2 >= 0, and its mirror)")
@@ -628,13 +630,12 @@ def _mirror(lw: "Lowerer", name: str, cs, sg):
     """(cos, sin) and angle of φ on the sg = +1 branch, of φ + π on the other."""
     import sympy as sp
 
-    from ...codegen.ir import Select
+    from ...codegen.ir import HalfTurn, Select
 
     c = lw.assign(f"c{name}", sg * cs[0])
     s = lw.assign(f"s{name}", sg * cs[1])
     ap = lw.angle[cs[0]]
-    af, a = sp.Symbol(f"a{name}f"), sp.Symbol(f"a{name}")
-    lw.nodes.append(Select(af, ap >= 0, ap - sp.pi, ap + sp.pi))
+    af, a = lw.assign(f"a{name}f", HalfTurn(ap)), sp.Symbol(f"a{name}")
     lw.nodes.append(Select(a, sg > 0, ap, af))
     lw.angle[c] = a
     return c, s
