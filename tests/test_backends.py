@@ -146,7 +146,9 @@ end at depth {{ l.depth }}
 @pytest.fixture
 def fake_backend(tmp_path, monkeypatch):
     """A backend "fake" (runtime "fakert"): its printer and loader in a module of its own, its
-    templates in a folder of their own; registered in BACKENDS and nowhere else."""
+    templates in a folder of their own; registered in BACKENDS and nowhere else. (A cache of its
+    own: the session's holds the other backends' files of the same robot.)"""
+    monkeypatch.setenv("IKGEN_CACHE", str(tmp_path / "cache"))
     (tmp_path / "fakeprinter.py").write_text(FAKE_PRINTER)
     folder = tmp_path / "templates" / "fake"
     folder.mkdir(parents=True)

@@ -131,6 +131,9 @@ BOT1_INLINE_ double bot1_sel_(uint64_t m, double a, double b)
  * 0 (atan2(0, 0) = 0).
  * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
  * twice as long.
+ *
+ * The batch's lane program takes a copy whose max, min and select are bit-mask selects: a ?: there
+ * can leave a jump in the loop, which keeps it out of the vector lanes.
  */
 BOT1_INLINE_ double bot1_atan2_(double y, double x)
 {
@@ -158,6 +161,7 @@ BOT1_INLINE_ double bot1_atan2_(double y, double x)
     const double r2 = (1.5707963267948966 - BOT1_IK_COPYSIGN(1.5707963267948966, x)) + BOT1_IK_COPYSIGN(r1, x);
     return BOT1_IK_COPYSIGN(r2, y);
 }
+
 /* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
 BOT1_INLINE_ double bot1_wrap_(double x)
 {
@@ -637,6 +641,35 @@ int bot1_ik_nearest(const double pose[BOT1_IK_STATIC 16],
 BOT1_INLINE_ double bot1_lmax_(double a, double b) { return bot1_sel_(-(uint64_t)(a > b), a, b); }
 BOT1_INLINE_ double bot1_lmin_(double a, double b) { return bot1_sel_(-(uint64_t)(a < b), a, b); }
 
+/* atan2 above, its max, min and select as bit-mask selects */
+BOT1_INLINE_ double bot1_latan2_(double y, double x)
+{
+    static const double aT[11] = {
+        3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+        -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+        6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+        -3.65315727442169155270e-02, 1.62858201153657823623e-02};
+    const double ax = BOT1_IK_FABS(x);
+    const double ay = BOT1_IK_FABS(y);
+    const double num = bot1_lmin_(ax, ay);
+    const double den = bot1_lmax_(bot1_lmax_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
+    const double z = t * t;
+    const double w = z * z;
+    const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
+    const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = bot1_sel_(-(uint64_t)(num > 0.0), r0, 0.0);
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - BOT1_IK_COPYSIGN(0.7853981633974483, d)) + BOT1_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - BOT1_IK_COPYSIGN(1.5707963267948966, x)) + BOT1_IK_COPYSIGN(r1, x);
+    return BOT1_IK_COPYSIGN(r2, y);
+}
+
+
 /* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
    is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
 static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_IK_CANDIDATES_][BOT1_IK_LANES],
@@ -682,7 +715,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
             const int ok4 = BOT1_IK_FABS(C1) > rho1 + 1.7500000000000002e-10;
             const int ok5 = ok2 & !ok4;
             const double y3 = 0.5*Cc3;
-            const double a3 = bot1_atan2_(y3, x3);
+            const double a3 = bot1_latan2_(y3, x3);
             const double s3 = 4.0*y3;
             const int ok6 = rho1 > 1.7500000000000002e-10;
             rare_ |= (uint64_t)(ok5 & !ok6);
@@ -692,8 +725,8 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
             rare_ |= (uint64_t)(ok5 & ok7);
             const double t2 = Cc1 - 0.35;
             /* the second link's turn from the first at the first root (at the other, minus it) */
-            const double a1r = bot1_atan2_(-sq1, t2);
-            const double a1u = bot1_atan2_(-0.2, ux1);
+            const double a1r = bot1_latan2_(-sq1, t2);
+            const double a1u = bot1_latan2_(-0.2, ux1);
             const double i1u = 1.0/BOT1_IK_SQRT((sq1*sq1 + t2*t2)*(ux1*ux1 + 0.04000000000000001));
             const double i1 = 1.0/rr1;
             { /* the roots of 1: sg2 = +1 */
@@ -701,7 +734,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 const double t3 = sg2*sq1;
                 const double x1 = Cc1*wx - t3*wy;
                 const double y1 = Cc1*wy + t3*wx;
-                const double a1 = bot1_atan2_(y1, x1);
+                const double a1 = bot1_latan2_(y1, x1);
                 const double c1 = i1*x1;
                 const double s1 = i1*y1;
                 const double t15 = sg2*sq1;
@@ -730,12 +763,12 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = bot1_atan2_(sq5, r33_3);
+                const double a5p = bot1_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const int ok8 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok5 & !ok8);
                 const double t14 = 1.0/sq5;
-                const double a4p = bot1_atan2_(r23_3, r13_3);
+                const double a4p = bot1_latan2_(r23_3, r13_3);
                 const double c4p = r13_3*t14;
                 const double s4p = r23_3*t14;
                 /* Φ3 = what is left */
@@ -744,7 +777,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok9 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok5 & !ok9);
-                const double a6p = bot1_atan2_(u6py, u6px);
+                const double a6p = bot1_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -781,7 +814,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 const double t3 = sg2*sq1;
                 const double x1 = Cc1*wx - t3*wy;
                 const double y1 = Cc1*wy + t3*wx;
-                const double a1 = bot1_atan2_(y1, x1);
+                const double a1 = bot1_latan2_(y1, x1);
                 const double c1 = i1*x1;
                 const double s1 = i1*y1;
                 const double t15 = sg2*sq1;
@@ -810,12 +843,12 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = bot1_atan2_(sq5, r33_3);
+                const double a5p = bot1_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const int ok10 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok5 & !ok10);
                 const double t14 = 1.0/sq5;
-                const double a4p = bot1_atan2_(r23_3, r13_3);
+                const double a4p = bot1_latan2_(r23_3, r13_3);
                 const double c4p = r13_3*t14;
                 const double s4p = r23_3*t14;
                 /* Φ3 = what is left */
@@ -824,7 +857,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok11 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok5 & !ok11);
-                const double a6p = bot1_atan2_(u6py, u6px);
+                const double a6p = bot1_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -872,7 +905,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
             const int ok12 = BOT1_IK_FABS(C1) > rho1 + 1.7500000000000002e-10;
             const int ok13 = ok2 & !ok12;
             const double y3 = 0.5*Cc3;
-            const double a3 = bot1_atan2_(y3, x3);
+            const double a3 = bot1_latan2_(y3, x3);
             const double s3 = 4.0*y3;
             const int ok14 = rho1 > 1.7500000000000002e-10;
             rare_ |= (uint64_t)(ok13 & !ok14);
@@ -882,8 +915,8 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
             rare_ |= (uint64_t)(ok13 & ok15);
             const double t2 = Cc1 - 0.35;
             /* the second link's turn from the first at the first root (at the other, minus it) */
-            const double a1r = bot1_atan2_(-sq1, t2);
-            const double a1u = bot1_atan2_(-0.2, ux1);
+            const double a1r = bot1_latan2_(-sq1, t2);
+            const double a1u = bot1_latan2_(-0.2, ux1);
             const double i1u = 1.0/BOT1_IK_SQRT((sq1*sq1 + t2*t2)*(ux1*ux1 + 0.04000000000000001));
             const double i1 = 1.0/rr1;
             { /* the roots of 1: sg2 = +1 */
@@ -891,7 +924,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 const double t3 = sg2*sq1;
                 const double x1 = Cc1*wx - t3*wy;
                 const double y1 = Cc1*wy + t3*wx;
-                const double a1 = bot1_atan2_(y1, x1);
+                const double a1 = bot1_latan2_(y1, x1);
                 const double c1 = i1*x1;
                 const double s1 = i1*y1;
                 const double t15 = sg2*sq1;
@@ -920,12 +953,12 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = bot1_atan2_(sq5, r33_3);
+                const double a5p = bot1_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const int ok16 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok13 & !ok16);
                 const double t14 = 1.0/sq5;
-                const double a4p = bot1_atan2_(r23_3, r13_3);
+                const double a4p = bot1_latan2_(r23_3, r13_3);
                 const double c4p = r13_3*t14;
                 const double s4p = r23_3*t14;
                 /* Φ3 = what is left */
@@ -934,7 +967,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok17 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok13 & !ok17);
-                const double a6p = bot1_atan2_(u6py, u6px);
+                const double a6p = bot1_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -971,7 +1004,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 const double t3 = sg2*sq1;
                 const double x1 = Cc1*wx - t3*wy;
                 const double y1 = Cc1*wy + t3*wx;
-                const double a1 = bot1_atan2_(y1, x1);
+                const double a1 = bot1_latan2_(y1, x1);
                 const double c1 = i1*x1;
                 const double s1 = i1*y1;
                 const double t15 = sg2*sq1;
@@ -1000,12 +1033,12 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = BOT1_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = bot1_atan2_(sq5, r33_3);
+                const double a5p = bot1_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const int ok18 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok13 & !ok18);
                 const double t14 = 1.0/sq5;
-                const double a4p = bot1_atan2_(r23_3, r13_3);
+                const double a4p = bot1_latan2_(r23_3, r13_3);
                 const double c4p = r13_3*t14;
                 const double s4p = r23_3*t14;
                 /* Φ3 = what is left */
@@ -1014,7 +1047,7 @@ static void bot1_lanes_(const double lp[12][BOT1_IK_LANES], uint64_t keep[BOT1_I
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok19 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok13 & !ok19);
-                const double a6p = bot1_atan2_(u6py, u6px);
+                const double a6p = bot1_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;

@@ -871,9 +871,9 @@ def _solve_batch(poses, sols, counts):
 
 
 @njit(cache=True, parallel=True)
-def _solve_batch_parallel(poses, sols, counts):
+def _solve_batch_parallel(poses, sols, counts, threads):
     blocks = (poses.shape[0] + _LANES - 1) // _LANES
-    threads = min(blocks, get_num_threads())
+    threads = max(1, min(blocks, threads))
     for t in prange(threads):  # (each thread a run of blocks, its buffers made once)
         lp = np.empty((12, _LANES))
         keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
@@ -1181,7 +1181,11 @@ def ik_batch(poses, parallel=False):
     p = _as_poses(poses, 3)
     sols = np.full((p.shape[0], MAX_SOLUTIONS, DOF), np.nan)  # rows beyond a pose's count stay NaN
     counts = np.zeros(p.shape[0], dtype=np.int64)
-    (_solve_batch_parallel if parallel else _solve_batch)(p, sols, counts)
+    if parallel:
+        # (numba's thread count read here: a global read inside would keep the function from its cache)
+        _solve_batch_parallel(p, sols, counts, get_num_threads())
+    else:
+        _solve_batch(p, sols, counts)
     return sols, counts
 
 

@@ -131,6 +131,9 @@ BOT2_INLINE_ double bot2_sel_(uint64_t m, double a, double b)
  * 0 (atan2(0, 0) = 0).
  * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
  * twice as long.
+ *
+ * The batch's lane program takes a copy whose max, min and select are bit-mask selects: a ?: there
+ * can leave a jump in the loop, which keeps it out of the vector lanes.
  */
 BOT2_INLINE_ double bot2_atan2_(double y, double x)
 {
@@ -158,6 +161,7 @@ BOT2_INLINE_ double bot2_atan2_(double y, double x)
     const double r2 = (1.5707963267948966 - BOT2_IK_COPYSIGN(1.5707963267948966, x)) + BOT2_IK_COPYSIGN(r1, x);
     return BOT2_IK_COPYSIGN(r2, y);
 }
+
 /* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
 BOT2_INLINE_ double bot2_wrap_(double x)
 {
@@ -860,6 +864,35 @@ int bot2_ik_nearest(const double pose[BOT2_IK_STATIC 16],
 BOT2_INLINE_ double bot2_lmax_(double a, double b) { return bot2_sel_(-(uint64_t)(a > b), a, b); }
 BOT2_INLINE_ double bot2_lmin_(double a, double b) { return bot2_sel_(-(uint64_t)(a < b), a, b); }
 
+/* atan2 above, its max, min and select as bit-mask selects */
+BOT2_INLINE_ double bot2_latan2_(double y, double x)
+{
+    static const double aT[11] = {
+        3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+        -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+        6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+        -3.65315727442169155270e-02, 1.62858201153657823623e-02};
+    const double ax = BOT2_IK_FABS(x);
+    const double ay = BOT2_IK_FABS(y);
+    const double num = bot2_lmin_(ax, ay);
+    const double den = bot2_lmax_(bot2_lmax_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
+    const double z = t * t;
+    const double w = z * z;
+    const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
+    const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = bot2_sel_(-(uint64_t)(num > 0.0), r0, 0.0);
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - BOT2_IK_COPYSIGN(0.7853981633974483, d)) + BOT2_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - BOT2_IK_COPYSIGN(1.5707963267948966, x)) + BOT2_IK_COPYSIGN(r1, x);
+    return BOT2_IK_COPYSIGN(r2, y);
+}
+
+
 /* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
    is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
 static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_IK_CANDIDATES_][BOT2_IK_LANES],
@@ -883,12 +916,12 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
         /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
         /* Φ2 from the third column (Equation 30) */
         const double sq3 = BOT2_IK_SQRT(r13*r13 + r23*r23);
-        const double a3p = bot2_atan2_(sq3, r33);
+        const double a3p = bot2_latan2_(sq3, r33);
         const int ok1 = sq3 <= 1e-10;
         rare_ |= (uint64_t)(ok1);
         /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
         const double t6 = 1.0/sq3;
-        const double a12p = bot2_atan2_(r23, r13);
+        const double a12p = bot2_latan2_(r23, r13);
         const double c12p = r13*t6;
         const double s12p = r23*t6;
         /* Φ3 = what is left */
@@ -898,7 +931,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
         const int ok2 = u456pn2 > 1e-24;
         rare_ |= (uint64_t)(!ok2);
         const double u456pn = BOT2_IK_SQRT(u456px*u456px + u456py*u456py);
-        const double a456p = bot2_atan2_(u456py, u456px);
+        const double a456p = bot2_latan2_(u456py, u456px);
         const double t7 = 1.0/u456pn;
         const double c456p = t7*u456px;
         const double s456p = t7*u456py;
@@ -960,7 +993,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                 const double rho4 = BOT2_IK_SQRT(rr4);
                 const int ok9 = BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10;
                 const int ok10 = ok6 & !ok9;
-                const double a1 = bot2_atan2_(y1, x1);
+                const double a1 = bot2_latan2_(y1, x1);
                 const double c2 = c1*c12 + s1*s12;
                 const double s2 = c1*s12 - c12*s1;
                 const int ok11 = rho4 > 2.1000000000000002e-10;
@@ -970,7 +1003,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                 const int ok12 = (sq4 <= 4.4444444444444444e-07*rho4) | (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4);
                 rare_ |= (uint64_t)(ok10 & ok12);
                 /* the second link's turn from the first at the first root (at the other, minus it) */
-                const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+                const double a45r = bot2_latan2_(-sq4, Cc4 - 0.25);
                 const double i4 = 1.0/rr4;
                 { /* the roots of 4: sg3 = +1 */
                     const double sg3 = 1.0;
@@ -1047,7 +1080,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                     const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                     const int ok13 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
                     const int ok14 = ok10 & !ok13;
-                    const double a4 = bot2_atan2_(y4, x4);
+                    const double a4 = bot2_latan2_(y4, x4);
                     keep[0][i] = (uint64_t)(ok14);
                     cand[0][0][i] = a1;
                     cand[0][1][i] = bot2_wrap_(-a1 + a12);
@@ -1131,7 +1164,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                     const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                     const int ok15 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
                     const int ok16 = ok10 & !ok15;
-                    const double a4 = bot2_atan2_(y4, x4);
+                    const double a4 = bot2_latan2_(y4, x4);
                     keep[1][i] = (uint64_t)(ok16);
                     cand[1][0][i] = a1;
                     cand[1][1][i] = bot2_wrap_(-a1 + a12);
@@ -1161,7 +1194,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                 const double rho4 = BOT2_IK_SQRT(rr4);
                 const int ok17 = BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10;
                 const int ok18 = ok6 & !ok17;
-                const double a1 = bot2_atan2_(y1, x1);
+                const double a1 = bot2_latan2_(y1, x1);
                 const double c2 = c1*c12 + s1*s12;
                 const double s2 = c1*s12 - c12*s1;
                 const int ok19 = rho4 > 2.1000000000000002e-10;
@@ -1171,7 +1204,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                 const int ok20 = (sq4 <= 4.4444444444444444e-07*rho4) | (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4);
                 rare_ |= (uint64_t)(ok18 & ok20);
                 /* the second link's turn from the first at the first root (at the other, minus it) */
-                const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+                const double a45r = bot2_latan2_(-sq4, Cc4 - 0.25);
                 const double i4 = 1.0/rr4;
                 { /* the roots of 4: sg3 = +1 */
                     const double sg3 = 1.0;
@@ -1248,7 +1281,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                     const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                     const int ok21 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
                     const int ok22 = ok18 & !ok21;
-                    const double a4 = bot2_atan2_(y4, x4);
+                    const double a4 = bot2_latan2_(y4, x4);
                     keep[2][i] = (uint64_t)(ok22);
                     cand[2][0][i] = a1;
                     cand[2][1][i] = bot2_wrap_(-a1 + a12);
@@ -1332,7 +1365,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                     const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                     const int ok23 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
                     const int ok24 = ok18 & !ok23;
-                    const double a4 = bot2_atan2_(y4, x4);
+                    const double a4 = bot2_latan2_(y4, x4);
                     keep[3][i] = (uint64_t)(ok24);
                     cand[3][0][i] = a1;
                     cand[3][1][i] = bot2_wrap_(-a1 + a12);
@@ -1401,7 +1434,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                 const double rho4 = BOT2_IK_SQRT(rr4);
                 const int ok31 = BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10;
                 const int ok32 = ok28 & !ok31;
-                const double a1 = bot2_atan2_(y1, x1);
+                const double a1 = bot2_latan2_(y1, x1);
                 const double c2 = c1*c12 + s1*s12;
                 const double s2 = c1*s12 - c12*s1;
                 const int ok33 = rho4 > 2.1000000000000002e-10;
@@ -1411,7 +1444,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                 const int ok34 = (sq4 <= 4.4444444444444444e-07*rho4) | (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4);
                 rare_ |= (uint64_t)(ok32 & ok34);
                 /* the second link's turn from the first at the first root (at the other, minus it) */
-                const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+                const double a45r = bot2_latan2_(-sq4, Cc4 - 0.25);
                 const double i4 = 1.0/rr4;
                 { /* the roots of 4: sg3 = +1 */
                     const double sg3 = 1.0;
@@ -1488,7 +1521,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                     const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                     const int ok35 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
                     const int ok36 = ok32 & !ok35;
-                    const double a4 = bot2_atan2_(y4, x4);
+                    const double a4 = bot2_latan2_(y4, x4);
                     keep[4][i] = (uint64_t)(ok36);
                     cand[4][0][i] = a1;
                     cand[4][1][i] = bot2_wrap_(-a1 + a12);
@@ -1572,7 +1605,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                     const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                     const int ok37 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
                     const int ok38 = ok32 & !ok37;
-                    const double a4 = bot2_atan2_(y4, x4);
+                    const double a4 = bot2_latan2_(y4, x4);
                     keep[5][i] = (uint64_t)(ok38);
                     cand[5][0][i] = a1;
                     cand[5][1][i] = bot2_wrap_(-a1 + a12);
@@ -1602,7 +1635,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                 const double rho4 = BOT2_IK_SQRT(rr4);
                 const int ok39 = BOT2_IK_FABS(C4) > rho4 + 2.1000000000000002e-10;
                 const int ok40 = ok28 & !ok39;
-                const double a1 = bot2_atan2_(y1, x1);
+                const double a1 = bot2_latan2_(y1, x1);
                 const double c2 = c1*c12 + s1*s12;
                 const double s2 = c1*s12 - c12*s1;
                 const int ok41 = rho4 > 2.1000000000000002e-10;
@@ -1612,7 +1645,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                 const int ok42 = (sq4 <= 4.4444444444444444e-07*rho4) | (-Cc4*Cc4 + rr4 <= 2.3874235921539367e-13*rho4);
                 rare_ |= (uint64_t)(ok40 & ok42);
                 /* the second link's turn from the first at the first root (at the other, minus it) */
-                const double a45r = bot2_atan2_(-sq4, Cc4 - 0.25);
+                const double a45r = bot2_latan2_(-sq4, Cc4 - 0.25);
                 const double i4 = 1.0/rr4;
                 { /* the roots of 4: sg3 = +1 */
                     const double sg3 = 1.0;
@@ -1689,7 +1722,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                     const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                     const int ok43 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
                     const int ok44 = ok40 & !ok43;
-                    const double a4 = bot2_atan2_(y4, x4);
+                    const double a4 = bot2_latan2_(y4, x4);
                     keep[6][i] = (uint64_t)(ok44);
                     cand[6][0][i] = a1;
                     cand[6][1][i] = bot2_wrap_(-a1 + a12);
@@ -1773,7 +1806,7 @@ static void bot2_lanes_(const double lp[12][BOT2_IK_LANES], uint64_t keep[BOT2_I
                     const double err_p = (0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38)*(0.1*f3_13 + f5_14 - px + 0.1*t37 + 0.1*t38) + (0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40)*(0.1*f3_23 + f5_24 - py + 0.1*t39 + 0.1*t40) + (f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42)*(f5_34 - pz + 0.1*r33 + 0.1*t41 + 0.1*t42);
                     const int ok45 = (err_p > 4.410000000000001e-16) | (err_r > 1.0000000000000001e-16);
                     const int ok46 = ok40 & !ok45;
-                    const double a4 = bot2_atan2_(y4, x4);
+                    const double a4 = bot2_latan2_(y4, x4);
                     keep[7][i] = (uint64_t)(ok46);
                     cand[7][0][i] = a1;
                     cand[7][1][i] = bot2_wrap_(-a1 + a12);

@@ -29,7 +29,7 @@ returns the one nearest the current configuration (Equation 40), or None.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 NAME = "gantry3"
 DOF = 3
@@ -143,7 +143,7 @@ def _solve_batch(poses, sols, counts):
 
 
 @njit(cache=True, parallel=True)
-def _solve_batch_parallel(poses, sols, counts):
+def _solve_batch_parallel(poses, sols, counts, threads):
     for i in prange(poses.shape[0]):
         counts[i] = _solve(poses[i], _HINT0, sols[i])
 
@@ -395,7 +395,11 @@ def ik_batch(poses, parallel=False):
     p = _as_poses(poses, 3)
     sols = np.full((p.shape[0], MAX_SOLUTIONS, DOF), np.nan)  # rows beyond a pose's count stay NaN
     counts = np.zeros(p.shape[0], dtype=np.int64)
-    (_solve_batch_parallel if parallel else _solve_batch)(p, sols, counts)
+    if parallel:
+        # (numba's thread count read here: a global read inside would keep the function from its cache)
+        _solve_batch_parallel(p, sols, counts, get_num_threads())
+    else:
+        _solve_batch(p, sols, counts)
     return sols, counts
 
 

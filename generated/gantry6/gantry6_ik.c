@@ -117,6 +117,9 @@ GANTRY6_INLINE_ bool gantry6_all_finite_(const double *x, int n)
  * 0 (atan2(0, 0) = 0).
  * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
  * twice as long.
+ *
+ * The batch's lane program takes a copy whose max, min and select are bit-mask selects: a ?: there
+ * can leave a jump in the loop, which keeps it out of the vector lanes.
  */
 GANTRY6_INLINE_ double gantry6_atan2_(double y, double x)
 {
@@ -144,6 +147,7 @@ GANTRY6_INLINE_ double gantry6_atan2_(double y, double x)
     const double r2 = (1.5707963267948966 - GANTRY6_IK_COPYSIGN(1.5707963267948966, x)) + GANTRY6_IK_COPYSIGN(r1, x);
     return GANTRY6_IK_COPYSIGN(r2, y);
 }
+
 /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
 GANTRY6_INLINE_ bool gantry6_beyond_(const double pose[16])
 {
@@ -448,6 +452,53 @@ int gantry6_ik_nearest(const double pose[GANTRY6_IK_STATIC 16],
 #define GANTRY6_IK_LANES 8
 #endif
 #define GANTRY6_IK_CANDIDATES_ 2
+/* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
+   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
+   random poses mispredict */
+GANTRY6_INLINE_ double gantry6_sel_(uint64_t m, double a, double b)
+{
+    uint64_t ia;
+    uint64_t ib;
+    GANTRY6_IK_BITS_(ia, a);
+    GANTRY6_IK_BITS_(ib, b);
+    ia = (ia & m) | (ib & ~m);
+    GANTRY6_IK_BITS_(a, ia);
+    return a;
+}
+
+
+/* max and min as bit-mask selects (a ?: here would let gcc split sqrt(max(0, x)) into two paths) */
+GANTRY6_INLINE_ double gantry6_lmax_(double a, double b) { return gantry6_sel_(-(uint64_t)(a > b), a, b); }
+GANTRY6_INLINE_ double gantry6_lmin_(double a, double b) { return gantry6_sel_(-(uint64_t)(a < b), a, b); }
+
+/* atan2 above, its max, min and select as bit-mask selects */
+GANTRY6_INLINE_ double gantry6_latan2_(double y, double x)
+{
+    static const double aT[11] = {
+        3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+        -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+        6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+        -3.65315727442169155270e-02, 1.62858201153657823623e-02};
+    const double ax = GANTRY6_IK_FABS(x);
+    const double ay = GANTRY6_IK_FABS(y);
+    const double num = gantry6_lmin_(ax, ay);
+    const double den = gantry6_lmax_(gantry6_lmax_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
+    const double z = t * t;
+    const double w = z * z;
+    const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
+    const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = gantry6_sel_(-(uint64_t)(num > 0.0), r0, 0.0);
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - GANTRY6_IK_COPYSIGN(0.7853981633974483, d)) + GANTRY6_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - GANTRY6_IK_COPYSIGN(1.5707963267948966, x)) + GANTRY6_IK_COPYSIGN(r1, x);
+    return GANTRY6_IK_COPYSIGN(r2, y);
+}
+
 
 /* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
    is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
@@ -480,12 +531,12 @@ static void gantry6_lanes_(const double lp[12][GANTRY6_IK_LANES], uint64_t keep[
         /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
         /* Φ2 from the third column (Equation 30) */
         const double sq5 = GANTRY6_IK_SQRT(r23_3*r23_3 + r33*r33);
-        const double a5p = gantry6_atan2_(sq5, r13);
+        const double a5p = gantry6_latan2_(sq5, r13);
         /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
         const int ok1 = sq5 > 1e-10;
         rare_ |= (uint64_t)(!ok1);
         const double t0 = 1.0/sq5;
-        const double a4p = gantry6_atan2_(r23_3, r33);
+        const double a4p = gantry6_latan2_(r23_3, r33);
         const double c4p = r33*t0;
         const double s4p = r23_3*t0;
         /* Φ3 = what is left */
@@ -494,7 +545,7 @@ static void gantry6_lanes_(const double lp[12][GANTRY6_IK_LANES], uint64_t keep[
         const double u6pn2 = u6px*u6px + u6py*u6py;
         const int ok2 = u6pn2 > 1e-24;
         rare_ |= (uint64_t)(!ok2);
-        const double a6p = gantry6_atan2_(u6py, u6px);
+        const double a6p = gantry6_latan2_(u6py, u6px);
         { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg1 = +1 */
             const double sg1 = 1.0;
             const double a5 = a5p*sg1;

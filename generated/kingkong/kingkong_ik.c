@@ -131,6 +131,9 @@ KINGKONG_INLINE_ double kingkong_sel_(uint64_t m, double a, double b)
  * 0 (atan2(0, 0) = 0).
  * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
  * twice as long.
+ *
+ * The batch's lane program takes a copy whose max, min and select are bit-mask selects: a ?: there
+ * can leave a jump in the loop, which keeps it out of the vector lanes.
  */
 KINGKONG_INLINE_ double kingkong_atan2_(double y, double x)
 {
@@ -158,6 +161,7 @@ KINGKONG_INLINE_ double kingkong_atan2_(double y, double x)
     const double r2 = (1.5707963267948966 - KINGKONG_IK_COPYSIGN(1.5707963267948966, x)) + KINGKONG_IK_COPYSIGN(r1, x);
     return KINGKONG_IK_COPYSIGN(r2, y);
 }
+
 /* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
 KINGKONG_INLINE_ double kingkong_wrap_(double x)
 {
@@ -759,6 +763,35 @@ int kingkong_ik_nearest(const double pose[KINGKONG_IK_STATIC 16],
 KINGKONG_INLINE_ double kingkong_lmax_(double a, double b) { return kingkong_sel_(-(uint64_t)(a > b), a, b); }
 KINGKONG_INLINE_ double kingkong_lmin_(double a, double b) { return kingkong_sel_(-(uint64_t)(a < b), a, b); }
 
+/* atan2 above, its max, min and select as bit-mask selects */
+KINGKONG_INLINE_ double kingkong_latan2_(double y, double x)
+{
+    static const double aT[11] = {
+        3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+        -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+        6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+        -3.65315727442169155270e-02, 1.62858201153657823623e-02};
+    const double ax = KINGKONG_IK_FABS(x);
+    const double ay = KINGKONG_IK_FABS(y);
+    const double num = kingkong_lmin_(ax, ay);
+    const double den = kingkong_lmax_(kingkong_lmax_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
+    const double z = t * t;
+    const double w = z * z;
+    const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
+    const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = kingkong_sel_(-(uint64_t)(num > 0.0), r0, 0.0);
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - KINGKONG_IK_COPYSIGN(0.7853981633974483, d)) + KINGKONG_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - KINGKONG_IK_COPYSIGN(1.5707963267948966, x)) + KINGKONG_IK_COPYSIGN(r1, x);
+    return KINGKONG_IK_COPYSIGN(r2, y);
+}
+
+
 /* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
    is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
 static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t keep[KINGKONG_IK_CANDIDATES_][KINGKONG_IK_LANES],
@@ -797,7 +830,7 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
             const double t0 = sg1*sq1;
             const double x1 = A1*Cc1 - t0*wx;
             const double y1 = A1*t0 + Cc1*wx;
-            const double a1 = kingkong_atan2_(y1, x1);
+            const double a1 = kingkong_latan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;
             const double r11_1 = c1*r11 + r21*s1;
@@ -809,14 +842,14 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
             /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
             /* Φ2 from the third column (Equation 30) */
             const double sq5 = KINGKONG_IK_SQRT(r13_1*r13_1 + r33*r33);
-            const double a5p = kingkong_atan2_(sq5, r33_1);
+            const double a5p = kingkong_latan2_(sq5, r33_1);
             const int ok5 = sq5 <= 1e-10;
             rare_ |= (uint64_t)(ok2 & ok5);
             /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
             const double u234px = -r13_1;
             const double u234py = -r33;
             const double t3 = 1.0/sq5;
-            const double a234p = kingkong_atan2_(u234py, u234px);
+            const double a234p = kingkong_latan2_(u234py, u234px);
             const double c234p = t3*u234px;
             const double s234p = t3*u234py;
             /* Φ3 = what is left */
@@ -825,7 +858,7 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
             const double u6pn2 = u6px*u6px + u6py*u6py;
             const int ok6 = u6pn2 > 1e-24;
             rare_ |= (uint64_t)(ok2 & !ok6);
-            const double a6p = kingkong_atan2_(u6py, u6px);
+            const double a6p = kingkong_latan2_(u6py, u6px);
             { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = +1 */
                 const double sg2 = 1.0;
                 const double s5 = sg2*sq5;
@@ -859,13 +892,13 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
                 const int ok12 = (sq2 <= 4.686843684368437e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.333955879090354e-13*rho2);
                 rare_ |= (uint64_t)(ok10 & ok12);
                 /* the second link's turn from the first at the first root (at the other, minus it) */
-                const double a23r = kingkong_atan2_(sq2, -Cc2 - 0.42501);
+                const double a23r = kingkong_latan2_(sq2, -Cc2 - 0.42501);
                 { /* the roots of 2: sg3 = +1 */
                     const double sg3 = 1.0;
                     const double t1 = sg3*sq2;
                     const double x2 = Cc2*qx2 - qy2*t1;
                     const double y2 = Cc2*qy2 + qx2*t1;
-                    const double a2 = kingkong_atan2_(y2, x2);
+                    const double a2 = kingkong_latan2_(y2, x2);
                     keep[0][i] = (uint64_t)(ok10);
                     cand[0][0][i] = a1;
                     cand[0][1][i] = a2;
@@ -879,7 +912,7 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
                     const double t1 = sg3*sq2;
                     const double x2 = Cc2*qx2 - qy2*t1;
                     const double y2 = Cc2*qy2 + qx2*t1;
-                    const double a2 = kingkong_atan2_(y2, x2);
+                    const double a2 = kingkong_latan2_(y2, x2);
                     keep[1][i] = (uint64_t)(ok10);
                     cand[1][0][i] = a1;
                     cand[1][1][i] = a2;
@@ -922,13 +955,13 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
                 const int ok18 = (sq2 <= 4.686843684368437e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.333955879090354e-13*rho2);
                 rare_ |= (uint64_t)(ok16 & ok18);
                 /* the second link's turn from the first at the first root (at the other, minus it) */
-                const double a23r = kingkong_atan2_(sq2, -Cc2 - 0.42501);
+                const double a23r = kingkong_latan2_(sq2, -Cc2 - 0.42501);
                 { /* the roots of 2: sg3 = +1 */
                     const double sg3 = 1.0;
                     const double t1 = sg3*sq2;
                     const double x2 = Cc2*qx2 - qy2*t1;
                     const double y2 = Cc2*qy2 + qx2*t1;
-                    const double a2 = kingkong_atan2_(y2, x2);
+                    const double a2 = kingkong_latan2_(y2, x2);
                     keep[2][i] = (uint64_t)(ok16);
                     cand[2][0][i] = a1;
                     cand[2][1][i] = a2;
@@ -942,7 +975,7 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
                     const double t1 = sg3*sq2;
                     const double x2 = Cc2*qx2 - qy2*t1;
                     const double y2 = Cc2*qy2 + qx2*t1;
-                    const double a2 = kingkong_atan2_(y2, x2);
+                    const double a2 = kingkong_latan2_(y2, x2);
                     keep[3][i] = (uint64_t)(ok16);
                     cand[3][0][i] = a1;
                     cand[3][1][i] = a2;
@@ -958,7 +991,7 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
             const double t0 = sg1*sq1;
             const double x1 = A1*Cc1 - t0*wx;
             const double y1 = A1*t0 + Cc1*wx;
-            const double a1 = kingkong_atan2_(y1, x1);
+            const double a1 = kingkong_latan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;
             const double r11_1 = c1*r11 + r21*s1;
@@ -970,14 +1003,14 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
             /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
             /* Φ2 from the third column (Equation 30) */
             const double sq5 = KINGKONG_IK_SQRT(r13_1*r13_1 + r33*r33);
-            const double a5p = kingkong_atan2_(sq5, r33_1);
+            const double a5p = kingkong_latan2_(sq5, r33_1);
             const int ok19 = sq5 <= 1e-10;
             rare_ |= (uint64_t)(ok19 & ok2);
             /* Φ1 (singular when sin Φ2 = 0: Φ1 is the value above, Φ3 takes the rest) */
             const double u234px = -r13_1;
             const double u234py = -r33;
             const double t3 = 1.0/sq5;
-            const double a234p = kingkong_atan2_(u234py, u234px);
+            const double a234p = kingkong_latan2_(u234py, u234px);
             const double c234p = t3*u234px;
             const double s234p = t3*u234py;
             /* Φ3 = what is left */
@@ -986,7 +1019,7 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
             const double u6pn2 = u6px*u6px + u6py*u6py;
             const int ok20 = u6pn2 > 1e-24;
             rare_ |= (uint64_t)(ok2 & !ok20);
-            const double a6p = kingkong_atan2_(u6py, u6px);
+            const double a6p = kingkong_latan2_(u6py, u6px);
             { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg2 = +1 */
                 const double sg2 = 1.0;
                 const double s5 = sg2*sq5;
@@ -1020,13 +1053,13 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
                 const int ok26 = (sq2 <= 4.686843684368437e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.333955879090354e-13*rho2);
                 rare_ |= (uint64_t)(ok24 & ok26);
                 /* the second link's turn from the first at the first root (at the other, minus it) */
-                const double a23r = kingkong_atan2_(sq2, -Cc2 - 0.42501);
+                const double a23r = kingkong_latan2_(sq2, -Cc2 - 0.42501);
                 { /* the roots of 2: sg3 = +1 */
                     const double sg3 = 1.0;
                     const double t1 = sg3*sq2;
                     const double x2 = Cc2*qx2 - qy2*t1;
                     const double y2 = Cc2*qy2 + qx2*t1;
-                    const double a2 = kingkong_atan2_(y2, x2);
+                    const double a2 = kingkong_latan2_(y2, x2);
                     keep[4][i] = (uint64_t)(ok24);
                     cand[4][0][i] = a1;
                     cand[4][1][i] = a2;
@@ -1040,7 +1073,7 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
                     const double t1 = sg3*sq2;
                     const double x2 = Cc2*qx2 - qy2*t1;
                     const double y2 = Cc2*qy2 + qx2*t1;
-                    const double a2 = kingkong_atan2_(y2, x2);
+                    const double a2 = kingkong_latan2_(y2, x2);
                     keep[5][i] = (uint64_t)(ok24);
                     cand[5][0][i] = a1;
                     cand[5][1][i] = a2;
@@ -1083,13 +1116,13 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
                 const int ok32 = (sq2 <= 4.686843684368437e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.333955879090354e-13*rho2);
                 rare_ |= (uint64_t)(ok30 & ok32);
                 /* the second link's turn from the first at the first root (at the other, minus it) */
-                const double a23r = kingkong_atan2_(sq2, -Cc2 - 0.42501);
+                const double a23r = kingkong_latan2_(sq2, -Cc2 - 0.42501);
                 { /* the roots of 2: sg3 = +1 */
                     const double sg3 = 1.0;
                     const double t1 = sg3*sq2;
                     const double x2 = Cc2*qx2 - qy2*t1;
                     const double y2 = Cc2*qy2 + qx2*t1;
-                    const double a2 = kingkong_atan2_(y2, x2);
+                    const double a2 = kingkong_latan2_(y2, x2);
                     keep[6][i] = (uint64_t)(ok30);
                     cand[6][0][i] = a1;
                     cand[6][1][i] = a2;
@@ -1103,7 +1136,7 @@ static void kingkong_lanes_(const double lp[12][KINGKONG_IK_LANES], uint64_t kee
                     const double t1 = sg3*sq2;
                     const double x2 = Cc2*qx2 - qy2*t1;
                     const double y2 = Cc2*qy2 + qx2*t1;
-                    const double a2 = kingkong_atan2_(y2, x2);
+                    const double a2 = kingkong_latan2_(y2, x2);
                     keep[7][i] = (uint64_t)(ok30);
                     cand[7][0][i] = a1;
                     cand[7][1][i] = a2;

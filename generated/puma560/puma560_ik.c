@@ -131,6 +131,9 @@ PUMA560_INLINE_ double puma560_sel_(uint64_t m, double a, double b)
  * 0 (atan2(0, 0) = 0).
  * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
  * twice as long.
+ *
+ * The batch's lane program takes a copy whose max, min and select are bit-mask selects: a ?: there
+ * can leave a jump in the loop, which keeps it out of the vector lanes.
  */
 PUMA560_INLINE_ double puma560_atan2_(double y, double x)
 {
@@ -158,6 +161,7 @@ PUMA560_INLINE_ double puma560_atan2_(double y, double x)
     const double r2 = (1.5707963267948966 - PUMA560_IK_COPYSIGN(1.5707963267948966, x)) + PUMA560_IK_COPYSIGN(r1, x);
     return PUMA560_IK_COPYSIGN(r2, y);
 }
+
 /* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
 PUMA560_INLINE_ double puma560_wrap_(double x)
 {
@@ -634,6 +638,35 @@ int puma560_ik_nearest(const double pose[PUMA560_IK_STATIC 16],
 PUMA560_INLINE_ double puma560_lmax_(double a, double b) { return puma560_sel_(-(uint64_t)(a > b), a, b); }
 PUMA560_INLINE_ double puma560_lmin_(double a, double b) { return puma560_sel_(-(uint64_t)(a < b), a, b); }
 
+/* atan2 above, its max, min and select as bit-mask selects */
+PUMA560_INLINE_ double puma560_latan2_(double y, double x)
+{
+    static const double aT[11] = {
+        3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+        -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+        6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+        -3.65315727442169155270e-02, 1.62858201153657823623e-02};
+    const double ax = PUMA560_IK_FABS(x);
+    const double ay = PUMA560_IK_FABS(y);
+    const double num = puma560_lmin_(ax, ay);
+    const double den = puma560_lmax_(puma560_lmax_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
+    const double z = t * t;
+    const double w = z * z;
+    const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
+    const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = puma560_sel_(-(uint64_t)(num > 0.0), r0, 0.0);
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - PUMA560_IK_COPYSIGN(0.7853981633974483, d)) + PUMA560_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - PUMA560_IK_COPYSIGN(1.5707963267948966, x)) + PUMA560_IK_COPYSIGN(r1, x);
+    return PUMA560_IK_COPYSIGN(r2, y);
+}
+
+
 /* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
    is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
 static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[PUMA560_IK_CANDIDATES_][PUMA560_IK_LANES],
@@ -683,7 +716,7 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
             const double rho2 = PUMA560_IK_SQRT(rr2);
             const int ok5 = PUMA560_IK_FABS(C2) > rho2 + 1.70578e-10;
             const int ok6 = ok2 & !ok5;
-            const double a1 = puma560_atan2_(y1, x1);
+            const double a1 = puma560_latan2_(y1, x1);
             const double r11_1 = c1*r11 + r21*s1;
             const double r13_1 = c1*r13 + r23*s1;
             const double r31_1 = -c1*r21 + r11*s1;
@@ -695,14 +728,14 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
             const int ok8 = (sq2 <= 5.002759670788737e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.939247340487782e-13*rho2);
             rare_ |= (uint64_t)(ok6 & ok8);
             /* the second link's turn from the first at the first root (at the other, minus it) */
-            const double a2r = puma560_atan2_(-sq2, Cc2 - 0.4318);
+            const double a2r = puma560_latan2_(-sq2, Cc2 - 0.4318);
             const double i2 = 1.0/rr2;
             { /* the roots of 2: sg2 = +1 */
                 const double sg2 = 1.0;
                 const double t8 = sg2*sq2;
                 const double x2 = Cc2*wx_1 - t8*wy_1;
                 const double y2 = Cc2*wy_1 + t8*wx_1;
-                const double a2 = puma560_atan2_(y2, x2);
+                const double a2 = puma560_latan2_(y2, x2);
                 const double c2 = i2*x2;
                 const double s2 = i2*y2;
                 const double t9 = sg2*sq2;
@@ -722,14 +755,14 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = PUMA560_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = puma560_atan2_(sq5, r33_3);
+                const double a5p = puma560_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const double u4px = -r13_3;
                 const double u4py = -r23_3;
                 const int ok9 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok6 & !ok9);
                 const double t7 = 1.0/sq5;
-                const double a4p = puma560_atan2_(u4py, u4px);
+                const double a4p = puma560_latan2_(u4py, u4px);
                 const double c4p = t7*u4px;
                 const double s4p = t7*u4py;
                 /* Φ3 = what is left */
@@ -738,7 +771,7 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok10 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok6 & !ok10);
-                const double a6p = puma560_atan2_(u6py, u6px);
+                const double a6p = puma560_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -775,7 +808,7 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 const double t8 = sg2*sq2;
                 const double x2 = Cc2*wx_1 - t8*wy_1;
                 const double y2 = Cc2*wy_1 + t8*wx_1;
-                const double a2 = puma560_atan2_(y2, x2);
+                const double a2 = puma560_latan2_(y2, x2);
                 const double c2 = i2*x2;
                 const double s2 = i2*y2;
                 const double t9 = sg2*sq2;
@@ -795,14 +828,14 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = PUMA560_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = puma560_atan2_(sq5, r33_3);
+                const double a5p = puma560_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const double u4px = -r13_3;
                 const double u4py = -r23_3;
                 const int ok11 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok6 & !ok11);
                 const double t7 = 1.0/sq5;
-                const double a4p = puma560_atan2_(u4py, u4px);
+                const double a4p = puma560_latan2_(u4py, u4px);
                 const double c4p = t7*u4px;
                 const double s4p = t7*u4py;
                 /* Φ3 = what is left */
@@ -811,7 +844,7 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok12 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok6 & !ok12);
-                const double a6p = puma560_atan2_(u6py, u6px);
+                const double a6p = puma560_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -862,7 +895,7 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
             const double rho2 = PUMA560_IK_SQRT(rr2);
             const int ok13 = PUMA560_IK_FABS(C2) > rho2 + 1.70578e-10;
             const int ok14 = ok2 & !ok13;
-            const double a1 = puma560_atan2_(y1, x1);
+            const double a1 = puma560_latan2_(y1, x1);
             const double r11_1 = c1*r11 + r21*s1;
             const double r13_1 = c1*r13 + r23*s1;
             const double r31_1 = -c1*r21 + r11*s1;
@@ -874,14 +907,14 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
             const int ok16 = (sq2 <= 5.002759670788737e-07*rho2) | (-Cc2*Cc2 + rr2 <= 1.939247340487782e-13*rho2);
             rare_ |= (uint64_t)(ok14 & ok16);
             /* the second link's turn from the first at the first root (at the other, minus it) */
-            const double a2r = puma560_atan2_(-sq2, Cc2 - 0.4318);
+            const double a2r = puma560_latan2_(-sq2, Cc2 - 0.4318);
             const double i2 = 1.0/rr2;
             { /* the roots of 2: sg2 = +1 */
                 const double sg2 = 1.0;
                 const double t8 = sg2*sq2;
                 const double x2 = Cc2*wx_1 - t8*wy_1;
                 const double y2 = Cc2*wy_1 + t8*wx_1;
-                const double a2 = puma560_atan2_(y2, x2);
+                const double a2 = puma560_latan2_(y2, x2);
                 const double c2 = i2*x2;
                 const double s2 = i2*y2;
                 const double t9 = sg2*sq2;
@@ -901,14 +934,14 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = PUMA560_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = puma560_atan2_(sq5, r33_3);
+                const double a5p = puma560_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const double u4px = -r13_3;
                 const double u4py = -r23_3;
                 const int ok17 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok14 & !ok17);
                 const double t7 = 1.0/sq5;
-                const double a4p = puma560_atan2_(u4py, u4px);
+                const double a4p = puma560_latan2_(u4py, u4px);
                 const double c4p = t7*u4px;
                 const double s4p = t7*u4py;
                 /* Φ3 = what is left */
@@ -917,7 +950,7 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok18 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok14 & !ok18);
-                const double a6p = puma560_atan2_(u6py, u6px);
+                const double a6p = puma560_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -954,7 +987,7 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 const double t8 = sg2*sq2;
                 const double x2 = Cc2*wx_1 - t8*wy_1;
                 const double y2 = Cc2*wy_1 + t8*wx_1;
-                const double a2 = puma560_atan2_(y2, x2);
+                const double a2 = puma560_latan2_(y2, x2);
                 const double c2 = i2*x2;
                 const double s2 = i2*y2;
                 const double t9 = sg2*sq2;
@@ -974,14 +1007,14 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = PUMA560_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = puma560_atan2_(sq5, r33_3);
+                const double a5p = puma560_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const double u4px = -r13_3;
                 const double u4py = -r23_3;
                 const int ok19 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok14 & !ok19);
                 const double t7 = 1.0/sq5;
-                const double a4p = puma560_atan2_(u4py, u4px);
+                const double a4p = puma560_latan2_(u4py, u4px);
                 const double c4p = t7*u4px;
                 const double s4p = t7*u4py;
                 /* Φ3 = what is left */
@@ -990,7 +1023,7 @@ static void puma560_lanes_(const double lp[12][PUMA560_IK_LANES], uint64_t keep[
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok20 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok14 & !ok20);
-                const double a6p = puma560_atan2_(u6py, u6px);
+                const double a6p = puma560_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;

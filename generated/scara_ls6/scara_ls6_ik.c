@@ -130,6 +130,9 @@ SCARA_LS6_INLINE_ double scara_ls6_sel_(uint64_t m, double a, double b)
  * 0 (atan2(0, 0) = 0).
  * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
  * twice as long.
+ *
+ * The batch's lane program takes a copy whose max, min and select are bit-mask selects: a ?: there
+ * can leave a jump in the loop, which keeps it out of the vector lanes.
  */
 SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
 {
@@ -157,6 +160,7 @@ SCARA_LS6_INLINE_ double scara_ls6_atan2_(double y, double x)
     const double r2 = (1.5707963267948966 - SCARA_LS6_IK_COPYSIGN(1.5707963267948966, x)) + SCARA_LS6_IK_COPYSIGN(r1, x);
     return SCARA_LS6_IK_COPYSIGN(r2, y);
 }
+
 /* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
 SCARA_LS6_INLINE_ double scara_ls6_wrap_(double x)
 {
@@ -554,6 +558,35 @@ int scara_ls6_ik_nearest(const double pose[SCARA_LS6_IK_STATIC 16],
 SCARA_LS6_INLINE_ double scara_ls6_lmax_(double a, double b) { return scara_ls6_sel_(-(uint64_t)(a > b), a, b); }
 SCARA_LS6_INLINE_ double scara_ls6_lmin_(double a, double b) { return scara_ls6_sel_(-(uint64_t)(a < b), a, b); }
 
+/* atan2 above, its max, min and select as bit-mask selects */
+SCARA_LS6_INLINE_ double scara_ls6_latan2_(double y, double x)
+{
+    static const double aT[11] = {
+        3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+        -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+        6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+        -3.65315727442169155270e-02, 1.62858201153657823623e-02};
+    const double ax = SCARA_LS6_IK_FABS(x);
+    const double ay = SCARA_LS6_IK_FABS(y);
+    const double num = scara_ls6_lmin_(ax, ay);
+    const double den = scara_ls6_lmax_(scara_ls6_lmax_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
+    const double z = t * t;
+    const double w = z * z;
+    const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
+    const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = scara_ls6_sel_(-(uint64_t)(num > 0.0), r0, 0.0);
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - SCARA_LS6_IK_COPYSIGN(0.7853981633974483, d)) + SCARA_LS6_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - SCARA_LS6_IK_COPYSIGN(1.5707963267948966, x)) + SCARA_LS6_IK_COPYSIGN(r1, x);
+    return SCARA_LS6_IK_COPYSIGN(r2, y);
+}
+
+
 /* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
    is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
 static void scara_ls6_lanes_(const double lp[12][SCARA_LS6_IK_LANES], uint64_t keep[SCARA_LS6_IK_CANDIDATES_][SCARA_LS6_IK_LANES],
@@ -589,7 +622,7 @@ static void scara_ls6_lanes_(const double lp[12][SCARA_LS6_IK_LANES], uint64_t k
         const int ok3 = u1234n2 > 1e-24;
         rare_ |= (uint64_t)(ok2 & !ok3);
         const double u1234n = SCARA_LS6_IK_SQRT(r11*r11 + r21*r21);
-        const double a1234 = scara_ls6_atan2_(r21, r11);
+        const double a1234 = scara_ls6_latan2_(r21, r11);
         const double t0 = 1.0/u1234n;
         const double c1234 = r11*t0;
         const double s1234 = r21*t0;
@@ -600,7 +633,7 @@ static void scara_ls6_lanes_(const double lp[12][SCARA_LS6_IK_LANES], uint64_t k
         const int ok5 = (sq1 <= 4.583333333333333e-07*rho1) | (-Cc1*Cc1 + rr1 <= 9.77706804405898e-14*rho1);
         rare_ |= (uint64_t)(ok2 & ok5);
         /* the second link's turn from the first at the first root (at the other, minus it) */
-        const double a12r = scara_ls6_atan2_(-sq1, Cc1 - 0.325);
+        const double a12r = scara_ls6_latan2_(-sq1, Cc1 - 0.325);
         const double i1 = 1.0/rr1;
         { /* the roots of 1: sg1 = +1 */
             const double sg1 = 1.0;
@@ -638,7 +671,7 @@ static void scara_ls6_lanes_(const double lp[12][SCARA_LS6_IK_LANES], uint64_t k
             const double err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06);
             const int ok6 = (err_p > 7.396000000000001e-17) | (err_r > 1.0000000000000001e-16);
             const int ok7 = ok2 & !ok6;
-            const double a1 = scara_ls6_atan2_(y1, x1);
+            const double a1 = scara_ls6_latan2_(y1, x1);
             keep[0][i] = (uint64_t)(ok7);
             cand[0][0][i] = a1;
             cand[0][1][i] = a12r*sg1;
@@ -681,7 +714,7 @@ static void scara_ls6_lanes_(const double lp[12][SCARA_LS6_IK_LANES], uint64_t k
             const double err_p = (f2_14 - px)*(f2_14 - px) + (f2_24 - py)*(f2_24 - py) + (f3_34 - pz - 0.06)*(f3_34 - pz - 0.06);
             const int ok8 = (err_p > 7.396000000000001e-17) | (err_r > 1.0000000000000001e-16);
             const int ok9 = ok2 & !ok8;
-            const double a1 = scara_ls6_atan2_(y1, x1);
+            const double a1 = scara_ls6_latan2_(y1, x1);
             keep[1][i] = (uint64_t)(ok9);
             cand[1][0][i] = a1;
             cand[1][1][i] = a12r*sg1;

@@ -118,6 +118,9 @@ STANFORD_INLINE_ bool stanford_all_finite_(const double *x, int n)
  * 0 (atan2(0, 0) = 0).
  * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
  * twice as long.
+ *
+ * The batch's lane program takes a copy whose max, min and select are bit-mask selects: a ?: there
+ * can leave a jump in the loop, which keeps it out of the vector lanes.
  */
 STANFORD_INLINE_ double stanford_atan2_(double y, double x)
 {
@@ -145,6 +148,7 @@ STANFORD_INLINE_ double stanford_atan2_(double y, double x)
     const double r2 = (1.5707963267948966 - STANFORD_IK_COPYSIGN(1.5707963267948966, x)) + STANFORD_IK_COPYSIGN(r1, x);
     return STANFORD_IK_COPYSIGN(r2, y);
 }
+
 /* beyond the arm's reach: no solution, and no arithmetic that could overflow */
 STANFORD_INLINE_ bool stanford_beyond_(const double pose[16])
 {
@@ -581,6 +585,35 @@ STANFORD_INLINE_ double stanford_sel_(uint64_t m, double a, double b)
 STANFORD_INLINE_ double stanford_lmax_(double a, double b) { return stanford_sel_(-(uint64_t)(a > b), a, b); }
 STANFORD_INLINE_ double stanford_lmin_(double a, double b) { return stanford_sel_(-(uint64_t)(a < b), a, b); }
 
+/* atan2 above, its max, min and select as bit-mask selects */
+STANFORD_INLINE_ double stanford_latan2_(double y, double x)
+{
+    static const double aT[11] = {
+        3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+        -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+        6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+        -3.65315727442169155270e-02, 1.62858201153657823623e-02};
+    const double ax = STANFORD_IK_FABS(x);
+    const double ay = STANFORD_IK_FABS(y);
+    const double num = stanford_lmin_(ax, ay);
+    const double den = stanford_lmax_(stanford_lmax_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
+    const double z = t * t;
+    const double w = z * z;
+    const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
+    const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = stanford_sel_(-(uint64_t)(num > 0.0), r0, 0.0);
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - STANFORD_IK_COPYSIGN(0.7853981633974483, d)) + STANFORD_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - STANFORD_IK_COPYSIGN(1.5707963267948966, x)) + STANFORD_IK_COPYSIGN(r1, x);
+    return STANFORD_IK_COPYSIGN(r2, y);
+}
+
+
 /* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
    is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
 static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t keep[STANFORD_IK_CANDIDATES_][STANFORD_IK_LANES],
@@ -629,7 +662,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
             const double disc3 = 4.0*R2_3;
             const int ok5 = disc3 < -2.7489639999999994e-10;
             const int ok6 = ok2 & !ok5;
-            const double a1 = stanford_atan2_(y1, x1);
+            const double a1 = stanford_latan2_(y1, x1);
             const double r11_1 = c1*r11 + r21*s1;
             const double r13_1 = c1*r13 + r23*s1;
             const double r21_1 = -r31;
@@ -650,7 +683,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 const int ok9 = u2n2 > 4.723001920809998e-49;
                 rare_ |= (uint64_t)(ok8 & !ok9);
                 const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
-                const double a2 = stanford_atan2_(u2y, u2x);
+                const double a2 = stanford_latan2_(u2y, u2x);
                 const double t0 = 1.0/u2n;
                 const double c2 = t0*u2x;
                 const double s2 = t0*u2y;
@@ -663,12 +696,12 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = stanford_atan2_(sq5, r33_3);
+                const double a5p = stanford_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const int ok10 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok8 & !ok10);
                 const double t1 = 1.0/sq5;
-                const double a4p = stanford_atan2_(r23_3, r13_3);
+                const double a4p = stanford_latan2_(r23_3, r13_3);
                 const double c4p = r13_3*t1;
                 const double s4p = r23_3*t1;
                 /* Φ3 = what is left */
@@ -677,7 +710,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok11 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok8 & !ok11);
-                const double a6p = stanford_atan2_(u6py, u6px);
+                const double a6p = stanford_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -722,7 +755,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 const int ok14 = u2n2 > 4.723001920809998e-49;
                 rare_ |= (uint64_t)(ok13 & !ok14);
                 const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
-                const double a2 = stanford_atan2_(u2y, u2x);
+                const double a2 = stanford_latan2_(u2y, u2x);
                 const double t0 = 1.0/u2n;
                 const double c2 = t0*u2x;
                 const double s2 = t0*u2y;
@@ -735,12 +768,12 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = stanford_atan2_(sq5, r33_3);
+                const double a5p = stanford_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const int ok15 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok13 & !ok15);
                 const double t1 = 1.0/sq5;
-                const double a4p = stanford_atan2_(r23_3, r13_3);
+                const double a4p = stanford_latan2_(r23_3, r13_3);
                 const double c4p = r13_3*t1;
                 const double s4p = r23_3*t1;
                 /* Φ3 = what is left */
@@ -749,7 +782,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok16 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok13 & !ok16);
-                const double a6p = stanford_atan2_(u6py, u6px);
+                const double a6p = stanford_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -796,7 +829,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
             const double disc3 = 4.0*R2_3;
             const int ok17 = disc3 < -2.7489639999999994e-10;
             const int ok18 = ok2 & !ok17;
-            const double a1 = stanford_atan2_(y1, x1);
+            const double a1 = stanford_latan2_(y1, x1);
             const double r11_1 = c1*r11 + r21*s1;
             const double r13_1 = c1*r13 + r23*s1;
             const double r21_1 = -r31;
@@ -817,7 +850,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 const int ok21 = u2n2 > 4.723001920809998e-49;
                 rare_ |= (uint64_t)(ok20 & !ok21);
                 const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
-                const double a2 = stanford_atan2_(u2y, u2x);
+                const double a2 = stanford_latan2_(u2y, u2x);
                 const double t0 = 1.0/u2n;
                 const double c2 = t0*u2x;
                 const double s2 = t0*u2y;
@@ -830,12 +863,12 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = stanford_atan2_(sq5, r33_3);
+                const double a5p = stanford_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const int ok22 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok20 & !ok22);
                 const double t1 = 1.0/sq5;
-                const double a4p = stanford_atan2_(r23_3, r13_3);
+                const double a4p = stanford_latan2_(r23_3, r13_3);
                 const double c4p = r13_3*t1;
                 const double s4p = r23_3*t1;
                 /* Φ3 = what is left */
@@ -844,7 +877,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok23 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok20 & !ok23);
-                const double a6p = stanford_atan2_(u6py, u6px);
+                const double a6p = stanford_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;
@@ -889,7 +922,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 const int ok26 = u2n2 > 4.723001920809998e-49;
                 rare_ |= (uint64_t)(ok25 & !ok26);
                 const double u2n = STANFORD_IK_SQRT(u2x*u2x + u2y*u2y);
-                const double a2 = stanford_atan2_(u2y, u2x);
+                const double a2 = stanford_latan2_(u2y, u2x);
                 const double t0 = 1.0/u2n;
                 const double c2 = t0*u2x;
                 const double s2 = t0*u2y;
@@ -902,12 +935,12 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 /* rotation step (3.3.1): R = Π Rotz(Φk) Rotx(αk) */
                 /* Φ2 from the third column (Equation 30) */
                 const double sq5 = STANFORD_IK_SQRT(r13_3*r13_3 + r23_3*r23_3);
-                const double a5p = stanford_atan2_(sq5, r33_3);
+                const double a5p = stanford_latan2_(sq5, r33_3);
                 /* Φ1 (singular when sin Φ2 = 0: Φ1 keeps its hint value, Φ3 takes the rest) */
                 const int ok27 = sq5 > 1e-10;
                 rare_ |= (uint64_t)(ok25 & !ok27);
                 const double t1 = 1.0/sq5;
-                const double a4p = stanford_atan2_(r23_3, r13_3);
+                const double a4p = stanford_latan2_(r23_3, r13_3);
                 const double c4p = r13_3*t1;
                 const double s4p = r23_3*t1;
                 /* Φ3 = what is left */
@@ -916,7 +949,7 @@ static void stanford_lanes_(const double lp[12][STANFORD_IK_LANES], uint64_t kee
                 const double u6pn2 = u6px*u6px + u6py*u6py;
                 const int ok28 = u6pn2 > 1e-24;
                 rare_ |= (uint64_t)(ok25 & !ok28);
-                const double a6p = stanford_atan2_(u6py, u6px);
+                const double a6p = stanford_latan2_(u6py, u6px);
                 { /* the two wrist solutions (sin Φ2 >= 0, and its mirror): sg3 = +1 */
                     const double sg3 = 1.0;
                     const double a5 = a5p*sg3;

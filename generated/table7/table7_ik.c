@@ -127,6 +127,9 @@ TABLE7_INLINE_ double table7_sel_(uint64_t m, double a, double b)
  * 0 (atan2(0, 0) = 0).
  * libm's atan2 was three quarters of the solve time; selects (two per choice) made this one
  * twice as long.
+ *
+ * The batch's lane program takes a copy whose max, min and select are bit-mask selects: a ?: there
+ * can leave a jump in the loop, which keeps it out of the vector lanes.
  */
 TABLE7_INLINE_ double table7_atan2_(double y, double x)
 {
@@ -154,6 +157,7 @@ TABLE7_INLINE_ double table7_atan2_(double y, double x)
     const double r2 = (1.5707963267948966 - TABLE7_IK_COPYSIGN(1.5707963267948966, x)) + TABLE7_IK_COPYSIGN(r1, x);
     return TABLE7_IK_COPYSIGN(r2, y);
 }
+
 /* x in (-3 pi, 3 pi) brought into [-pi, pi], without a jump */
 TABLE7_INLINE_ double table7_wrap_(double x)
 {
@@ -555,6 +559,35 @@ int table7_ik_nearest(const double pose[TABLE7_IK_STATIC 16],
 TABLE7_INLINE_ double table7_lmax_(double a, double b) { return table7_sel_(-(uint64_t)(a > b), a, b); }
 TABLE7_INLINE_ double table7_lmin_(double a, double b) { return table7_sel_(-(uint64_t)(a < b), a, b); }
 
+/* atan2 above, its max, min and select as bit-mask selects */
+TABLE7_INLINE_ double table7_latan2_(double y, double x)
+{
+    static const double aT[11] = {
+        3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+        -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+        6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+        -3.65315727442169155270e-02, 1.62858201153657823623e-02};
+    const double ax = TABLE7_IK_FABS(x);
+    const double ay = TABLE7_IK_FABS(y);
+    const double num = table7_lmin_(ax, ay);
+    const double den = table7_lmax_(table7_lmax_(ax, ay), 1e-300);
+    const double t = (num - 0.41421356237309503 * den) / (den + 0.41421356237309503 * num);
+    const double z = t * t;
+    const double w = z * z;
+    const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
+    const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
+    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+       where num is (c den / den need not round to c; the select is a compare and an and) */
+    const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
+    const double r = table7_sel_(-(uint64_t)(num > 0.0), r0, 0.0);
+    /* atan(|y|/|x|): r where |y| <= |x|, pi/2 - r beyond; then pi minus that where x < 0 */
+    const double d = ax - ay;
+    const double r1 = (0.7853981633974483 - TABLE7_IK_COPYSIGN(0.7853981633974483, d)) + TABLE7_IK_COPYSIGN(r, d);
+    const double r2 = (1.5707963267948966 - TABLE7_IK_COPYSIGN(1.5707963267948966, x)) + TABLE7_IK_COPYSIGN(r1, x);
+    return TABLE7_IK_COPYSIGN(r2, y);
+}
+
+
 /* keep[k][i]: candidate k of pose i is a solution, its joints in cand[k][.][i]; rare[i]: pose i
    is one that the full solver takes (flags as 64-bit words, the width of the lanes' doubles) */
 static void table7_lanes_(const double lp[12][TABLE7_IK_LANES], uint64_t keep[TABLE7_IK_CANDIDATES_][TABLE7_IK_LANES],
@@ -595,7 +628,7 @@ static void table7_lanes_(const double lp[12][TABLE7_IK_LANES], uint64_t keep[TA
         const double rho1 = TABLE7_IK_SQRT(rr1);
         const int ok2 = TABLE7_IK_FABS(C1) > rho1 + 9e-11;
         const int ok3 = !ok2;
-        const double a123 = table7_atan2_(r21, r11);
+        const double a123 = table7_latan2_(r21, r11);
         const int ok4 = rho1 > 9e-11;
         rare_ |= (uint64_t)(ok3 & !ok4);
         const double Cc1 = table7_lmin_(rho1, table7_lmax_(C1, -rho1));
@@ -603,7 +636,7 @@ static void table7_lanes_(const double lp[12][TABLE7_IK_LANES], uint64_t keep[TA
         const int ok5 = (sq1 <= 6.666666666666666e-07*rho1) | (-Cc1*Cc1 + rr1 <= 1.0231815394945443e-13*rho1);
         rare_ |= (uint64_t)(ok3 & ok5);
         /* the second link's turn from the first at the first root (at the other, minus it) */
-        const double a12r = table7_atan2_(sq1, 0.1 - Cc1);
+        const double a12r = table7_latan2_(sq1, 0.1 - Cc1);
         const double i1 = 1.0/rr1;
         { /* the roots of 1: sg1 = +1 */
             const double sg1 = 1.0;
@@ -642,7 +675,7 @@ static void table7_lanes_(const double lp[12][TABLE7_IK_LANES], uint64_t keep[TA
             const double err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11);
             const int ok6 = (err_p > 8.100000000000002e-17) | (err_r > 1.0000000000000001e-16);
             const int ok7 = ok3 & !ok6;
-            const double a1 = table7_atan2_(y1, x1);
+            const double a1 = table7_latan2_(y1, x1);
             keep[0][i] = (uint64_t)(ok7);
             cand[0][0][i] = a1;
             cand[0][1][i] = a12r*sg1;
@@ -685,7 +718,7 @@ static void table7_lanes_(const double lp[12][TABLE7_IK_LANES], uint64_t keep[TA
             const double err_p = (0.30000000000000004 - pz)*(0.30000000000000004 - pz) + (f2_14 - px + 0.3*t8 + 0.3*t9)*(f2_14 - px + 0.3*t8 + 0.3*t9) + (f2_24 - py + 0.3*t10 + 0.3*t11)*(f2_24 - py + 0.3*t10 + 0.3*t11);
             const int ok8 = (err_p > 8.100000000000002e-17) | (err_r > 1.0000000000000001e-16);
             const int ok9 = ok3 & !ok8;
-            const double a1 = table7_atan2_(y1, x1);
+            const double a1 = table7_latan2_(y1, x1);
             keep[1][i] = (uint64_t)(ok9);
             cand[1][0][i] = a1;
             cand[1][1][i] = a12r*sg1;

@@ -190,8 +190,9 @@ class CPrinter(_Literals, C99CodePrinter):
         return self._equal(expr, "!=")
 
     # In the lane program of a batch (``lanes``: a loop that compilers run in SIMD lanes), the
-    # truth values are ints joined by & and |, and max, min are bit-mask selects: && and || are
-    # jumps, and gcc splits sqrt(max(0, x)) at x = 0 into two paths; either keeps the loop scalar.
+    # truth values are ints joined by & and |, and max, min (and atan2's) are bit-mask selects:
+    # && and || are jumps, and gcc splits sqrt(max(0, x)) at x = 0 into two paths; either keeps
+    # the loop scalar.
     lanes: bool = False
 
     def _print_Or(self, expr):
@@ -227,7 +228,7 @@ class CPrinter(_Literals, C99CodePrinter):
         return "3.141592653589793"  # M_PI is not C99
 
     def _print_atan2(self, expr):
-        return f"{self.prefix}atan2_({self._print(expr.args[0])}, {self._print(expr.args[1])})"
+        return f"{self.prefix}{'l' if self.lanes else ''}atan2_({self._print(expr.args[0])}, {self._print(expr.args[1])})"
 
     def _print_Float(self, expr):
         s = _float_literal(expr)

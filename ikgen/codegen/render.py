@@ -203,7 +203,8 @@ def _lanes(program: Program, printer, ints: frozenset) -> SimpleNamespace | None
     exprs = [e for nd in ln.nodes for e in _node_exprs(nd)]
     return SimpleNamespace(candidates=ln.candidates, lines=lines,
                            loads=[(str(s), k) for k, s in enumerate(program.inputs) if s in used],
-                           max=any(e.has(sp.Max) for e in exprs), min=any(e.has(sp.Min) for e in exprs))
+                           max=any(e.has(sp.Max) for e in exprs), min=any(e.has(sp.Min) for e in exprs),
+                           atan2=any(e.has(sp.atan2) for e in exprs))
 
 
 def _reverse(program: Program) -> SimpleNamespace | None:
