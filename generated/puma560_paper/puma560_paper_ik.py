@@ -50,7 +50,9 @@ UPPER = np.array([1e300, 1e300, 1e300, 1e300, 1e300, 1e300])
 _LIMIT_SLACK = 1e-12
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+# (not inlined by numba: LLVM inlines it where it pays, and the batch's lane program, with twenty
+# calls, compiles in 9 s instead of 15)
+@njit(cache=True, error_model="numpy")
 def _atan2(y, x):
     """atan2 without a branch: the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993:
     "Permission to use, copy, modify, and distribute this software is freely granted, provided

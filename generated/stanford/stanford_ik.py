@@ -51,7 +51,9 @@ UPPER = np.array([2.9670597283903604, 2.9670597283903604, 1.27, 2.96705972839036
 _LIMIT_SLACK = 1e-12
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+# (not inlined by numba: LLVM inlines it where it pays, and the batch's lane program, with twenty
+# calls, compiles in 9 s instead of 15)
+@njit(cache=True, error_model="numpy")
 def _atan2(y, x):
     """atan2 without a branch: the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993:
     "Permission to use, copy, modify, and distribute this software is freely granted, provided
