@@ -104,13 +104,16 @@ def _lines(nodes: list, printer) -> list[SimpleNamespace]:
     return out
 
 
+def _used(nodes: list) -> set:
+    """Every symbol that ``nodes`` read."""
+    return set().union(*(_uses(nd) for nd in nodes))
+
+
 def _loads(program: Program, nodes: list) -> list[Assign]:
     """The solver's first nodes: read the pose entries (row-major) and the hint entries (cos,
     sin of each joint's theta) that ``nodes`` use; loading the others would be dead code (and a
     warning in C)."""
-    used: set = set()
-    for nd in nodes:
-        used |= _uses(nd)
+    used = _used(nodes)
     pose = [Assign(s, POSE[k // 4, k % 4]) for k, s in enumerate(program.inputs) if s in used]
     hint = [Assign(h, HINT[2 * k + i]) for k, pair in enumerate(program.hints) for i, h in enumerate(pair) if h in used]
     return pose + hint
@@ -194,9 +197,7 @@ def _lanes(program: Program, printer, ints: frozenset) -> SimpleNamespace | None
     ln = lanes(program.usual)
     if ln is None:
         return None
-    used: set = set()
-    for nd in ln.nodes:
-        used |= _uses(nd)
+    used = _used(ln.nodes)
     lines = _lines(ln.nodes, printer)[:-1]
     for rec in lines:  # (inside the loop over the lanes)
         rec.depth = rec.depth + 1 if getattr(printer, "blocks", True) else 1
