@@ -6,6 +6,7 @@ generated code from one module; the generated fk is IR that reproduces the robot
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -17,7 +18,7 @@ import pytest
 import sympy as sp
 
 import ikgen
-from ikgen.codegen import backends, ir, render as render_mod
+from ikgen.codegen import backends, ir, precision, render as render_mod
 from ikgen.codegen.backends import BACKENDS, Backend, backend, languages, runtimes
 from ikgen.codegen.fk import fk_nodes
 from ikgen.codegen.generate import build_program
@@ -206,7 +207,9 @@ def test_unknown_language_and_runtime_name_the_choices():
 def test_the_templates_take_the_tolerances_from_one_module(monkeypatch):
     program = build_program(ikgen.load("ur5"))
     before = render_mod.render(program, "c")["ur5_ik.c"]
-    monkeypatch.setattr(tolerances, "LIMIT_SLACK", 3e-12)
+    # (the slack is one of the tolerances that follow from the floating-point type)
+    monkeypatch.setattr(precision, "DOUBLE_TOLERANCES", dataclasses.replace(precision.DOUBLE_TOLERANCES,
+                                                                            limit_slack=3e-12))
     monkeypatch.setattr(tolerances, "ORTHO_TOL", 2e-6)
     monkeypatch.setattr(tolerances, "ROW_TOL", 4e-9)
     py = render_mod.render(program, "python")["ur5_ik.py"]

@@ -68,7 +68,8 @@
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double puma560_hint0_[2 * PUMA560_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
 static const double puma560_offset_[PUMA560_IK_DOF] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-/* joint limits (radians); a joint without limits is continuous */
+/* joint limits (radians, or metres for a slide); a joint without limits (limited_ 0) is
+   continuous, and its 0, 0 here are never read as limits */
 static const int puma560_limited_[PUMA560_IK_DOF] = { 1, 1, 1, 1, 1, 1 };
 /* prismatic joints: a length, never wrapped and never shifted by turns */
 static const int puma560_sliding_[PUMA560_IK_DOF] = { 0, 0, 0, 0, 0, 0 };
@@ -90,8 +91,8 @@ PUMA560_INLINE_ double puma560_min_(double a, double b) { return a < b ? a : b; 
 PUMA560_INLINE_ bool puma560_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
    folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
-   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
-   the end, not one jump per value */
+   built with): the exponent plus one reaches the bit above it only where it is all ones, so one
+   test at the end, not one jump per value */
 PUMA560_INLINE_ bool puma560_all_finite_(const double *x, int n)
 {
     uint64_t b;

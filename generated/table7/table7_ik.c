@@ -64,12 +64,13 @@
 /* cos and sin of theta at q = 0: where a singular pose leaves an angle free, _ik gives it 0 */
 static const double table7_hint0_[2 * TABLE7_IK_DOF] = { 1.0, 0.0, 1.0, 0.0, 1.0, 0.0 };
 static const double table7_offset_[TABLE7_IK_DOF] = { 0.0, 0.0, 0.0 };
-/* joint limits (radians); a joint without limits is continuous */
+/* joint limits (radians, or metres for a slide); a joint without limits (limited_ 0) is
+   continuous, and its 0, 0 here are never read as limits */
 static const int table7_limited_[TABLE7_IK_DOF] = { 0, 0, 0 };
 /* prismatic joints: a length, never wrapped and never shifted by turns */
 static const int table7_sliding_[TABLE7_IK_DOF] = { 0, 0, 0 };
-static const double table7_lower_[TABLE7_IK_DOF] = { -1e300, -1e300, -1e300 };
-static const double table7_upper_[TABLE7_IK_DOF] = { 1e300, 1e300, 1e300 };
+static const double table7_lower_[TABLE7_IK_DOF] = { 0.0, 0.0, 0.0 };
+static const double table7_upper_[TABLE7_IK_DOF] = { 0.0, 0.0, 0.0 };
 
 /* the solver's small functions, inlined where the compiler allows it (a call would cost more
    than their own work) */
@@ -86,8 +87,8 @@ TABLE7_INLINE_ double table7_min_(double a, double b) { return a < b ? a : b; }
 TABLE7_INLINE_ bool table7_eq_(double a, double b) { return (a <= b) && (a >= b); }
 /* the first n values of x are neither NaN nor infinite, read from their bits (isfinite() is
    folded to "true" under -ffast-math, -Ofast and -ffinite-math-only, which controllers are often
-   built with): the exponent plus one reaches bit 11 only where it is all ones, so one test at
-   the end, not one jump per value */
+   built with): the exponent plus one reaches the bit above it only where it is all ones, so one
+   test at the end, not one jump per value */
 TABLE7_INLINE_ bool table7_all_finite_(const double *x, int n)
 {
     uint64_t b;

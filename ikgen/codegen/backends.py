@@ -29,6 +29,8 @@ class Backend:
     # "module:function" that escapes text from input files (names, descriptions) wherever this
     # language's templates print it: its comments and docstrings
     text: str = "ikgen.codegen.escape:c_comment"
+    # it also writes solvers that compute in single precision (``--real float``)
+    reals: bool = False
 
     def printer_class(self) -> type:
         """The printer class, imported now."""
@@ -62,6 +64,7 @@ BACKENDS: dict[str, Backend] = {
         runtime="c",
         loader="ikgen.runtime.compile:load_c",
         text="ikgen.codegen.escape:c_comment",
+        reals=True,
     ),
 }
 

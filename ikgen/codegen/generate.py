@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..method.classify import Plan, classify
-from .backends import languages
+from . import precision
+from .backends import BACKENDS, languages
 from ..robot.model import Robot
 from ..robot.robotfile import load
 from ..method.structure import Tolerance
@@ -35,18 +36,20 @@ class Generated:
     paths: tuple[Path, ...] = ()
 
 
-def build_program(robot: Robot, tol: Tolerance | None = None, verify: bool | None = None) -> Program:
-    """The optimised straight-line program for ``robot`` (raises NoClosedForm)."""
+def build_program(robot: Robot, tol: Tolerance | None = None, verify: bool | None = None,
+                  real: str = "double") -> Program:
+    """The optimised straight-line program for ``robot`` (raises NoClosedForm), computing in the
+    floating-point type ``real`` (double or float: ``ikgen.codegen.precision``)."""
     from .ir import optimize
     from .lower import lower
 
     plan = classify(robot, tol)
     if not plan.reversed:
-        return optimize(lower(robot, plan, verify))
+        return optimize(lower(robot, plan, verify, real))
     from ..method.reverse import reversed_robot
     from ..method.structure import default_tolerance
 
-    program = optimize(lower(reversed_robot(robot, (tol or default_tolerance(robot)).angle), plan, verify))
+    program = optimize(lower(reversed_robot(robot, (tol or default_tolerance(robot)).angle), plan, verify, real))
     program.original = robot  # the robot as given: the solver's interface, limits and fk
     return program
 
@@ -62,19 +65,30 @@ def _langs(lang: str) -> list[str]:
 
 
 def generate(robot: "Robot | str | os.PathLike[str]", lang: str = "all", out: str | Path | None = None,
-             tol: Tolerance | None = None, verify: bool | None = None, regenerate: str | None = None) -> Generated:
+             tol: Tolerance | None = None, verify: bool | None = None, regenerate: str | None = None,
+             real: str = "double") -> Generated:
     """Generate the solver of ``robot`` (a Robot, a built-in's name or a path, as ``ikgen.load``
     takes) in ``lang`` (a language of ``ikgen.codegen.backends``:
     python, c, or all of them); write it into ``out``
     when given. ``regenerate`` is the command the files' headers say regenerates them (without
     ``--lang``; default: ``ikgen generate <name>`` for a built-in robot, else a note to run ikgen
-    on the robot's own file). Raises ``NoClosedForm`` when the robot is outside the method."""
+    on the robot's own file). ``real``: the floating-point type the solver computes in, double or
+    float (single precision, for a controller whose FPU has only that; C only, and its tolerances
+    follow from the type: ``ikgen.codegen.precision``). Raises ``NoClosedForm`` when the robot is
+    outside the method."""
     from .render import render
 
     t0 = time.perf_counter()
     robot = load(robot)
     langs = _langs(lang)
-    program = build_program(robot, tol, verify)
+    real_type = precision.real(real)
+    if real_type.name != "double":
+        langs = [lg for lg in langs if BACKENDS[lg].reals] if lang == "all" else langs
+        for lg in langs:
+            if not BACKENDS[lg].reals:
+                raise ValueError(f"{lg} solvers compute in double precision only: single precision "
+                                 f"is generated in {', '.join(n for n, b in BACKENDS.items() if b.reals)}")
+    program = build_program(robot, tol, verify, real_type.name)
     files: dict[str, str] = {}
     for lg in langs:
         files.update(render(program, lg, regenerate))

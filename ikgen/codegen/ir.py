@@ -197,6 +197,9 @@ class Program:
     original: Robot | None = None
     # the nodes for the usual pose (``usual_path``), run before ``nodes``; None: ``nodes`` alone
     usual: list | None = None
+    # the floating-point type the solver computes in, whose tolerances the lowering used (a key
+    # of ``ikgen.codegen.precision.REALS``)
+    real: str = "double"
 
     @property
     def user(self) -> Robot:

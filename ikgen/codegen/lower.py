@@ -32,6 +32,8 @@ import sympy as sp
 from ..method.classify import Plan
 from ..method.problems import PROBLEMS
 from ..errors import IkgenError
+from . import precision
+from .precision import DOUBLE_TOLERANCES, REALS, Real
 from .ir import Assign, Branch, Comment, EndGuard, Guard, Program, Reject, Select, Store, Update, Wrap
 from ..robot.model import Robot
 from ..robot.symbolic import dh as _dh, dh_inv as _dh_inv, exact_matrix, exact_trig as _exact_trig, num as _num
@@ -41,24 +43,24 @@ from ..method.structure import ANTIPARALLEL, shapes, snapped_rows
 # An equation A cos + B sin = C is out of reach when |C| exceeds sqrt(A²+B²) by more than
 # REACH_EPS times the robot's size: round-off at the workspace boundary is clamped, a pose a
 # hair further out gives no solution on that branch.
-REACH_EPS = 1e-10
+REACH_EPS = DOUBLE_TOLERANCES.reach
 # (cos, sin) pairs are normalised from vectors; a vector shorter than this (relative) has no
 # direction, and the angle is taken as 0 (a singular configuration).
-UNIT_EPS = 1e-12
+UNIT_EPS = DOUBLE_TOLERANCES.unit
 # A wrist (3.3.1) whose middle angle has |sin| below this is singular: the first sub-chain sum keeps
 # its hint value and the last takes the rest, so a path through the singularity stays continuous.
 # The rotation is then off by up to about 2·|sin Φ2|: this must stay well below the 1e-9 rad a
 # solution is allowed (Φ1 from a vector this short is still good to ~1e-6 rad, which costs nothing).
-SING_EPS = 1e-10
+SING_EPS = DOUBLE_TOLERANCES.sing
 # The two roots of Equation 16 closer than about 2·DUP_EPS rad are one (a double root). Round-off
 # alone puts √(ρ²−C²) at about √ε·ρ ≈ 1.5e-8·ρ (up to several times that) at a workspace edge,
 # so the threshold must sit above it.
-DUP_EPS = 1e-7
+DUP_EPS = DOUBLE_TOLERANCES.dup
 # Two configurations are one when every joint agrees within DUP_SAME rad. A step that knows how
 # far its roots θ0 ± β move the other joints (``solve2``'s spread s: the largest joint distance
 # from the configuration at θ0 to either root's, per radian of β) merges them by that: merged,
 # the one configuration is within DUP_SAME of both; kept, the two differ by more than DUP_SAME.
-DUP_SAME = 1e-6
+DUP_SAME = DOUBLE_TOLERANCES.dup_same
 # Round-off in ρ² − C² where the root is exactly double, relative to the robot's size times ρ.
 # q (and with it ρ = |q| and C) is computed from the pose through the whole chain, so its error is
 # absolute: up to about K·ε·size, K counting the roundings of the FK that made the pose and of the
@@ -66,9 +68,9 @@ DUP_SAME = 1e-6
 # times the worst measured, 65 on the UR10). ρ − C is then off by up to K·ε·size whatever ρ is, and
 # ρ² − C² = (ρ − C)(ρ + C) by 2ρ·K·ε·size: roots below that are one. Merged, the one root is the
 # exact double root of a pose within K·ε·size of the given one.
-DUP_NOISE = 2 * 256 * 2.0 ** -52
+DUP_NOISE = DOUBLE_TOLERANCES.dup_noise
 # Residuals allowed by the final FK check (position relative to robot size, rotation entries).
-VERIFY_EPS = 1e-8
+VERIFY_EPS = DOUBLE_TOLERANCES.verify
 
 
 class LoweringError(IkgenError):
@@ -86,18 +88,18 @@ def lin_cs(expr, c, s, what: str):
     return A, B, K
 
 
-NUDGE_MAX = 1e-4  # radians: the largest turn ``Lowerer.nudge_into`` takes
+NUDGE_MAX = DOUBLE_TOLERANCES.nudge_max  # radians: the largest turn ``Lowerer.nudge_into`` takes
 # A loosely fixed angle is turned into a later step's reach (``into_band``, ``nudge_into``) only where
 # what fixes it is weaker than this (sin Φ2, or the slope of an equation, over the robot's size):
 # elsewhere round-off moves the angle by at most about 1e-15 / LOOSE = 1e-11 rad, which the later
 # step's own slack (1e-10 × the robot's size) absorbs.
-LOOSE = 1e-4
+LOOSE = DOUBLE_TOLERANCES.loose
 # ``turn_earlier_into`` turns an earlier angle only as far as moves no angle solved since, nor the
 # later step's target (over the robot's size), by more than this: the turn is applied to first
 # order, and what it leaves out, of the order of this squared, stays far below round-off's reach.
-TURN_MAX = 1e-5
+TURN_MAX = DOUBLE_TOLERANCES.turn_max
 # A band edge beyond the circle of an angle by less than this (relative to R²) is taken as on it.
-BAND_ROUNDOFF = 1e-9
+BAND_ROUNDOFF = DOUBLE_TOLERANCES.band_roundoff
 _SOLUTIONS = sp.Symbol("n")  # the generated code's count of solutions stored so far
 
 
@@ -155,8 +157,10 @@ class Lowerer:
     """The lowering's state and its shared machinery; each step's equations are its problem's
     ``lower(lw, step)`` (``ikgen.method.problems``)."""
 
-    def __init__(self, robot: Robot, plan: Plan, verify: bool | None) -> None:
+    def __init__(self, robot: Robot, plan: Plan, verify: bool | None, real: Real = REALS["double"]) -> None:
         self.robot = robot
+        self.real = real  # the floating-point type computed in (ikgen.codegen.precision)
+        self.tol = real.tol
         self.plan = plan
         self.sh = shapes(robot, plan.tolerance)
         self.n = robot.dof
@@ -170,7 +174,7 @@ class Lowerer:
         # nominal structure, whose reach they may exceed by that much (the edge's root is then
         # the refinement's start)
         dev = plan.deviation
-        self.reach_slack = REACH_EPS * self.scale + (2.0 * dev.position if plan.refined else 0.0)
+        self.reach_slack = self.tol.reach * self.scale + (2.0 * dev.position if plan.refined else 0.0)
         self.cs: dict[int, tuple[sp.Expr, sp.Expr]] = {}  # 0-based joint -> (cos, sin) of theta
         # the robot's rows as the classifier reads them: alpha snapped, a, d within the length
         # tolerance of 0 set to 0
@@ -242,13 +246,14 @@ class Lowerer:
             c, s = c * hc - s * sg * hs, s * hc + c * sg * hs
         return sp.expand(c), sp.expand(s)
 
-    def unit(self, name: str, x, y, on_zero, comment: str = "", scale: float = 1.0, eps: float = UNIT_EPS,
+    def unit(self, name: str, x, y, on_zero, comment: str = "", scale: float = 1.0, eps: float | None = None,
              norm=None) -> tuple[sp.Symbol, sp.Symbol]:
         """(cos, sin) of the direction of (x, y); a vector shorter than eps·scale has none:
         on_zero = 'reject' abandons the branch; a (cos, sin) pair (from ``hint``) is the value
         the angle keeps (a singular configuration). The angle itself is atan2 of the raw vector
         (no normalisation needed); the normalised pair is computed only where something uses it.
         ``norm``: the vector's length where the caller has it already (a pair, not a reject)."""
+        eps = self.tol.unit if eps is None else eps
         x = self.assign(f"u{name}x", x, comment)
         y = self.assign(f"u{name}y", y)
         if norm is not None:
@@ -331,12 +336,12 @@ class Lowerer:
         disc = self.assign(f"sq{name}", sp.sqrt(sp.Max(rho2 - cc**2, 0, evaluate=False)))
         # a double root: round-off of order √ε·ρ in the discriminant would split it in two
         one = sp.Symbol(f"one{name}")
-        dup = DUP_EPS if spread is None else max(DUP_EPS, DUP_SAME / spread)
+        dup = self.tol.dup if spread is None else max(self.tol.dup, self.tol.dup_same / spread)
         double = disc <= sp.Float(dup) * rho
         if spread is not None:
             # and within round-off: A, B, C carry errors of order ε times the robot's size (not
             # ρ), which put ρ² − C² at up to DUP_NOISE·size·ρ where the root is exactly double
-            double = sp.Or(double, rho2 - cc**2 <= sp.Float(DUP_NOISE * self.scale) * rho)
+            double = sp.Or(double, rho2 - cc**2 <= sp.Float(self.tol.dup_noise * self.scale) * rho)
         self.nodes.append(Select(one, double, sp.Integer(1), sp.Integer(0), "a double root", usual=False))
         # sg = 0 is the root θ0 where the two meet, sg = ±1 the roots θ0 ± β. The loop turns once
         # for a free angle (sg = 0, its hint), twice for two roots (sg = +1, -1), three times for a
@@ -348,7 +353,7 @@ class Lowerer:
             roots.before = before_loop(roots)
         inv = sp.Symbol(f"i{name}")  # (the same for every root: once, before their loop)
         self.nodes.append(Select(inv, sp.Eq(deg, 0), 1 / rho2, sp.Integer(1)))
-        side = DUP_NOISE * self.scale
+        side = self.tol.dup_noise * self.scale
         if self.plan.refined:
             # A refined solver's double root is where the nominal structure's two roots meet; the
             # exact kinematics' two may lie on either side of it, up to about √(slack/ρ) rad away
@@ -397,7 +402,7 @@ class Lowerer:
         with self.block(when, {x: hc, y: hs}, comment if when is not None else ""):
             B, C, u, v, uc, rr, ws = self._band_point("b", name, (hc, hs), A, B, C, lo, hi,
                                                       comment if when is None else "", lazy=False)
-            keep = sp.Or(sp.Eq(uc, u), rr <= sp.Float((UNIT_EPS * self.scale**2) ** 2))
+            keep = sp.Or(sp.Eq(uc, u), rr <= sp.Float((self.tol.unit * self.scale**2) ** 2))
             self.nodes.append(Comment("the hint when it is in the band"))
             self.set_output(x, hc, keep, (B * uc - C * ws) / rr)
             self.set_output(y, hs, keep, (C * uc + B * ws) / rr)
@@ -446,7 +451,7 @@ class Lowerer:
             self.nodes.append(Select(d, sp.Eq(dfv, 0), sp.Integer(0), (fc - fv) / dfv, "the turn that brings it inside"))
             keep = sp.Symbol(f"nk{name}")
             # (one Newton step is only good for a small turn: a larger one, where f′ is nearly 0, is not taken)
-            self.nodes.append(Select(keep, sp.Or(sp.Eq(d, 0), sp.Abs(d) > sp.Float(NUDGE_MAX),
+            self.nodes.append(Select(keep, sp.Or(sp.Eq(d, 0), sp.Abs(d) > sp.Float(self.tol.nudge_max),
                                                  sp.Abs(d) * weight + curvature * d**2 / 2 > sp.Float(limit)),
                                      sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it in"))
             self._turned(name, cs, keep, (c * sp.cos(d) - s * sp.sin(d), s * sp.cos(d) + c * sp.sin(d)),
@@ -459,14 +464,13 @@ class Lowerer:
         (``outside``): q brought in by turning the angle of an earlier ``solve2`` equation where
         that equation fixes it only loosely (near a double root: its slope d = √(ρ₀² − C₀²) below
         LOOSE × the robot's size), when the pose lets it. One Newton step δ on |q|², taken only if
-        it moves the earlier equation by |δ|·d + δ²·ρ₀/2 ≤ NEAR_SINGULAR_SHIFT × the size, the
+        it moves the earlier equation by |δ|·d + δ²·ρ₀/2 ≤ ``tol.near_singular`` × the size, the
         angle by at most half the way to its other root (|δ| ≤ β/2, sin β = d/ρ₀: a root outside
         the reach is never moved onto the one inside it) and no angle solved since, nor q, by more
         than TURN_MAX (over the size). The angles solved in between follow to first order
         (``tangent.Tangent``): the sums not yet split into joints at once, the joints already
         solved once the step is in reach (``finish_turns``). Returns the equation's new parts (the
         block's outputs), or None where no earlier angle moves q."""
-        from ..method.problems.projected import NEAR_SINGULAR_SHIFT
         from .tangent import NotSmooth, Tangent
 
         qx, qy = q
@@ -488,7 +492,7 @@ class Lowerer:
         else:
             return None
         # (where a guarded block on the way ran, its outputs do not follow their defaults)
-        when = sp.And(outside, sp.Eq(r.deg, 0), r.d <= sp.Float(LOOSE * self.scale), *[sp.Not(g) for g in tg.guards])
+        when = sp.And(outside, sp.Eq(r.deg, 0), r.d <= sp.Float(self.tol.loose * self.scale), *[sp.Not(g) for g in tg.guards])
         parts = tuple(sp.Symbol(f"t{v}{name}") for v in ("A", "B", "C", "rr", "rho"))
         moved, turn = sp.Symbol(f"tm{name}"), sp.Symbol(f"td{name}")
         dj = {j: sp.Symbol(f"tdq{j + 1}_{name}") for j in joints}
@@ -516,8 +520,8 @@ class Lowerer:
                 # (written so that a NaN turn is not taken)
                 self.nodes.append(Select(take, sp.And(
                     sp.Ne(d, 0), sp.Abs(d) * r.rho <= r.d / 2,
-                    sp.Abs(d) * r.d + r.rho * d**2 / 2 <= sp.Float(NEAR_SINGULAR_SHIFT * self.scale),
-                    sp.Abs(d) * sp.Max(*moves, evaluate=False) <= sp.Float(TURN_MAX)),
+                    sp.Abs(d) * r.d + r.rho * d**2 / 2 <= sp.Float(self.tol.near_singular * self.scale),
+                    sp.Abs(d) * sp.Max(*moves, evaluate=False) <= sp.Float(self.tol.turn_max)),
                     sp.Integer(1), sp.Integer(0), "it stays unless the pose lets it in"))
                 dt = self.assign(f"tt{name}", take * d)
                 self.set_output(moved, take)
@@ -585,7 +589,7 @@ class Lowerer:
         # a band that touches the circle within round-off keeps its edge (the pair is then longer
         # than 1 by that round-off, and the later step reaches where the pose is at its edge)
         uc = sp.Symbol(f"{p}uc{name}")
-        self.nodes.append(Select(uc, ub**2 > rr * sp.Float(1 + BAND_ROUNDOFF),
+        self.nodes.append(Select(uc, ub**2 > rr * sp.Float(1 + self.tol.band_roundoff),
                                  sp.Piecewise((sp.sqrt(rr), ub > 0), (-sp.sqrt(rr), True)), ub))
         root = sp.sqrt(sp.Max(rr - uc**2, 0, evaluate=False))
         if lazy:
@@ -715,8 +719,8 @@ class Lowerer:
             # one angle straight from atan2 is already in [-π, π]; sums, differences and offsets wrap
             values.append(th if (th.is_Symbol and o == 0) else Wrap(th - sp.Float(o) if o else th))
         self.nodes.append(Store(values))
-        return Program(self.robot, self.plan, inputs, self.nodes, self.verify, self.rows, DUP_EPS,
-                       [self.cs[k] for k in range(self.n)], hints=self.hints)
+        return Program(self.robot, self.plan, inputs, self.nodes, self.verify, self.rows, self.tol.dup,
+                       [self.cs[k] for k in range(self.n)], hints=self.hints, real=self.real.name)
 
     # -- sub-chains: the rotation step (type 2) and the sub-chain steps (type 3) share these -------
     def chain_end(self, chain: list[int]):
@@ -871,10 +875,12 @@ class Lowerer:
         dp = [sp.expand(M[i, 3]) - T[i][3] for i in range(3)]
         er = self.assign("err_r", sum(e**2 for e in dr))
         ep = self.assign("err_p", sum(e**2 for e in dp))
-        self.nodes.append(Reject(sp.Or(er > sp.Float(VERIFY_EPS**2), ep > sp.Float((VERIFY_EPS * self.scale) ** 2)),
+        self.nodes.append(Reject(sp.Or(er > sp.Float(self.tol.verify**2), ep > sp.Float((self.tol.verify * self.scale) ** 2)),
                                  "not on the reachable set"))
 
 
-def lower(robot: Robot, plan: Plan, verify: bool | None = None) -> Program:
-    """The straight-line program solving ``robot`` by ``plan`` (see the module docstring)."""
-    return Lowerer(robot, plan, verify).lower()
+def lower(robot: Robot, plan: Plan, verify: bool | None = None, real: str = "double") -> Program:
+    """The straight-line program solving ``robot`` by ``plan`` (see the module docstring), with
+    the tolerances of the floating-point type ``real`` it computes in (double or float;
+    ``ikgen.codegen.precision``)."""
+    return Lowerer(robot, plan, verify, precision.real(real)).lower()

@@ -24,6 +24,8 @@ class _Literals:
 
     _SQRT = "sqrt"
     blocks = True
+    # the suffix of a literal of the type the code computes in ("f": single precision in C)
+    suffix = ""
 
     def _fold(self, fn: str, expr) -> str:
         # two arguments each: nest them left to right
@@ -37,10 +39,10 @@ class _Literals:
         return _float_literal(expr)
 
     def _print_Integer(self, expr):
-        return f"{int(expr)}.0"
+        return f"{int(expr)}.0{self.suffix}"
 
     def _print_Rational(self, expr):
-        return _float_literal(sp.Float(expr))
+        return self._print_Float(sp.Float(expr))
 
     def _print_Pow(self, expr, *args):
         b, e = expr.as_base_exp()
@@ -50,9 +52,9 @@ class _Literals:
         if e == sp.S.Half:
             return f"{self._SQRT}({self._print(b)})"
         if e == -1:
-            return f"1.0/{self.parenthesize(b, 100)}"
+            return f"1.0{self.suffix}/{self.parenthesize(b, 100)}"
         if e == -sp.S.Half:
-            return f"1.0/{self._SQRT}({self._print(b)})"
+            return f"1.0{self.suffix}/{self._SQRT}({self._print(b)})"
         return super()._print_Pow(expr, *args)
 
     def _print_Mul(self, expr):
@@ -80,7 +82,7 @@ class _Literals:
         """A named constant (a tolerance) as a literal, written the way one writes it by hand:
         the shortest round-trip digits, the exponent unpadded (1e-6, not 1e-06)."""
         mantissa, e, exponent = repr(float(x)).partition("e")
-        return f"{mantissa}e{int(exponent)}" if e else mantissa
+        return (f"{mantissa}e{int(exponent)}" if e else mantissa) + self.suffix
 
 
 class PyPrinter(_Literals, PythonCodePrinter):
@@ -183,6 +185,13 @@ class CPrinter(_Literals, C99CodePrinter):
         eq = f"{self.prefix}eq_({self._print(a)}, {self._print(b)})"
         return eq if op == "==" else f"!{eq}"
 
+    def _print_Symbol(self, expr):
+        # an int loop index in float arithmetic: converted explicitly (-Wconversion; an int in
+        # double arithmetic converts exactly)
+        if self.suffix and str(expr) in self.ints:
+            return f"(float){expr}"
+        return super()._print_Symbol(expr)
+
     def _print_Equality(self, expr):
         return self._equal(expr, "==")
 
@@ -222,17 +231,17 @@ class CPrinter(_Literals, C99CodePrinter):
 
     def _print_HalfTurn(self, expr):
         a = self._print(expr.args[0])
-        return f"({a} - {self._COPYSIGN}(3.141592653589793, {a}))"
+        return f"({a} - {self._COPYSIGN}(3.141592653589793{self.suffix}, {a}))"
 
     def _print_Pi(self, expr):
-        return "3.141592653589793"  # M_PI is not C99
+        return f"3.141592653589793{self.suffix}"  # M_PI is not C99
 
     def _print_atan2(self, expr):
         return f"{self.prefix}{'l' if self.lanes else ''}atan2_({self._print(expr.args[0])}, {self._print(expr.args[1])})"
 
     def _print_Float(self, expr):
         s = _float_literal(expr)
-        return s if ("." in s or "e" in s or "inf" in s or "nan" in s) else s + ".0"
+        return (s if ("." in s or "e" in s or "inf" in s or "nan" in s) else s + ".0") + self.suffix
 
     def _print_BooleanTrue(self, expr):
         return "1"

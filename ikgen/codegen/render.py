@@ -26,6 +26,7 @@ from ..runtime import tolerances
 from . import escape
 from .backends import BACKENDS
 from .escape import Untrusted
+from .precision import REALS
 from .printers import C_MATH
 from .fk import exact_fk_nodes, exact_frames, fk_nodes
 from .ir import HINT, POSE, Assign, Program, Wrap, _node_exprs, _uses
@@ -70,6 +71,8 @@ def robot_hash(program: Program) -> str:
         data["exact"] = [f.tolist() for f in r.frames()]
     if program.plan.reversed:
         data["reversed"] = True
+    if program.real != "double":
+        data["real"] = program.real
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -135,8 +138,13 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         raise ValueError(f"unknown language {lang!r}: choose from {', '.join(BACKENDS)}")
     spec = BACKENDS[lang]
     r = program.user  # the robot as the user sees it; program.robot is the chain the steps solve
+    real = REALS[program.real]
+    if real.name != "double" and not spec.reals:
+        raise ValueError(f"{lang} solvers compute in double precision only (--real {real.name}: generate C)")
     printer = spec.printer_class()(f"{r.name}_")
+    printer.suffix = real.suffix
     printer.ints = frozenset(nd.index for nd in program.nodes if getattr(nd, "index", ""))
+    lit = (lambda v: repr(float(v)) + real.suffix)  # a number for an initialiser of the type's arrays
     identity = tuple(tuple(float(i == j) for j in range(4)) for i in range(4))
     ctx = dict(
         version=__version__,
@@ -157,27 +165,37 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         inputs=[str(s) for s in program.inputs],
         uses_atan2=any(any(e.has(sp.atan2) for e in _node_exprs(nd)) for nd in program.nodes),
         uses_wrap=any(any(e.has(Wrap) for e in _node_exprs(nd)) for nd in program.nodes),
-        math_macros=list(C_MATH.items()),
-        hint0=[repr(v) for j in r.joints for v in (math.cos(j.offset), math.sin(j.offset))],
-        offsets=[repr(j.offset) for j in r.joints],
+        math_macros=[(m, fn + real.suffix) for m, fn in C_MATH.items()],
+        real=real.name,
+        f=real.suffix,
+        bits=real.bits,
+        exp=SimpleNamespace(shift=real.exp_shift, mask=hex(real.exp_mask), top=hex(real.exp_mask + 1)),
+        tiny=real.tiny + real.suffix,
+        hint0=[lit(v) for j in r.joints for v in (math.cos(j.offset), math.sin(j.offset))],
+        offsets=[lit(j.offset) for j in r.joints],
         limited=[("1" if j.limits else "0") for j in r.joints],
         sliding=[("1" if j.prismatic else "0") for j in r.joints],
         slides=[str(k + 1) for k, j in enumerate(r.joints) if j.prismatic],
-        lower=[repr(j.limits[0]) if j.limits else "-1e300" for j in r.joints],
-        upper=[repr(j.limits[1]) if j.limits else "1e300" for j in r.joints],
+        # (a joint without limits: 0 in C, whose float would overflow ±1e300; the Python module's
+        # LOWER and UPPER keep ±1e300, which read as no limit)
+        lower=[lit(j.limits[0]) if j.limits else ("0.0" + real.suffix if spec.reals else "-1e300") for j in r.joints],
+        upper=[lit(j.limits[1]) if j.limits else ("0.0" + real.suffix if spec.reals else "1e300") for j in r.joints],
         lines=_lines(_loads(program, program.nodes) + program.nodes, printer),
         usual_lines=program.usual and _lines(_loads(program, program.usual) + program.usual, printer),
         fk_lines=_lines(exact_fk_nodes(r) if program.plan.reversed else fk_nodes(program), printer),
         verify=program.verify,
         tolerance=program.plan.tolerance,
-        tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values().items()}),
+        tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values(real.tol).items()}),
+        sing=printer.constant(real.tol.sing),
         far=printer.constant(tolerances.far(program.robot)),
         refine=program.plan.refined and SimpleNamespace(**{k: printer.constant(v) if isinstance(v, float) else v
-                                                             for k, v in tolerances.refine_values(program.robot).items()}),
-        exact=([[repr(float(x)) for x in f[:3].ravel()] for f in exact_frames(program.robot)]
+                                                             for k, v in tolerances.refine_values(program.robot,
+                                                                                                  real.tol).items()}),
+        exact=([[lit(x) for x in f[:3].ravel()] for f in exact_frames(program.robot)]
                if program.plan.refined else []),
-        reverse=_reverse(program),
-        lanes=_lanes(program, spec.printer_class()(f"{r.name}_"), printer.ints),
+        reverse=_reverse(program, lit),
+        # (the lanes are for double precision's 64-bit words; a single-precision batch runs _ik)
+        lanes=_lanes(program, spec.printer_class()(f"{r.name}_"), printer.ints) if real.name == "double" else None,
     )
     env = _env(spec.text_escaper())
     return {pat.format(name=r.name): _unused_math_dropped(env.get_template(f"{spec.templates}/{tpl}").render(**ctx),
@@ -208,7 +226,7 @@ def _lanes(program: Program, printer, ints: frozenset) -> SimpleNamespace | None
                            atan2=any(e.has(sp.atan2) for e in exprs))
 
 
-def _reverse(program: Program) -> SimpleNamespace | None:
+def _reverse(program: Program, lit=repr) -> SimpleNamespace | None:
     """For a plan on the chain read from tool to base: what the solver's wrapper needs to turn a
     hint of the robot's joints into one of that chain's (its joint k is the robot's joint
     dof - 1 - k, 0-based, turned the other way: theta'_k = -theta_j + offset_j + offset'_k, so
@@ -217,14 +235,15 @@ def _reverse(program: Program) -> SimpleNamespace | None:
         return None
     n = program.dof
     shift = [program.user.joints[n - 1 - k].offset + program.robot.joints[k].offset for k in range(n)]
-    return SimpleNamespace(cos=[repr(math.cos(c)) for c in shift], sin=[repr(math.sin(c)) for c in shift])
+    return SimpleNamespace(cos=[lit(math.cos(c)) for c in shift], sin=[lit(math.sin(c)) for c in shift])
 
 
 def _unused_math_dropped(text: str, upper: str) -> str:
     """The C maths macros that nothing below them calls, left out (clang's -Wunused-macros)."""
     for macro in C_MATH:
         name = f"{upper}_IK_{macro}"
-        block = f"#ifndef {name}\n#define {name} {C_MATH[macro]}\n#endif\n"
-        if block in text and text.count(name) == 2:
-            text = text.replace(block, "")
+        for fn in (C_MATH[macro], C_MATH[macro] + "f"):
+            block = f"#ifndef {name}\n#define {name} {fn}\n#endif\n"
+            if block in text and text.count(name) == 2:
+                text = text.replace(block, "")
     return text

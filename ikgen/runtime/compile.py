@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._version import __version__
+from ..codegen import precision
 from ..codegen.backends import BACKENDS, DEFAULT_COMPILE_RUNTIME, runtimes
 from ..errors import IkgenError
 from ..robot.model import Robot
@@ -65,11 +66,15 @@ def _ptr(a: np.ndarray) -> int:
 
 
 class CSolver:
-    """A generated C solver, compiled into a shared library and called through ctypes."""
+    """A generated C solver, compiled into a shared library and called through ctypes. A
+    single-precision solver (``real="float"``) takes and gives float64 arrays like the others:
+    its inputs are rounded to float32 for the call, its outputs are the float32 values exactly."""
 
-    def __init__(self, lib_path: Path, name: str, dof: int, max_solutions: int, plan) -> None:
+    def __init__(self, lib_path: Path, name: str, dof: int, max_solutions: int, plan, real: str = "double") -> None:
         self.name, self.dof, self.max_solutions, self.plan = name, dof, max_solutions, plan
         self.backend = "c"
+        self.real = real
+        self._dtype = np.float32 if real == "float" else np.float64
         self.path = lib_path
         lib = ctypes.CDLL(str(lib_path))
         dptr = ctypes.c_void_p  # arrays are passed by address (_ptr); their dtypes are checked here
@@ -89,55 +94,61 @@ class CSolver:
         self._fk.argtypes = [dptr, dptr]
         self._fk.restype = None
         self._lib = lib
-        self._out = np.empty((max_solutions, dof))
+
+    def _in(self, a: np.ndarray) -> np.ndarray:
+        # (a C-contiguous copy in the solver's type; a float64 array as it is)
+        return np.ascontiguousarray(a, dtype=self._dtype)
+
+    def _real(self, a: np.ndarray) -> np.ndarray:
+        return a if self._dtype is np.float64 else a.astype(np.float64)
 
     def ik(self, pose) -> np.ndarray:
         """Every solution for a 4x4 tool pose: an (n, dof) array of radians in [-pi, pi]."""
-        p = as_pose(pose, self.name)
-        out = np.empty((self.max_solutions, self.dof))
+        p = self._in(as_pose(pose, self.name))
+        out = np.empty((self.max_solutions, self.dof), dtype=self._dtype)
         n = self._ik(_ptr(p), _ptr(out))
-        return out[:max(n, 0)]
+        return self._real(out[:max(n, 0)])
 
     def ik_limited(self, pose) -> np.ndarray:
         """The solutions inside the joint limits: (n, dof), each joint at its in-range copy."""
-        p = as_pose(pose, self.name)
-        out = np.empty((self.max_solutions, self.dof))
+        p = self._in(as_pose(pose, self.name))
+        out = np.empty((self.max_solutions, self.dof), dtype=self._dtype)
         n = self._limited(_ptr(p), _ptr(out))
-        return out[:max(n, 0)]
+        return self._real(out[:max(n, 0)])
 
     def ik_nearest(self, pose, q_current, weights=None):
         """The in-limit solution nearest q_current (radians; Equation 40), or None."""
-        p = as_pose(pose, self.name)
-        q = as_q(q_current, self.dof, self.name, "q_current")
-        w = None if weights is None else as_q(weights, self.dof, self.name, "weights")
-        out = np.empty(self.dof)
+        p = self._in(as_pose(pose, self.name))
+        q = self._in(as_q(q_current, self.dof, self.name, "q_current"))
+        w = None if weights is None else self._in(as_q(weights, self.dof, self.name, "weights"))
+        out = np.empty(self.dof, dtype=self._dtype)
         ok = self._nearest(_ptr(p), _ptr(q), None if w is None else _ptr(w), _ptr(out))
-        return out if ok == 1 else None
+        return self._real(out) if ok == 1 else None
 
     def ik_batch(self, poses, parallel=False):
         """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,)); row j of
         pose i is a solution for j < counts[i] and NaN beyond (zeros would read as a configuration).
         With parallel=True the poses are shared out over one thread per core (the C call releases
         the GIL)."""
-        p = as_poses(poses, self.name)
+        p = self._in(as_poses(poses, self.name))
         n = p.shape[0]
-        sols = np.full((n, self.max_solutions, self.dof), np.nan)
+        sols = np.full((n, self.max_solutions, self.dof), np.nan, dtype=self._dtype)
         counts = np.zeros(n, dtype=np.intc)
         workers = min(os.cpu_count() or 1, n // PARALLEL_MIN) if parallel else 1
         if workers <= 1:
             self._batch(n, _ptr(p), _ptr(sols), _ptr(counts))
-            return sols, counts.astype(np.int64)
+            return self._real(sols), counts.astype(np.int64)
         edges = np.linspace(0, n, workers + 1).astype(int)
         list(_pool().map(lambda a, b: self._batch(b - a, _ptr(p[a:b]), _ptr(sols[a:b]), _ptr(counts[a:b])),
                          edges[:-1], edges[1:]))
-        return sols, counts.astype(np.int64)
+        return self._real(sols), counts.astype(np.int64)
 
     def fk(self, q) -> np.ndarray:
         """The 4x4 tool pose for joint values q (dof,), radians."""
-        qa = as_q(q, self.dof, self.name, "q")
-        pose = np.empty(16)
+        qa = self._in(as_q(q, self.dof, self.name, "q"))
+        pose = np.empty(16, dtype=self._dtype)
         self._fk(_ptr(qa), _ptr(pose))
-        return pose.reshape(4, 4)
+        return self._real(pose.reshape(4, 4))
 
 
 class NumbaSolver:
@@ -185,7 +196,7 @@ def compile_c(src_dir: Path, name: str) -> Path:
 def load_c(program: Program, directory: Path) -> CSolver:
     """The C backend's loader: compile the C rendered into ``directory`` and load it."""
     r = program.user
-    return CSolver(compile_c(directory, r.name), r.name, r.dof, program.max_solutions, program.plan)
+    return CSolver(compile_c(directory, r.name), r.name, r.dof, program.max_solutions, program.plan, program.real)
 
 
 def load_numba(program: Program, directory: Path) -> NumbaSolver:
@@ -205,10 +216,12 @@ def load_numba(program: Program, directory: Path) -> NumbaSolver:
 
 
 def compile(robot: "Robot | str | os.PathLike[str]", backend: str = DEFAULT_COMPILE_RUNTIME,  # noqa: A001
-            tol: Tolerance | None = None):
+            tol: Tolerance | None = None, real: str = "double"):
     """Generate, build and load the solver of ``robot`` (a Robot, a built-in's name or a path, as
     ``ikgen.load`` takes) with the runtime ``backend`` (numba or c; see
-    ``ikgen.codegen.backends``): an object with ik, ik_batch, ik_limited, ik_nearest and fk."""
+    ``ikgen.codegen.backends``): an object with ik, ik_batch, ik_limited, ik_nearest and fk.
+    ``real="float"`` builds the single-precision C solver (backend "c" only), to test from Python
+    what a controller without a double-precision FPU will run."""
     from ..codegen.generate import build_program
     from ..codegen.render import render, robot_hash
     from ..robot.robotfile import load
@@ -220,7 +233,10 @@ def compile(robot: "Robot | str | os.PathLike[str]", backend: str = DEFAULT_COMP
         choices = " or ".join([", ".join(names[:-1]), names[-1]] if len(names) > 1 else names)
         raise ValueError(f"unknown backend {backend!r}: choose {choices}")
     spec = next(b for b in BACKENDS.values() if b.runtime == backend)
-    program = build_program(robot, tol)
-    d = cache_dir() / f"{robot.name}-{robot_hash(program)}-{__version__}"
+    precision.real(real)
+    if real != "double" and not spec.reals:
+        raise ValueError(f"the {backend} backend computes in double precision only: real={real!r} needs backend='c'")
+    program = build_program(robot, tol, real=real)
+    d = cache_dir() / f"{robot.name}-{robot_hash(program)}-{__version__}{'' if real == 'double' else '-' + real}"
     _write(d, render(program, spec.name))
     return spec.loader_function()(program, d)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from ..codegen.precision import DOUBLE_TOLERANCES, Tolerances
+
 # A pose given to ik is a rigid transform, within round-off:
 ORTHO_TOL = 1e-6  # max |R^T R - I| of its rotation part (and det R > 0)
 ROW_TOL = 1e-9  # its bottom row against [0 0 0 1], entry by entry
@@ -22,7 +24,7 @@ TYPED_POSE_TOL = 1e-3
 
 # A solution this far outside a joint's limits (radians, or metres for a sliding joint) is
 # still inside them: round-off of the solve must not drop a solution that sits on a limit.
-LIMIT_SLACK = 1e-12
+LIMIT_SLACK = DOUBLE_TOLERANCES.limit_slack
 
 
 # A pose whose translation is farther from the base than REACH_MARGIN times the robot's reach
@@ -42,9 +44,10 @@ def far(robot) -> float:
     return float(f"{math.ceil(x / step) * step:.3g}")
 
 
-def template_values() -> dict[str, float]:
-    """The tolerances the templates use, by the name they use them under."""
-    return {"ortho": ORTHO_TOL, "row": ROW_TOL, "limit_slack": LIMIT_SLACK}
+def template_values(tol: Tolerances = DOUBLE_TOLERANCES) -> dict[str, float]:
+    """The tolerances the templates use, by the name they use them under (``tol``: those of the
+    floating-point type the solver computes in)."""
+    return {"ortho": ORTHO_TOL, "row": ROW_TOL, "limit_slack": tol.limit_slack}
 
 
 # A solver whose robot's exact kinematics differ from the nominal structure it is planned on
@@ -56,19 +59,21 @@ def template_values() -> dict[str, float]:
 # branch 1e-3 away the error squares with each step (1e-3, 1e-6, 1e-12): three or four steps;
 # the rest is for configurations near singular ones, where convergence is slower.
 REFINE_STEPS = 12
-REFINE_ACCURACY = 1e-12
-REFINE_SAME = 1e-9
+REFINE_ACCURACY = DOUBLE_TOLERANCES.refine_accuracy
+REFINE_SAME = DOUBLE_TOLERANCES.refine_same
 # The damping mu of (JᵀJ + mu·I) dq = Jᵀe, times the square of the robot's size (rotation rows
 # weighted by the size, so every row is a length): far below JᵀJ's eigenvalues at regular
 # configurations (convergence stays quadratic), it bounds the step where J is singular.
-REFINE_DAMPING = 1e-12
+REFINE_DAMPING = DOUBLE_TOLERANCES.refine_damping
 # A step longer than this (rad, or m for a slide) in any joint is shortened to it: near singular
 # configurations Gauss-Newton's step along the nearly lost direction overshoots.
 REFINE_MAX_STEP = 0.25
 
 
-def refine_values(robot) -> dict[str, float]:
-    """The refinement's numbers for ``robot``, by the names the templates use them under."""
+def refine_values(robot, tol: Tolerances = DOUBLE_TOLERANCES) -> dict[str, float]:
+    """The refinement's numbers for ``robot``, by the names the templates use them under
+    (``tol``: the tolerances of the floating-point type the solver computes in)."""
     size = robot.scale
-    return {"steps": REFINE_STEPS, "acc_p": REFINE_ACCURACY * max(1.0, size), "acc_r": REFINE_ACCURACY,
-            "same": REFINE_SAME, "weight": size, "damping": REFINE_DAMPING * size * size, "max_step": REFINE_MAX_STEP}
+    return {"steps": REFINE_STEPS, "acc_p": tol.refine_accuracy * max(1.0, size), "acc_r": tol.refine_accuracy,
+            "same": tol.refine_same, "weight": size, "damping": tol.refine_damping * size * size,
+            "max_step": REFINE_MAX_STEP}

@@ -92,10 +92,9 @@ class Problem321(TranslationProblem):
         if sp.expand(K0) == 0:  # the wrist point can sit on axis s0+1, where θ is free
             reach = _free_reach(lw, s0)
             if reach is not None:
-                from ...codegen.lower import REACH_EPS
 
                 rr = lw.assign(f"frr{s0 + 1}", A**2 + B**2)
-                hint = _nearest_reaching(lw, f"{s0 + 1}", reach, hint, rr <= sp.Float((REACH_EPS * lw.scale) ** 2))
+                hint = _nearest_reaching(lw, f"{s0 + 1}", reach, hint, rr <= sp.Float((lw.tol.reach * lw.scale) ** 2))
         lw.cs[s0] = lw.solve2(f"{s0 + 1}", A, B, -K0, f"θ{s0 + 1} by 3.2.1: A cos θ + B sin θ = C", hint)
         lw.theta[s0] = lw.angle[lw.cs[s0][0]]
 
@@ -161,7 +160,6 @@ def _nearest_reaching(lw: "Lowerer", name: str, reach, hint, when):
     import sympy as sp
 
     from ...codegen.ir import Select
-    from ...codegen.lower import REACH_EPS
 
     cf, sf, sq = sp.Symbol("_cfr"), sp.Symbol("_sfr"), sp.Symbol("_sqfr")
     reach, sq_of = reach
@@ -176,7 +174,7 @@ def _nearest_reaching(lw: "Lowerer", name: str, reach, hint, when):
             for it in range(FREE_ITERATIONS):
                 sub = {cf: c, sf: s}
                 # (kept off 0: where the wrist is singular as well, no step is taken)
-                sub[sq] = lw.assign(f"fq{name}_{b}{it}", sp.Max(sq_of.xreplace(sub), sp.Float(1e-12), evaluate=False))
+                sub[sq] = lw.assign(f"fq{name}_{b}{it}", sp.Max(sq_of.xreplace(sub), sp.Float(lw.tol.sq_floor), evaluate=False))
                 qv = [lw.assign(f"fq{name}_{b}{it}{'xy'[i]}", e.xreplace(sub)) for i, e in enumerate(q)]
                 fv = lw.assign(f"ff{name}_{b}{it}", qv[0] ** 2 + qv[1] ** 2)
                 dv = lw.assign(f"fd{name}_{b}{it}", 2 * sum(v * e.xreplace(sub) for v, e in zip(qv, dq)))
@@ -188,11 +186,11 @@ def _nearest_reaching(lw: "Lowerer", name: str, reach, hint, when):
                 c, s = (lw.assign(f"fc{name}_{b}{it}", c * sp.cos(step) - s * sp.sin(step)),
                         lw.assign(f"fs{name}_{b}{it}", s * sp.cos(step) + c * sp.sin(step)))
             sub = {cf: c, sf: s}
-            sub[sq] = lw.assign(f"fq{name}_{b}", sp.Max(sq_of.xreplace(sub), sp.Float(1e-12), evaluate=False))
+            sub[sq] = lw.assign(f"fq{name}_{b}", sp.Max(sq_of.xreplace(sub), sp.Float(lw.tol.sq_floor), evaluate=False))
             fv = lw.assign(f"ff{name}_{b}", sum(e.xreplace(sub) ** 2 for e in q))
             # (within what the planar step's own slack takes: REACH_EPS × the size on its C, which
             # |q|² moves by 1/(2 |a1|) or more)
-            slack = REACH_EPS * lw.scale * (hi**0.5 - lo**0.5) / 2
+            slack = lw.tol.reach * lw.scale * (hi**0.5 - lo**0.5) / 2
             ok = sp.And(fv >= sp.Float(lo - slack), fv <= sp.Float(hi + slack))
             near = lw.assign(f"fk{name}_{b}", c * hc + s * hs)  # cos of the distance from the hint
             if best is None:

@@ -177,7 +177,7 @@ class Polar(TranslationProblem):
         import sympy as sp
 
         from ...codegen.ir import Reject
-        from ...codegen.lower import DUP_EPS, REACH_EPS, UNIT_EPS, LoweringError
+        from ...codegen.lower import LoweringError
         from ...robot.symbolic import dh, num, rotx
 
         s0, point = step.data.start, _point(lw)
@@ -204,11 +204,11 @@ class Polar(TranslationProblem):
         B = 2 * (u[0] * w[0] + u[1] * w[1])
         C = u[0] ** 2 + u[1] ** 2 - R2
         disc = lw.assign(f"disc{name}", sp.expand(B**2 - 4 * A * C))
-        eps = sp.Float(REACH_EPS * lw.scale**2)
+        eps = sp.Float(lw.tol.reach * lw.scale**2)
         lw.nodes.append(Reject(disc < -eps * 4 * A, "out of reach"))
         sq = lw.assign(f"sq{name}", sp.sqrt(sp.Max(disc, 0, evaluate=False)))
         sg = lw.branch(f"the two roots of the slide {s0 + 2}")
-        lw.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(DUP_EPS) * sp.sqrt(A) * sp.Float(lw.scale)),
+        lw.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(lw.tol.dup) * sp.sqrt(A) * sp.Float(lw.scale)),
                                "a single root"))
         qv = lw.assign(f"q{s0 + 2}", (-B + sg * sq) / (2 * A))
         lw.qv[s0 + 1] = qv
@@ -219,7 +219,7 @@ class Polar(TranslationProblem):
         # square, UNIT_EPS × size², left θ free 1e-6 × the size from it, where the pose still fixes it)
         cs = lw.unit(f"{s0 + 1}", fx * point[0] + fy * point[1], fx * point[1] - fy * point[0],
                      lw.hint([(s0, 1)]), f"θ{s0 + 1}: the angle from F_xy to the point",
-                     scale=lw.scale**2, eps=UNIT_EPS**2)
+                     scale=lw.scale**2, eps=lw.tol.unit**2)
         lw.cs[s0] = cs
         lw.theta[s0] = lw.angle[cs[0]]
 

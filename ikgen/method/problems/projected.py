@@ -63,7 +63,7 @@ class Projected(SubChainProblem):
         where x's own unknown a-terms vanish: A cos φ + B sin φ = C (Equation 16)."""
         import sympy as sp
 
-        from ...codegen.lower import LOOSE, REACH_EPS, LoweringError, lin_cs
+        from ...codegen.lower import LoweringError, lin_cs
         from .rotation import free_sum_before_projected
 
         free_sum_before_projected(lw, step)
@@ -98,7 +98,7 @@ class Projected(SubChainProblem):
             # needed only where the equation is weak, its slope √(ρ² − C²) small: the angle is
             # free (ρ = 0) or loosely fixed (near the singular set, or near a double root)
             rr = lw.assign(f"lrr{name}", A**2 + B**2)
-            loose = sp.Abs(rr - lhs_s**2) <= sp.Float((LOOSE * lw.scale) ** 2)  # (|C| > ρ: out of reach)
+            loose = sp.Abs(rr - lhs_s**2) <= sp.Float((lw.tol.loose * lw.scale) ** 2)  # (|C| > ρ: out of reach)
             names = [f"p{v}{name}" for v in ("Kx", "Ky", "Ux", "Uy", "Wx", "Wy")]
             KUW = [sp.Symbol(v) for v in names]
             with lw.block(loose, dict.fromkeys(KUW, sp.Integer(0)),
@@ -107,7 +107,7 @@ class Projected(SubChainProblem):
                     lw.set_output(v, e)
             K, U, W = sp.Matrix(KUW[:2]), sp.Matrix(KUW[2:4]), sp.Matrix(KUW[4:])
             # |q|² = A + B c + C s where U and W are a turn of 90° apart, as on the singular set
-            free = rr <= sp.Float((REACH_EPS * lw.scale) ** 2)
+            free = rr <= sp.Float((lw.tol.reach * lw.scale) ** 2)
             hint = lw.nearest_in_band(name, K.dot(K) + (U.dot(U) + W.dot(W)) / 2, 2 * K.dot(U), 2 * K.dot(W), lo,
                                       hi, hint, f"singular: {label} nearest its hint among the values the planar "
                                       "step can reach", when=free)
@@ -115,22 +115,18 @@ class Projected(SubChainProblem):
         if later is not None:
             # near the singular set, or near a double root, the equation fixes the angle only to
             # round-off / its slope √(ρ² − C²) (curvature ρ): let the planar step reach if a turn
-            # that moves the equation by at most NEAR_SINGULAR_SHIFT does it
+            # that moves the equation by at most the near-singular turn (``Tolerances.near_singular``
+            # times the size: there the pose fixes the angle only to round-off / ρ) does it
             c, s = cs
             q = K + c * U + s * W
             r = lw.roots[name]
             r.turned = True
             _, cs = lw.nudge_into(name, cs, q.dot(q), 2 * q.dot(c * W - s * U), lo, hi, r.d, r.rho,
-                                  NEAR_SINGULAR_SHIFT * lw.scale,
+                                  lw.tol.near_singular * lw.scale,
                                   f"near the singular set: {label} into the planar step's reach if the pose allows it",
                                   when=loose)
         lw.phi[(k, 0)] = cs
         lw.finish_chain(k)
-
-
-# How far (times the robot's size) a near-singular projected equation may move when its angle is
-# turned into the planar step's reach: there the pose fixes the angle only to round-off / ρ.
-NEAR_SINGULAR_SHIFT = 1e-12
 
 
 def _later_planar(lw: "Lowerer", k: int):

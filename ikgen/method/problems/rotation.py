@@ -61,7 +61,6 @@ class Rotation(RotationProblem):
         import sympy as sp
 
         from ...codegen.ir import Reject
-        from ...codegen.lower import SING_EPS
         from ...robot.symbolic import rotz
 
         T = lw.T
@@ -97,14 +96,14 @@ class Rotation(RotationProblem):
             free = _free_sum(lw, step, names[0], (cb, sq), T, Rm)
             what = "keeps its hint value" if free is None else "is the value above"
             cs1 = lw.unit(f"{names[0]}p", s2 * Rm[0, 2], s2 * Rm[1, 2], free or lw.hint_chain(0),
-                          f"Φ1 (singular when sin Φ2 = 0: Φ1 {what}, Φ3 takes the rest)", eps=SING_EPS, norm=sq)
+                          f"Φ1 (singular when sin Φ2 = 0: Φ1 {what}, Φ3 takes the rest)", eps=lw.tol.sing, norm=sq)
             # (not from R's third row, which Rotz(Φ1) leaves alone: near sin Φ2 = 0 its entries are
             # small and their round-off would cost up to 1e-16 / sin Φ2 rad in Φ3)
             cs3 = lw.unit(f"{names[2]}p", *_left(cs1, (cb, sq), E, Rm), lw.hint_chain(2), "Φ3 = what is left")
             axial = _axial(lw, E, Rm, T) if free is None else None
             sg = lw.branch("the two wrist solutions (sin Φ2 >= 0, and its mirror)")
             if axial is None:
-                lw.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(SING_EPS)), "singular wrist: one solution"))
+                lw.nodes.append(Reject(sp.And(sg < 0, sq <= sp.Float(lw.tol.sing)), "singular wrist: one solution"))
             sb = lw.assign(f"s{names[1]}", sg * sq)
             lw.angle[cb] = lw.assign(f"a{names[1]}", sg * ap2)
             m1, m3 = _mirror(lw, names[0], cs1, sg), _mirror(lw, names[2], cs3, sg)
@@ -145,7 +144,7 @@ def free_sum_into_reach(lw: "Lowerer", k: int) -> None:
     import sympy as sp
 
     from ...codegen.ir import Select
-    from ...codegen.lower import SING_EPS, LoweringError, lin_cs, reduce_trig
+    from ...codegen.lower import LoweringError, lin_cs, reduce_trig
 
     w = getattr(lw, "wrist", None)
     if w is None or len(lw.chains) != 3:
@@ -174,7 +173,7 @@ def free_sum_into_reach(lw: "Lowerer", k: int) -> None:
     if band is None:
         return
     m1 = lw.phi[last[0]]
-    when = w.sq <= sp.Float(SING_EPS)
+    when = w.sq <= sp.Float(lw.tol.sing)
     c1, s1 = lw.nearest_in_band(f"{w.names[0]}s", *band, m1,
                                 "singular wrist: Φ1 nearest its hint among the values this step can reach",
                                 when=when)
@@ -214,7 +213,7 @@ def free_sum_before_projected(lw: "Lowerer", proj: Step) -> None:
     import sympy as sp
 
     from ...codegen.ir import Select
-    from ...codegen.lower import REACH_EPS, SING_EPS, LoweringError, lin_cs, reduce_trig
+    from ...codegen.lower import LoweringError, lin_cs, reduce_trig
     from .planar import reach_band
 
     w = getattr(lw, "wrist", None)
@@ -252,9 +251,9 @@ def free_sum_before_projected(lw: "Lowerer", proj: Step) -> None:
            for e in (A, B, C, qx, qy) for v in sp.sympify(e).free_symbols):
         return
     name = f"{w.names[0]}q"
-    slack = REACH_EPS * lw.scale * (hi**0.5 - lo**0.5) / 2
-    tiny = sp.Float((REACH_EPS * lw.scale) ** 4)
-    when = w.sq <= sp.Float(SING_EPS)
+    slack = lw.tol.reach * lw.scale * (hi**0.5 - lo**0.5) / 2
+    tiny = sp.Float((lw.tol.reach * lw.scale) ** 4)
+    when = w.sq <= sp.Float(lw.tol.sing)
     m1 = lw.phi[(0, len(chains[0]) - 1)]
     xo, yo, moved = sp.Symbol(f"c{name}"), sp.Symbol(f"s{name}"), sp.Symbol(f"m{name}")
     with lw.block(when, {xo: m1[0], yo: m1[1], moved: sp.Integer(0)},
@@ -399,17 +398,17 @@ def _onto_axial(lw: "Lowerer", names, axial, sums, cs2, sq, sg, E, Rm):
     """This branch's Φ1 and Φ3 where the rotation fixes Φ1 only loosely (``_axial``): at Φ2 = 0 or
     π, the root of g = 0 that the branch's sign picks (both branches run there); near it (sin Φ2
     below LOOSE), Φ1 turned by one Newton step onto g = 0 when that turns the rotation by at most
-    NEAR_SINGULAR_TURN. Φ3 is then what the rotation leaves."""
+    ``lw.tol.near_singular`` rad (there the pose fixes Φ1 only to about round-off / sin Φ2). Φ3 is then what the rotation leaves."""
     import sympy as sp
 
     from ...codegen.ir import Select
-    from ...codegen.lower import LOOSE, SING_EPS, lin_cs, reduce_trig
+    from ...codegen.lower import lin_cs, reduce_trig
 
     g, (c, s), (cb_, sb_) = axial
     (c1, s1), (c3, s3) = sums
     cb, sb = cs2
     n = names[0]
-    sing = sq <= sp.Float(SING_EPS)
+    sing = sq <= sp.Float(lw.tol.sing)
     # at Φ2 = 0 or π: sin Φ2 = 0 and cos Φ2 = ±1
     A, B, K = lin_cs(reduce_trig(g.subs(sb_, 0), pairs=((c, s),), signs=(cb_,)), c, s, "the axial equation")
     cr, sr, root = sp.Symbol(f"c{n}r"), sp.Symbol(f"s{n}r"), sp.Symbol(f"g{n}")
@@ -418,7 +417,7 @@ def _onto_axial(lw: "Lowerer", names, axial, sums, cs2, sq, sg, E, Rm):
         A, B, K = (lw.assign(f"g{v}{n}", e.subs(cb_, cb)) for v, e in zip("ABK", (A, B, K)))
         rr = lw.assign(f"grr{n}", A**2 + B**2)
         w = lw.assign(f"gw{n}", sp.sqrt(sp.Max(rr - K**2, 0, evaluate=False)))
-        has = rr > sp.Float(1e-24 * lw.scale**2)
+        has = rr > sp.Float(lw.tol.unit_sq * lw.scale**2)
         x, y = lw.assign(f"gx{n}", (-A * K - sg * B * w) / rr), lw.assign(f"gy{n}", (-B * K + sg * A * w) / rr)
         lw.set_output(cr, x, has, c1)
         lw.set_output(sr, y, has, s1)
@@ -430,16 +429,12 @@ def _onto_axial(lw: "Lowerer", names, axial, sums, cs2, sq, sg, E, Rm):
     gn = g.subs({cb_: cb, sb_: sb})
     f = gn.subs({c: cr, s: sr})
     df = (-sr * sp.diff(gn, c) + cr * sp.diff(gn, s)).subs({c: cr, s: sr})
-    moved, (c1n, s1n) = lw.nudge_into(n, (cr, sr), f, df, 0.0, 0.0, sq, 0, NEAR_SINGULAR_TURN,
+    moved, (c1n, s1n) = lw.nudge_into(n, (cr, sr), f, df, 0.0, 0.0, sq, 0, lw.tol.near_singular,
                                       "near sin Φ2 = 0: Φ1 onto the position's own equation if the pose allows it",
-                                      when=sp.And(~sing, sq <= sp.Float(LOOSE)))
+                                      when=sp.And(~sing, sq <= sp.Float(lw.tol.loose)))
     changed = sp.Or(sp.Eq(root, 1), sp.Eq(moved, 1))
     return (c1n, s1n), _what_is_left(lw, names[2], changed, (c1n, s1n), (c3, s3), cs2, E, Rm)
 
-
-# How far the orientation of a solution may move when a near-singular wrist's Φ1 is turned into the
-# planar step's reach (radians): there the pose fixes Φ1 only to about round-off / sin Φ2.
-NEAR_SINGULAR_TURN = 1e-12
 
 
 def _into_band(lw: "Lowerer", step: Step, names, sums, cs2, sq, E, Rm, T):
@@ -447,21 +442,20 @@ def _into_band(lw: "Lowerer", step: Step, names, sums, cs2, sq, E, Rm, T):
     is outside them by no more than the pose fixes it: near the singular wrist (sin Φ2 small, not
     zero) the rotation fixes Φ1 only to about round-off / sin Φ2, and a planar step at the edge of
     its reach (the elbow stretched or folded) can fall just outside. Φ1 moves to the nearest
-    value in the band when that turns the solution's rotation by at most NEAR_SINGULAR_TURN
+    value in the band when that turns the solution's rotation by at most ``lw.tol.near_singular``
     (|sin δ| sin Φ2, δ the turn of Φ1), and Φ3 is what is left again; otherwise nothing moves and
     the step's own reach check decides. Regular poses pay for the band's test only."""
     import sympy as sp
 
-    from ...codegen.lower import LOOSE
 
     (c, s), (c3, s3) = sums
     band = _band(lw, step, cs2, T, Rm)
     if band is None:
         return sums
     A, B, C, lo, hi = band
-    moved, (c1, s1) = lw.into_band(names[0], (c, s), A, B, C, lo, hi, sq, NEAR_SINGULAR_TURN,
+    moved, (c1, s1) = lw.into_band(names[0], (c, s), A, B, C, lo, hi, sq, lw.tol.near_singular,
                                    "near the singular wrist: Φ1 into the planar step's reach if the pose allows it",
-                                   when=sq <= sp.Float(LOOSE))
+                                   when=sq <= sp.Float(lw.tol.loose))
     return (c1, s1), _what_is_left(lw, names[2], sp.Eq(moved, 1), (c1, s1), (c3, s3), cs2, E, Rm)
 
 
@@ -604,7 +598,6 @@ def _free_sum(lw: "Lowerer", step: Step, name: str, cs2, T, Rm):
     ``Lowerer.nearest_in_band``). None for any other plan (Φ1 then keeps its hint)."""
     import sympy as sp
 
-    from ...codegen.lower import SING_EPS
 
     band = _band(lw, step, cs2, T, Rm, singular=True)
     if band is None:
@@ -612,7 +605,7 @@ def _free_sum(lw: "Lowerer", step: Step, name: str, cs2, T, Rm):
     A, B, C, lo, hi = band
     return lw.nearest_in_band(name, A, B, C, lo, hi, lw.hint_chain(0),
                               "singular wrist: Φ1 nearest its hint among the values the planar step can reach",
-                              when=cs2[1] <= sp.Float(SING_EPS))
+                              when=cs2[1] <= sp.Float(lw.tol.sing))
 
 
 def _left(cs1, cs2, E, Rm):
