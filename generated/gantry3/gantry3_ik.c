@@ -47,7 +47,7 @@
 #ifndef GANTRY3_IK_CEIL
 #define GANTRY3_IK_CEIL ceil
 #endif
-/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+/* the bits of a value, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
 #define GANTRY3_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else

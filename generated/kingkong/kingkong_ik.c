@@ -57,7 +57,7 @@
 #ifndef KINGKONG_IK_COPYSIGN
 #define KINGKONG_IK_COPYSIGN copysign
 #endif
-/* the bits of a double, copied (GCC and clang need no <string.h> for it) */
+/* the bits of a value, copied (GCC and clang need no <string.h> for it) */
 #if defined(__GNUC__)
 #define KINGKONG_IK_BITS_(to, from) (void)__builtin_memcpy(&(to), &(from), sizeof(to))
 #else
@@ -106,8 +106,8 @@ KINGKONG_INLINE_ bool kingkong_all_finite_(const double *x, int n)
 }
 
 /* a where m is all ones, b where it is 0: a comparison makes the mask (-(uint64_t)(x < y)), and
-   compilers emit the pair as setcc/and/or, where a ?: on doubles often becomes a jump, which
-   random poses mispredict */
+   compilers emit the pair as setcc/and/or, where a ?: on floating-point values often becomes a
+   jump, which random poses mispredict */
 KINGKONG_INLINE_ double kingkong_sel_(uint64_t m, double a, double b)
 {
     uint64_t ia;
@@ -152,7 +152,7 @@ KINGKONG_INLINE_ double kingkong_atan2_(double y, double x)
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+    /* atan(num/den), in [0, pi/4]: atan c (its nearest double, and the rest) + atan t, and exactly 0
        where num is (c den / den need not round to c; the select is a compare and an and) */
     const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
     const double r = (num > 0.0) ? r0 : 0.0;
@@ -781,7 +781,7 @@ KINGKONG_INLINE_ double kingkong_latan2_(double y, double x)
     const double w = z * z;
     const double s1 = z * (aT[0] + w * (aT[2] + w * (aT[4] + w * (aT[6] + w * (aT[8] + w * aT[10])))));
     const double s2 = w * (aT[1] + w * (aT[3] + w * (aT[5] + w * (aT[7] + w * aT[9]))));
-    /* atan(num/den), in [0, pi/4]: atan c (its double, and the rest) + atan t, and exactly 0
+    /* atan(num/den), in [0, pi/4]: atan c (its nearest double, and the rest) + atan t, and exactly 0
        where num is (c den / den need not round to c; the select is a compare and an and) */
     const double r0 = 0.39269908169872414 + ((t - t * (s1 + s2)) + 3.060132146563891e-18);
     const double r = kingkong_sel_(-(uint64_t)(num > 0.0), r0, 0.0);

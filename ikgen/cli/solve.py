@@ -9,7 +9,8 @@ import sys
 
 import numpy as np
 
-from ..codegen.backends import DEFAULT_LANGUAGE, languages
+from ..codegen.backends import BACKENDS, DEFAULT_LANGUAGE, languages
+from ..codegen.precision import DEFAULT_REAL, REALS
 from ..codegen.generate import generate
 from ..errors import IkgenError, NoClosedForm
 from ..method.classify import classify
@@ -68,6 +69,10 @@ def add_generate(sub) -> None:
     p.add_argument("--prefix", metavar="NAME",
                    help="the solver's name: its files (NAME_ik.c, NAME_ik.py) and C functions (NAME_ik, ...); "
                         "a C identifier (default: the robot's name)")
+    p.add_argument("--real", choices=list(REALS), default=DEFAULT_REAL,
+                   help="the C solver's floating-point type: double, or float for a controller whose FPU has "
+                        "single precision only; its tolerances follow from the type's epsilon "
+                        f"(default {DEFAULT_REAL}; float writes the C alone)")
     add_tolerances(p)
 
 
@@ -80,7 +85,8 @@ def _regenerate(args: argparse.Namespace) -> str:
     words = ["ikgen", "generate", getattr(args, "robot_arg", args.robot.name)]
     for flag, value, default in (("--base", args.base, None), ("--tip", args.tip, None),
                                  ("--calibration", args.calibration, None),
-                                 ("--prefix", args.prefix, None), ("--angle-tol", args.angle_tol, DEFAULT_ANGLE_TOL),
+                                 ("--prefix", args.prefix, None), ("--real", args.real, DEFAULT_REAL),
+                                 ("--angle-tol", args.angle_tol, DEFAULT_ANGLE_TOL),
                                  ("--length-tol", args.length_tol, None)):
         if value is not None and value != default:
             words += [flag, f"{value:g}" if isinstance(value, float) else str(value)]
@@ -94,8 +100,11 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             raise IkgenError(f"--prefix {args.prefix!r}: a solver's name is a lower-case C identifier "
                              f"(letters, digits and _, not a keyword), such as {normalize_name(args.prefix)!r}")
         robot = robot.replace(name=args.prefix)
+    if args.real != DEFAULT_REAL and args.lang != "all" and not BACKENDS[args.lang].reals:
+        raise IkgenError(f"--real {args.real}: the {args.lang} solver computes in double precision only; "
+                         f"single precision is written in C (--lang c)")
     try:
-        g = generate(robot, args.lang, args.out, tolerances(args, robot), regenerate=_regenerate(args))
+        g = generate(robot, args.lang, args.out, tolerances(args, robot), regenerate=_regenerate(args), real=args.real)
     except OSError as e:
         raise IkgenError(f"cannot write into {args.out}: {e.strerror}") from None
     print(f"{robot.name}: {g.plan.relations}")

@@ -186,8 +186,11 @@ class Lowerer:
             if j.prismatic:
                 self.cs[k] = _exact_trig(j.offset)
         # a solver refined on the exact kinematics checks its answers on them, after refining:
-        # the nominal structure's check would refuse the exact model's poses
-        self.verify = False if plan.refined else (verify if verify is not None else self._needs_verify())
+        # the nominal structure's check would refuse the exact model's poses. In single precision
+        # every solver checks: a step that loses digits near a singular configuration (a short
+        # link's direction, a clamp at the reach) costs there 1e-3 of the size, not 1e-12
+        self.verify = False if plan.refined else (
+            verify if verify is not None else (real.name != "double" or self._needs_verify()))
         # cos and sin of the hint configuration's theta_k (the caller's current configuration)
         self.hints = [(sp.Symbol(f"hc{k + 1}"), sp.Symbol(f"hs{k + 1}")) for k in range(self.n)]
         self.angle: dict[sp.Symbol, sp.Symbol] = {}  # cos symbol of a solved pair -> its atan2 angle

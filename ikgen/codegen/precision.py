@@ -15,10 +15,13 @@ absorbs does:
   to have a direction, a limit's slack, the refinement's accuracy;
 - an error that a square root amplifies (``p = 1/2``): a discriminant near a double root, a
   clamp at the edge of the reach, the singular wrist's |sin Φ2|;
-- the checks of a whole solution, and the turns that bring near-singular angles into a later
-  step's reach (``p = 1/3``): the forward-kinematics check, which in single precision accepts
-  8.1e-6 of the robot's size, within the 1e-5 a single-precision solver is held to, and the
-  distance below which two configurations are one (8.1e-4 rad).
+- the turns that bring near-singular angles into a later step's reach, and the distance below
+  which two configurations are one (``p = 1/3``; 8.1e-4 rad in single precision).
+
+The forward-kinematics check of every solution is the accuracy asked of it: 1e-8 of the robot's
+size (and in each rotation entry) in double precision, 1e-5 in single precision. (Scaled by
+p = 1/3 it would be 8.1e-6, which on 100,000 random poses of the changed Bot1 left one pose
+near a folded elbow without a solution: its merged double root missed the rotation by 8.9e-6.)
 
 A tolerance t for double precision is t · (ε / ε_double)^p for a type of epsilon ε: the same
 number in double precision (the solvers it generated are unchanged), and in single precision
@@ -61,7 +64,7 @@ class Tolerances:
 # (the double-precision value, the exponent p) of each tolerance
 _SCALING = {
     "reach": (1e-10, 1 / 2), "unit": (1e-12, 2 / 3), "sing": (1e-10, 1 / 2), "dup": (1e-7, 1 / 2),
-    "dup_same": (1e-6, 1 / 3), "verify": (1e-8, 1 / 3),
+    "dup_same": (1e-6, 1 / 3),
     "nudge_max": (1e-4, 1 / 3), "loose": (1e-4, 1 / 3), "turn_max": (1e-5, 1 / 3),
     "band_roundoff": (1e-9, 1 / 2), "near_singular": (1e-12, 2 / 3), "sq_floor": (1e-12, 2 / 3),
     "unit_sq": (1e-24, 4 / 3), "limit_slack": (1e-12, 2 / 3), "refine_accuracy": (1e-12, 2 / 3),
@@ -69,16 +72,16 @@ _SCALING = {
 }
 
 
-def tolerances_for(eps: float, roundings: int) -> Tolerances:
+def tolerances_for(eps: float, roundings: int, verify: float) -> Tolerances:
     """Every tolerance for a floating-point type of machine epsilon ``eps`` whose poses carry
-    ``roundings`` roundings (K above)."""
+    ``roundings`` roundings (K above), its solutions checked to ``verify``."""
     ratio = eps / DOUBLE_EPS
     scaled = {name: value * (ratio**p if ratio != 1 else 1.0) for name, (value, p) in _SCALING.items()}
-    return Tolerances(dup_noise=2 * roundings * eps, **scaled)
+    return Tolerances(dup_noise=2 * roundings * eps, verify=verify, **scaled)
 
 
-DOUBLE_TOLERANCES = tolerances_for(DOUBLE_EPS, 256)
-FLOAT_TOLERANCES = tolerances_for(FLOAT_EPS, 16)
+DOUBLE_TOLERANCES = tolerances_for(DOUBLE_EPS, 256, 1e-8)
+FLOAT_TOLERANCES = tolerances_for(FLOAT_EPS, 16, 1e-5)
 
 
 @dataclass(frozen=True)

@@ -187,6 +187,8 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         tolerance=program.plan.tolerance,
         tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values(real.tol).items()}),
         sing=printer.constant(real.tol.sing),
+        verify_tol=f"{real.tol.verify:.2g}",
+        size=f"{program.robot.scale:.4g}",
         far=printer.constant(tolerances.far(program.robot)),
         refine=program.plan.refined and SimpleNamespace(**{k: printer.constant(v) if isinstance(v, float) else v
                                                              for k, v in tolerances.refine_values(program.robot,
