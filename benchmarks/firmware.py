@@ -7,6 +7,8 @@ toolchain from PyPI (``pip install ziglang``: clang and every target in one whee
 - **Cortex-M7** with its double-precision FPU (``-mcpu=cortex_m7+fp_armv8d16``, hard float), and
 - **Cortex-M4F**, whose FPU is single precision: every double operation is a call into the
   compiler's soft-float library (``__aeabi_dadd`` ...), linked by the firmware's toolchain;
+- **Cortex-M4F, single precision**: the solver generated with ``--real float``, every operation
+  on its FPU;
 
 and prints, per robot and target, the code size (.text bytes) and the deepest stack of its
 entry points (the compiler's own figures, ``-Wframe-larger-than=0``: each entry point's frame plus
@@ -42,9 +44,11 @@ from ikgen.codegen.printers import C_MATH  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from peers import _cc  # noqa: E402  (the host C compiler, as the other benchmarks find it)
 
+# target: (compiler flags, the solver's floating-point type)
 TARGETS = {
-    "cortex-m7": ["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m7+fp_armv8d16"],
-    "cortex-m4f": ["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m4"],
+    "cortex-m7": (["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m7+fp_armv8d16"], "double"),
+    "cortex-m4f": (["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m4"], "double"),
+    "m4f-float": (["-target", "thumb-freestanding-eabihf", "-mcpu=cortex_m4"], "float"),
 }
 FLAGS = ["-std=c99", "-O2", "-ffreestanding", "-fno-math-errno", "-fno-unwind-tables",
          "-fno-asynchronous-unwind-tables", "-Wall", "-Wextra", "-Werror"]
@@ -79,12 +83,14 @@ def elf_text_size(path: Path) -> int:
 def cross_compile(name: str, target: str, work: Path) -> dict:
     """Build built-in ``name``'s solver for ``target``: {text, stack}; raises
     CalledProcessError (with the compiler's messages) where it does not build cleanly."""
-    src = work / name
-    ikgen.generate(ikgen.load(name), "c", src)
+    flags, real = TARGETS[target]
+    src = work / f"{name}-{real}"
+    ikgen.generate(ikgen.load(name), "c", src, real=real)
     upper = name.upper()
-    macros = [f"-D{upper}_IK_NO_MATH_H", *(f"-D{upper}_IK_{m}=__builtin_{fn}" for m, fn in C_MATH.items())]
+    suffix = "f" if real == "float" else ""
+    macros = [f"-D{upper}_IK_NO_MATH_H", *(f"-D{upper}_IK_{m}=__builtin_{fn}{suffix}" for m, fn in C_MATH.items())]
     obj = work / f"{name}-{target}.o"
-    r = subprocess.run([*zig_cc(), *TARGETS[target], *FLAGS, *macros, "-Wno-error=frame-larger-than",
+    r = subprocess.run([*zig_cc(), *flags, *FLAGS, *macros, "-Wno-error=frame-larger-than",
                         "-Wframe-larger-than=0", "-c", str(src / f"{name}_ik.c"), "-o", str(obj)],
                        capture_output=True, text=True)
     other = [ln for ln in r.stderr.splitlines() if "warning:" in ln and "frame-larger-than" not in ln]

@@ -16,6 +16,7 @@ import pytest
 import ikgen
 from ikgen import cli
 from ikgen.codegen.precision import FLOAT_TOLERANCES
+from ikgen.method.reverse import reversed_robot
 
 from _oracle import closed_form_builtins, configs, joint_diff, sigma_min
 
@@ -52,32 +53,58 @@ def test_every_builtin_in_single_precision_compiles_under_strict_warnings(tmp_pa
         assert r.returncode == 0, f"{name}: {r.stderr[-3000:]}"
 
 
+def check_random_poses(robot: ikgen.Robot, n: int = 3000, tol: float = FLOAT_TOLERANCES.verify) -> np.ndarray:
+    """Solve n random configurations' poses with the single-precision solver: every solution
+    within ``tol`` (position over the size, rotation entries), each configuration among its
+    pose's solutions unless it is NEAR_SINGULAR; returns the solution counts."""
+    solver = ikgen.compile(robot, backend="c", real="float")
+    assert solver.real == "float"
+    q = configs(robot, n, seed=7)
+    poses = robot.fk(q)
+    sols, counts = solver.ik_batch(poses)
+    assert sols.dtype == np.float64
+    missing = []
+    for i in range(len(q)):
+        s = sols[i, :counts[i]]
+        if len(s):
+            f = robot.fk(s)
+            dp = np.abs(f[:, :3, 3] - poses[i, :3, 3]).max() / robot.scale
+            dr = np.abs(f[:, :3, :3] - poses[i, :3, :3]).max()
+            assert dp <= 1.01 * tol and dr <= 1.01 * tol, f"{robot.name} pose {i}: {dp:.2g} x size, {dr:.2g}"
+        if not len(s) or joint_diff(robot, s, q[i]).max(axis=1).min() > 1e-2:
+            missing.append(q[i])
+    if missing:
+        near = sigma_min(robot, np.array(missing))
+        assert near.max() <= NEAR_SINGULAR, f"{robot.name}: a configuration {near.max():.2g} from singular is missing"
+    return counts
+
+
 @needs_cc
 @pytest.mark.compiles
 def test_every_builtin_in_single_precision_solves_random_poses(tmp_path, monkeypatch):
     monkeypatch.setenv("IKGEN_CACHE", str(tmp_path))
-    tol = FLOAT_TOLERANCES.verify
     for name in closed_form_builtins():
-        robot = ikgen.load(name)
-        solver = ikgen.compile(robot, backend="c", real="float")
-        assert solver.real == "float"
-        q = configs(robot, 3000, seed=7)
-        poses = robot.fk(q)
-        sols, counts = solver.ik_batch(poses)
-        assert sols.dtype == np.float64
+        counts = check_random_poses(ikgen.load(name))
         assert counts.min() >= 1, f"{name}: {int((counts == 0).sum())} poses lost every solution"
-        missing = []
-        for i in range(len(q)):
-            s = sols[i, :counts[i]]
-            f = robot.fk(s)
-            dp = np.abs(f[:, :3, 3] - poses[i, :3, 3]).max() / robot.scale
-            dr = np.abs(f[:, :3, :3] - poses[i, :3, :3]).max()
-            assert dp <= 1.01 * tol and dr <= 1.01 * tol, f"{name} pose {i}: {dp:.2g} x size, {dr:.2g}"
-            if joint_diff(robot, s, q[i]).max(axis=1).min() > 1e-2:
-                missing.append(q[i])
-        if missing:
-            near = sigma_min(robot, np.array(missing))
-            assert near.max() <= NEAR_SINGULAR, f"{name}: a configuration {near.max():.2g} from singular is missing"
+
+
+@needs_cc
+@pytest.mark.compiles
+def test_single_precision_reversed_and_refined_solvers(tmp_path, monkeypatch):
+    """A spherical shoulder (solved from tool to base) and a calibrated UR5 (refined on its exact
+    kinematics, in float, to 5e-6): the same checks. The calibrated arm can lose every solution
+    of a pose within NEAR_SINGULAR of a singular configuration (1 of 3,000 here, 9e-5 from one,
+    where the double-precision solver finds 2), which check_random_poses allows."""
+    monkeypatch.setenv("IKGEN_CACHE", str(tmp_path))
+    shoulder = reversed_robot(ikgen.load("puma560"), parallel_tol=1e-12).nominal.replace(name="puma_shoulder")
+    assert ikgen.classify(shoulder).reversed
+    assert check_random_poses(shoulder).min() >= 1
+    rng = np.random.default_rng(4)
+    calibrated = ikgen.load("ur5").replace(name="ur5_cal", calibration=ikgen.Calibration(
+        6, **{f: rng.uniform(-1e-4, 1e-4, 6) for f in ikgen.Calibration.FIELDS}))
+    assert ikgen.classify(calibrated).refined
+    counts = check_random_poses(calibrated, tol=FLOAT_TOLERANCES.refine_accuracy)
+    assert (counts == 0).sum() <= 3
 
 
 DRIVER = r"""

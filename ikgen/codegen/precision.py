@@ -12,9 +12,10 @@ absorbs does:
   count (K = 16: on 5,000 random Bot2 poses, K = 256 left 40 poses without a solution and
   lost 169 of 14,862, K = 16 none and 36);
 - round-off relative to a small quantity it is compared with (``p = 2/3``): a vector too short
-  to have a direction, a limit's slack, the refinement's accuracy;
+  to have a direction, a limit's slack;
 - an error that a square root amplifies (``p = 1/2``): a discriminant near a double root, a
-  clamp at the edge of the reach, the singular wrist's |sin Φ2|;
+  clamp at the edge of the reach, the singular wrist's |sin Φ2|, the refinement's damping (the
+  round-off of JᵀJ, relative to its eigenvalues);
 - the turns that bring near-singular angles into a later step's reach, and the distance below
   which two configurations are one (``p = 1/3``; 8.1e-4 rad in single precision).
 
@@ -22,6 +23,9 @@ The forward-kinematics check of every solution is the accuracy asked of it: 1e-8
 size (and in each rotation entry) in double precision, 1e-5 in single precision. (Scaled by
 p = 1/3 it would be 8.1e-6, which on 100,000 random poses of the changed Bot1 left one pose
 near a folded elbow without a solution: its merged double root missed the rotation by 8.9e-6.)
+A solver refined on an arm's exact kinematics stops refining at 1e-12 in double precision, at
+half the check, 5e-6, in single precision, where the forward kinematics' own round-off is some
+1e-7 of the size and 12 steps often end above 6.6e-7 (p = 2/3) near a singular configuration.
 
 A tolerance t for double precision is t · (ε / ε_double)^p for a type of epsilon ε: the same
 number in double precision (the solvers it generated are unchanged), and in single precision
@@ -67,21 +71,22 @@ _SCALING = {
     "dup_same": (1e-6, 1 / 3),
     "nudge_max": (1e-4, 1 / 3), "loose": (1e-4, 1 / 3), "turn_max": (1e-5, 1 / 3),
     "band_roundoff": (1e-9, 1 / 2), "near_singular": (1e-12, 2 / 3), "sq_floor": (1e-12, 2 / 3),
-    "unit_sq": (1e-24, 4 / 3), "limit_slack": (1e-12, 2 / 3), "refine_accuracy": (1e-12, 2 / 3),
-    "refine_same": (1e-9, 1 / 2), "refine_damping": (1e-12, 2 / 3),
+    "unit_sq": (1e-24, 4 / 3), "limit_slack": (1e-12, 2 / 3),
+    "refine_same": (1e-9, 1 / 2), "refine_damping": (1e-12, 1 / 2),
 }
 
 
-def tolerances_for(eps: float, roundings: int, verify: float) -> Tolerances:
+def tolerances_for(eps: float, roundings: int, verify: float, refine_accuracy: float) -> Tolerances:
     """Every tolerance for a floating-point type of machine epsilon ``eps`` whose poses carry
-    ``roundings`` roundings (K above), its solutions checked to ``verify``."""
+    ``roundings`` roundings (K above), its solutions checked to ``verify`` and refined to
+    ``refine_accuracy``."""
     ratio = eps / DOUBLE_EPS
     scaled = {name: value * (ratio**p if ratio != 1 else 1.0) for name, (value, p) in _SCALING.items()}
-    return Tolerances(dup_noise=2 * roundings * eps, verify=verify, **scaled)
+    return Tolerances(dup_noise=2 * roundings * eps, verify=verify, refine_accuracy=refine_accuracy, **scaled)
 
 
-DOUBLE_TOLERANCES = tolerances_for(DOUBLE_EPS, 256, 1e-8)
-FLOAT_TOLERANCES = tolerances_for(FLOAT_EPS, 16, 1e-5)
+DOUBLE_TOLERANCES = tolerances_for(DOUBLE_EPS, 256, 1e-8, 1e-12)
+FLOAT_TOLERANCES = tolerances_for(FLOAT_EPS, 16, 1e-5, 5e-6)
 
 
 @dataclass(frozen=True)
