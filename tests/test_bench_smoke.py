@@ -161,11 +161,31 @@ def test_the_c_cross_compiles_for_cortex_m():
     names = closed_form_builtins()
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            for target in firmware.TARGETS:
+            # (single precision on a few: tests/test_single_precision.py compiles every one strictly)
+            for target in [t for t, (_, real) in firmware.TARGETS.items() if real == "double" or name in FEW]:
                 r = firmware.cross_compile(name, target, Path(tmp))
                 assert 1000 < r["text"] < 40000, (name, target, r)
                 assert 0 < r["stack"][f"{name}_ik"] < 2048, (name, target, r)
 
+
+
+FEW = ("ur5", "bot2", "scara_ls6", "gantry3")
+
+
+def test_the_precision_benchmark_measures_single_against_double(tmp_path, monkeypatch, capsys):
+    """benchmarks/precision.py on two robots and 300 poses: a row each, every figure in range."""
+    monkeypatch.setenv("IKGEN_CACHE", str(tmp_path))
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import precision
+
+    out = tmp_path / "p.json"
+    assert precision.main(["--poses", "300", "--robots", "ur5", "scara_ls6", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())
+    assert [r["robot"] for r in rows] == ["ur5", "scara_ls6"]
+    for r in rows:
+        assert r["poses"] == 300 and r["solutions"] > 0 and r["poses_without"] == 0
+        assert 0 < r["tool_error"] <= 1e-5 and r["rotation_error"] <= 1e-5
+    assert "ur5" in capsys.readouterr().out
 
 
 def test_the_instructions_of_every_call_are_counted():

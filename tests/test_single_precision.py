@@ -19,14 +19,11 @@ from ikgen.codegen.precision import FLOAT_TOLERANCES
 from ikgen.method.reverse import reversed_robot
 
 from _oracle import closed_form_builtins, configs, joint_diff, sigma_min
+from test_solvers import STRICT_CLANG, STRICT_GCC
 
 CC = shutil.which("cc") or shutil.which("gcc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler")
 
-STRICT_GCC = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Wdouble-promotion", "-Wshadow",
-              "-Wfloat-equal", "-Wcast-qual", "-Wstrict-prototypes", "-Wmissing-prototypes", "-Wundef", "-Werror"]
-STRICT_CLANG = ["-std=c99", "-Weverything", "-Wno-declaration-after-statement", "-Wno-padded",
-                "-Wno-unsafe-buffer-usage", "-Wno-unknown-warning-option", "-Werror"]
 # a configuration may be missing from its pose's single-precision solutions only this near a
 # singular one (the Jacobian's smallest singular value over the size; benchmarks/precision.py:
 # the lost ones of 100,000 random poses per built-in are all below 5e-4)
@@ -43,7 +40,10 @@ def test_every_builtin_in_single_precision_compiles_under_strict_warnings(tmp_pa
     if cc is None:
         pytest.skip(f"{compiler} is not installed")
     flags = STRICT_GCC if compiler == "gcc" else STRICT_CLANG + ["-Wdouble-promotion"]
-    for name in closed_form_builtins():
+    # (clang on a few kinds of solver: the double-precision test builds every one with both)
+    names = closed_form_builtins() if compiler == "gcc" else ["ur5", "bot1_changed", "stanford", "scara_ls6",
+                                                              "gantry3"]
+    for name in names:
         src = tmp_path / name
         ikgen.generate(ikgen.load(name), "c", src, real="float")
         text = (src / f"{name}_ik.c").read_text()
