@@ -144,7 +144,10 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
     printer = spec.printer_class()(f"{r.name}_")
     printer.suffix = real.suffix
     printer.ints = frozenset(nd.index for nd in program.nodes if getattr(nd, "index", ""))
-    lit = (lambda v: repr(float(v)) + real.suffix)  # a number for an initialiser of the type's arrays
+
+    def lit(v: float) -> str:  # a number for an initialiser of the type's arrays
+        return repr(float(v)) + real.suffix
+
     identity = tuple(tuple(float(i == j) for j in range(4)) for i in range(4))
     ctx = dict(
         version=__version__,

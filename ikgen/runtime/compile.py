@@ -157,6 +157,7 @@ class NumbaSolver:
     def __init__(self, module, plan) -> None:
         self.module = module
         self.backend = "numba"
+        self.real = "double"  # (the floating-point type it computes in, as CSolver.real says)
         self.name, self.dof, self.max_solutions, self.plan = module.NAME, module.DOF, module.MAX_SOLUTIONS, plan
         self.ik, self.ik_batch, self.fk = module.ik, module.ik_batch, module.fk
         self.ik_limited, self.ik_nearest = module.ik_limited, module.ik_nearest
