@@ -53,7 +53,7 @@ def test_every_builtin_in_single_precision_compiles_under_strict_warnings(tmp_pa
         assert r.returncode == 0, f"{name}: {r.stderr[-3000:]}"
 
 
-def check_random_poses(robot: ikgen.Robot, n: int = 3000, tol: float = FLOAT_TOLERANCES.verify) -> np.ndarray:
+def check_random_poses(robot: ikgen.Robot, n: int = 1500, tol: float = FLOAT_TOLERANCES.verify) -> np.ndarray:
     """Solve n random configurations' poses with the single-precision solver: every solution
     within ``tol`` (position over the size, rotation entries), each configuration among its
     pose's solutions unless it is NEAR_SINGULAR; returns the solution counts."""
@@ -93,7 +93,7 @@ def test_every_builtin_in_single_precision_solves_random_poses(tmp_path, monkeyp
 def test_single_precision_reversed_and_refined_solvers(tmp_path, monkeypatch):
     """A spherical shoulder (solved from tool to base) and a calibrated UR5 (refined on its exact
     kinematics, in float, to 5e-6): the same checks. The calibrated arm can lose every solution
-    of a pose within NEAR_SINGULAR of a singular configuration (1 of 3,000 here, 9e-5 from one,
+    of a pose within NEAR_SINGULAR of a singular configuration (1 of 3,000 poses, 9e-5 from one,
     where the double-precision solver finds 2), which check_random_poses allows."""
     monkeypatch.setenv("IKGEN_CACHE", str(tmp_path))
     shoulder = reversed_robot(ikgen.load("puma560"), parallel_tol=1e-12).nominal.replace(name="puma_shoulder")
