@@ -272,3 +272,23 @@ def test_fk_is_printed_by_the_node_macros():
     assert "    q0 = q[0]\n" in files["ur5_ik.py"] and "    pose[2, 3] = " in files["ur5_ik.py"]
     assert "    const double q0 = q[0];\n" in files["ur5_ik.c"] and "    pose[11] = " in files["ur5_ik.c"]
     assert "    pose[11] = " in files["ur5_ik.c"].split("void ur5_fk(")[1]
+
+
+# -- the solver object: what help() and repr() say ---------------------------------------------------
+
+@pytest.mark.compiles
+@pytest.mark.parametrize("backend", ["numba", "c"])
+def test_a_compiled_solver_documents_itself(backend):
+    import pydoc
+
+    from ikgen.runtime.compile import Solver
+
+    solver = ikgen.compile("ur5", backend)
+    assert isinstance(solver, Solver) and solver.real == "double"
+    assert repr(solver) == f"<{type(solver).__name__} ur5: 6 joints, up to 8 solutions ({backend})>"
+    text = pydoc.render_doc(solver, renderer=pydoc.plaintext)
+    for method in ("ik(", "ik_limited(", "ik_nearest(", "ik_batch(", "fk("):
+        assert f"|  {method}" in text, method
+    assert "Every solution for a 4x4 tool pose" in text and "class {}(Solver)".format(type(solver).__name__) in text
+    assert "Attributes: ``name``" in pydoc.render_doc(Solver, renderer=pydoc.plaintext)
+    assert ikgen.compile.__annotations__["return"] in ("Solver", Solver)

@@ -82,3 +82,10 @@ def test_templates_and_generated_folders_exist():
     assert (ROOT / "generated" / "README.md").is_file()
     globs = PYPROJECT["tool"]["setuptools"]["package-data"]
     assert "robots/*.toml" in globs["ikgen.robot"] and "**/*.j2" in globs["ikgen.templates"]
+
+
+
+def test_the_package_is_marked_typed():
+    """ikgen/py.typed (PEP 561) installs with the package, so type checkers read its hints."""
+    assert (ROOT / "ikgen" / "py.typed").is_file()
+    assert "py.typed" in PYPROJECT["tool"]["setuptools"]["package-data"]["ikgen"]

@@ -65,7 +65,52 @@ def _ptr(a: np.ndarray) -> int:
     return a.ctypes.data
 
 
-class CSolver:
+class Solver:
+    """A compiled solver of one robot, as ``ikgen.compile`` returns it (``CSolver`` for the C
+    backend, ``NumbaSolver`` for numba: the same methods and attributes).
+
+    Attributes: ``name`` (the robot's), ``dof``, ``max_solutions``, ``plan`` (the classifier's
+    ``Plan``), ``backend`` ("c" or "numba"), ``real`` (the type it computes in: "double", or
+    "float" for a single-precision C solver). Poses are 4x4 (row-major, the tool in the world
+    frame, metres); joint values radians (metres for a prismatic joint)."""
+
+    name: str
+    dof: int
+    max_solutions: int
+    backend: str
+    real: str
+
+    def ik(self, pose) -> np.ndarray:
+        """Every solution for a 4x4 tool pose: an (n, dof) array, each revolute joint in [-pi, pi];
+        (0, dof) for a pose out of reach; ValueError for one that is not a rigid transform."""
+        raise NotImplementedError
+
+    def ik_limited(self, pose) -> np.ndarray:
+        """The solutions inside the joint limits: (n, dof), each joint at its in-range copy."""
+        raise NotImplementedError
+
+    def ik_nearest(self, pose, q_current, weights=None) -> np.ndarray | None:
+        """The solution inside the limits nearest q_current (the paper's Equation 40: the smallest
+        sum of weights[k] * |q_k - q_current_k|), or None when no solution is inside them."""
+        raise NotImplementedError
+
+    def ik_batch(self, poses, parallel: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,)); row j of
+        pose i is a solution for j < counts[i] and NaN beyond. parallel=True shares the poses out
+        over the cores."""
+        raise NotImplementedError
+
+    def fk(self, q) -> np.ndarray:
+        """The 4x4 tool pose in the world frame for joint values q (dof,)."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        precision = "" if self.real == "double" else f", {self.real}"
+        return (f"<{type(self).__name__} {self.name}: {self.dof} joints, up to {self.max_solutions} solutions "
+                f"({self.backend}{precision})>")
+
+
+class CSolver(Solver):
     """A generated C solver, compiled into a shared library and called through ctypes. A
     single-precision solver (``real="float"``) takes and gives float64 arrays like the others:
     its inputs are rounded to float32 for the call, its outputs are the float32 values exactly."""
@@ -151,16 +196,18 @@ class CSolver:
         return self._real(pose.reshape(4, 4))
 
 
-class NumbaSolver:
-    """A generated Python/numba solver module behind the same interface as CSolver."""
+class NumbaSolver(Solver):
+    """A generated Python module (numba) behind the same interface as CSolver; ``module`` is the
+    module itself. (Its functions are bound on the instance, so that a call costs no more than
+    the module's own; the methods of ``Solver`` document them.)"""
 
     def __init__(self, module, plan) -> None:
         self.module = module
         self.backend = "numba"
-        self.real = "double"  # (the floating-point type it computes in, as CSolver.real says)
+        self.real = "double"
         self.name, self.dof, self.max_solutions, self.plan = module.NAME, module.DOF, module.MAX_SOLUTIONS, plan
-        self.ik, self.ik_batch, self.fk = module.ik, module.ik_batch, module.fk
-        self.ik_limited, self.ik_nearest = module.ik_limited, module.ik_nearest
+        self.ik, self.ik_batch, self.fk = module.ik, module.ik_batch, module.fk  # type: ignore[method-assign]
+        self.ik_limited, self.ik_nearest = module.ik_limited, module.ik_nearest  # type: ignore[method-assign]
 
 
 def vector_flags() -> list[str]:
@@ -217,10 +264,13 @@ def load_numba(program: Program, directory: Path) -> NumbaSolver:
 
 
 def compile(robot: "Robot | str | os.PathLike[str]", backend: str = DEFAULT_COMPILE_RUNTIME,  # noqa: A001
-            tol: Tolerance | None = None, real: str = "double"):
+            tol: Tolerance | None = None, real: str = "double") -> Solver:
     """Generate, build and load the solver of ``robot`` (a Robot, a built-in's name or a path, as
     ``ikgen.load`` takes) with the runtime ``backend`` (numba or c; see
-    ``ikgen.codegen.backends``): an object with ik, ik_batch, ik_limited, ik_nearest and fk.
+    ``ikgen.codegen.backends``): a ``Solver`` with ik, ik_batch, ik_limited, ik_nearest and fk.
+    The default, numba, needs no compiler and its solvers run inside Python; its first call of
+    each function compiles it (seconds; cached on disk after). The CLI's default is C, which a
+    command that runs once builds faster than numba compiles.
     ``real="float"`` builds the single-precision C solver (backend "c" only), to test from Python
     what a controller without a double-precision FPU will run."""
     from ..codegen.generate import build_program
