@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import subprocess
 import sys
+import textwrap
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -292,3 +293,32 @@ def test_a_compiled_solver_documents_itself(backend):
     assert "Every solution for a 4x4 tool pose" in text and "class {}(Solver)".format(type(solver).__name__) in text
     assert "Attributes: ``name``" in pydoc.render_doc(Solver, renderer=pydoc.plaintext)
     assert ikgen.compile.__annotations__["return"] in ("Solver", Solver)
+
+
+@pytest.mark.compiles
+def test_a_module_loaded_without_registering_it_leaves_no_cache_that_breaks_imports(tmp_path):
+    """numba caches under the module's name: a load through importlib's module_from_spec alone
+    (no sys.modules entry) once wrote a cache that every later import failed on ("No module named
+    '<dynamic>'"). Now such a load compiles uncached, and a plain import after it works, warms up
+    every function and caches them."""
+    ikgen.generate("gantry3", "python", tmp_path)
+    unregistered = textwrap.dedent(f"""
+        import importlib.util
+        spec = importlib.util.spec_from_file_location("anything", {str(tmp_path / "gantry3_ik.py")!r})
+        m = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(m)
+        print(len(m.ik(m.fk([0.1, 0.2, 0.3]))))
+    """)
+    plain = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(tmp_path)!r})
+        import gantry3_ik
+        seconds = gantry3_ik.warmup()
+        assert isinstance(seconds, float) and seconds > 0
+        print(len(gantry3_ik.ik(gantry3_ik.fk([0.1, 0.2, 0.3]))))
+    """)
+    for code in (unregistered, plain, unregistered, plain):
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0 and r.stdout.split() == ["1"], r.stderr[-2000:]
+    cached = {p.name.split("-")[0] for p in (tmp_path / "__pycache__").glob("*.nbi")}
+    assert {"gantry3_ik._ik", "gantry3_ik._limited", "gantry3_ik._nearest", "gantry3_ik._solve_batch"} <= cached

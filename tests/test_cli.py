@@ -1,5 +1,6 @@
 """The ikgen command line: robots, show, fk, help, version and clean one-line errors."""
 
+import shutil
 import subprocess
 import sys
 
@@ -174,3 +175,32 @@ def test_a_pose_beyond_the_reach_says_how_far(capsys):
     assert "a pose in millimetres?" in out
     code, out, _ = run(capsys, "ik", "ur5", "--pose", *"1 0 0 1.4 0 1 0 0 0 0 1 0.2 0 0 0 1".split())
     assert "beyond the arm's reach" in out and "millimetres" not in out
+
+
+COMPLETE = """
+source "$1"
+complete_line() {{ COMP_WORDS=("$@"); COMP_CWORD=$(( $# - 1 )); _ikgen; echo "${{COMPREPLY[*]}}"; }}
+{calls}
+"""
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+@pytest.mark.parametrize("shell", ["bash", "zsh"])
+def test_completion_completes_commands_options_choices_and_robots(capsys, tmp_path, shell):
+    assert cli.main(["completion", shell]) == 0
+    script = tmp_path / "ikgen.sh"
+    text = capsys.readouterr().out
+    if shell == "zsh":
+        assert text.splitlines()[1] == "autoload -U +X bashcompinit && bashcompinit"
+        text = "\n".join(text.splitlines()[2:])  # (the rest is the bash function, which bash runs here)
+    script.write_text(text)
+    (tmp_path / "path.toml").write_text("")
+    cases = {("ikgen", "gen"): "generate", ("ikgen", "generate", "ur1"): "ur10 ur10e ur16e",
+             ("ikgen", "generate", "ur5", "--re"): "--real", ("ikgen", "generate", "ur5", "--real", ""): "double float",
+             ("ikgen", "ik", "ur5", "--backend", ""): "c numba", ("ikgen", "completion", ""): "bash zsh",
+             ("ikgen", "track", "ur5", "--path", "pat"): "path.toml"}
+    calls = "\n".join("complete_line " + " ".join(f"'{w}'" for w in words) for words in cases)
+    r = subprocess.run(["bash", "-c", COMPLETE.format(calls=calls), "bash", str(script)], capture_output=True,
+                       text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines() == list(cases.values())

@@ -27,12 +27,22 @@ a bottom row off [0 0 0 1] by more than 1e-9; not a (4, 4) array of real numbers
 ValueError, in every function below (ik_batch: (N, 4, 4), naming the first bad pose).
 ik_limited(pose) keeps the solutions inside the joint limits; ik_nearest(pose, q_current)
 returns the one nearest the current configuration (Equation 40), or None.
+
+numba compiles each function at its first call (seconds; warmup() compiles them all at once)
+and caches the machine code in __pycache__ beside this file, so a later process loads it.
 """
 
 import math
+import sys
+import time
 
 import numpy as np
 from numba import get_num_threads, njit, prange
+
+# numba caches the machine code beside this file, under the module's name: a module loaded without
+# a sys.modules entry (importlib's module_from_spec and exec_module alone) would write a cache that
+# no later import can read ("No module named '<dynamic>'"), so such a load compiles uncached
+_CACHE = __name__ in sys.modules
 
 NAME = "scara_ls6"
 DOF = 4
@@ -51,7 +61,7 @@ _LIMIT_SLACK = 1e-12
 
 # (not inlined by numba: LLVM inlines it where it pays, and the batch's lane program, with twenty
 # calls, compiles in 9 s instead of 15)
-@njit(cache=True, error_model="numpy")
+@njit(cache=_CACHE, error_model="numpy")
 def _atan2(y, x):
     """atan2 without a branch: the arctangent polynomial of fdlibm's atan (Sun Microsystems, 1993:
     "Permission to use, copy, modify, and distribute this software is freely granted, provided
@@ -80,7 +90,7 @@ def _atan2(y, x):
     return math.copysign(r2, y)
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _wrap(x):
     """x in (-3 pi, 3 pi) brought into [-pi, pi]."""
     if x > math.pi:
@@ -90,7 +100,7 @@ def _wrap(x):
     return x
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _status(pose):
     """-1 where the pose holds a NaN or an infinity; 0 beyond the arm's reach (no solution, and
     no arithmetic that could overflow); 1 otherwise."""
@@ -103,7 +113,7 @@ def _status(pose):
     return 1
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _usual(pose, hint, out):
     """The usual pose's solver: the steps of _full without their singular, degenerate and
     double-root cases. It returns -2 where the pose is such a case; _full then solves it from
@@ -193,7 +203,7 @@ def _usual(pose, hint, out):
     return n
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _full(pose, hint, out):
     """Every case: the pose that _usual bailed on."""
     n = 0
@@ -316,7 +326,7 @@ def _full(pose, hint, out):
     return n
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _solve(pose, hint, out):
     """Write every solution for the 4x4 pose into out (MAX_SOLUTIONS, DOF); return the count,
     or -1 when the pose holds a NaN or an infinity. hint holds cos and sin of each joint's theta
@@ -338,22 +348,22 @@ _LANES = 64
 _CANDIDATES = 2
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=_CACHE, inline="always", error_model="numpy")
 def _lmax(a, b):
     return a if a > b else b
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=_CACHE, inline="always", error_model="numpy")
 def _lmin(a, b):
     return a if a < b else b
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=_CACHE, inline="always", error_model="numpy")
 def _lwrap(x):
     return x - math.copysign(2.0 * math.pi, x) if abs(x) > math.pi else x
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=_CACHE, error_model="numpy")
 def _lanes(lp, keep, cand, rare):
     """keep[k * _LANES + i]: candidate k of pose i is a solution, its joint e cand[(k * DOF + e)
     * _LANES + i]; rare[i]: pose i is one that _solve takes. lp[e, i]: entry e (row-major, 12)
@@ -487,7 +497,7 @@ def _lanes(lp, keep, cand, rare):
         rare[i] = rare_
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _batch_block(poses, sols, counts, lp, keep, cand, rare):
     """Up to _LANES poses by the lanes, those they leave to it by _solve."""
     n = poses.shape[0]
@@ -509,7 +519,7 @@ def _batch_block(poses, sols, counts, lp, keep, cand, rare):
         counts[i] = c
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _solve_batch(poses, sols, counts):
     lp = np.empty((12, _LANES))
     keep = np.empty(_CANDIDATES * _LANES, dtype=np.bool_)
@@ -519,7 +529,7 @@ def _solve_batch(poses, sols, counts):
         _batch_block(poses[b:b + _LANES], sols[b:b + _LANES], counts[b:b + _LANES], lp, keep, cand, rare)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=_CACHE, parallel=True)
 def _solve_batch_parallel(poses, sols, counts, threads):
     blocks = (poses.shape[0] + _LANES - 1) // _LANES
     threads = max(1, min(blocks, threads))
@@ -533,7 +543,7 @@ def _solve_batch_parallel(poses, sols, counts, threads):
             _batch_block(poses[lo:lo + _LANES], sols[lo:lo + _LANES], counts[lo:lo + _LANES], lp, keep, cand, rare)
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _turns(q, k):
     """The range of whole turns m with q + 2 pi m inside joint k's limits (empty: lo > hi)."""
     two_pi = 2.0 * math.pi
@@ -542,7 +552,7 @@ def _turns(q, k):
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _turn(q, target, k):
     """The whole turns m that bring q + 2 pi m nearest target. An exact half-turn tie takes the
     copy nearer the middle of joint k's range (0 without limits), then the upper one."""
@@ -556,7 +566,7 @@ def _turn(q, target, k):
     return m
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _limited(pose, out):
     """The solutions inside the limits, each joint at its in-range copy nearest its principal
     value; returns the count (-1 for a non-finite pose)."""
@@ -582,7 +592,7 @@ def _limited(pose, out):
     return m if n >= 0 else n
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _nearest(pose, q_cur, weights, q_out):
     """The in-limit solution nearest q_cur (Equation 40, weighted; ties to the first found) in
     q_out: 1, or 0 when none is inside the limits, -1 for a non-finite input. A joint with limits
@@ -627,7 +637,7 @@ def _nearest(pose, q_cur, weights, q_out):
     return 1 if best < math.inf else 0
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _fk(q, pose):
     q0 = q[0]
     q1 = q[1]
@@ -669,7 +679,7 @@ _ORTHO_TOL = 1e-6
 _ROW_TOL = 1e-9
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _rigid(pose):
     """0 when the 4x4 pose is a rigid transform within _ORTHO_TOL and _ROW_TOL; else 1 (NaN or
     inf), 2 (bottom row), 3 (R^T R != I) or 4 (det R <= 0)."""
@@ -693,7 +703,7 @@ def _rigid(pose):
     return 0 if det > 0.0 else 4
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _first_not_rigid(poses):
     for i in range(poses.shape[0]):
         if _rigid(poses[i]) != 0:
@@ -743,7 +753,7 @@ def _as_poses(poses, ndim):
     raise ValueError(f"{NAME}: pose is not a rigid transform{which(0)}")
 
 
-@njit(cache=True)
+@njit(cache=_CACHE)
 def _ik(pose):
     """_solve behind ik()'s fast path, which skips _as_poses: n = -2 (nothing solved) for a pose
     that is not a rigid transform (_rigid)."""
@@ -813,3 +823,20 @@ def fk(q):
     pose = np.eye(4)
     _fk(qa, pose)
     return pose
+
+
+def warmup(parallel=False):
+    """Compile every function now and return the seconds it took: the first call of each of ik,
+    ik_limited, ik_nearest and ik_batch compiles it (seconds each), unless numba's cache beside
+    this file has it from an earlier process (then a fraction of a second). parallel=True
+    compiles ik_batch's parallel version too."""
+    t0 = time.perf_counter()
+    q = np.zeros(DOF)
+    pose = fk(q)
+    ik(pose)
+    ik_limited(pose)
+    ik_nearest(pose, q)
+    ik_batch(pose[None])
+    if parallel:
+        ik_batch(pose[None], parallel=True)
+    return time.perf_counter() - t0

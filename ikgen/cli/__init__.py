@@ -2,7 +2,7 @@
 
 Each sub-command is a ``_cmd_<name>(args) -> int`` function plus an ``add_<name>(subparsers)``
 that registers it, in a module per group: ``robots`` (robots, show, fk, dh), ``solve`` (classify,
-generate, ik) and ``motion`` (track); ``args`` holds the arguments and checks they share.
+generate, ik), ``motion`` (track) and ``completion`` (the shell completion script); ``args`` holds the arguments and checks they share.
 ``_COMMANDS`` lists the registrations in the order ``ikgen --help`` shows them. Add a command by
 writing both functions and appending its ``add_`` function there.
 
@@ -26,7 +26,7 @@ from .._version import __version__
 from ..codegen.escape import one_line
 from ..errors import IkgenError
 from ..robot.robotfile import load
-from . import motion, robots, solve
+from . import completion, motion, robots, solve
 from .args import ROBOT_HELP, add_links, joint_values
 from .motion import TRACK_FLAGGED
 from .robots import show_text
@@ -60,7 +60,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 _COMMANDS: list[Callable] = [robots.add_robots, robots.add_show, robots.add_fk, solve.add_classify,
-                             solve.add_generate, solve.add_ik, robots.add_dh, motion.add_track]
+                             solve.add_generate, solve.add_ik, robots.add_dh, motion.add_track,
+                             completion.add_completion]
 
 
 def build_parser() -> argparse.ArgumentParser:

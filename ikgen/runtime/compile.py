@@ -104,6 +104,12 @@ class Solver:
         """The 4x4 tool pose in the world frame for joint values q (dof,)."""
         raise NotImplementedError
 
+    def warmup(self, parallel: bool = False) -> float:
+        """Make every function ready now, so that no later call pays for compiling it; returns
+        the seconds it took. numba compiles each at its first call (seconds, or a fraction of
+        one from its cache); the C library is built already (0 s)."""
+        raise NotImplementedError
+
     def __repr__(self) -> str:
         precision = "" if self.real == "double" else f", {self.real}"
         return (f"<{type(self).__name__} {self.name}: {self.dof} joints, up to {self.max_solutions} solutions "
@@ -195,6 +201,10 @@ class CSolver(Solver):
         self._fk(_ptr(qa), _ptr(pose))
         return self._real(pose.reshape(4, 4))
 
+    def warmup(self, parallel: bool = False) -> float:
+        """The library is compiled and loaded already: nothing to do (0 s)."""
+        return 0.0
+
 
 class NumbaSolver(Solver):
     """A generated Python module (numba) behind the same interface as CSolver; ``module`` is the
@@ -208,6 +218,7 @@ class NumbaSolver(Solver):
         self.name, self.dof, self.max_solutions, self.plan = module.NAME, module.DOF, module.MAX_SOLUTIONS, plan
         self.ik, self.ik_batch, self.fk = module.ik, module.ik_batch, module.fk  # type: ignore[method-assign]
         self.ik_limited, self.ik_nearest = module.ik_limited, module.ik_nearest  # type: ignore[method-assign]
+        self.warmup = module.warmup  # type: ignore[method-assign]
 
 
 def vector_flags() -> list[str]:
