@@ -27,6 +27,8 @@ a = 0.0
 alpha = 90
 offset = 0                   # optional, default 0
 limits = [-360, 360]         # optional
+vmax = 180                   # optional: angle_unit per second (length_unit for a prismatic joint)
+amax = 360                   # optional: per second squared
 
 [tool]                       # optional; same for [base]
 xyz = [0, 0, 0.1]            # in length_unit
@@ -405,3 +407,40 @@ def test_the_public_functions_take_names_and_paths(tmp_path):
     assert ikgen.classify(path).max_solutions == 8 and ikgen.classify(str(path)).max_solutions == 8
     g = ikgen.generate("ur5", "c")
     assert g.plan == ikgen.classify("ur5") and "ur5_ik.c" in g.files
+
+
+def test_joint_speed_and_acceleration_limits(tmp_path):
+    """vmax and amax: the angle unit per second (and per second²) for a revolute joint, the
+    length unit for a prismatic one; written back by to_toml; refused unless a number > 0."""
+    text = """name = "r"
+convention = "standard"
+length_unit = "mm"
+angle_unit = "deg"
+[[joints]]
+d = 100
+a = 0
+alpha = 90
+vmax = 180
+amax = 360
+[[joints]]
+type = "prismatic"
+d = 0
+a = 0
+alpha = 0
+vmax = 250
+[[joints]]
+d = 0
+a = 300
+alpha = 0
+"""
+    r = load(write(tmp_path, text))
+    assert r.joints[0].vmax == pytest.approx(math.pi) and r.joints[0].amax == pytest.approx(2 * math.pi)
+    assert r.joints[1].vmax == pytest.approx(0.25) and r.joints[1].amax is None
+    assert r.joints[2].vmax is None
+    assert load(write(tmp_path, to_toml(r), "back.toml")) == r
+    for old, bad, message in (("vmax = 180", "vmax = 0", "joint 1: field 'vmax': must be > 0, got 0"),
+                              ("amax = 360", 'amax = "fast"', "joint 1: field 'amax'")):
+        with pytest.raises(RobotError, match=message):
+            load(write(tmp_path, text.replace(old, bad), "bad.toml"))
+    with pytest.raises(RobotError, match="'vmax' must be a finite number > 0"):
+        Joint(d=0, a=0, alpha=0, vmax=-1.0)

@@ -244,3 +244,39 @@ def test_a_quick_run_on_a_terminal_shows_no_progress_bar(capsys, monkeypatch):
         bar(done, 100)
     assert capsys.readouterr().err == ("\rikgen track x [###############               ]  50.0% 50/100"
                                        "\rikgen track x [##############################] 100.0% 100/100\n")
+
+
+SLOW_UR5 = "\n".join(['name = "ur5_slow"', 'convention = "standard"', 'length_unit = "m"',
+                    'angle_unit = "deg"'] + [
+    f"[[joints]]\nd = {d}\na = {a}\nalpha = {al}\nvmax = {v}" + ("\namax = 60" if k == 0 else "")
+    for k, (d, a, al, v) in enumerate([(0.089159, 0, 90, 30), (0, -0.425, 0, 30), (0, -0.39225, 0, 30),
+                                       (0.10915, 0, 90, 60), (0.09465, 0, -90, 60), (0.0823, 0, 0, 60)])]) + "\n"
+
+
+@pytest.mark.compiles
+def test_joint_speed_limits_flag_samples_and_auto_time_scale_keeps_within_them(capsys, tmp_path):
+    robot_file = tmp_path / "slow.toml"
+    robot_file.write_text(SLOW_UR5)
+    line = tmp_path / "line.toml"
+    line.write_text('type = "line"\nframe = "start"\nend = [0.3, 0.2, -0.1]\n')
+    common = ["track", robot_file, "--path", line, "--vmax", "0.5", "--amax", "1", "--jmax", "5",
+              "--start-q", "10", "-60", "90", "-120", "-90", "30"]
+    code, out, err = run(capsys, *common, "--out", tmp_path / "a.csv")
+    assert code == 4 and err.count("\n") == 1
+    assert "over the joints' speed or acceleration limits (joint 3 speed 76" in err and "its limit 30 deg/s" in err
+    _, _, status = read_csv(tmp_path / "a.csv")
+    assert "over-speed" in status and status[0] == "ok"
+    code, out, err = run(capsys, *common, "--time-scale", "auto", "--out", tmp_path / "b.csv")
+    assert code == 0, err
+    assert "time scale 2.5" in out
+    header, rows, status = read_csv(tmp_path / "b.csv")
+    vel = np.degrees(np.abs(rows[:, [header.index(f"q{k}_vel") for k in range(1, 7)]]))
+    acc = np.degrees(np.abs(rows[:, header.index("q1_acc")]))
+    assert (vel <= np.array([30, 30, 30, 60, 60, 60]) * (1 + 1e-9)).all() and (acc <= 60 * (1 + 1e-9)).all()
+    assert vel[:, 2].max() > 29.9  # as slow as the slowest joint needs, no slower
+    code, out, err = run(capsys, *common, "--time-scale", "2", "--out", tmp_path / "c.csv")
+    assert "time scale 2\n" in out and "T = 3.15447 s" in out  # twice 1.577235 s
+    code, out, err = run(capsys, "track", "ur5", *common[2:], "--time-scale", "auto", "--out", tmp_path / "d.csv")
+    assert code == 2 and "ur5 has no joint speed or acceleration limits" in err
+    code, out, err = run(capsys, *common, "--time-scale", "0", "--out", tmp_path / "e.csv")
+    assert code == 2 and "--time-scale must be a number > 0 or 'auto', got '0'" in err

@@ -727,3 +727,13 @@ def test_pybullet_agrees_with_the_conversion():
                 assert np.abs(pose[:3, :3] - rot).max() < 1e-6
         finally:
             pb.disconnect(cid)
+
+
+def test_a_urdf_joint_velocity_limit_is_its_vmax(tmp_path):
+    """<limit velocity> is the joint's vmax (rad/s), which ikgen track checks; 0 reads as not given."""
+    js = ur5_joints()
+    robot = load(write(tmp_path, "ur5", js), base_link="base_link", tip_link="tool0")
+    assert [j.vmax for j in robot.joints] == [1.0] * 6 and all(j.amax is None for j in robot.joints)
+    text = urdf_text("ur5", js).replace('velocity="1"', 'velocity="0"')
+    (tmp_path / "zero.urdf").write_text(text)
+    assert all(j.vmax is None for j in load(tmp_path / "zero.urdf", base_link="base_link", tip_link="tool0").joints)

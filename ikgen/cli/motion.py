@@ -34,6 +34,10 @@ def add_track(sub) -> None:
     p.add_argument("--n", type=float, default=1.0,
                    help="s15: the jerk rises and falls in 1/n seconds (Equation 47; default 1)")
     p.add_argument("--dt", type=float, default=0.002, metavar="SECONDS", help="sample period (default 0.002)")
+    p.add_argument("--time-scale", default="1", metavar="F|auto",
+                   help="run the speed law F times slower (--vmax/F, --amax/F², --jmax/F³), or 'auto': as much "
+                        "slower as keeps every joint within its speed and acceleration limits (the robot "
+                        "file's vmax and amax, a URDF's velocity limits; default 1)")
     p.add_argument("--start-q", type=float, nargs="+", required=True, metavar="Q",
                    help="the start configuration, one value per joint (degrees unless --rad); the path starts "
                         "at its tool pose")
@@ -72,12 +76,23 @@ class _Progress:
         sys.stderr.flush()
 
 
+def _time_scale(text: str) -> float:
+    """--time-scale's number (> 0), or IkgenError."""
+    try:
+        f = float(text)
+    except ValueError:
+        f = math.nan
+    if not (math.isfinite(f) and f > 0):
+        raise IkgenError(f"--time-scale must be a number > 0 or 'auto', got {text!r}")
+    return f
+
+
 def _cmd_track(args: argparse.Namespace) -> int:
     # sympy (curves) and the solver load here, not when the command line starts
     from ..motion.follow import DEFAULT_MAX_JUMP
     from ..motion.paths import load_path
     from ..motion.scurve import law as speed_law
-    from ..motion.track import track
+    from ..motion.track import scaled_law, track
 
     robot = load(args.robot)
     q0 = joints(robot, args.start_q, "--start-q", args.rad)
@@ -91,15 +106,30 @@ def _cmd_track(args: argparse.Namespace) -> int:
     if args.plot:
         from ..motion.plot import require_matplotlib
         require_matplotlib()  # before the work, not after it
+    auto = args.time_scale == "auto"
+    scale = 1.0 if auto else _time_scale(args.time_scale)
+    if auto and not any(j.vmax or j.amax for j in robot.joints):
+        raise IkgenError(f"--time-scale auto: {robot.name} has no joint speed or acceleration limits "
+                         "(vmax, amax in the robot file; velocity limits in a URDF)")
     path = load_path(args.path).build(robot.fk(q0))
     try:
-        law = speed_law(args.law, path.length, args.vmax, args.amax, args.jmax, args.n)
+        law = speed_law(args.law, path.length, args.vmax / scale, args.amax / scale**2, args.jmax / scale**3, args.n)
     except (ArithmeticError, ValueError) as e:  # limits so far apart that the S-curve's arithmetic breaks down
         raise IkgenError(f"no {args.law} S-curve for --vmax {args.vmax:g} --amax {args.amax:g} --jmax {args.jmax:g} "
                          f"--n {args.n:g} over {path.length:.6g} m: the numbers are too far apart ({e})") from None
     show = args.progress or sys.stderr.isatty()
     progress = _Progress(f"ikgen track {robot.name}", 0.0 if args.progress else 0.5) if show else None
     result = track(robot, path, law, q0, dt=args.dt, backend=args.backend, max_jump=max_jump, progress=progress)
+    # slower by the excess (speeds scale with 1/F, accelerations 1/F²): once is exact but for the
+    # finite differences and the last sample's rounding, so at most three times
+    for _ in range(3 if auto else 0):
+        excess = result.speed_excess
+        if excess <= 1.0:
+            break
+        scale *= excess * (1 + 1e-6)
+        law = scaled_law(law, excess * (1 + 1e-6))
+        result = track(robot, path, law, q0, dt=args.dt, backend=args.backend, max_jump=max_jump,
+                       progress=progress)
     try:
         result.write_csv(args.out)
     except OSError as e:
@@ -108,6 +138,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
     ik = result.seconds["ik"]
     print(f"{robot.name}: {path.describe()}")
     print(law.describe())
+    if scale != 1.0:
+        print(f"time scale {scale:.4g}{' (auto: the joints within their speed and acceleration limits)' if auto else ''}")
     print(f"{n} samples every {args.dt:g} s: IK {ik:.3g} s ({1e6 * ik / n:.3g} µs per sample); "
           f"max position error {result.err_pos.max():.2g} m, max rotation error {result.err_rot.max():.2g} rad")
     print(f"wrote {args.out}")

@@ -14,7 +14,10 @@ accurate::
 with the robot at rest before the first sample and after the last (the law starts and ends at
 rest), so the same stencils hold at the ends. The path's own s, ṡ, s̈ and jerk are exact (the
 law's closed forms). ``err_pos`` and ``err_rot`` compare the forward kinematics of each solved
-configuration (the robot model's numpy FK, not the solver's) with the commanded pose.
+configuration (the robot model's numpy FK, not the solver's) with the commanded pose. A sample
+where a joint's speed or acceleration exceeds its ``vmax`` or ``amax`` (``Joint``, from the robot
+file or the URDF's velocity limits) is "over-speed"; ``speed_excess`` says how far the whole
+trajectory exceeds them, the factor its time must stretch by (``scaled_law``).
 """
 
 from __future__ import annotations
@@ -38,8 +41,9 @@ MAX_SAMPLES = 2_000_000  # ~0.5 GB of poses and joint arrays
 class TrackResult:
     """A sampled joint trajectory. Arrays have one row per sample; joints in radians (and rad/s,
     rad/s², rad/s³), lengths in metres. ``status[k]`` is "ok", "unreachable" (no in-limit
-    solution: the previous configuration is held) or "jump" (a joint moved more than
-    ``max_jump`` in one step)."""
+    solution: the previous configuration is held), "jump" (a joint moved more than
+    ``max_jump`` in one step) or "over-speed" (a joint faster than its ``vmax``, or accelerating
+    harder than its ``amax``)."""
 
     robot_name: str
     dt: float
@@ -61,6 +65,22 @@ class TrackResult:
     law: SCurve
     path: CartesianPath
     seconds: dict = field(default_factory=dict)
+    vmax: np.ndarray | None = None  # per joint (inf where not given); None: no joint has one
+    amax: np.ndarray | None = None
+    sliding: tuple[bool, ...] = ()  # which joints are prismatic (their rates are m/s, not rad/s)
+
+    @property
+    def speed_excess(self) -> float:
+        """How far the reached samples exceed the joints' speed and acceleration limits: the
+        largest |velocity| / vmax and sqrt(|acceleration| / amax) (1 or less: within them). A
+        trajectory on the same path run slower by this factor (``scaled_law``) has its speeds
+        divided by it and its accelerations by its square."""
+        ratio = 0.0
+        ok = self.status != "unreachable"
+        for lim, rate, power in ((self.vmax, self.q_vel, 1.0), (self.amax, self.q_acc, 0.5)):
+            if lim is not None and ok.any():
+                ratio = max(ratio, float(np.max((np.abs(rate[ok]) / lim) ** power)))
+        return ratio
 
     @property
     def ok(self) -> bool:
@@ -103,7 +123,7 @@ class TrackResult:
         if bad.size == 0:
             return ""
         parts = []
-        for kind in ("unreachable", "jump"):
+        for kind in ("unreachable", "jump", "over-speed"):
             idx = np.nonzero(self.status == kind)[0]
             if idx.size == 0:
                 continue
@@ -114,6 +134,9 @@ class TrackResult:
             if kind == "unreachable":
                 parts.append(f"{idx.size} unreachable (no solution in the joint limits; held the last "
                              f"configuration) at {where}{more}")
+            elif kind == "over-speed":
+                parts.append(f"{idx.size} over the joints' speed or acceleration limits ({self._worst_rate(idx)}) "
+                             f"at {where}{more}")
             else:
                 worst = idx[np.argmax(self.jump[idx])]
                 parts.append(f"{idx.size} with a joint jump above {math.degrees(self.max_jump):.4g} deg per step "
@@ -121,6 +144,30 @@ class TrackResult:
                              f"at {where}{more}")
         return (f"{bad.size} of {len(self.t)} samples flagged: " + "; ".join(parts)
                 + " (see the CSV's status column)")
+
+
+    def _worst_rate(self, idx: np.ndarray) -> str:
+        """The largest excess among the samples idx: which joint, how fast, its limit."""
+        best = (0.0, "")
+        for lim, rate, word, unit in ((self.vmax, self.q_vel, "speed", "/s"), (self.amax, self.q_acc, "acceleration",
+                                                                                 "/s²")):
+            if lim is None:
+                continue
+            r = np.abs(rate[idx]) / lim
+            i, k = np.unravel_index(int(np.argmax(r)), r.shape)
+            if r[i, k] > best[0]:
+                deg = 1.0 if self.sliding[k] else math.degrees(1.0)
+                u = ("deg" if deg != 1.0 else "m") + unit
+                best = (float(r[i, k]), f"joint {k + 1} {word} {abs(rate[idx[i], k]) * deg:.4g} {u} at "
+                                        f"t = {self.t[idx[i]]:.4g} s, its limit {lim[k] * deg:.4g} {u}")
+        return best[1]
+
+
+def scaled_law(law: SCurve, factor: float) -> SCurve:
+    """``law`` run ``factor`` times slower: its speed, acceleration and jerk limits divided by
+    factor, factor² and factor³ (the same S-curve, its time stretched by factor)."""
+    return SCurve(law.kind, law.S, law.v_max / factor, law.a_max / factor**2, law.j_max / factor**3,
+                  law.n if law.kind == "s15" else 1.0)
 
 
 def differentiate(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -182,8 +229,15 @@ def track(robot, path: CartesianPath, law: SCurve, q_start, dt: float = DEFAULT_
     err_pos = np.linalg.norm(fk[:, :3, 3] - poses[:, :3, 3], axis=-1)
     err_rot = rotation_angle(fk[:, :3, :3], poses[:, :3, :3])
     status = np.full(len(t), "ok", dtype=object)
+    vmax, amax = (np.array([getattr(j, f) or math.inf for j in robot.joints]) if any(getattr(j, f) for j in robot.joints)
+                  else None for f in ("vmax", "amax"))
+    # (a hair over a limit is round-off of the finite differences, not a fault)
+    for lim, rate in ((vmax, q_vel), (amax, q_acc)):
+        if lim is not None:
+            status[(np.abs(rate) > lim * (1 + 1e-9)).any(axis=1)] = "over-speed"
     status[traj.jump > traj.max_jump] = "jump"
     status[~traj.reached] = "unreachable"
     seconds["check"] = time.perf_counter() - clock
     return TrackResult(robot.name, dt, t, s, s_vel, s_acc, s_jerk, poses, q, q_vel, q_acc, q_jerk, err_pos,
-                       err_rot, status.astype(str), traj.jump, traj.max_jump, law, path, seconds)
+                       err_rot, status.astype(str), traj.jump, traj.max_jump, law, path, seconds, vmax, amax,
+                       tuple(j.prismatic for j in robot.joints))

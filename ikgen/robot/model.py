@@ -126,6 +126,10 @@ class Joint:
     offset: float = 0.0
     type: str = "revolute"
     limits: tuple[float, float] | None = None
+    # the joint's largest speed and acceleration (rad/s, rad/s²; m/s, m/s² for a slide), where
+    # known: ``ikgen track`` flags the samples above them
+    vmax: float | None = None
+    amax: float | None = None
 
     def __post_init__(self) -> None:
         for f in ("d", "a", "alpha", "offset"):
@@ -142,6 +146,12 @@ class Joint:
             if lo > hi:
                 raise RobotError(f"joint field 'limits' has lower {lo} > upper {hi}")
             object.__setattr__(self, "limits", (lo, hi))
+        for f in ("vmax", "amax"):
+            v = getattr(self, f)
+            if v is not None:
+                if not isinstance(v, (int, float)) or isinstance(v, bool) or not (math.isfinite(v) and v > 0):
+                    raise RobotError(f"joint field {f!r} must be a finite number > 0, got {v!r}")
+                object.__setattr__(self, f, float(v))
 
     @property
     def prismatic(self) -> bool:

@@ -16,6 +16,8 @@ A robot file looks like this (TOML; JSON uses the same keys, with ``joints`` a l
     offset = 0                   # optional, default 0: theta = q + offset
                                  # (prismatic: theta = 90 is its fixed angle, d + q its length)
     limits = [-360, 360]         # optional [lower, upper]
+    vmax = 180                   # optional: largest speed, angle unit/s (length unit/s for prismatic)
+    amax = 360                   # optional: largest acceleration, per s² (ikgen track checks both)
 
     [tool]                       # optional, and so is [base]
     xyz = [0, 0, 0.1]            # optional, default [0, 0, 0]
@@ -61,7 +63,7 @@ ANGLE_UNITS = ("deg", "rad")
 _TOP_FIELDS = ("name", "description", "convention", "length_unit", "angle_unit", "joints", "base", "tool",
                "calibration")
 _TOP_REQUIRED = ("name", "convention", "length_unit", "angle_unit", "joints")
-_JOINT_FIELDS = ("type", "d", "a", "alpha", "offset", "theta", "limits")
+_JOINT_FIELDS = ("type", "d", "a", "alpha", "offset", "theta", "limits", "vmax", "amax")
 _JOINT_REQUIRED = ("d", "a", "alpha")
 _FRAME_FIELDS = ("xyz", "rpy")
 
@@ -125,8 +127,15 @@ def _joint(v: Any, k: int, lu: str, au: str, where: Where) -> Joint:
             raise w.error(f"lower {lo:g} > upper {hi:g} (write [lower, upper])", "limits")
         # a prismatic joint's limits are lengths
         limits = (_to_metres(lo, lu), _to_metres(hi, lu)) if sliding else (_to_radians(lo, au), _to_radians(hi, au))
+    rates = {}
+    for f in ("vmax", "amax"):
+        if f in v:
+            x = number(v[f], f, w)
+            if not x > 0:
+                raise w.error(f"must be > 0, got {x:g}", f)
+            rates[f] = _to_metres(x, lu) if sliding else _to_radians(x, au)
     try:
-        return Joint(d=d, a=a, alpha=alpha, offset=offset, type=jtype, limits=limits)
+        return Joint(d=d, a=a, alpha=alpha, offset=offset, type=jtype, limits=limits, **rates)
     except RobotError as e:  # a check of Joint's own that the file checks above did not catch
         raise w.error(str(e)) from None
 
@@ -316,7 +325,9 @@ def to_dict(robot: Robot) -> dict:
     for name, m in (("base", robot.base), ("tool", robot.tool)):
         if not np.array_equal(m, np.eye(4)):
             frames[name] = xyz_rpy(m)
-    angles = [v for j in robot.joints for v in (j.alpha, j.offset, *((j.limits or ()) if not j.prismatic else ()))]
+    angles = [v for j in robot.joints for v in (j.alpha, j.offset, *((j.limits or ()) if not j.prismatic else ()),
+                                                *((x for x in (j.vmax, j.amax) if x is not None) if not j.prismatic
+                                                  else ()))]
     angles += [v for _, rpy in frames.values() for v in rpy]
     unit = "deg" if all(_deg_exact(v) is not None for v in angles) else "rad"
 
@@ -337,6 +348,9 @@ def to_dict(robot: Robot) -> dict:
         if j.limits is not None:
             row["limits"] = ([_clean(j.limits[0]), _clean(j.limits[1])] if j.prismatic
                              else [ang(j.limits[0]), ang(j.limits[1])])
+        for f in ("vmax", "amax"):
+            if getattr(j, f) is not None:
+                row[f] = _clean(getattr(j, f)) if j.prismatic else ang(getattr(j, f))
         out["joints"].append(row)
     for name, (xyz, rpy) in frames.items():
         out[name] = {"xyz": [_clean(v) for v in xyz], "rpy": [ang(v) for v in rpy]}

@@ -57,6 +57,7 @@ class UrdfJoint:
     origin: np.ndarray = field(repr=False)
     axis: np.ndarray = field(repr=False)
     limits: tuple[float, float] | None = None
+    velocity: float | None = None  # <limit velocity>, rad/s (m/s for a prismatic joint)
 
     @property
     def movable(self) -> bool:
@@ -284,6 +285,7 @@ class Urdf:
         axis = np.array(_numbers(a.get("xyz") if a is not None else None, 3, (1.0, 0.0, 0.0),
                                  f"{where}: <axis> 'xyz'", src))  # URDF's default axis is x
         limits = None
+        velocity = None
         if jtype in MOVABLE:
             norm = float(np.linalg.norm(axis))
             if norm < 1e-9:
@@ -297,7 +299,11 @@ class Urdf:
                 if lo > hi:
                     raise RobotError(f"{src}: {where}: <limit> lower {lo:g} > upper {hi:g}")
                 limits = (lo, hi)
-        return UrdfJoint(name, jtype, parent, child, transform(xyz, rpy), axis, limits)
+            if lim is not None and lim.get("velocity") is not None:
+                velocity = _number(lim.get("velocity"), f"{where}: <limit> 'velocity'", src)
+                if not velocity > 0:  # (0 is common for "not given")
+                    velocity = None
+        return UrdfJoint(name, jtype, parent, child, transform(xyz, rpy), axis, limits, velocity)
 
 
 _PREFIX = re.compile(rb"[<\s/]([A-Za-z_][\w.-]*):[A-Za-z_][\w.-]*")

@@ -24,6 +24,7 @@ of exactness: two axes a small angle eps from parallel have their unique common 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -183,13 +184,14 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
         raise RobotError(f"the parallel tolerance must be a finite number >= 0, got {parallel_tol}")
     # Axis lines at q = 0 in the base link's frame.
     t = np.eye(4)
-    points, axes, limits = [], [], []
+    points, axes, limits, speeds = [], [], [], []
     for j in chain.joints:
         t = t @ j.origin
         if j.movable:
             points.append(t[:3, 3].copy())
             axes.append(t[:3, :3] @ j.axis)
             limits.append(j.limits)
+            speeds.append(j.velocity)
     tip = t
     n = len(axes)
     names = [j.name for j in chain.movable]
@@ -247,7 +249,7 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
         m = np.linalg.inv(frames[k]) @ frames[k + 1]
         offset, d, a, alpha = _dh_row(m)
         rows.append(Joint(d=_clean_length(d), a=_clean_length(a), alpha=_clean_angle(alpha),
-                          offset=_clean_angle(offset), limits=limits[k]))
+                          offset=_clean_angle(offset), limits=limits[k], vmax=speeds[k]))
     base = frames[0].copy()
     tool = np.linalg.inv(frames[n]) @ tip
     for f in (base, tool):
@@ -285,7 +287,7 @@ def snapped(robot: Robot, ks: Sequence[int]) -> Robot:
     for k in ks:
         j = joints[k - 1]
         ideal = round(j.alpha / (math.pi / 2)) * (math.pi / 2)
-        joints[k - 1] = Joint(j.d, j.a, ideal, j.offset, j.type, j.limits)
+        joints[k - 1] = dataclasses.replace(j, alpha=ideal)
     return robot.replace(joints=joints)
 
 
