@@ -21,6 +21,7 @@ length_unit = "m"            # "m" or "mm"
 angle_unit = "deg"           # "deg" or "rad": applies to alpha, offset and limits
 
 [[joints]]
+name = "shoulder_pan"        # optional: the joint's name
 type = "revolute"            # optional, default revolute
 d = 0.089159
 a = 0.0
@@ -156,7 +157,8 @@ def test_toml_and_json_give_the_same_robot(tmp_path):
     as_json = {
         "name": "ur5", "description": "Universal Robots UR5", "convention": "standard",
         "length_unit": "m", "angle_unit": "deg",
-        "joints": [{"type": "revolute", "d": 0.089159, "a": 0.0, "alpha": 90, "offset": 0, "limits": [-360, 360]}],
+        "joints": [{"name": "shoulder_pan", "type": "revolute", "d": 0.089159, "a": 0.0, "alpha": 90, "offset": 0,
+                    "limits": [-360, 360], "vmax": 180, "amax": 360}],
         "tool": {"xyz": [0, 0, 0.1], "rpy": [0, 0, 0]},
     }
     from_toml = load(write(tmp_path, FORMAT_EXAMPLE))

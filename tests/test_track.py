@@ -280,3 +280,44 @@ def test_joint_speed_limits_flag_samples_and_auto_time_scale_keeps_within_them(c
     assert code == 2 and "ur5 has no joint speed or acceleration limits" in err
     code, out, err = run(capsys, *common, "--time-scale", "0", "--out", tmp_path / "e.csv")
     assert code == 2 and "--time-scale must be a number > 0 or 'auto', got '0'" in err
+
+
+@pytest.mark.compiles
+def test_the_track_figure_reads_like_a_report(tmp_path):
+    """The figure of a flagged run: the path in space (commanded and reached) and the tracking
+    error over time; joints by their names, in degrees, with their limits dashed; a joint at
+    rest drawn flat at its value (no 1e-15 offset label); the flagged samples shaded, not hatched."""
+    pytest.importorskip("matplotlib")
+    from ikgen.motion.plot import track_figure
+
+    robot = ikgen.load(_slow_robot(tmp_path, named=True))
+    line = load_path(_line(tmp_path)).build(robot.fk(np.radians([10, -60, 90, -120, -90, 30])))
+    result = track(robot, line, law("s15", line.length, 0.5, 1.0, 5.0), np.radians([10, -60, 90, -120, -90, 30]))
+    assert "over-speed" in set(result.status)
+    fig = track_figure(result)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert "tool position [m], world frame" in titles and "tracking error, position" in titles
+    assert "shoulder_pan displacement" in titles and "joint 2 velocity" in titles
+    by_title = dict(zip(titles, fig.axes))
+    assert by_title["joint 2 displacement"].get_ylabel() == "deg"
+    rest = by_title["joint 5 displacement"]  # wrist 5 does not move on this line
+    lo, hi = rest.get_ylim()
+    assert lo == pytest.approx(-91) and hi == pytest.approx(-89)
+    dashed = [ln for ln in by_title["joint 3 velocity"].get_lines() if ln.get_linestyle() == "--"]
+    assert sorted(ln.get_ydata()[0] for ln in dashed) == pytest.approx([-30, 30])
+    assert by_title["joint 3 velocity"].patches, "the flagged samples are shaded"
+    assert "flagged (shaded red): " in fig.texts[0].get_text() and "over-speed" in fig.texts[0].get_text()
+    fig.savefig(tmp_path / "report.png")
+
+
+def _slow_robot(tmp_path, named=False):
+    f = tmp_path / "slow.toml"
+    f.write_text(SLOW_UR5.replace("[[joints]]\nd = 0.089159", '[[joints]]\nname = "shoulder_pan"\nd = 0.089159', 1)
+                 if named else SLOW_UR5)
+    return f
+
+
+def _line(tmp_path):
+    f = tmp_path / "line.toml"
+    f.write_text('type = "line"\nframe = "start"\nend = [0.3, 0.2, -0.1]\n')
+    return f

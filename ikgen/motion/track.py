@@ -68,6 +68,9 @@ class TrackResult:
     vmax: np.ndarray | None = None  # per joint (inf where not given); None: no joint has one
     amax: np.ndarray | None = None
     sliding: tuple[bool, ...] = ()  # which joints are prismatic (their rates are m/s, not rad/s)
+    reached: np.ndarray | None = None  # (N, 3): the tool position of each solved configuration
+    joint_names: tuple[str, ...] = ()  # "joint k", or the robot file's / URDF's names
+    limits: tuple = ()  # each joint's (lower, upper), or None
 
     @property
     def speed_excess(self) -> float:
@@ -240,4 +243,6 @@ def track(robot, path: CartesianPath, law: SCurve, q_start, dt: float = DEFAULT_
     seconds["check"] = time.perf_counter() - clock
     return TrackResult(robot.name, dt, t, s, s_vel, s_acc, s_jerk, poses, q, q_vel, q_acc, q_jerk, err_pos,
                        err_rot, status.astype(str), traj.jump, traj.max_jump, law, path, seconds, vmax, amax,
-                       tuple(j.prismatic for j in robot.joints))
+                       tuple(j.prismatic for j in robot.joints), fk[:, :3, 3].copy(),
+                       tuple(j.name or f"joint {k + 1}" for k, j in enumerate(robot.joints)),
+                       tuple(j.limits for j in robot.joints))

@@ -130,6 +130,7 @@ class Joint:
     # known: ``ikgen track`` flags the samples above them
     vmax: float | None = None
     amax: float | None = None
+    name: str | None = None  # the joint's name where the robot file or URDF gives one (plots, reports)
 
     def __post_init__(self) -> None:
         for f in ("d", "a", "alpha", "offset"):
@@ -146,6 +147,8 @@ class Joint:
             if lo > hi:
                 raise RobotError(f"joint field 'limits' has lower {lo} > upper {hi}")
             object.__setattr__(self, "limits", (lo, hi))
+        if self.name is not None and not isinstance(self.name, str):
+            raise RobotError(f"joint field 'name' must be a string, got {self.name!r}")
         for f in ("vmax", "amax"):
             v = getattr(self, f)
             if v is not None:

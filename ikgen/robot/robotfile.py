@@ -9,6 +9,7 @@ A robot file looks like this (TOML; JSON uses the same keys, with ``joints`` a l
     angle_unit = "deg"           # "deg" or "rad": alpha, offset, limits and base/tool rpy
 
     [[joints]]                   # one table per joint, base first
+    name = "shoulder_pan"        # optional: the joint's name (plots and reports use it)
     type = "revolute"            # optional, default "revolute"
     d = 0.089159
     a = 0.0
@@ -63,7 +64,7 @@ ANGLE_UNITS = ("deg", "rad")
 _TOP_FIELDS = ("name", "description", "convention", "length_unit", "angle_unit", "joints", "base", "tool",
                "calibration")
 _TOP_REQUIRED = ("name", "convention", "length_unit", "angle_unit", "joints")
-_JOINT_FIELDS = ("type", "d", "a", "alpha", "offset", "theta", "limits", "vmax", "amax")
+_JOINT_FIELDS = ("name", "type", "d", "a", "alpha", "offset", "theta", "limits", "vmax", "amax")
 _JOINT_REQUIRED = ("d", "a", "alpha")
 _FRAME_FIELDS = ("xyz", "rpy")
 
@@ -135,7 +136,8 @@ def _joint(v: Any, k: int, lu: str, au: str, where: Where) -> Joint:
                 raise w.error(f"must be > 0, got {x:g}", f)
             rates[f] = _to_metres(x, lu) if sliding else _to_radians(x, au)
     try:
-        return Joint(d=d, a=a, alpha=alpha, offset=offset, type=jtype, limits=limits, **rates)
+        return Joint(d=d, a=a, alpha=alpha, offset=offset, type=jtype, limits=limits, **rates,
+                     name=string(v["name"], "name", w) if "name" in v else None)
     except RobotError as e:  # a check of Joint's own that the file checks above did not catch
         raise w.error(str(e)) from None
 
@@ -343,8 +345,9 @@ def to_dict(robot: Robot) -> dict:
         "joints": [],
     }
     for j in robot.joints:
-        row: dict[str, Any] = {"type": j.type, "d": _clean(j.d), "a": _clean(j.a), "alpha": ang(j.alpha),
-                               ("theta" if j.prismatic else "offset"): ang(j.offset)}
+        row: dict[str, Any] = {"name": j.name} if j.name is not None else {}
+        row |= {"type": j.type, "d": _clean(j.d), "a": _clean(j.a), "alpha": ang(j.alpha),
+                ("theta" if j.prismatic else "offset"): ang(j.offset)}
         if j.limits is not None:
             row["limits"] = ([_clean(j.limits[0]), _clean(j.limits[1])] if j.prismatic
                              else [ang(j.limits[0]), ang(j.limits[1])])

@@ -249,7 +249,7 @@ def convert(chain: Chain, parallel_tol: float = DEFAULT_PARALLEL_TOL, name: str 
         m = np.linalg.inv(frames[k]) @ frames[k + 1]
         offset, d, a, alpha = _dh_row(m)
         rows.append(Joint(d=_clean_length(d), a=_clean_length(a), alpha=_clean_angle(alpha),
-                          offset=_clean_angle(offset), limits=limits[k], vmax=speeds[k]))
+                          offset=_clean_angle(offset), limits=limits[k], vmax=speeds[k], name=names[k]))
     base = frames[0].copy()
     tool = np.linalg.inv(frames[n]) @ tip
     for f in (base, tool):
