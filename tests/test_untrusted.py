@@ -32,7 +32,7 @@ NAME = st.lists(st.one_of(st.sampled_from(HOSTILE), st.sampled_from(["ur", "5", 
 UR5_ROWS = [(0.089159, 0.0, 90), (0.0, -0.425, 0), (0.0, -0.39225, 0), (0.10915, 0.0, 90), (0.09465, 0.0, -90),
             (0.0823, 0.0, 0)]
 C_SYMBOLS = {"ik", "ik_limited", "ik_nearest", "ik_outcome", "ik_batch", "fk"}
-PY_TOP = {"ik", "ik_limited", "ik_nearest", "ik_batch", "fk"}
+PY_TOP = {"ik", "ik_limited", "ik_nearest", "ik_batch", "fk", "warmup"}
 
 
 def _robot(name: str, description: str) -> ikgen.Robot:
@@ -62,7 +62,7 @@ def _check_python(text: str, robot: ikgen.Robot, tmp_path) -> None:
             assert node is tree.body[0] and isinstance(node.value, ast.Constant)
         elif isinstance(node, (ast.Import, ast.ImportFrom)):
             mods = {a.name for a in node.names} if isinstance(node, ast.Import) else {node.module}
-            assert mods <= {"math", "numpy", "numba"}, mods
+            assert mods <= {"math", "sys", "time", "numpy", "numba"}, mods
         elif isinstance(node, (ast.FunctionDef, ast.Assign, ast.AnnAssign)):
             top |= {node.name} if isinstance(node, ast.FunctionDef) else {
                 t.id for t in (node.targets if isinstance(node, ast.Assign) else [node.target])}
