@@ -386,3 +386,20 @@ def test_many_poses_given_to_ik_point_to_ik_batch(backend):
     s = solver(ikgen.load("ur5"), backend)
     with pytest.raises(ValueError, match=r"got \(2, 4, 4\) \(N poses at once: ik_batch\)"):
         s.ik(np.stack([np.eye(4)] * 2))
+
+
+@pytest.mark.numba("puma560")
+@pytest.mark.parametrize("backend", ["c", "numba"])
+def test_joint_values_in_degrees_are_refused_with_the_hint(backend):
+    """fk and ik_nearest take radians: a revolute joint more than a turn outside its limits (90
+    for the Puma's joint 2, limited to [-45°, 225°]) is refused, naming the joint, its limits and the likely unit mix-up; a
+    value within a turn of them (a multi-turn copy) is not."""
+    solver = ikgen.compile("puma560", backend)
+    degrees = np.array([5.0, 90.0, -45.0, 0.0, 30.0, 0.0])
+    with pytest.raises(ValueError, match=r"puma560: q\[1\] = 90 rad is more than a turn outside joint 2's limits "
+                                         r"\[-0.7854, 3.927\] rad: joint values are in radians \(degrees given\?\)"):
+        solver.fk(degrees)
+    pose = solver.fk(np.radians(degrees))
+    with pytest.raises(ValueError, match=r"q_current\[1\] = 90 rad is more than a turn outside"):
+        solver.ik_nearest(pose, degrees)
+    assert solver.fk(np.radians(degrees) + np.array([2 * np.pi, 0, 0, 0, 0, 0])).shape == (4, 4)

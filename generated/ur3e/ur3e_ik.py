@@ -1227,10 +1227,17 @@ def ik_limited(pose):
     return out[:n].copy()
 
 
-def _as_q(q, what):
+def _as_q(q, what, angles=False):
     qa = np.asarray(q, dtype=np.float64)
     if qa.shape != (DOF,) or not np.all(np.isfinite(qa)):
         raise ValueError(f"{NAME}: {what} must be {DOF} finite numbers, got shape {qa.shape}")
+    if angles:
+        # a revolute joint more than a turn outside its limits: degrees where radians are due
+        for k in range(DOF):
+            if LIMITED[k] and not SLIDING[k] and not (LOWER[k] - 2 * math.pi <= qa[k] <= UPPER[k] + 2 * math.pi):
+                raise ValueError(f"{NAME}: {what}[{k}] = {qa[k]:g} rad is more than a turn outside joint {k + 1}'s "
+                                 f"limits [{LOWER[k]:.4g}, {UPPER[k]:.4g}] rad: joint values are in radians "
+                                 "(degrees given?)")
     return np.ascontiguousarray(qa)
 
 
@@ -1238,7 +1245,7 @@ def ik_nearest(pose, q_current, weights=None):
     """The solution inside the limits nearest q_current (radians), or None when there is none."""
     w = np.ones(DOF) if weights is None else _as_q(weights, "weights")
     out = np.empty(DOF)
-    ok = _nearest(_as_poses(pose, 2), _as_q(q_current, "q_current"), w, out)
+    ok = _nearest(_as_poses(pose, 2), _as_q(q_current, "q_current", angles=True), w, out)
     return out if ok == 1 else None
 
 
@@ -1260,9 +1267,7 @@ def ik_batch(poses, parallel=False):
 
 def fk(q):
     """The 4x4 tool pose in the world frame for joint values q (DOF,), radians."""
-    qa = np.asarray(q, dtype=np.float64)
-    if qa.shape != (DOF,) or not np.all(np.isfinite(qa)):
-        raise ValueError(f"{NAME}: q must be {DOF} finite numbers, got shape {qa.shape}")
+    qa = _as_q(q, "q", angles=True)
     pose = np.eye(4)
     _fk(qa, pose)
     return pose

@@ -121,8 +121,10 @@ class CSolver(Solver):
     single-precision solver (``real="float"``) takes and gives float64 arrays like the others:
     its inputs are rounded to float32 for the call, its outputs are the float32 values exactly."""
 
-    def __init__(self, lib_path: Path, name: str, dof: int, max_solutions: int, plan, real: str = "double") -> None:
+    def __init__(self, lib_path: Path, name: str, dof: int, max_solutions: int, plan, real: str = "double",
+                 limits: tuple = ()) -> None:
         self.name, self.dof, self.max_solutions, self.plan = name, dof, max_solutions, plan
+        self._limits = limits  # each revolute joint's limits (None: none, or prismatic), for as_q
         self.backend = "c"
         self.real = real
         self._dtype = np.float32 if real == "float" else np.float64
@@ -170,7 +172,7 @@ class CSolver(Solver):
     def ik_nearest(self, pose, q_current, weights=None):
         """The in-limit solution nearest q_current (radians; Equation 40), or None."""
         p = self._in(as_pose(pose, self.name))
-        q = self._in(as_q(q_current, self.dof, self.name, "q_current"))
+        q = self._in(as_q(q_current, self.dof, self.name, "q_current", self._limits))
         w = None if weights is None else self._in(as_q(weights, self.dof, self.name, "weights"))
         out = np.empty(self.dof, dtype=self._dtype)
         ok = self._nearest(_ptr(p), _ptr(q), None if w is None else _ptr(w), _ptr(out))
@@ -196,7 +198,7 @@ class CSolver(Solver):
 
     def fk(self, q) -> np.ndarray:
         """The 4x4 tool pose for joint values q (dof,), radians."""
-        qa = self._in(as_q(q, self.dof, self.name, "q"))
+        qa = self._in(as_q(q, self.dof, self.name, "q", self._limits))
         pose = np.empty(16, dtype=self._dtype)
         self._fk(_ptr(qa), _ptr(pose))
         return self._real(pose.reshape(4, 4))
@@ -255,7 +257,9 @@ def compile_c(src_dir: Path, name: str) -> Path:
 def load_c(program: Program, directory: Path) -> CSolver:
     """The C backend's loader: compile the C rendered into ``directory`` and load it."""
     r = program.user
-    return CSolver(compile_c(directory, r.name), r.name, r.dof, program.max_solutions, program.plan, program.real)
+    limits = tuple(None if j.prismatic else j.limits for j in r.joints)
+    return CSolver(compile_c(directory, r.name), r.name, r.dof, program.max_solutions, program.plan, program.real,
+                   limits)
 
 
 def load_numba(program: Program, directory: Path) -> NumbaSolver:

@@ -152,10 +152,16 @@ def as_poses(poses, name: str) -> np.ndarray:
     return p
 
 
-def as_q(q, dof: int, name: str, what: str) -> np.ndarray:
+def as_q(q, dof: int, name: str, what: str, limits=None) -> np.ndarray:
     """q as a C-contiguous (dof,) float64 array of finite numbers, or ValueError: ``what`` names
-    the argument."""
+    the argument. ``limits``: each joint's (lower, upper) in radians, None for a joint without
+    them or a prismatic one; a value more than a turn outside them is refused, as degrees where
+    radians are due."""
     qa = np.ascontiguousarray(np.asarray(q, dtype=np.float64))
     if qa.shape != (dof,) or not np.all(np.isfinite(qa)):
         raise ValueError(f"{name}: {what} must be {dof} finite numbers, got shape {qa.shape}")
+    for k, lim in enumerate(limits or ()):
+        if lim is not None and not (lim[0] - 2 * math.pi <= qa[k] <= lim[1] + 2 * math.pi):
+            raise ValueError(f"{name}: {what}[{k}] = {qa[k]:g} rad is more than a turn outside joint {k + 1}'s "
+                             f"limits [{lim[0]:.4g}, {lim[1]:.4g}] rad: joint values are in radians (degrees given?)")
     return qa
