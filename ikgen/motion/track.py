@@ -148,7 +148,6 @@ class TrackResult:
         return (f"{bad.size} of {len(self.t)} samples flagged: " + "; ".join(parts)
                 + " (see the CSV's status column)")
 
-
     def _worst_rate(self, idx: np.ndarray) -> str:
         """The largest excess among the samples idx: which joint, how fast, its limit."""
         best = (0.0, "")
