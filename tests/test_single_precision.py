@@ -158,6 +158,8 @@ def test_generate_real_float_writes_the_c_alone(tmp_path, capsys):
     h = (tmp_path / "ur5_ik.h").read_text()
     assert "int ur5_ik(const float pose[UR5_IK_STATIC 16]" in h and "single precision" in h
     assert "`ikgen generate ur5 --real float --lang c`" in h
+    # numbers in its comments read as numbers, without the literals' f suffix
+    assert "coordinate of its position exceeds 2.39 m," in h and "max |R^T R - I| > 1e-6," in h
 
 
 def test_real_float_is_refused_where_it_does_not_apply(tmp_path, capsys):

@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 
-from ..codegen.backends import BACKENDS, DEFAULT_LANGUAGE, languages
+from ..codegen.backends import DEFAULT_LANGUAGE, languages, require_real
 from ..codegen.precision import DEFAULT_REAL, REALS
 from ..codegen.generate import generate
 from ..errors import IkgenError, NoClosedForm
@@ -100,9 +100,11 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             raise IkgenError(f"--prefix {args.prefix!r}: a solver's name is a lower-case C identifier "
                              f"(letters, digits and _, not a keyword), such as {normalize_name(args.prefix)!r}")
         robot = robot.replace(name=args.prefix)
-    if args.real != DEFAULT_REAL and args.lang != "all" and not BACKENDS[args.lang].reals:
-        raise IkgenError(f"--real {args.real}: the {args.lang} solver computes in double precision only; "
-                         f"single precision is written in C (--lang c)")
+    if args.lang != "all":
+        try:
+            require_real(args.lang, args.real)
+        except ValueError as e:
+            raise IkgenError(f"--real {args.real}: {e}") from None
     try:
         g = generate(robot, args.lang, args.out, tolerances(args, robot), regenerate=_regenerate(args), real=args.real)
     except OSError as e:

@@ -76,6 +76,15 @@ DEFAULT_COMPILE_RUNTIME = "numba"  # ikgen.compile(robot, backend=...)
 _RUNTIME_ORDER = ("numba", "c")  # the order the CLI has always listed them in
 
 
+def require_real(lang: str, real: str) -> None:
+    """ValueError unless the language ``lang`` writes solvers that compute in ``real``: every one
+    in double precision, those with ``reals`` in float too."""
+    if real != "double" and not BACKENDS[lang].reals:
+        writes = ", ".join(n for n, b in BACKENDS.items() if b.reals)
+        raise ValueError(f"the {lang} solver computes in double precision only; single precision is written "
+                         f"in {writes} (--lang {writes})")
+
+
 def languages() -> list[str]:
     """The --lang choices of ``ikgen generate``, without "all"."""
     return list(BACKENDS)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from ..method.classify import Plan, classify
 from . import precision
-from .backends import BACKENDS, languages
+from .backends import BACKENDS, languages, require_real
 from ..robot.model import Robot
 from ..robot.robotfile import load
 from ..method.structure import Tolerance
@@ -81,14 +81,12 @@ def generate(robot: "Robot | str | os.PathLike[str]", lang: str = "all", out: st
     t0 = time.perf_counter()
     robot = load(robot)
     langs = _langs(lang)
-    real_type = precision.real(real)
-    if real_type.name != "double":
-        langs = [lg for lg in langs if BACKENDS[lg].reals] if lang == "all" else langs
-        for lg in langs:
-            if not BACKENDS[lg].reals:
-                raise ValueError(f"{lg} solvers compute in double precision only: single precision "
-                                 f"is generated in {', '.join(n for n, b in BACKENDS.items() if b.reals)}")
-    program = build_program(robot, tol, verify, real_type.name)
+    precision.real(real)  # (an unknown type: ValueError naming the choices)
+    if lang == "all":  # every language that writes this type
+        langs = [lg for lg in langs if real == "double" or BACKENDS[lg].reals]
+    for lg in langs:  # (before the lowering, which takes the time)
+        require_real(lg, real)
+    program = build_program(robot, tol, verify, real)
     files: dict[str, str] = {}
     for lg in langs:
         files.update(render(program, lg, regenerate))

@@ -24,7 +24,7 @@ import sympy as sp
 from .._version import __version__
 from ..runtime import tolerances
 from . import escape
-from .backends import BACKENDS
+from .backends import BACKENDS, require_real
 from .escape import Untrusted
 from .precision import REALS
 from .printers import C_MATH
@@ -138,9 +138,8 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         raise ValueError(f"unknown language {lang!r}: choose from {', '.join(BACKENDS)}")
     spec = BACKENDS[lang]
     r = program.user  # the robot as the user sees it; program.robot is the chain the steps solve
+    require_real(lang, program.real)
     real = REALS[program.real]
-    if real.name != "double" and not spec.reals:
-        raise ValueError(f"{lang} solvers compute in double precision only (--real {real.name}: generate C)")
     printer = spec.printer_class()(f"{r.name}_")
     printer.suffix = real.suffix
     printer.ints = frozenset(nd.index for nd in program.nodes if getattr(nd, "index", ""))
@@ -190,7 +189,7 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         tolerance=program.plan.tolerance,
         tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values(real.tol).items()}),
         sing=printer.constant(real.tol.sing),
-        verify_tol=printer.constant(real.tol.verify).removesuffix(real.suffix),
+        verify_tol=printer.constant(real.tol.verify),
         size=f"{program.robot.scale:.4g}",
         far=printer.constant(tolerances.far(program.robot)),
         refine=program.plan.refined and SimpleNamespace(**{k: printer.constant(v) if isinstance(v, float) else v
@@ -203,6 +202,8 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         lanes=_lanes(program, spec.printer_class()(f"{r.name}_"), printer.ints) if real.name == "double" else None,
     )
     env = _env(spec.text_escaper())
+    # a literal in a comment reads as a number, without its type suffix (2.39 m, not 2.39f m)
+    env.filters["text"] = lambda literal: literal.removesuffix(real.suffix) if real.suffix else literal
     return {pat.format(name=r.name): _unused_math_dropped(env.get_template(f"{spec.templates}/{tpl}").render(**ctx),
                                                           r.name.upper())
             for tpl, pat in spec.files}
