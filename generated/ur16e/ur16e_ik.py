@@ -1227,14 +1227,20 @@ def ik_limited(pose):
     return out[:n].copy()
 
 
+# (joint k, lowest, highest value): a revolute joint more than a turn outside its limits is given
+# in degrees where radians are due (as Python floats: ik_nearest checks them at every call)
+_TURN_BOUNDS = [(k, float(LOWER[k]) - 2 * math.pi, float(UPPER[k]) + 2 * math.pi)
+                for k in range(DOF) if LIMITED[k] and not SLIDING[k]]
+
+
 def _as_q(q, what, angles=False):
     qa = np.asarray(q, dtype=np.float64)
     if qa.shape != (DOF,) or not np.all(np.isfinite(qa)):
         raise ValueError(f"{NAME}: {what} must be {DOF} finite numbers, got shape {qa.shape}")
     if angles:
-        # a revolute joint more than a turn outside its limits: degrees where radians are due
-        for k in range(DOF):
-            if LIMITED[k] and not SLIDING[k] and not (LOWER[k] - 2 * math.pi <= qa[k] <= UPPER[k] + 2 * math.pi):
+        values = qa.tolist()
+        for k, lo, hi in _TURN_BOUNDS:
+            if not lo <= values[k] <= hi:
                 raise ValueError(f"{NAME}: {what}[{k}] = {qa[k]:g} rad is more than a turn outside joint {k + 1}'s "
                                  f"limits [{LOWER[k]:.4g}, {UPPER[k]:.4g}] rad: joint values are in radians "
                                  "(degrees given?)")

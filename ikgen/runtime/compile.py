@@ -29,7 +29,7 @@ from ..codegen.backends import BACKENDS, DEFAULT_COMPILE_RUNTIME, runtimes
 from ..errors import IkgenError
 from ..robot.model import Robot
 from ..method.structure import Tolerance
-from .poses import as_pose, as_poses, as_q
+from .poses import as_pose, as_poses, as_q, turn_bounds
 from .tolerances import ORTHO_TOL, ROW_TOL  # noqa: F401  (ikgen.build.ORTHO_TOL, as before)
 
 if TYPE_CHECKING:
@@ -111,9 +111,9 @@ class Solver:
         raise NotImplementedError
 
     def __repr__(self) -> str:
-        precision = "" if self.real == "double" else f", {self.real}"
+        single = "" if self.real == "double" else f", {self.real}"
         return (f"<{type(self).__name__} {self.name}: {self.dof} joints, up to {self.max_solutions} solutions "
-                f"({self.backend}{precision})>")
+                f"({self.backend}{single})>")
 
 
 class CSolver(Solver):
@@ -124,7 +124,7 @@ class CSolver(Solver):
     def __init__(self, lib_path: Path, name: str, dof: int, max_solutions: int, plan, real: str = "double",
                  limits: tuple = ()) -> None:
         self.name, self.dof, self.max_solutions, self.plan = name, dof, max_solutions, plan
-        self._limits = limits  # each revolute joint's limits (None: none, or prismatic), for as_q
+        self._turns = turn_bounds(limits)  # (limits: each revolute joint's, None for none or a slide)
         self.backend = "c"
         self.real = real
         self._dtype = np.float32 if real == "float" else np.float64
@@ -149,8 +149,9 @@ class CSolver(Solver):
         self._lib = lib
 
     def _in(self, a: np.ndarray) -> np.ndarray:
-        # (a C-contiguous copy in the solver's type; a float64 array as it is)
-        return np.ascontiguousarray(a, dtype=self._dtype)
+        # a C-contiguous float64 array (as_pose, as_poses and as_q give one) in the solver's type:
+        # as it is for a double-precision solver, a float32 copy for a single-precision one
+        return a if self._dtype is np.float64 else np.ascontiguousarray(a, dtype=self._dtype)
 
     def _real(self, a: np.ndarray) -> np.ndarray:
         return a if self._dtype is np.float64 else a.astype(np.float64)
@@ -172,7 +173,7 @@ class CSolver(Solver):
     def ik_nearest(self, pose, q_current, weights=None):
         """The in-limit solution nearest q_current (radians; Equation 40), or None."""
         p = self._in(as_pose(pose, self.name))
-        q = self._in(as_q(q_current, self.dof, self.name, "q_current", self._limits))
+        q = self._in(as_q(q_current, self.dof, self.name, "q_current", self._turns))
         w = None if weights is None else self._in(as_q(weights, self.dof, self.name, "weights"))
         out = np.empty(self.dof, dtype=self._dtype)
         ok = self._nearest(_ptr(p), _ptr(q), None if w is None else _ptr(w), _ptr(out))
@@ -198,7 +199,7 @@ class CSolver(Solver):
 
     def fk(self, q) -> np.ndarray:
         """The 4x4 tool pose for joint values q (dof,), radians."""
-        qa = self._in(as_q(q, self.dof, self.name, "q", self._limits))
+        qa = self._in(as_q(q, self.dof, self.name, "q", self._turns))
         pose = np.empty(16, dtype=self._dtype)
         self._fk(_ptr(qa), _ptr(pose))
         return self._real(pose.reshape(4, 4))
@@ -223,15 +224,16 @@ class NumbaSolver(Solver):
         self.warmup = module.warmup  # type: ignore[method-assign]
 
 
-def vector_flags() -> list[str]:
+@functools.cache
+def vector_flags() -> tuple[str, ...]:
     """The flags for this machine's 256-bit vectors, which ik_batch's SIMD lanes run in: AVX2
-    and FMA where the processor has both (read from /proc/cpuinfo), else none."""
+    and FMA where the processor has both (read from /proc/cpuinfo once a process), else none."""
     try:
         text = Path("/proc/cpuinfo").read_text(errors="replace")
     except OSError:
-        return []
+        return ()
     flags = next((line.split(":", 1)[1].split() for line in text.splitlines() if line.startswith("flags")), [])
-    return ["-mavx2", "-mfma"] if {"avx2", "fma"} <= set(flags) else []
+    return ("-mavx2", "-mfma") if {"avx2", "fma"} <= set(flags) else ()
 
 
 def compile_c(src_dir: Path, name: str) -> Path:

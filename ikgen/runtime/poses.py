@@ -152,16 +152,24 @@ def as_poses(poses, name: str) -> np.ndarray:
     return p
 
 
-def as_q(q, dof: int, name: str, what: str, limits=None) -> np.ndarray:
+def turn_bounds(limits) -> tuple[tuple[int, float, float], ...]:
+    """For ``as_q``: (joint k, lowest, highest value) of each joint with limits in ``limits``
+    (each joint's (lower, upper) in radians, None for a joint without them or a prismatic one),
+    a turn beyond them."""
+    return tuple((k, lim[0] - 2 * math.pi, lim[1] + 2 * math.pi) for k, lim in enumerate(limits) if lim is not None)
+
+
+def as_q(q, dof: int, name: str, what: str, turns: tuple = ()) -> np.ndarray:
     """q as a C-contiguous (dof,) float64 array of finite numbers, or ValueError: ``what`` names
-    the argument. ``limits``: each joint's (lower, upper) in radians, None for a joint without
-    them or a prismatic one; a value more than a turn outside them is refused, as degrees where
-    radians are due."""
+    the argument. ``turns`` (``turn_bounds``): a joint's value beyond its bounds, more than a
+    turn outside its limits, is refused, as degrees where radians are due."""
     qa = np.ascontiguousarray(np.asarray(q, dtype=np.float64))
     if qa.shape != (dof,) or not np.all(np.isfinite(qa)):
         raise ValueError(f"{name}: {what} must be {dof} finite numbers, got shape {qa.shape}")
-    for k, lim in enumerate(limits or ()):
-        if lim is not None and not (lim[0] - 2 * math.pi <= qa[k] <= lim[1] + 2 * math.pi):
+    values = qa.tolist() if turns else ()  # (Python floats compare several times faster than numpy's)
+    for k, lo, hi in turns:
+        if not lo <= values[k] <= hi:
             raise ValueError(f"{name}: {what}[{k}] = {qa[k]:g} rad is more than a turn outside joint {k + 1}'s "
-                             f"limits [{lim[0]:.4g}, {lim[1]:.4g}] rad: joint values are in radians (degrees given?)")
+                             f"limits [{lo + 2 * math.pi:.4g}, {hi - 2 * math.pi:.4g}] rad: joint values are in "
+                             "radians (degrees given?)")
     return qa
