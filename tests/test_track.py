@@ -255,11 +255,7 @@ SLOW_UR5 = "\n".join(['name = "ur5_slow"', 'convention = "standard"', 'length_un
 
 @pytest.mark.compiles
 def test_joint_speed_limits_flag_samples_and_auto_time_scale_keeps_within_them(capsys, tmp_path):
-    robot_file = tmp_path / "slow.toml"
-    robot_file.write_text(SLOW_UR5)
-    line = tmp_path / "line.toml"
-    line.write_text('type = "line"\nframe = "start"\nend = [0.3, 0.2, -0.1]\n')
-    common = ["track", robot_file, "--path", line, "--vmax", "0.5", "--amax", "1", "--jmax", "5",
+    common = ["track", _slow_robot(tmp_path), "--path", _line(tmp_path), "--vmax", "0.5", "--amax", "1", "--jmax", "5",
               "--start-q", "10", "-60", "90", "-120", "-90", "30"]
     code, out, err = run(capsys, *common, "--out", tmp_path / "a.csv")
     assert code == 4 and err.count("\n") == 1

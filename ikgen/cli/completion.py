@@ -35,7 +35,7 @@ def _commands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentPar
 def bash_script(parser: argparse.ArgumentParser) -> str:
     """The bash completion function for ``parser`` (``ikgen``'s) and its ``complete`` line."""
     commands = _commands(parser)
-    cases, values = [], {}
+    cases, choices = [], {}
     for name, p in commands.items():
         flags = [f for a in p._actions for f in a.option_strings]
         # a positional with choices (completion's shell) completes those; ROBOT, robots and files
@@ -43,18 +43,11 @@ def bash_script(parser: argparse.ArgumentParser) -> str:
         pos = f"pos={shlex.quote(' '.join(words))}" if words else "pos=\"$robots\""
         cases.append(f"        {name}) opts={shlex.quote(' '.join(flags))}; {pos} ;;")
         for a in p._actions:
-            for f in a.option_strings:
-                if a.choices:
-                    values.setdefault(f, set()).update(map(str, a.choices))
-                elif f in PATH_OPTIONS:
-                    values.setdefault(f, set()).add("<file>")
-    value_cases = []
-    for flag, vals in sorted(values.items()):
-        if vals == {"<file>"}:
-            value_cases.append(f"        {flag}) COMPREPLY=($(compgen -f -- \"$cur\")); return ;;")
-        else:
-            words = " ".join(sorted(v for v in vals if v != "<file>"))
-            value_cases.append(f"        {flag}) COMPREPLY=($(compgen -W {shlex.quote(words)} -- \"$cur\")); return ;;")
+            for f in a.option_strings if a.choices else ():
+                choices.setdefault(f, set()).update(map(str, a.choices))
+    value_cases = [f"        {flag}) COMPREPLY=($(compgen -W {shlex.quote(' '.join(sorted(words)))} -- \"$cur\"));"
+                   " return ;;" for flag, words in sorted(choices.items())]
+    value_cases += [f"        {flag}) COMPREPLY=($(compgen -f -- \"$cur\")); return ;;" for flag in PATH_OPTIONS]
     robots = " ".join(builtin_names())
     return "\n".join([
         "# ikgen completion for bash (eval \"$(ikgen completion bash)\")",

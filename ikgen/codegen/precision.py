@@ -81,7 +81,7 @@ def tolerances_for(eps: float, roundings: int, verify: float, refine_accuracy: f
     ``roundings`` roundings (K above), its solutions checked to ``verify`` and refined to
     ``refine_accuracy``."""
     ratio = eps / DOUBLE_EPS
-    scaled = {name: value * (ratio**p if ratio != 1 else 1.0) for name, (value, p) in _SCALING.items()}
+    scaled = {name: value * ratio**p for name, (value, p) in _SCALING.items()}  # (1.0**p is 1.0 exactly)
     return Tolerances(dup_noise=2 * roundings * eps, verify=verify, refine_accuracy=refine_accuracy, **scaled)
 
 

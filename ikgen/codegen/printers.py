@@ -27,6 +27,12 @@ class _Literals:
     # the suffix of a literal of the type the code computes in ("f": single precision in C)
     suffix = ""
 
+    def _lane_join(self, expr, op: str) -> str:
+        # a lane program's truth values joined bit by bit ("&", "|": no jump), each operand in
+        # parentheses but a name (and, in a conjunction, a negation)
+        bare = (sp.Symbol, sp.Not) if op == "&" else (sp.Symbol,)
+        return f" {op} ".join(self._print(a) if isinstance(a, bare) else f"({self._print(a)})" for a in expr.args)
+
     def _fold(self, fn: str, expr) -> str:
         # two arguments each: nest them left to right
         args = [self._print(a) for a in expr.args]
@@ -112,15 +118,10 @@ class PyPrinter(_Literals, PythonCodePrinter):
         return f"not {inner}" if isinstance(expr.args[0], sp.core.relational.Relational) else f"not ({inner})"
 
     def _print_And(self, expr):
-        if self.lanes:
-            return " & ".join(self._print(a) if a.is_Symbol or isinstance(a, sp.Not) else f"({self._print(a)})"
-                              for a in expr.args)
-        return super()._print_And(expr)
+        return self._lane_join(expr, "&") if self.lanes else super()._print_And(expr)
 
     def _print_Or(self, expr):
-        if self.lanes:
-            return " | ".join(self._print(a) if a.is_Symbol else f"({self._print(a)})" for a in expr.args)
-        return super()._print_Or(expr)
+        return self._lane_join(expr, "|") if self.lanes else super()._print_Or(expr)
 
     def _print_Max(self, expr):
         if self.lanes:
@@ -131,7 +132,6 @@ class PyPrinter(_Literals, PythonCodePrinter):
         if self.lanes:
             return self._fold("_lmin", expr)
         return super()._print_Min(expr)
-
 
     def _print_Wrap(self, expr):
         return f"_{'l' if self.lanes else ''}wrap({self._print(expr.args[0])})"
@@ -209,15 +209,12 @@ class CPrinter(_Literals, C99CodePrinter):
         from sympy.printing.precedence import precedence
 
         if self.lanes:
-            return " | ".join(self._print(a) if a.is_Symbol else f"({self._print(a)})" for a in expr.args)
+            return self._lane_join(expr, "|")
         return " || ".join(f"({self._print(a)})" if isinstance(a, sp.And) else self.parenthesize(a, precedence(expr))
                            for a in expr.args)
 
     def _print_And(self, expr):
-        if self.lanes:
-            return " & ".join(f"({self._print(a)})" if not (a.is_Symbol or isinstance(a, sp.Not)) else self._print(a)
-                              for a in expr.args)
-        return super()._print_And(expr)
+        return self._lane_join(expr, "&") if self.lanes else super()._print_And(expr)
 
     def _element(self, array: str, index: list[int], shape) -> str:
         # C arrays here are flat: row-major offset of a multi-dimensional subscript
@@ -248,7 +245,6 @@ class CPrinter(_Literals, C99CodePrinter):
 
     def _print_BooleanFalse(self, expr):
         return "0"
-
 
     # the solver's own max/min (the template defines them): a comparison and a select, where
     # C99's fmax/fmin are library calls unless -ffinite-math-only

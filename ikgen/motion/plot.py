@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ..errors import IkgenError
+from .track import consecutive_runs
 
 INSTALL_HINT = "pip install 'ikgen[plot]'"
 
@@ -73,8 +74,7 @@ def _flagged_runs(result) -> list[tuple[float, float]]:
     bad = result.flagged
     if bad.size == 0:
         return []
-    runs = np.split(bad, np.nonzero(np.diff(bad) > 1)[0] + 1)
-    return [(result.t[r[0]] - 0.5 * result.dt, result.t[r[-1]] + 0.5 * result.dt) for r in runs]
+    return [(result.t[r[0]] - 0.5 * result.dt, result.t[r[-1]] + 0.5 * result.dt) for r in consecutive_runs(bad)]
 
 
 def track_figure(result):

@@ -130,7 +130,7 @@ class TrackResult:
             idx = np.nonzero(self.status == kind)[0]
             if idx.size == 0:
                 continue
-            runs = np.split(idx, np.nonzero(np.diff(idx) > 1)[0] + 1)
+            runs = consecutive_runs(idx)
             where = ", ".join(f"t = {self.t[r[0]]:.4g} s" if r.size == 1 else
                               f"t = {self.t[r[0]]:.4g}–{self.t[r[-1]]:.4g} s" for r in runs[:3])
             more = f" and {len(runs) - 3} more" if len(runs) > 3 else ""
@@ -163,6 +163,11 @@ class TrackResult:
                 best = (float(r[i, k]), f"joint {k + 1} {word} {abs(rate[idx[i], k]) * deg:.4g} {u} at "
                                         f"t = {self.t[idx[i]]:.4g} s, its limit {lim[k] * deg:.4g} {u}")
         return best[1]
+
+
+def consecutive_runs(indices: np.ndarray) -> list[np.ndarray]:
+    """Sorted sample indices split where they stop being consecutive: [3, 4, 5, 9] -> [3, 4, 5], [9]."""
+    return np.split(indices, np.nonzero(np.diff(indices) > 1)[0] + 1)
 
 
 def scaled_law(law: SCurve, factor: float) -> SCurve:
