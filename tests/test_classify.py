@@ -151,11 +151,12 @@ def test_pieper_counter_example_2():
     assert e.step == 1
 
 
-def test_seven_joints_are_redundant():
-    r = robot([(0.3, 0, 90), (0, 0.4, 0), (0, 0.3, 0), (0.1, 0, 90), (0.1, 0, -90), (0.1, 0, 90), (0.1, 0, 0)])
+def test_eight_joints_are_redundant():
+    r = robot([(0.3, 0, 90), (0, 0.4, 0), (0, 0.3, 0), (0.1, 0, 90), (0.1, 0, -90), (0.1, 0, 90), (0.1, 0, 0),
+               (0.1, 0, 0)])
     e = no_closed_form(r)
-    assert "redundant" in e.reason and "7 joints" in e.reason
-    assert e.step == 0 and e.joints == tuple(range(1, 8))
+    assert "redundant" in e.reason and "8 joints" in e.reason
+    assert e.step == 0 and e.joints == tuple(range(1, 9))
 
 
 def test_every_builtin_classifies_or_says_why():
@@ -587,17 +588,23 @@ def check_outcome(r):
         assert isinstance(e.reason, str) and len(e.reason) > 20
         assert e.joints and all(1 <= j <= r.dof for j in e.joints)
         assert 0 <= e.step <= r.dof
-        if r.dof > 6:
+        if r.dof > 7:
             assert "redundant" in e.reason
+        elif r.dof == 7:  # every joint the classifier tries as the locked one, with its reason
+            assert "no joint tried as the locked one" in e.reason and "joint 7: with joint 7 locked" in e.reason
         return None
     assert time.perf_counter() - t0 < 0.25
-    assert r.dof <= 6
+    assert r.dof <= 6 or (r.dof == 7 and len(plan.locked) == 1)
     note(plan.describe())
     solved = r
+    if plan.locked:  # the steps are the rest of the chain's
+        from ikgen.method.lock import lock
+
+        solved = lock(r, plan.locked).chain
     if plan.reversed:  # the steps are the chain's read from tool to base
         from ikgen.method.reverse import reversed_robot
 
-        solved = reversed_robot(r).nominal
+        solved = reversed_robot(solved).nominal
     check_plan_shape(solved, plan)
     check_step_claims(ideal(solved), plan)
     assert json_round_trip(plan).to_dict() == plan.to_dict()

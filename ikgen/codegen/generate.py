@@ -9,7 +9,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Sequence
 
 from ..method.classify import Plan, classify
 from . import precision
@@ -37,20 +37,27 @@ class Generated:
 
 
 def build_program(robot: Robot, tol: Tolerance | None = None, verify: bool | None = None,
-                  real: str = "double") -> Program:
+                  real: str = "double", lock: Sequence[int] | None = None) -> Program:
     """The optimised straight-line program for ``robot`` (raises NoClosedForm), computing in the
-    floating-point type ``real`` (double or float: ``ikgen.codegen.precision``)."""
+    floating-point type ``real`` (double or float: ``ikgen.codegen.precision``). ``lock``: joints
+    (1-based) whose values the solver takes at run time (``ikgen.method.lock``; a seven-joint
+    robot without it gets the classifier's choice)."""
+    from ..method.lock import lock as lock_joints
+    from ..method.reverse import reversed_robot
+    from ..method.structure import default_tolerance
     from .ir import optimize
     from .lower import lower
 
-    plan = classify(robot, tol)
-    if not plan.reversed:
-        return optimize(lower(robot, plan, verify, real))
-    from ..method.reverse import reversed_robot
-    from ..method.structure import default_tolerance
-
-    program = optimize(lower(reversed_robot(robot, (tol or default_tolerance(robot)).angle), plan, verify, real))
-    program.original = robot  # the robot as given: the solver's interface, limits and fk
+    tol = tol or default_tolerance(robot)
+    plan = classify(robot, tol, lock)
+    locked = lock_joints(robot, plan.locked) if plan.locked else None
+    chain = locked.chain if locked else robot
+    if plan.reversed:
+        program = optimize(lower(reversed_robot(chain, tol.angle), plan, verify, real))
+        program.original = chain  # the chain as given: the solver's interface, limits and fk
+    else:
+        program = optimize(lower(chain, plan, verify, real))
+    program.lock = locked
     return program
 
 
@@ -66,7 +73,7 @@ def _langs(lang: str) -> list[str]:
 
 def generate(robot: "Robot | str | os.PathLike[str]", lang: str = "all", out: str | Path | None = None,
              tol: Tolerance | None = None, verify: bool | None = None, regenerate: str | None = None,
-             real: str = "double") -> Generated:
+             real: str = "double", lock: Sequence[int] | None = None) -> Generated:
     """Generate the solver of ``robot`` (a Robot, a built-in's name or a path, as ``ikgen.load``
     takes) in ``lang`` (a language of ``ikgen.codegen.backends``:
     python, c, or all of them); write it into ``out``
@@ -74,8 +81,10 @@ def generate(robot: "Robot | str | os.PathLike[str]", lang: str = "all", out: st
     ``--lang``; default: ``ikgen generate <name>`` for a built-in robot, else a note to run ikgen
     on the robot's own file). ``real``: the floating-point type the solver computes in, double or
     float (single precision, for a controller whose FPU has only that; C only, and its tolerances
-    follow from the type: ``ikgen.codegen.precision``). Raises ``NoClosedForm`` when the robot is
-    outside the method."""
+    follow from the type: ``ikgen.codegen.precision``). ``lock``: joints (1-based) whose values
+    the solver takes at run time (``ikgen.method.lock``); a robot with seven joints gets one
+    locked without it (``classify``). Raises ``NoClosedForm`` when the robot is outside the
+    method."""
     from .render import render
 
     t0 = time.perf_counter()
@@ -86,7 +95,7 @@ def generate(robot: "Robot | str | os.PathLike[str]", lang: str = "all", out: st
         langs = [lg for lg in langs if real == "double" or BACKENDS[lg].reals]
     for lg in langs:  # (before the lowering, which takes the time)
         require_real(lg, real)
-    program = build_program(robot, tol, verify, real)
+    program = build_program(robot, tol, verify, real, lock)
     files: dict[str, str] = {}
     for lg in langs:
         files.update(render(program, lg, regenerate))

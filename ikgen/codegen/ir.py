@@ -19,6 +19,7 @@ from typing import ClassVar
 import sympy as sp
 
 from ..method.classify import Plan
+from ..method.lock import Locked
 from ..robot.model import Robot
 
 
@@ -200,11 +201,19 @@ class Program:
     # the floating-point type the solver computes in, whose tolerances the lowering used (a key
     # of ``ikgen.codegen.precision.REALS``)
     real: str = "double"
+    # joints locked at run-time values (``ikgen.method.lock``): ``chain`` is the rest of the
+    # chain, ``lock.robot`` the robot as given; None otherwise
+    lock: "Locked | None" = None
+
+    @property
+    def chain(self) -> Robot:
+        """The chain the solver's closed form solves, as given: ``original``, or ``robot``."""
+        return self.original or self.robot
 
     @property
     def user(self) -> Robot:
-        """The robot the solver's user sees: ``original``, or ``robot``."""
-        return self.original or self.robot
+        """The robot the solver's user sees: the locked robot's, else ``chain``."""
+        return self.lock.robot if self.lock is not None else self.chain
 
     @property
     def dof(self) -> int:

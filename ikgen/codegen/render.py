@@ -71,6 +71,8 @@ def robot_hash(program: Program) -> str:
         data["exact"] = [f.tolist() for f in r.frames()]
     if program.plan.reversed:
         data["reversed"] = True
+    if program.lock is not None:
+        data["locked"] = list(program.lock.numbers)
     if program.real != "double":
         data["real"] = program.real
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
@@ -184,7 +186,7 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         upper=[lit(j.limits[1]) if j.limits else ("0.0" + real.suffix if spec.reals else "1e300") for j in r.joints],
         lines=_lines(_loads(program, program.nodes) + program.nodes, printer),
         usual_lines=program.usual and _lines(_loads(program, program.usual) + program.usual, printer),
-        fk_lines=_lines(exact_fk_nodes(r) if program.plan.reversed else fk_nodes(program), printer),
+        fk_lines=_lines(exact_fk_nodes(r) if program.plan.reversed or program.lock else fk_nodes(program), printer),
         verify=program.verify,
         tolerance=program.plan.tolerance,
         tol=SimpleNamespace(**{k: printer.constant(v) for k, v in tolerances.template_values(real.tol).items()}),
@@ -198,6 +200,14 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         exact=([[lit(x) for x in f[:3].ravel()] for f in exact_frames(program.robot)]
                if program.plan.refined else []),
         reverse=_reverse(program, lit),
+        lock=_lock(program, printer),
+        # the joints the closed form solves for: every joint, or all but the locked ones
+        U=(("_UNKNOWNS" if lang == "python" else f"{r.name.upper()}_IK_UNKNOWNS_") if program.lock
+           else ("DOF" if lang == "python" else f"{r.name.upper()}_IK_DOF")),
+        solve=(f"{r.name}_locked_" if program.lock else f"{r.name}_solve_") if lang != "python"
+        else ("_locked" if program.lock else "_solve"),
+        lock_param=f" const {real.name} locked[{r.name.upper()}_IK_STATIC {r.name.upper()}_IK_LOCKED]," if program.lock else "",
+        lock_arg=", locked" if program.lock else "",
         # (the lanes are for double precision's 64-bit words; a single-precision batch runs _ik)
         lanes=_lanes(program, spec.printer_class()(f"{r.name}_"), printer.ints) if real.name == "double" else None,
     )
@@ -215,7 +225,8 @@ def _lanes(program: Program, printer, ints: frozenset) -> SimpleNamespace | None
     or no usual path)."""
     from .lanes import lanes
 
-    if not hasattr(printer, "lanes") or program.usual is None or program.plan.refined or program.plan.reversed:
+    if (not hasattr(printer, "lanes") or program.usual is None or program.plan.refined or program.plan.reversed
+            or program.lock is not None):
         return None  # (a printer without ``lanes`` prints no lane program)
     printer.lanes, printer.ints = True, ints
     ln = lanes(program.usual)
@@ -240,8 +251,25 @@ def _reverse(program: Program, lit=repr) -> SimpleNamespace | None:
     if not program.plan.reversed:
         return None
     n = program.dof
-    shift = [program.user.joints[n - 1 - k].offset + program.robot.joints[k].offset for k in range(n)]
+    shift = [program.chain.joints[n - 1 - k].offset + program.robot.joints[k].offset for k in range(n)]
     return SimpleNamespace(cos=[lit(math.cos(c)) for c in shift], sin=[lit(math.sin(c)) for c in shift])
+
+
+def _lock(program: Program, printer) -> SimpleNamespace | None:
+    """For a solver with locked joints: what its wrapper needs (``ikgen.codegen.locked``): the
+    target's lines, the locked joints (0-based), how many sit at the base end and at the tool end,
+    the joints the steps solve (1-based) and the whole arm's far bound."""
+    lk = program.lock
+    if lk is None:
+        return None
+    from .locked import target_nodes
+
+    many = len(lk.joints) > 1
+    return SimpleNamespace(lines=_lines(target_nodes(lk), printer), joints=list(lk.joints), count=len(lk.joints),
+                           head=lk.head, tail=lk.tail, unknowns=lk.chain.dof, first=lk.head + 1,
+                           last=lk.head + lk.chain.dof, numbers=list(lk.numbers),
+                           what=f"joint{'s' * many} {', '.join(map(str, lk.numbers))}",
+                           far=printer.constant(tolerances.far(lk.robot)))
 
 
 def _unused_math_dropped(text: str, upper: str) -> str:

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import replace
+from typing import Sequence
 
 from ..errors import NoClosedForm
 from ..robot.model import Robot
@@ -211,7 +212,8 @@ class Classifier:
             rem[entry.solve] = 0
 
 
-def classify(robot: "Robot | str | os.PathLike[str]", tol: Tolerance | None = None) -> Plan:
+def classify(robot: "Robot | str | os.PathLike[str]", tol: Tolerance | None = None,
+             lock: "Sequence[int] | None" = None) -> Plan:
     """Decide whether ``robot`` (a Robot, a built-in robot's name or a robot file or URDF path, as
     ``ikgen.load`` takes) has a closed-form inverse, and by which basic problems.
 
@@ -219,12 +221,48 @@ def classify(robot: "Robot | str | os.PathLike[str]", tol: Tolerance | None = No
     (``ikgen.method.reverse``: the inverse of the pose, the joints in reverse order), whose plan
     then has ``reversed`` set. Raises ``NoClosedForm`` (with ``.reason`` and ``.step``) when
     neither has one. ``tol``: default ``structure.default_tolerance(robot)``.
+
+    ``lock``: joints (1-based) whose values the solver takes at run time (``ikgen.method.lock``);
+    the plan solves the rest of the chain and has ``locked`` set. A robot with seven joints and
+    no ``lock`` is classified with one joint locked, the first of ``lock_order`` that has a plan.
     """
     if not isinstance(robot, Robot):
         from ..robot.robotfile import load
 
         robot = load(robot)
     tol = tol or default_tolerance(robot)
+    if lock is not None:
+        return _classify_locked(robot, tol, lock)
+    if robot.dof == 7:
+        from .lock import lock_order
+
+        reasons = []
+        for j in lock_order(robot):
+            try:
+                return _classify_locked(robot, tol, [j])
+            except NoClosedForm as e:
+                reasons.append(f"joint {j}: {e.reason}")
+        raise NoClosedForm(f"the robot has 7 joints, and no joint tried as the locked one leaves a chain with a "
+                           f"closed form ({'; '.join(reasons)})", 0, tuple(range(1, 8)))
+    return _classify_chain(robot, tol)
+
+
+def _classify_locked(robot: Robot, tol: Tolerance, joints: "Sequence[int]") -> Plan:
+    """The plan of ``robot`` with ``joints`` locked: the rest of the chain's."""
+    from .lock import lock
+
+    locked = lock(robot, joints)
+    try:
+        plan = _classify_chain(locked.chain, tol)
+    except NoClosedForm as e:
+        which = ", ".join(map(str, locked.numbers))
+        raise NoClosedForm(f"with joint{'s' * (len(locked.joints) > 1)} {which} locked: {e.reason}", e.step,
+                           tuple(j + locked.head for j in e.joints)) from None
+    return replace(plan, robot=robot.name, locked=locked.numbers, head=locked.head)
+
+
+def _classify_chain(robot: Robot, tol: Tolerance) -> Plan:
+    """The chain as given, else read from tool to base (``classify``)."""
     try:
         return Classifier(robot, tol).run()
     except NoClosedForm as direct:

@@ -135,6 +135,11 @@ class Plan:
     # the steps solve the chain read from tool to base (``ikgen.method.reverse``): joint k of
     # the steps is the robot's joint dof + 1 - k, the pose inverted
     reversed: bool = False
+    # joints (1-based, the robot's numbering) whose values are run-time inputs
+    # (``ikgen.method.lock``): the steps solve the rest of the chain, whose joint k is the robot's
+    # joint k + head
+    locked: tuple[int, ...] = ()
+    head: int = 0
 
     @property
     def refined(self) -> bool:
@@ -152,6 +157,14 @@ class Plan:
         if self.reversed:
             lines.insert(0, f"read from tool to base (the chain as given has no plan): joint k below is "
                             f"joint {self.dof + 1} - k, axes {self.relations}")
+        if self.locked:
+            many = len(self.locked) > 1
+            first, last = self.head + 1, self.head + self.dof
+            which = (f"joint k below is the robot's joint k + {self.head}" if self.head
+                     else "the joints below are the robot's")
+            lines.insert(0, f"joint{'s' * many} {', '.join(map(str, self.locked))} locked (the solver takes "
+                            f"{'their values' if many else 'its value'} at run time): the steps solve joints "
+                            f"{first}-{last}; {which}")
         lines.append(f"at most {self.max_solutions} solution{'s' if self.max_solutions != 1 else ''}")
         if self.deviation is not None:
             lines.append(self.deviation.text())
@@ -169,6 +182,7 @@ class Plan:
             "steps": [s.to_dict() for s in self.steps],
             **({"exact_model": self.deviation.to_dict()} if self.deviation is not None else {}),
             **({"reversed": True} if self.reversed else {}),
+            **({"locked": list(self.locked), "head": self.head} if self.locked else {}),
         }
 
     @staticmethod
@@ -183,4 +197,6 @@ class Plan:
                                 length=float(tol.get("length", Tolerance().length))),
             deviation=Deviation.from_dict(d["exact_model"]) if d.get("exact_model") else None,
             reversed=bool(d.get("reversed", False)),
+            locked=tuple(int(j) for j in d.get("locked", ())),
+            head=int(d.get("head", 0)),
         )

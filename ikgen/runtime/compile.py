@@ -19,7 +19,7 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from ..codegen.backends import BACKENDS, DEFAULT_COMPILE_RUNTIME, runtimes
 from ..errors import IkgenError
 from ..robot.model import Robot
 from ..method.structure import Tolerance
-from .poses import as_pose, as_poses, as_q, turn_bounds
+from .poses import as_locked, as_pose, as_poses, as_q, turn_bounds
 from .tolerances import ORTHO_TOL, ROW_TOL  # noqa: F401  (ikgen.build.ORTHO_TOL, as before)
 
 if TYPE_CHECKING:
@@ -71,33 +71,39 @@ class Solver:
 
     Attributes: ``name`` (the robot's), ``dof``, ``max_solutions``, ``plan`` (the classifier's
     ``Plan``), ``backend`` ("c" or "numba"), ``real`` (the type it computes in: "double", or
-    "float" for a single-precision C solver). Poses are 4x4 (row-major, the tool in the world
-    frame, metres); joint values radians (metres for a prismatic joint)."""
+    "float" for a single-precision C solver), ``locked`` (the joints, 1-based, whose values
+    ``ik``, ``ik_limited`` and ``ik_batch`` take as ``locked``, in joint order; () for none). Poses
+    are 4x4 (row-major, the tool in the world frame, metres); joint values radians (metres for a
+    prismatic joint)."""
 
     name: str
     dof: int
     max_solutions: int
     backend: str
     real: str
+    locked: tuple[int, ...] = ()
 
-    def ik(self, pose) -> np.ndarray:
-        """Every solution for a 4x4 tool pose: an (n, dof) array, each revolute joint in [-pi, pi];
-        (0, dof) for a pose out of reach; ValueError for one that is not a rigid transform."""
+    def ik(self, pose, locked=None) -> np.ndarray:
+        """Every solution for a 4x4 tool pose: an (n, dof) array, each revolute joint in [-pi, pi]
+        (a locked joint at its given value); (0, dof) for a pose out of reach; ValueError for one
+        that is not a rigid transform. ``locked``: the locked joints' values, for a solver with
+        any."""
         raise NotImplementedError
 
-    def ik_limited(self, pose) -> np.ndarray:
+    def ik_limited(self, pose, locked=None) -> np.ndarray:
         """The solutions inside the joint limits: (n, dof), each joint at its in-range copy."""
         raise NotImplementedError
 
     def ik_nearest(self, pose, q_current, weights=None) -> np.ndarray | None:
         """The solution inside the limits nearest q_current (the paper's Equation 40: the smallest
-        sum of weights[k] * |q_k - q_current_k|), or None when no solution is inside them."""
+        sum of weights[k] * |q_k - q_current_k|), or None when no solution is inside them. Locked
+        joints stay at their values in q_current."""
         raise NotImplementedError
 
-    def ik_batch(self, poses, parallel: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def ik_batch(self, poses, locked=None, parallel: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,)); row j of
-        pose i is a solution for j < counts[i] and NaN beyond. parallel=True shares the poses out
-        over the cores."""
+        pose i is a solution for j < counts[i] and NaN beyond. ``locked``: (N, L) values of the
+        locked joints, or (L,) for every pose. parallel=True shares the poses out over the cores."""
         raise NotImplementedError
 
     def fk(self, q) -> np.ndarray:
@@ -112,8 +118,14 @@ class Solver:
 
     def __repr__(self) -> str:
         single = "" if self.real == "double" else f", {self.real}"
-        return (f"<{type(self).__name__} {self.name}: {self.dof} joints, up to {self.max_solutions} solutions "
+        many = len(self.locked) > 1
+        lock = f", joint{'s' * many} {', '.join(map(str, self.locked))} locked" if self.locked else ""
+        return (f"<{type(self).__name__} {self.name}: {self.dof} joints{lock}, up to {self.max_solutions} solutions "
                 f"({self.backend}{single})>")
+
+    def _no_locked(self, locked) -> None:
+        if locked is not None:
+            raise ValueError(f"{self.name}: the solver locks no joint: locked must be None, got {locked!r}")
 
 
 class CSolver(Solver):
@@ -122,8 +134,9 @@ class CSolver(Solver):
     its inputs are rounded to float32 for the call, its outputs are the float32 values exactly."""
 
     def __init__(self, lib_path: Path, name: str, dof: int, max_solutions: int, plan, real: str = "double",
-                 limits: tuple = ()) -> None:
+                 limits: tuple = (), locked: tuple[int, ...] = ()) -> None:
         self.name, self.dof, self.max_solutions, self.plan = name, dof, max_solutions, plan
+        self.locked = tuple(locked)
         self._turns = turn_bounds(limits)  # (limits: each revolute joint's, None for none or a slide)
         self.backend = "c"
         self.real = real
@@ -131,14 +144,15 @@ class CSolver(Solver):
         self.path = lib_path
         lib = ctypes.CDLL(str(lib_path))
         dptr = ctypes.c_void_p  # arrays are passed by address (_ptr); their dtypes are checked here
+        lk = [dptr] if self.locked else []  # the locked values' argument
         self._ik = getattr(lib, f"{name}_ik")
-        self._ik.argtypes = [dptr, dptr]
+        self._ik.argtypes = [dptr, *lk, dptr]
         self._ik.restype = ctypes.c_int
         self._batch = getattr(lib, f"{name}_ik_batch")
-        self._batch.argtypes = [ctypes.c_size_t, dptr, dptr, dptr]
+        self._batch.argtypes = [ctypes.c_size_t, dptr, *lk, dptr, dptr]
         self._batch.restype = None
         self._limited = getattr(lib, f"{name}_ik_limited")
-        self._limited.argtypes = [dptr, dptr]
+        self._limited.argtypes = [dptr, *lk, dptr]
         self._limited.restype = ctypes.c_int
         self._nearest = getattr(lib, f"{name}_ik_nearest")
         self._nearest.argtypes = [dptr, dptr, dptr, dptr]
@@ -156,18 +170,33 @@ class CSolver(Solver):
     def _real(self, a: np.ndarray) -> np.ndarray:
         return a if self._dtype is np.float64 else a.astype(np.float64)
 
-    def ik(self, pose) -> np.ndarray:
+    def _locked(self, locked, poses: int | None = None) -> tuple:
+        """The locked values' argument: () for a solver without locked joints."""
+        if not self.locked:
+            self._no_locked(locked)
+            return ()
+        v = self._in(as_locked(locked, self.locked, self.name, self._turns, poses))
+        return (_ptr(v), v)
+
+    def ik(self, pose, locked=None) -> np.ndarray:
         """Every solution for a 4x4 tool pose: an (n, dof) array of radians in [-pi, pi]."""
         p = self._in(as_pose(pose, self.name))
         out = np.empty((self.max_solutions, self.dof), dtype=self._dtype)
-        n = self._ik(_ptr(p), _ptr(out))
+        if self.locked:
+            v = self._in(as_locked(locked, self.locked, self.name, self._turns))
+            n = self._ik(_ptr(p), _ptr(v), _ptr(out))
+        else:
+            if locked is not None:
+                self._no_locked(locked)
+            n = self._ik(_ptr(p), _ptr(out))
         return self._real(out[:max(n, 0)])
 
-    def ik_limited(self, pose) -> np.ndarray:
+    def ik_limited(self, pose, locked=None) -> np.ndarray:
         """The solutions inside the joint limits: (n, dof), each joint at its in-range copy."""
         p = self._in(as_pose(pose, self.name))
+        lk = self._locked(locked)
         out = np.empty((self.max_solutions, self.dof), dtype=self._dtype)
-        n = self._limited(_ptr(p), _ptr(out))
+        n = self._limited(_ptr(p), *lk[:1], _ptr(out))
         return self._real(out[:max(n, 0)])
 
     def ik_nearest(self, pose, q_current, weights=None):
@@ -179,21 +208,24 @@ class CSolver(Solver):
         ok = self._nearest(_ptr(p), _ptr(q), None if w is None else _ptr(w), _ptr(out))
         return self._real(out) if ok == 1 else None
 
-    def ik_batch(self, poses, parallel=False):
+    def ik_batch(self, poses, locked=None, parallel=False):
         """Solve N poses (N, 4, 4): (solutions (N, max_solutions, dof), counts (N,)); row j of
         pose i is a solution for j < counts[i] and NaN beyond (zeros would read as a configuration).
         With parallel=True the poses are shared out over one thread per core (the C call releases
         the GIL)."""
         p = self._in(as_poses(poses, self.name))
         n = p.shape[0]
+        lk = self._locked(locked, n)
+        lv = lk[1] if lk else None
         sols = np.full((n, self.max_solutions, self.dof), np.nan, dtype=self._dtype)
         counts = np.zeros(n, dtype=np.intc)
         workers = min(os.cpu_count() or 1, n // PARALLEL_MIN) if parallel else 1
         if workers <= 1:
-            self._batch(n, _ptr(p), _ptr(sols), _ptr(counts))
+            self._batch(n, _ptr(p), *lk[:1], _ptr(sols), _ptr(counts))
             return self._real(sols), counts.astype(np.int64)
         edges = np.linspace(0, n, workers + 1).astype(int)
-        list(_pool().map(lambda a, b: self._batch(b - a, _ptr(p[a:b]), _ptr(sols[a:b]), _ptr(counts[a:b])),
+        list(_pool().map(lambda a, b: self._batch(b - a, _ptr(p[a:b]), *([] if lv is None else [_ptr(lv[a:b])]),
+                                                  _ptr(sols[a:b]), _ptr(counts[a:b])),
                          edges[:-1], edges[1:]))
         return self._real(sols), counts.astype(np.int64)
 
@@ -219,6 +251,7 @@ class NumbaSolver(Solver):
         self.backend = "numba"
         self.real = "double"
         self.name, self.dof, self.max_solutions, self.plan = module.NAME, module.DOF, module.MAX_SOLUTIONS, plan
+        self.locked = tuple(getattr(module, "LOCKED", ()))
         self.ik, self.ik_batch, self.fk = module.ik, module.ik_batch, module.fk  # type: ignore[method-assign]
         self.ik_limited, self.ik_nearest = module.ik_limited, module.ik_nearest  # type: ignore[method-assign]
         self.warmup = module.warmup  # type: ignore[method-assign]
@@ -261,7 +294,7 @@ def load_c(program: Program, directory: Path) -> CSolver:
     r = program.user
     limits = tuple(None if j.prismatic else j.limits for j in r.joints)
     return CSolver(compile_c(directory, r.name), r.name, r.dof, program.max_solutions, program.plan, program.real,
-                   limits)
+                   limits, program.lock.numbers if program.lock else ())
 
 
 def load_numba(program: Program, directory: Path) -> NumbaSolver:
@@ -281,7 +314,7 @@ def load_numba(program: Program, directory: Path) -> NumbaSolver:
 
 
 def compile(robot: "Robot | str | os.PathLike[str]", backend: str = DEFAULT_COMPILE_RUNTIME,  # noqa: A001
-            tol: Tolerance | None = None, real: str = "double") -> Solver:
+            tol: Tolerance | None = None, real: str = "double", lock: "Sequence[int] | None" = None) -> Solver:
     """Generate, build and load the solver of ``robot`` (a Robot, a built-in's name or a path, as
     ``ikgen.load`` takes) with the runtime ``backend`` (numba or c; see
     ``ikgen.codegen.backends``): a ``Solver`` with ik, ik_batch, ik_limited, ik_nearest and fk.
@@ -289,7 +322,9 @@ def compile(robot: "Robot | str | os.PathLike[str]", backend: str = DEFAULT_COMP
     each function compiles it (seconds; cached on disk after). The CLI's default is C, which a
     command that runs once builds faster than numba compiles.
     ``real="float"`` builds the single-precision C solver (backend "c" only), to test from Python
-    what a controller without a double-precision FPU will run."""
+    what a controller without a double-precision FPU will run. ``lock``: joints (1-based) whose
+    values the solver's ik, ik_limited and ik_batch take as ``locked`` (``ikgen.method.lock``; a
+    seven-joint robot gets one locked without it: ``solver.locked`` says which)."""
     from ..codegen.generate import build_program
     from ..codegen.render import render, robot_hash
     from ..robot.robotfile import load
@@ -304,7 +339,7 @@ def compile(robot: "Robot | str | os.PathLike[str]", backend: str = DEFAULT_COMP
     precision.real(real)
     if real != "double" and not spec.reals:
         raise ValueError(f"the {backend} backend computes in double precision only: real={real!r} needs backend='c'")
-    program = build_program(robot, tol, real=real)
+    program = build_program(robot, tol, real=real, lock=lock)
     d = cache_dir() / f"{robot.name}-{robot_hash(program)}-{__version__}{'' if real == 'double' else '-' + real}"
     _write(d, render(program, spec.name))
     return spec.loader_function()(program, d)

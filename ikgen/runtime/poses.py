@@ -173,3 +173,45 @@ def as_q(q, dof: int, name: str, what: str, turns: tuple = ()) -> np.ndarray:
                              f"limits [{lo + 2 * math.pi:.4g}, {hi - 2 * math.pi:.4g}] rad: joint values are in "
                              "radians (degrees given?)")
     return qa
+
+
+def as_locked(locked, joints: tuple[int, ...], name: str, turns: tuple = (), poses: int | None = None) -> np.ndarray:
+    """The locked joints' values (``joints``: their 1-based numbers) as a C-contiguous float64
+    array: (L,) for one pose, (poses, L) for a batch (one row for every pose, or a single (L,)
+    row for all of them; with one locked joint, (poses,) too). ValueError for a missing value, a
+    wrong shape, a value that is not finite, or one more than a turn outside its joint's limits
+    (``turns``, from ``turn_bounds``, indexed by the robot's joints)."""
+    n = len(joints)
+    which = f"joint{'s' * (n > 1)} {', '.join(map(str, joints))}"
+    if locked is None:
+        raise ValueError(f"{name}: the solver locks {which}: pass {'their values' if n > 1 else 'its value'} "
+                         f"(locked, {n} number{'s' * (n > 1)} in joint order)")
+    try:
+        v = np.asarray(locked, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: locked must be numbers (the values of {which}), got {locked!r}") from None
+    if poses is None:
+        v = v.reshape(1) if v.ndim == 0 and n == 1 else v
+        ok = v.shape == (n,)
+        want = f"({n},)"
+    else:
+        if v.ndim == 0 and n == 1:
+            v = v.reshape(1)
+        if v.ndim == 1 and n == 1 and v.shape[0] == poses:
+            v = v.reshape(poses, 1)
+        if v.shape == (n,):
+            v = np.broadcast_to(v, (poses, n))
+        ok = v.shape == (poses, n)
+        want = f"({poses}, {n}) or ({n},)"
+    if not ok:
+        raise ValueError(f"{name}: locked must have shape {want} (the values of {which}), got {np.shape(locked)}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name}: locked holds NaN or infinite values")
+    for k, lo, hi in turns:
+        if k + 1 in joints:
+            col = v[..., joints.index(k + 1)]
+            if not (np.all(col >= lo) and np.all(col <= hi)):
+                raise ValueError(f"{name}: the value of locked joint {k + 1} is more than a turn outside its limits "
+                                 f"[{lo + 2 * math.pi:.4g}, {hi - 2 * math.pi:.4g}] rad: joint values are in radians "
+                                 "(degrees given?)")
+    return np.ascontiguousarray(v)
