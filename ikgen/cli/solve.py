@@ -31,27 +31,71 @@ def add_classify(sub) -> None:
                 "robot's inverse kinematics (the paper's Figure 2), or the reason there is "
                 "no closed form. Exit 0 when there is one, 3 when there is not.")
     p.add_argument("--json", action="store_true", help="print the plan (or the reason) as JSON")
+    add_lock(p)
     add_tolerances(p)
+
+
+def add_lock(p: argparse.ArgumentParser) -> None:
+    """--lock J, as often as needed."""
+    p.add_argument("--lock", type=int, action="append", metavar="J",
+                   help="lock joint J (1-based; repeat for several): its value becomes a run-time input of the "
+                        "solver instead of an unknown; a joint at an end of the chain (default for a robot with "
+                        "seven joints: the last joint, else the first, whichever leaves a closed form)")
+
+
+def _lockable_lines(robot, tol, plan) -> tuple[list[str], list[dict]]:
+    """For a seven-joint robot classified without --lock: each joint as the locked one, in words
+    and as JSON."""
+    from ..method.lock import MiddleJoint, lock_order, lockable
+
+    lines = [f"{robot.dof} joints: one is locked, its value a run-time input (tried in the order "
+             f"{', '.join(map(str, lock_order(robot)))}; --lock J chooses). Each joint as the locked one:"]
+    out = []
+    middle = []
+    for j, res in lockable(robot, tol):
+        if isinstance(res, MiddleJoint):
+            middle.append(j)
+            out.append({"joint": j, "closed_form": False, "reason": res.reason})
+            continue
+        if middle:
+            lines.append(f"  joint{'s' * (len(middle) > 1)} {middle[0]}{'-' + str(middle[-1]) if len(middle) > 1 else ''}: "
+                         f"in the middle of the chain: {MiddleJoint.WHY}")
+            middle = []
+        if isinstance(res, NoClosedForm):
+            lines.append(f"  joint {j}: no closed form: {res.reason}")
+            out.append({"joint": j, "closed_form": False, "reason": res.reason})
+        else:
+            chosen = " (chosen)" if plan is not None and plan.locked == (j,) else ""
+            lines.append(f"  joint {j}: a closed form, at most {res.max_solutions} solutions{chosen}")
+            out.append({"joint": j, "closed_form": True, "max_solutions": res.max_solutions})
+    return lines, out
 
 
 def _cmd_classify(args: argparse.Namespace) -> int:
     robot = load(args.robot)
     tol = tolerances(args, robot)
+    every = robot.dof == 7 and not args.lock  # the classifier chooses the locked joint: show each
     try:
-        plan = classify(robot, tol)
+        plan = classify(robot, tol, args.lock)
     except NoClosedForm as e:
+        lines, each = _lockable_lines(robot, tol, None) if every else ([], [])
         if args.json:
             print(json.dumps({"closed_form": False, "robot": robot.name, "reason": e.reason, "step": e.step,
-                              "joints": list(e.joints), "relations": axis_relations(robot, tol)}, indent=2,
-                             ensure_ascii=False))
+                              "joints": list(e.joints), "relations": axis_relations(robot, tol),
+                              **({"lockable": each} if every else {})}, indent=2, ensure_ascii=False))
         else:
             print(f"axes: {axis_relations(robot, tol)}")
+            for line in lines:
+                print(line)
             print(f"no closed form: {e.reason}")
         return e.exit_code
+    lines, each = _lockable_lines(robot, tol, plan) if every else ([], [])
     if args.json:
-        print(json.dumps(plan.to_dict(), indent=2, ensure_ascii=False))
+        print(json.dumps({**plan.to_dict(), **({"lockable": each} if every else {})}, indent=2, ensure_ascii=False))
         return 0
-    print(f"axes: {axis_relations(robot, tol) if plan.reversed else plan.relations}")
+    print(f"axes: {axis_relations(robot, tol) if plan.reversed or plan.locked else plan.relations}")
+    for line in lines:
+        print(line)
     print(plan.describe())
     print(f"(alpha tolerance {tol.angle:g} rad, length tolerance {tol.length:g} m)")
     return 0
@@ -73,6 +117,7 @@ def add_generate(sub) -> None:
                    help="the C solver's floating-point type: double, or float for a controller whose FPU has "
                         "single precision only; its tolerances follow from the type's epsilon "
                         f"(default {DEFAULT_REAL}; float writes the C alone)")
+    add_lock(p)
     add_tolerances(p)
 
 
@@ -86,6 +131,7 @@ def _regenerate(args: argparse.Namespace) -> str:
     for flag, value, default in (("--base", args.base, None), ("--tip", args.tip, None),
                                  ("--calibration", args.calibration, None),
                                  ("--prefix", args.prefix, None), ("--real", args.real, DEFAULT_REAL),
+                                 *(("--lock", j, None) for j in args.lock or ()),
                                  ("--angle-tol", args.angle_tol, DEFAULT_ANGLE_TOL),
                                  ("--length-tol", args.length_tol, None)):
         if value is not None and value != default:
@@ -106,10 +152,14 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         except ValueError as e:
             raise IkgenError(f"--real {args.real}: {e}") from None
     try:
-        g = generate(robot, args.lang, args.out, tolerances(args, robot), regenerate=_regenerate(args), real=args.real)
+        g = generate(robot, args.lang, args.out, tolerances(args, robot), regenerate=_regenerate(args), real=args.real,
+                     lock=args.lock)
     except OSError as e:
         raise IkgenError(f"cannot write into {args.out}: {e.strerror}") from None
     print(f"{robot.name}: {g.plan.relations}")
+    if g.plan.locked and not args.lock:
+        print(f"  {robot.dof} joints: joint {g.plan.locked[0]} locked, the first that leaves a closed form "
+              f"(--lock J chooses another; 'ikgen classify {getattr(args, 'robot_arg', robot.name)}' lists them)")
     for line in g.plan.describe().splitlines():
         print("  " + line)
     for p in g.paths:
@@ -119,6 +169,30 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 
 # -- ik ----------------------------------------------------------------------------------------
+def _locked_values(args: argparse.Namespace, robot, locked: tuple[int, ...]):
+    """The locked joints' values for ``ikgen ik``: --locked, else those of --q; None for a solver
+    without locked joints."""
+    from .args import joint_values
+
+    if not locked:
+        if args.locked is not None:
+            raise IkgenError(f"--locked: {robot.name}'s solver locks no joint (lock one with --lock J)")
+        return None
+    many = len(locked) > 1
+    which = f"joint{'s' * many} {', '.join(map(str, locked))}"
+    if args.locked is None:
+        if args.q is None:
+            raise IkgenError(f"{which} {'are' if many else 'is'} locked: give {'their values' if many else 'its value'} "
+                             f"with --locked ({'degrees' if not args.rad else 'radians'})")
+        return joints(robot, args.q, "--q", args.rad)[[j - 1 for j in locked]]
+    if len(args.locked) != len(locked) or not all(np.isfinite(args.locked)):
+        raise IkgenError(f"--locked needs {len(locked)} finite value{'s' * many}, one for {which}, got "
+                         f"{' '.join(f'{v:g}' for v in args.locked)}")
+    sub = robot.replace(joints=[robot.joints[j - 1] for j in locked])
+    return joint_values(sub, args.locked, args.rad)
+
+
+
 def add_ik(sub) -> None:
     """Register ``ikgen ik``."""
     p = command(sub, "ik", _cmd_ik, "solve one pose and print every solution",
@@ -133,6 +207,10 @@ def add_ik(sub) -> None:
     g.add_argument("--q", type=float, nargs="+", metavar="Q",
                    help="joint values whose pose to solve (degrees unless --rad; metres for a prismatic joint)")
     p.add_argument("--rad", action="store_true", help="--q values and the printed solutions in radians")
+    add_lock(p)
+    p.add_argument("--locked", type=float, nargs="+", metavar="V",
+                   help="the locked joints' values, in joint order (degrees unless --rad; default with --q: "
+                        "theirs)")
     add_runtime(p, "the generated C (compiled with cc) or the generated Python under numba")
 
 
@@ -143,12 +221,13 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         pose = finite_pose(robot.fk(joints(robot, args.q, "--q", args.rad)), "the --q values")
     else:
         pose, err = typed_pose(args.pose)
-    solver = compile_solver(robot, args.backend)
+    solver = compile_solver(robot, args.backend, lock=args.lock)
+    locked = _locked_values(args, robot, solver.locked)
     if err is not None:  # after the solver: a robot without a closed form gets its one error line only
         print(f"ikgen: note: the pose's rotation is {err:.2g} from orthonormal (max |R^T R - I|); "
               "solving its nearest rotation", file=sys.stderr)
     try:
-        sols = solver.ik(pose)
+        sols = solver.ik(pose, locked)
     except ValueError as e:  # the solver's own pose check: a pose of these tolerances passes it
         raise IkgenError(str(e)) from None
     print("pose:")

@@ -180,6 +180,9 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         limited=[("1" if j.limits else "0") for j in r.joints],
         sliding=[("1" if j.prismatic else "0") for j in r.joints],
         slides=[str(k + 1) for k, j in enumerate(r.joints) if j.prismatic],
+        # the chain the closed form solves (the robot itself, unless joints are locked)
+        chain_dof=program.chain.dof,
+        chain_sliding=[("1" if j.prismatic else "0") for j in program.chain.joints],
         # (a joint without limits: 0 in C, whose float would overflow ±1e300; the Python module's
         # LOWER and UPPER keep ±1e300, which read as no limit)
         lower=[lit(j.limits[0]) if j.limits else ("0.0" + real.suffix if spec.reals else "-1e300") for j in r.joints],
@@ -208,6 +211,7 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         else ("_locked" if program.lock else "_solve"),
         lock_param=f" const {real.name} locked[{r.name.upper()}_IK_STATIC {r.name.upper()}_IK_LOCKED]," if program.lock else "",
         lock_arg=", locked" if program.lock else "",
+        S="_CHAIN_SLIDING" if program.lock else "SLIDING",  # (the Python refinement's sliding joints)
         # (the lanes are for double precision's 64-bit words; a single-precision batch runs _ik)
         lanes=_lanes(program, spec.printer_class()(f"{r.name}_"), printer.ints) if real.name == "double" else None,
     )

@@ -28,6 +28,13 @@ from ..errors import NoClosedForm, RobotError
 from ..robot.model import Calibration, Robot
 
 
+class MiddleJoint(NoClosedForm):
+    """A joint to lock that is not at an end of the chain (nor next to locked joints that reach one)."""
+
+    WHY = ("a locked joint folds into the base or tool transform only at an end of the chain (or next to locked "
+           "joints that reach one); in the middle, its value would change the rest of the chain's table")
+
+
 @dataclass(frozen=True)
 class Locked:
     """A robot with some joints locked: ``joints`` (0-based, ascending) are run-time inputs, the
@@ -90,10 +97,8 @@ def lock(robot: Robot, joints: Iterable[int]) -> Locked:
     middle = [k + 1 for k in idx if head <= k < n - tail]
     if middle:
         many = len(middle) > 1
-        raise NoClosedForm(
-            f"joint{'s' * many} {', '.join(map(str, middle))} cannot be locked: only a joint at an end of the "
-            f"chain (or next to locked joints that reach one) folds into the base or tool transform; a joint "
-            f"in the middle would change the rest of the chain's table with its value", 0, tuple(middle))
+        raise MiddleJoint(f"joint{'s' * many} {', '.join(map(str, middle))} {'are' if many else 'is'} in the middle of "
+                          f"the chain: {MiddleJoint.WHY}", 0, tuple(middle))
     keep = range(head, n - tail)
     fr = robot.frames()
     base = np.eye(4) if head else robot.base
