@@ -172,7 +172,7 @@ def instruction_rows(names: list[str], n: int = 1000) -> list[list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("robots", nargs="*", help="built-in robots (default: every closed-form one)")
+    p.add_argument("robots", nargs="*", help="built-in robots (default: every closed-form one without locked joints)")
     p.add_argument("--instructions", action="store_true",
                    help="also x86-64 instructions per _ik call, mean and largest (needs valgrind)")
     args = p.parse_args(argv)
@@ -202,9 +202,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _closed_form(name: str) -> bool:
+    """Whether the built-in has a closed form without locked joints (the drivers call `_ik(pose, sol)`)."""
     try:
-        ikgen.classify(ikgen.load(name))
-        return True
+        return not ikgen.classify(ikgen.load(name)).locked
     except ikgen.NoClosedForm:
         return False
 

@@ -63,8 +63,9 @@ def measure(name: str, poses_n: int, seed: int = 1) -> dict | None:
     hi = np.array([j.limits[1] if j.limits else np.pi for j in robot.joints])
     q = rng.uniform(lo, hi, size=(poses_n, robot.dof))
     poses = robot.fk(q)
-    sol_f, cnt_f = sf.ik_batch(poses)
-    sol_d, cnt_d = sd.ik_batch(poses)
+    locked = q[:, [j - 1 for j in sd.locked]] if sd.locked else None  # (a joint locked: at q's value)
+    sol_f, cnt_f = sf.ik_batch(poses, locked)
+    sol_d, cnt_d = sd.ik_batch(poses, locked)
     sliding = np.array([j.prismatic for j in robot.joints])
     # every single-precision solution through the double-precision forward kinematics
     keep = np.arange(sol_f.shape[1])[None, :] < cnt_f[:, None]

@@ -103,12 +103,14 @@ def stop_numba_warmup() -> None:
 
 
 def closed_form_builtins() -> list[str]:
-    """The built-in robots classify gives a plan, in ``builtin_names()`` order."""
+    """The built-in robots classify gives a plan, in ``builtin_names()`` order, but for those it
+    solves with a joint locked (the seven-joint arms, whose functions take the locked value:
+    tests/test_lock.py)."""
     out = []
     for name in builtin_names():
         try:
-            ikgen.classify(ikgen.load(name))
-            out.append(name)
+            if not ikgen.classify(ikgen.load(name)).locked:
+                out.append(name)
         except ikgen.NoClosedForm:
             pass
     return out

@@ -207,3 +207,19 @@ def test_the_instructions_of_every_call_are_counted():
     with tempfile.TemporaryDirectory() as tmp:
         counts = firmware.instructions_per_call("gantry3", poses, Path(tmp))
     assert len(counts) == 20 and min(counts) > 50 and max(counts) - min(counts) < 20
+
+
+@pytest.mark.numba("iiwa14")
+def test_the_locked_joint_benchmark_measures_ikgen(capsys):
+    """benchmarks/locked.py, ikgen only (EAIK is a benchmark extra): a seven-joint arm with joint 7
+    locked recovers every configuration, the numba and C solvers agree, every figure is there."""
+    spec = importlib.util.spec_from_file_location("ikgen_bench_locked", ROOT / "benchmarks" / "locked.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    assert mod.main(["--robot", "iiwa14", "--poses", "200", "--calls", "50", "--c-passes", "1", "--no-eaik",
+                     "--json"]) == 0
+    (r,) = json.loads(capsys.readouterr().out)["robots"]
+    assert r["locked_joint"] == 7 and r["ikgen"]["recovered"] == 200 and r["ikgen"]["wrong_solutions"] == 0
+    assert r["ikgen"]["max_pos_err_m"] < 1e-12 and r["numba_vs_c"]["counts_equal"] and r["c_loop"]["counts_equal"]
+    assert r["c_loop"]["median_ns"] > 0 and r["python"]["ikgen-numba"]["median_us"] > 0

@@ -447,7 +447,7 @@ def test_plan_dict_fields(name):
     assert d["robot"] == name and d["dof"] == (3 if name == "table7" else 6)
     assert d["max_solutions"] == plan.max_solutions == math.prod(s["branches"] for s in d["steps"])
     for s in d["steps"]:
-        assert s["problem"] in ALL_PROBLEMS
+        assert s["problem"] in PROBLEM_TYPES
         assert s["type"] in (1, 2, 3) and s["type"] == int(s["problem"][2]) - 1  # 3.2.x, 3.3.x, 3.4.x
         assert s["branches"] in (1, 2)
         assert all(1 <= j <= d["dof"] for j in s["joints"])
@@ -474,7 +474,9 @@ def test_step_from_dict_minimal():
 
 
 # -- property tests: random DH tables from the structural grammar ---------------------------------
-ALL_PROBLEMS = {"3.2.1", "3.2.2", "3.3.1", "3.3.2", "3.4.1", "3.4.2", "3.4.3", "3.4.4", "3.4.5", "3.4.6"}
+PAPER_PROBLEMS = {"3.2.1", "3.2.2", "3.3.1", "3.3.2", "3.4.1", "3.4.2", "3.4.3", "3.4.4", "3.4.5", "3.4.6"}
+# each revolute problem's type: the paper's from its number; S.1 (beyond the paper) a translation one
+PROBLEM_TYPES = {**{p: int(p[2]) - 1 for p in PAPER_PROBLEMS}, "S.1": 1}
 def ideal(r, tol=Tolerance()):
     """The robot as the classifier sees it: alpha snapped, zero lengths exactly zero, no offsets."""
     rows = []
@@ -522,7 +524,17 @@ def check_step_claims(r, plan):
     for st_ in plan.steps:
         if st_.type == 1:
             s = st_.data.start
-            if st_.problem == "3.2.1":
+            if st_.problem == "S.1":
+                # in the frame after joint s+1: the wrist point's distance to its origin (the point
+                # where axes s+1 and s+2 meet) and its component along axis s+2 depend on θ_{s+3} only
+                if st_.data.part == "elbow":
+                    assert_depends_only_on(r, lambda f: np.linalg.norm(in_frame(f[s + 1], wrist(f)), axis=-1),
+                                           keep=(s + 2,))
+                elif st_.data.part == "axial":
+                    assert_depends_only_on(r, lambda f: in_frame(f[s + 1], wrist(f))[:, 2], keep=(s + 2,))
+                else:  # and the point itself on joints s+2, s+3 only
+                    assert_depends_only_on(r, lambda f: in_frame(f[s + 1], wrist(f)), keep=(s + 1, s + 2))
+            elif st_.problem == "3.2.1":
                 # Equation 14: along axis s+2, in the frame after joint s+1, the wrist point is constant
                 assert_depends_only_on(r, lambda f: in_frame(f[s + 1], wrist(f))[:, 2], keep=())
             elif st_.data.part == "axial":
@@ -562,7 +574,7 @@ def check_plan_shape(r, plan):
     assert sorted(solved) == list(range(1, n + 1))  # every joint exactly once
     assert plan.max_solutions == math.prod(s.branches for s in plan.steps)
     for s in plan.steps:
-        assert s.problem in ALL_PROBLEMS and s.type == int(s.problem[2]) - 1
+        assert s.type == PROBLEM_TYPES[s.problem]
         assert s.branches in (1, 2)
         assert all(1 <= j <= n for j in s.joints)
         assert list(s.joints) == sorted(s.joints)

@@ -31,7 +31,7 @@ REACH = {
     "3.4.4": robot([(0, 0.2, 0), (0, 0, 90), (0.5, 0.9, 180), (0, 0.7, 180), (0.8, 0.5, 90), (0, 0.1, -90)]),
     "3.4.5": robot([(0, 0.2, 180), (0, 0.1, 90), (0.2, 0, -90), (0, 0.9, 180), (0, 0.6, 180)]),
 }
-BUILTINS = ["ur5", "puma560", "bot2", "table7", "stanford", "gantry3", "gantry6", "scara_ls6"]
+BUILTINS = ["ur5", "puma560", "bot2", "table7", "stanford", "gantry3", "gantry6", "scara_ls6", "iiwa14"]
 # three sub-chains of two parallel joints each: [1, 1, 1] unknowns after the rotation
 REM_111 = robot([(0, 0.2, 0), (0, 0.3, 90), (0, 0.2, 0), (0, 0.3, 90), (0, 0.2, 0), (0, 0.3, 0)])
 
@@ -50,12 +50,12 @@ def steps_by_problem():
 
 # -- the registry itself ---------------------------------------------------------------------------
 def test_registry_holds_every_basic_problem_once_in_the_order_classify_tries_them():
-    assert list(PROBLEMS) == ["P.1", "P.2", "3.2.1", "3.2.2", "3.3.1", "3.3.2",
+    assert list(PROBLEMS) == ["P.1", "P.2", "S.1", "3.2.1", "3.2.2", "3.3.1", "3.3.2",
                               "3.4.1", "3.4.2", "3.4.3", "3.4.4", "3.4.5", "3.4.6", "P.3"]
     assert all(key == p.id for key, p in PROBLEMS.items())
     types = [p.type for p in PROBLEMS.values()]
     assert types == sorted(types)  # translation, rotation, sub-chains
-    assert [p.id for p in of_type(1)] == ["P.1", "P.2", "3.2.1", "3.2.2"]
+    assert [p.id for p in of_type(1)] == ["P.1", "P.2", "S.1", "3.2.1", "3.2.2"]
     assert [p.id for p in of_type(2)] == ["3.3.1", "3.3.2"]
 
 
@@ -80,15 +80,15 @@ def test_every_problem_has_a_rule_a_data_class_and_a_lowering(pid):
         assert type(p).finish is not SubChainProblem.finish
 
 
-def test_only_3_4_5_and_3_4_6_need_the_final_fk_check():
+def test_only_s1_3_4_5_and_3_4_6_need_the_final_fk_check():
     # their coefficient vanishes at run time in singular poses, where the angle is a guess
-    assert [p.id for p in PROBLEMS.values() if p.needs_verify] == ["3.4.5", "3.4.6"]
+    assert [p.id for p in PROBLEMS.values() if p.needs_verify] == ["S.1", "3.4.5", "3.4.6"]
 
 
 # -- typed step data, JSON as before -----------------------------------------------------------------
 # each problem's "data" keys in `ikgen classify --json` ("prismatic" follows when the robot slides)
 JSON_KEYS = {
-    "P.1": ["start", "count"], "P.2": ["start"], "3.2.1": ["start"], "3.2.2": ["start", "part"],
+    "P.1": ["start", "count"], "P.2": ["start"], "S.1": ["start", "part"], "3.2.1": ["start"], "3.2.2": ["start", "part"],
     "3.3.1": ["start", "chains"], "3.3.2": ["start", "chains"],
     **{f"3.4.{i}": ["chain", "proj"] for i in range(1, 7)},
     "P.3": ["chain", "proj", "slide"],

@@ -227,7 +227,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         print(f"ikgen: note: the pose's rotation is {err:.2g} from orthonormal (max |R^T R - I|); "
               "solving its nearest rotation", file=sys.stderr)
     try:
-        sols = solver.ik(pose, locked)
+        sols = solver.ik(pose) if locked is None else solver.ik(pose, locked)
     except ValueError as e:  # the solver's own pose check: a pose of these tolerances passes it
         raise IkgenError(str(e)) from None
     print("pose:")

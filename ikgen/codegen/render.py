@@ -22,6 +22,7 @@ import jinja2
 import sympy as sp
 
 from .._version import __version__
+from ..method.structure import axis_relations
 from ..runtime import tolerances
 from . import escape
 from .backends import BACKENDS, require_real
@@ -160,7 +161,9 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
         max_solutions=program.max_solutions,
         hash=robot_hash(program),
         plan_lines=program.plan.describe().splitlines(),
-        relations=program.plan.relations,
+        # (the robot's own axes; the plan's are those of the chain it solves)
+        relations=(axis_relations(r, program.plan.tolerance) if program.plan.reversed or program.lock
+                   else program.plan.relations),
         rows=[(k + 1, j.d, j.a, math.degrees(j.alpha), math.degrees(j.offset), j.type) for k, j in enumerate(r.joints)],
         base=r.base_,
         tool=r.tool_,

@@ -87,7 +87,7 @@ class Solver:
         """Every solution for a 4x4 tool pose: an (n, dof) array, each revolute joint in [-pi, pi]
         (a locked joint at its given value); (0, dof) for a pose out of reach; ValueError for one
         that is not a rigid transform. ``locked``: the locked joints' values, for a solver with
-        any."""
+        any (a numba solver without locked joints takes the pose alone)."""
         raise NotImplementedError
 
     def ik_limited(self, pose, locked=None) -> np.ndarray:

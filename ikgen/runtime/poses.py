@@ -181,6 +181,17 @@ def as_locked(locked, joints: tuple[int, ...], name: str, turns: tuple = (), pos
     row for all of them; with one locked joint, (poses,) too). ValueError for a missing value, a
     wrong shape, a value that is not finite, or one more than a turn outside its joint's limits
     (``turns``, from ``turn_bounds``, indexed by the robot's joints)."""
+    if poses is None:  # the usual calls, at once: a number, or a float64 array of the values
+        if len(joints) == 1 and isinstance(locked, (float, int)):
+            x = float(locked)
+            if math.isfinite(x) and all(lo <= x <= hi for k, lo, hi in turns if k + 1 == joints[0]):
+                return np.full(1, x)
+        elif (type(locked) is np.ndarray and locked.dtype == np.float64 and locked.shape == (len(joints),)
+              and locked.flags.c_contiguous):
+            vals = locked.tolist()
+            if all(math.isfinite(x) for x in vals) and all(lo <= vals[joints.index(k + 1)] <= hi
+                                                           for k, lo, hi in turns if k + 1 in joints):
+                return locked
     n = len(joints)
     which = f"joint{'s' * (n > 1)} {', '.join(map(str, joints))}"
     if locked is None:

@@ -2,7 +2,7 @@
 
 One module per family: ``p321`` (3.2.1, also 3.2.3), ``p322`` (3.2.2), ``rotation`` (3.3.1,
 3.3.2), ``planar`` (3.4.1, 3.4.2), ``projected`` (3.4.3-3.4.6), ``prismatic`` (P.1-P.3, beyond
-the paper). Each holds its problems' rules, step data and lowering.
+the paper), ``shoulder`` (S.1, beyond the paper). Each holds its problems' rules, step data and lowering.
 
 The order is the order in which classify tries them (type 1 first match wins; type 3 by the
 table of remaining unknowns, in this order in the refusal's list). Adding a basic problem: its
@@ -11,7 +11,7 @@ module here, and one line below.
 
 from __future__ import annotations
 
-from . import p321, p322, planar, prismatic, projected, rotation
+from . import p321, p322, planar, prismatic, projected, rotation, shoulder
 from .base import Problem, SubChainProblem, Type3Entry
 
 class _Registry(dict):
@@ -63,6 +63,7 @@ class _Registry(dict):
 PROBLEMS: dict[str, Problem] = _Registry({p.id: p for p in (
     prismatic.P1,  # leading slides: tried before the sub-chains are counted
     prismatic.P2,  # z_s ⊥ z_{s+1} with a sliding s+1: before 3.2.1, which takes z_s ⊥ z_{s+1} otherwise
+    shoulder.S1,  # where 3.2.1 would refuse: a shoulder of two meeting axes, an elbow, a fixed wrist point
     p321.P321,
     p322.P322,
     rotation.P331,

@@ -19,6 +19,26 @@ class P321Data(StepData):
     start: int  # the robot is reduced to joints start..n-1 (0-based); the step solves θ_{start+1}
 
 
+def _run_end(cl: "Classifier", s: int) -> int:
+    """The last joint m of the run of axes parallel to axis s+1 (0-based): z_{s+1} ∥ ... ∥ z_m."""
+    m = s + 1
+    while m < cl.n - 1 and cl.sh[m].parallel:
+        m += 1
+    return m
+
+
+def isolation_failures(cl: "Classifier", s: int) -> list[str]:
+    """The lengths that keep 3.2.1 from isolating joint s (0-based) from the translation: a_g and
+    the rows after it that must be 0 (``Problem321.classify``); [] where it isolates it."""
+    last = cl.n - 1
+    m = _run_end(cl, s)
+    if m >= last:
+        return []
+    g = m + 1
+    bad = [f"a{g + 1}"] if g < last and not cl.sh[g].a_zero else []
+    return bad + [f"a{k + 1}/d{k + 1}" for k in zero_rows(cl, g + 1, last)]
+
+
 class Problem321(TranslationProblem):
     id = "3.2.1"
     Data = P321Data
@@ -39,9 +59,7 @@ class Problem321(TranslationProblem):
         """
         sh = cl.sh
         last = cl.n - 1  # decoupled: its row never matters for the wrist point O_{n-1}
-        m = s + 1
-        while m < last and sh[m].parallel:
-            m += 1
+        m = _run_end(cl, s)
         no_slide(cl, range(s + 1, m + 1), f"joint {s + 1} by 3.2.1",
                  "it would slide the wrist point along the axis the equation projects on")
         no_slide(cl, range(m + 2, last), f"joint {s + 1} by 3.2.1", "it would move the wrist point")
@@ -52,10 +70,7 @@ class Problem321(TranslationProblem):
         if m < last:
             g = m + 1
             facts.append(f"alpha{m + 1} = ±90° (z{m + 1} ⊥ z{g + 1})")
-            bad = []
-            if g < last and not sh[g].a_zero:
-                bad.append(f"a{g + 1}")
-            bad += [f"a{k + 1}/d{k + 1}" for k in zero_rows(cl, g + 1, last)]
+            bad = isolation_failures(cl, s)
             if bad:
                 raise cl.fail(
                     f"joint {s + 1} cannot be isolated from the translation: {', '.join(bad)} must be 0 "
