@@ -109,8 +109,99 @@ def test_the_iiwa_locked_at_its_first_joint_round_trips():
     round_trip(robot, solver, 1000, 4, lock=(1,))
 
 
+def _inside(robot, n, seed):
+    """n seeded configurations inside the joint limits (2 % of each range off either end)."""
+    lo = np.array([j.limits[0] for j in robot.joints])
+    hi = np.array([j.limits[1] for j in robot.joints])
+    return lo + (hi - lo) * np.random.default_rng(seed).uniform(0.02, 0.98, (n, robot.dof)), lo, hi
+
+
+def check_free_search(robot, solver, n=20):
+    """Poses whose current free joint (q7 moved 1 rad) has no solution inside the limits: ik_nearest
+    moves it, to a configuration inside the limits that reproduces the pose, no farther from the
+    current value than the configuration the pose came from; where the current value has one, it
+    stays."""
+    qs, lo, hi = _inside(robot, 3000, 3)
+    moved = kept = 0
+    for q in qs:
+        pose = robot.fk(q)
+        qc = q.copy()
+        qc[6] = np.clip(q[6] + 1.0, lo[6], hi[6])
+        out = solver.ik_nearest(pose, qc)
+        assert out is not None  # q itself is one
+        assert np.abs(robot.fk(out) - pose).max() < 1e-9 and np.all(out >= lo - 1e-9) and np.all(out <= hi + 1e-9)
+        if len(solver.ik_limited(pose, qc[6])):
+            assert out[6] == qc[6]
+            kept += 1
+        else:
+            assert abs(out[6] - qc[6]) <= abs(q[6] - qc[6]) + 1e-6
+            moved += 1
+        if moved >= n and kept >= n:
+            return
+    raise AssertionError(f"{robot.name}: only {moved} poses moved the free joint and {kept} kept it")
+
+
+@pytest.mark.compiles
+def test_ik_nearest_moves_a_free_joint_only_where_it_must():
+    robot = ikgen.load("panda")
+    solver = ikgen.compile(robot, "c")
+    assert solver.plan.free and "ik_nearest chooses it" in solver.plan.describe()
+    check_free_search(robot, solver)
+    # an explicit lock holds the joint: no solution inside the limits there is None
+    held = ikgen.compile(robot, "c", lock=[7])
+    assert not held.plan.free
+    qs, lo, hi = _inside(robot, 300, 4)
+    for q in qs:
+        qc = q.copy()
+        qc[6] = np.clip(q[6] + 1.0, lo[6], hi[6])
+        out = held.ik_nearest(robot.fk(q), qc)
+        assert (out is None) == (len(held.ik_limited(robot.fk(q), qc[6])) == 0)
+        assert out is None or out[6] == qc[6]
+
+
+@pytest.mark.compiles
+def test_ik_sampled_solves_the_free_joint_across_its_limits():
+    robot = ikgen.load("panda")
+    solver = ikgen.compile(robot, "c")
+    lo, hi = robot.joints[6].limits
+    grid = lo + (hi - lo) * np.arange(25) / 24
+    for q in _inside(robot, 20, 5)[0]:
+        pose = robot.fk(q)
+        sols = solver.ik_sampled(pose, 25)
+        expected = np.concatenate([solver.ik(pose, v) for v in grid])
+        assert sols.shape == expected.shape and np.allclose(sols, expected, rtol=0, atol=1e-12)
+        assert np.abs(sols[:, 6, None] - grid).min(axis=1).max(initial=0) < 1e-15
+        assert np.abs(robot.fk(sols) - pose).max(initial=0) < 1e-9
+    assert solver.ik_sampled(pose, 0).shape == (0, 7)
+    with pytest.raises(AttributeError, match="one locked joint"):
+        ikgen.compile("ur5", "c").ik_sampled(pose, 3)
+
+
 @pytest.mark.numba("iiwa14")
 def test_the_numba_solver_of_a_locked_seven_joint_arm_round_trips():
     robot = ikgen.load("iiwa14")
     solver = ikgen.compile(robot, "numba")
     round_trip(robot, solver, 500, 5, lock=(7,))
+    check_free_search(robot, solver, n=5)
+    c = ikgen.compile(robot, "c")
+    pose = robot.fk(configs(robot, 1, 6)[0])
+    assert np.allclose(solver.ik_sampled(pose, 9), c.ik_sampled(pose, 9), atol=1e-9)
+
+
+@pytest.mark.compiles
+def test_track_moves_a_seven_joint_arms_free_joint_continuously(capsys, tmp_path):
+    """A line the Panda follows with joint 7 held for a while, then moved where the rest of the arm
+    would leave its limits: no unreachable sample, no jump, joint 7 continuous."""
+    from _cli import run
+
+    path = tmp_path / "line.toml"
+    path.write_text('type = "line"\nend = [0.0, 0.45, -0.1]\n')
+    out = tmp_path / "line.csv"
+    rc, _, err = run(capsys, "track", "panda", "--path", path, "--law", "s7", "--vmax", "0.2", "--amax", "0.5",
+                     "--jmax", "5", "--start-q", *"0 -30 0 -120 0 90 45".split(), "--out", out)
+    d = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding=None)
+    status = set(d["status"].tolist())
+    assert status <= {"ok", "over-speed"}, (status, err)  # (the search's moves can be fast: flagged)
+    q7 = d["q7"]
+    assert q7[0] == pytest.approx(math.radians(45)) and q7.max() > q7[0] + 0.05
+    assert np.abs(np.diff(q7)).max() < 0.05

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate iiwa14 --lang c`.
  *
- * Robot iiwa14 (KUKA LBR iiwa 14 R820, to the flange), robot hash b81d9d805a0182d2.
+ * Robot iiwa14 (KUKA LBR iiwa 14 R820, to the flange), robot hash 034a7033dd828a63.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -18,7 +18,7 @@
  *
  * Axes: z1ᵃ ⊥ z2ᵃᵈ ⊥ z3ᵃ ⊥ z4ᵃᵈ ⊥ z5ᵃ ⊥ z6ᵃᵈ ⊥ z7
  * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
- *     joint 7 locked (the solver takes its value at run time): the steps solve joints 1-6; the joints below are the robot's
+ *     joint 7 locked (the solver takes its value at run time; ik_nearest chooses it): the steps solve joints 1-6; the joints below are the robot's
  *     read from tool to base (the chain as given has no plan): joint k below is joint 7 - k, axes z1ᵃᵈ ⊥ z2ᵃ ⊥ z3ᵃᵈ ⊥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6
  *     1. θ3 by S.1 (translation, θ3 from the distance of the wrist point to the shoulder point), 2 branches
  *     2. θ1 by S.1 (translation, θ1 from the translation along axis 2), 2 branches
@@ -43,7 +43,7 @@
    base, tool and tolerances; also in the opening comment and the Python module's docstring):
    compare them at start-up against what the controller expects */
 #define IIWA14_IK_VERSION "0.1.0"
-#define IIWA14_IK_ROBOT_HASH "b81d9d805a0182d2"
+#define IIWA14_IK_ROBOT_HASH "034a7033dd828a63"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define IIWA14_IK_INVALID (-1)
 /* what iiwa14_ik_outcome() says of a pose, besides IIWA14_IK_INVALID: why _ik_limited or
@@ -108,9 +108,20 @@ int iiwa14_ik_outcome(const double pose[IIWA14_IK_STATIC 16], const double locke
  * Returns 1, 0 when no solution is inside the limits, -1 when an input holds a NaN or an
  * infinity.
  */
+/* Joint 7 is free (ikgen chose it as the locked one): _ik_nearest keeps it at q_current's value
+   where that has a solution inside the limits, else moves it to the nearest value that has one (steps
+   of doubling length on either side, 0.015625 rad first, at most 9 each, then 28 bisections:
+   at most 47 solves), so that a path is followed continuously. */
 int iiwa14_ik_nearest(const double pose[IIWA14_IK_STATIC 16],
                       const double q_current[IIWA14_IK_STATIC IIWA14_IK_DOF],
                       const double weights[IIWA14_IK_DOF], double q_out[IIWA14_IK_STATIC IIWA14_IK_DOF]);
+
+/*
+ * IKFast's discretised free joint: the solutions with joint 7 at n values across its limits (both
+ * ends included), one after the other: solutions must hold n * IIWA14_IK_MAX_SOLUTIONS rows. Returns how
+ * many it wrote, -1 when the pose holds a NaN or an infinity.
+ */
+int iiwa14_ik_sampled(const double pose[IIWA14_IK_STATIC 16], int n, double (*solutions)[IIWA14_IK_DOF]);
 
 /* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX], the
    same as iiwa14_ik gives pose by pose. locked holds IIWA14_IK_LOCKED values for each pose,

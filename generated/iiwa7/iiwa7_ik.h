@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate iiwa7 --lang c`.
  *
- * Robot iiwa7 (KUKA LBR iiwa 7 R800, to the flange), robot hash b9ee3f2245a76521.
+ * Robot iiwa7 (KUKA LBR iiwa 7 R800, to the flange), robot hash 279d39bfaee98a64.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -18,7 +18,7 @@
  *
  * Axes: z1ᵃ ⊥ z2ᵃᵈ ⊥ z3ᵃ ⊥ z4ᵃᵈ ⊥ z5ᵃ ⊥ z6ᵃᵈ ⊥ z7
  * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
- *     joint 7 locked (the solver takes its value at run time): the steps solve joints 1-6; the joints below are the robot's
+ *     joint 7 locked (the solver takes its value at run time; ik_nearest chooses it): the steps solve joints 1-6; the joints below are the robot's
  *     read from tool to base (the chain as given has no plan): joint k below is joint 7 - k, axes z1ᵃᵈ ⊥ z2ᵃ ⊥ z3ᵃᵈ ⊥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6
  *     1. θ3 by S.1 (translation, θ3 from the distance of the wrist point to the shoulder point), 2 branches
  *     2. θ1 by S.1 (translation, θ1 from the translation along axis 2), 2 branches
@@ -43,7 +43,7 @@
    base, tool and tolerances; also in the opening comment and the Python module's docstring):
    compare them at start-up against what the controller expects */
 #define IIWA7_IK_VERSION "0.1.0"
-#define IIWA7_IK_ROBOT_HASH "b9ee3f2245a76521"
+#define IIWA7_IK_ROBOT_HASH "279d39bfaee98a64"
 /* what every function below returns for an input that holds a NaN or an infinity */
 #define IIWA7_IK_INVALID (-1)
 /* what iiwa7_ik_outcome() says of a pose, besides IIWA7_IK_INVALID: why _ik_limited or
@@ -108,9 +108,20 @@ int iiwa7_ik_outcome(const double pose[IIWA7_IK_STATIC 16], const double locked[
  * Returns 1, 0 when no solution is inside the limits, -1 when an input holds a NaN or an
  * infinity.
  */
+/* Joint 7 is free (ikgen chose it as the locked one): _ik_nearest keeps it at q_current's value
+   where that has a solution inside the limits, else moves it to the nearest value that has one (steps
+   of doubling length on either side, 0.015625 rad first, at most 9 each, then 28 bisections:
+   at most 47 solves), so that a path is followed continuously. */
 int iiwa7_ik_nearest(const double pose[IIWA7_IK_STATIC 16],
                      const double q_current[IIWA7_IK_STATIC IIWA7_IK_DOF],
                      const double weights[IIWA7_IK_DOF], double q_out[IIWA7_IK_STATIC IIWA7_IK_DOF]);
+
+/*
+ * IKFast's discretised free joint: the solutions with joint 7 at n values across its limits (both
+ * ends included), one after the other: solutions must hold n * IIWA7_IK_MAX_SOLUTIONS rows. Returns how
+ * many it wrote, -1 when the pose holds a NaN or an infinity.
+ */
+int iiwa7_ik_sampled(const double pose[IIWA7_IK_STATIC 16], int n, double (*solutions)[IIWA7_IK_DOF]);
 
 /* Solve n poses (16 doubles each): counts[i] solutions of pose i in solutions[i * MAX], the
    same as iiwa7_ik gives pose by pose. locked holds IIWA7_IK_LOCKED values for each pose,

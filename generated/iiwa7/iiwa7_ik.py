@@ -2,7 +2,7 @@
 
 DO NOT EDIT: regenerate with `ikgen generate iiwa7 --lang python`.
 
-Robot iiwa7 (KUKA LBR iiwa 7 R800, to the flange), robot hash b9ee3f2245a76521.
+Robot iiwa7 (KUKA LBR iiwa 7 R800, to the flange), robot hash 279d39bfaee98a64.
 Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
 metres and degrees:
 
@@ -17,7 +17,7 @@ metres and degrees:
 
 Axes: z1ᵃ ⊥ z2ᵃᵈ ⊥ z3ᵃ ⊥ z4ᵃᵈ ⊥ z5ᵃ ⊥ z6ᵃᵈ ⊥ z7
 Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
-    joint 7 locked (the solver takes its value at run time): the steps solve joints 1-6; the joints below are the robot's
+    joint 7 locked (the solver takes its value at run time; ik_nearest chooses it): the steps solve joints 1-6; the joints below are the robot's
     read from tool to base (the chain as given has no plan): joint k below is joint 7 - k, axes z1ᵃᵈ ⊥ z2ᵃ ⊥ z3ᵃᵈ ⊥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6
     1. θ3 by S.1 (translation, θ3 from the distance of the wrist point to the shoulder point), 2 branches
     2. θ1 by S.1 (translation, θ1 from the translation along axis 2), 2 branches
@@ -685,7 +685,7 @@ def _limited(pose, locked, out):
 
 
 @njit(cache=_CACHE)
-def _nearest(pose, q_cur, weights, q_out):
+def _nearest_at(pose, q_cur, weights, locked, q_out):
     """The in-limit solution nearest q_cur (Equation 40, weighted; ties to the first found) in
     q_out: 1, or 0 when none is inside the limits, -1 for a non-finite input. A joint with limits
     wider than 2 pi takes the copy q + 2 pi m nearest its current value; a continuous joint moves
@@ -698,7 +698,6 @@ def _nearest(pose, q_cur, weights, q_out):
         hint[2 * k] = math.cos(q_cur[k] + _OFFSET[k])
         hint[2 * k + 1] = math.sin(q_cur[k] + _OFFSET[k])
     sols = np.empty((MAX_SOLUTIONS, DOF))
-    locked = np.array([q_cur[6]])  # (held at their current values)
     n = _locked(pose, locked, hint, sols)
     if n < 0:
         return -1
@@ -728,6 +727,67 @@ def _nearest(pose, q_cur, weights, q_out):
             best = dist
             q_out[:] = cand
     return 1 if best < math.inf else 0
+
+
+@njit(cache=_CACHE)
+def _nearest(pose, q_cur, weights, q_out):
+    """_nearest_at with joint 7 (free: ikgen chose it as the locked one) at q_cur's value where that
+    has a solution inside the limits, else at the nearest value that has one: steps of doubling
+    length on either side, 0.015625 rad first and at most 9 on each, within its limits (q_cur's value
+    +- pi without), then 28 bisections between the last value without a solution and the first
+    with one."""
+    locked = np.array([q_cur[6]])
+    found = _nearest_at(pose, q_cur, weights, locked, q_out)
+    if found != 0:
+        return found
+    f = 6
+    lo = LOWER[f] if LIMITED[f] else q_cur[f] - math.pi
+    hi = UPPER[f] if LIMITED[f] else q_cur[f] + math.pi
+    bad = q_cur[f]
+    good = 0.0
+    step = 0.015625
+    for k in range(9):
+        for side in (1.0, -1.0):
+            locked[0] = min(max(q_cur[f] + side * step, lo), hi)
+            if _nearest_at(pose, q_cur, weights, locked, q_out) == 1:
+                good = locked[0]
+                bad = q_cur[f] + side * 0.5 * step if k > 0 else q_cur[f]
+                found = 1
+                break
+        if found == 1:
+            break
+        step *= 2.0
+    if found != 1:
+        return 0
+    cand = np.empty(DOF)
+    for k in range(28):
+        locked[0] = 0.5 * (bad + good)
+        if _nearest_at(pose, q_cur, weights, locked, cand) == 1:
+            good = locked[0]
+            q_out[:] = cand
+        else:
+            bad = locked[0]
+    return 1
+
+
+@njit(cache=_CACHE)
+def _sampled(pose, n, out):
+    """The solutions with joint 7 at n values across its limits (both ends included; without
+    limits, n values a turn apart divided, from -pi) into out (n * MAX_SOLUTIONS, DOF); the count,
+    or -1 for a non-finite pose."""
+    f = 6
+    lo = LOWER[f] if LIMITED[f] else -math.pi
+    span = UPPER[f] - LOWER[f] if LIMITED[f] else 2.0 * math.pi
+    locked = np.empty(1)
+    m = 0
+    for i in range(n):
+        t = (i / (n - 1) if n > 1 else 0.5) if LIMITED[f] else i / n
+        locked[0] = lo + span * t
+        c = _locked(pose, locked, _HINT0, out[m:])
+        if c < 0:
+            return -1
+        m += c
+    return m
 
 
 @njit(cache=_CACHE)
@@ -1015,6 +1075,17 @@ def ik_nearest(pose, q_current, weights=None):
     return out if ok == 1 else None
 
 
+def ik_sampled(pose, n):
+    """IKFast's discretised free joint: every solution with joint 7 at n values across its limits
+    (both ends included; without limits, n values a turn apart divided): an (m, DOF) array."""
+    n = int(n)
+    if n < 0:
+        raise ValueError(f"{NAME}: n must be a count >= 0, got {n}")
+    out = np.empty((n * MAX_SOLUTIONS, DOF))
+    m = _sampled(_as_poses(pose, 2), n, out)
+    return out[:max(m, 0)].copy()
+
+
 def ik_batch(poses, locked=None, parallel=False):
     """Solve N poses (N, 4, 4) in compiled code: (solutions (N, MAX_SOLUTIONS, DOF), counts (N,));
     row j of pose i is a solution for j < counts[i], NaN beyond. locked: the locked joints'
@@ -1054,6 +1125,7 @@ def warmup(parallel=False):
     ik_limited(pose, locked)
     ik_nearest(pose, q)
     ik_batch(pose[None], locked)
+    ik_sampled(pose, 2)
     if parallel:
         ik_batch(pose[None], locked, parallel=True)
     return time.perf_counter() - t0

@@ -3,7 +3,7 @@
  *
  * DO NOT EDIT: regenerate with `ikgen generate panda --lang c`.
  *
- * Robot panda (Franka Emika Panda, to the flange), robot hash 21064dd08d00e265.
+ * Robot panda (Franka Emika Panda, to the flange), robot hash 8387afa20b575754.
  * Standard DH (A_k = Rotz(theta_k) Transz(d_k) Transx(a_k) Rotx(alpha_k), theta_k = q_k + offset_k),
  * metres and degrees:
  *
@@ -18,7 +18,7 @@
  *
  * Axes: z1ᵃ ⊥ z2ᵃᵈ ⊥ z3 ⊥ z4 ⊥ z5ᵃ ⊥ z6 ⊥ z7
  * Plan (angle tolerance 0.001 rad, length tolerance 0.001 m):
- *     joint 7 locked (the solver takes its value at run time): the steps solve joints 1-6; the joints below are the robot's
+ *     joint 7 locked (the solver takes its value at run time; ik_nearest chooses it): the steps solve joints 1-6; the joints below are the robot's
  *     read from tool to base (the chain as given has no plan): joint k below is joint 7 - k, axes z1ᵃᵈ ⊥ z2 ⊥ z3 ⊥ z4ᵃ ⊥ z5ᵃᵈ ⊥ z6
  *     1. θ3 by S.1 (translation, θ3 from the distance of the wrist point to the shoulder point), 2 branches
  *     2. θ1 by S.1 (translation, θ1 from the translation along axis 2), 2 branches
@@ -768,12 +768,12 @@ int panda_ik_outcome(const double pose[PANDA_IK_STATIC 16], const double locked[
                                                                              : PANDA_IK_OUTSIDE_LIMITS;
 }
 
-int panda_ik_nearest(const double pose[PANDA_IK_STATIC 16],
-                     const double q_current[PANDA_IK_STATIC PANDA_IK_DOF],
-                     const double weights[PANDA_IK_DOF], double q_out[PANDA_IK_STATIC PANDA_IK_DOF])
+/* _ik_nearest with the locked joints at the values in locked */
+static int panda_nearest_(const double pose[16], const double q_current[PANDA_IK_DOF],
+                 const double weights[PANDA_IK_DOF], const double locked[PANDA_IK_LOCKED],
+                 double q_out[PANDA_IK_DOF])
 {
     double hint[2 * PANDA_IK_DOF];
-    double locked[PANDA_IK_LOCKED];
     double sol[PANDA_IK_MAX_SOLUTIONS][PANDA_IK_DOF];
     double best = 0.0;
     int i;
@@ -786,8 +786,6 @@ int panda_ik_nearest(const double pose[PANDA_IK_STATIC 16],
         hint[2 * k] = PANDA_IK_COS(q_current[k] + panda_offset_[k]);
         hint[2 * k + 1] = PANDA_IK_SIN(q_current[k] + panda_offset_[k]);
     }
-    /* the locked joints stay at their current values */
-    locked[0] = q_current[6];
     n = panda_locked_(pose, locked, hint, sol);
     if (n < 0) return -1;
     for (i = 0; i < n; ++i) {
@@ -822,6 +820,76 @@ int panda_ik_nearest(const double pose[PANDA_IK_STATIC 16],
         }
     }
     return found;
+}
+
+int panda_ik_nearest(const double pose[PANDA_IK_STATIC 16],
+                     const double q_current[PANDA_IK_STATIC PANDA_IK_DOF],
+                     const double weights[PANDA_IK_DOF], double q_out[PANDA_IK_STATIC PANDA_IK_DOF])
+{
+    double locked[PANDA_IK_LOCKED];
+    double cand[PANDA_IK_DOF];
+    double lo;
+    double hi;
+    double step = 0.015625;
+    double bad;
+    double good = 0.0;
+    int i;
+    int k;
+    int found;
+    locked[0] = q_current[6];
+    found = panda_nearest_(pose, q_current, weights, locked, q_out);
+    if (found != 0) return found;
+    /* No solution with joint 7 where it is: the nearest value that has one. Steps of
+       doubling length on either side, 0.015625 rad first and at most 9 on each, within its
+       limits (its current value +- pi without), then 28 bisections between the last value without a
+       solution and the first with one. */
+    bad = q_current[6];
+    lo = panda_limited_[6] ? panda_lower_[6] : bad - 3.141592653589793;
+    hi = panda_limited_[6] ? panda_upper_[6] : bad + 3.141592653589793;
+    for (k = 0; k < 9 && found == 0; ++k, step *= 2.0) {
+        for (i = 0; i < 2 && found == 0; ++i) {
+            const double x = q_current[6] + (i == 0 ? step : -step);
+            locked[0] = panda_min_(panda_max_(x, lo), hi);
+            found = panda_nearest_(pose, q_current, weights, locked, q_out);
+            if (found == 1) {
+                good = locked[0];
+                bad = q_current[6] + (i == 0 ? 0.5 : -0.5) * step * (k > 0);
+            }
+        }
+    }
+    if (found != 1) return 0;
+    for (k = 0; k < 28; ++k) {
+        locked[0] = 0.5 * (bad + good);
+        if (panda_nearest_(pose, q_current, weights, locked, cand) == 1) {
+            good = locked[0];
+            for (i = 0; i < PANDA_IK_DOF; ++i) {
+                q_out[i] = cand[i];
+            }
+        } else {
+            bad = locked[0];
+        }
+    }
+    return 1;
+}
+
+int panda_ik_sampled(const double pose[PANDA_IK_STATIC 16], int n, double (*solutions)[PANDA_IK_DOF])
+{
+    const int f = 6;
+    const double lo = panda_limited_[f] ? panda_lower_[f] : -3.141592653589793;
+    const double span = panda_limited_[f] ? panda_upper_[f] - panda_lower_[f] : 6.283185307179586;
+    double locked[1];
+    int i;
+    int m = 0;
+    for (i = 0; i < n; ++i) {
+        int c;
+        /* across the limits, both ends included; without limits, n values a turn apart divided */
+        const double t = panda_limited_[f] ? (n > 1 ? (double)i / (double)(n - 1) : 0.5) : (double)i / (double)n;
+        locked[0] = lo + span * t;
+        c = panda_locked_(pose, locked, panda_hint0_, solutions + m);
+        if (c < 0) return -1;
+        m += c;
+    }
+    return m;
 }
 
 void panda_ik_batch(size_t n, const double *poses, const double *locked, double (*solutions)[PANDA_IK_DOF], int *counts)

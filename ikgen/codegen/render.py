@@ -74,6 +74,7 @@ def robot_hash(program: Program) -> str:
         data["reversed"] = True
     if program.lock is not None:
         data["locked"] = list(program.lock.numbers)
+        data["free"] = program.plan.free
     if program.real != "double":
         data["real"] = program.real
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
@@ -262,6 +263,13 @@ def _reverse(program: Program, lit=repr) -> SimpleNamespace | None:
     return SimpleNamespace(cos=[lit(math.cos(c)) for c in shift], sin=[lit(math.sin(c)) for c in shift])
 
 
+# A free joint's value where ik_nearest finds no solution at the current one: steps of doubling
+# length from 1/64 rad (9 reach 8 rad, beyond any joint's range), then bisections to 1e-8 of that
+FREE_FIRST_STEP = 1.0 / 64.0
+FREE_STEPS = 9
+FREE_BISECTIONS = 28
+
+
 def _lock(program: Program, printer) -> SimpleNamespace | None:
     """For a solver with locked joints: what its wrapper needs (``ikgen.codegen.locked``): the
     target's lines, the locked joints (0-based), how many sit at the base end and at the tool end,
@@ -276,7 +284,11 @@ def _lock(program: Program, printer) -> SimpleNamespace | None:
                            head=lk.head, tail=lk.tail, unknowns=lk.chain.dof, first=lk.head + 1,
                            last=lk.head + lk.chain.dof, numbers=list(lk.numbers),
                            what=f"joint{'s' * many} {', '.join(map(str, lk.numbers))}",
-                           far=printer.constant(tolerances.far(lk.robot)))
+                           far=printer.constant(tolerances.far(lk.robot)),
+                           limited=all(lk.robot.joints[k].limits is not None for k in lk.joints),
+                           # the free joint's search (ik_nearest): its first step, the doublings, the bisections
+                           free=program.plan.free, first_step=printer.constant(FREE_FIRST_STEP), steps=FREE_STEPS,
+                           bisections=FREE_BISECTIONS)
 
 
 def _unused_math_dropped(text: str, upper: str) -> str:

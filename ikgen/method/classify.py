@@ -239,7 +239,7 @@ def classify(robot: "Robot | str | os.PathLike[str]", tol: Tolerance | None = No
         reasons = []
         for j in lock_order(robot):
             try:
-                return _classify_locked(robot, tol, [j])
+                return replace(_classify_locked(robot, tol, [j]), free=True)
             except NoClosedForm as e:
                 reasons.append(f"joint {j}: {e.reason}")
         raise NoClosedForm(f"the robot has 7 joints, and no joint tried as the locked one leaves a chain with a "

@@ -140,6 +140,9 @@ class Plan:
     # joint k + head
     locked: tuple[int, ...] = ()
     head: int = 0
+    # the classifier chose the locked joint (a seven-joint robot classified without one): the
+    # solver's ik_nearest then also chooses its value
+    free: bool = False
 
     @property
     def refined(self) -> bool:
@@ -163,8 +166,8 @@ class Plan:
             which = (f"joint k below is the robot's joint k + {self.head}" if self.head
                      else "the joints below are the robot's")
             lines.insert(0, f"joint{'s' * many} {', '.join(map(str, self.locked))} locked (the solver takes "
-                            f"{'their values' if many else 'its value'} at run time): the steps solve joints "
-                            f"{first}-{last}; {which}")
+                            f"{'their values' if many else 'its value'} at run time{'; ik_nearest chooses it' * self.free}"
+                            f"): the steps solve joints {first}-{last}; {which}")
         lines.append(f"at most {self.max_solutions} solution{'s' if self.max_solutions != 1 else ''}")
         if self.deviation is not None:
             lines.append(self.deviation.text())
@@ -182,7 +185,7 @@ class Plan:
             "steps": [s.to_dict() for s in self.steps],
             **({"exact_model": self.deviation.to_dict()} if self.deviation is not None else {}),
             **({"reversed": True} if self.reversed else {}),
-            **({"locked": list(self.locked), "head": self.head} if self.locked else {}),
+            **({"locked": list(self.locked), "head": self.head, "free": self.free} if self.locked else {}),
         }
 
     @staticmethod
@@ -199,4 +202,5 @@ class Plan:
             reversed=bool(d.get("reversed", False)),
             locked=tuple(int(j) for j in d.get("locked", ())),
             head=int(d.get("head", 0)),
+            free=bool(d.get("free", False)),
         )

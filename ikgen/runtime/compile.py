@@ -106,6 +106,12 @@ class Solver:
         locked joints, or (L,) for every pose. parallel=True shares the poses out over the cores."""
         raise NotImplementedError
 
+    def ik_sampled(self, pose, n: int) -> np.ndarray:
+        """For a solver with one locked joint: every solution with that joint at n values across
+        its limits (both ends included; without limits, n values a turn apart divided), an (m, dof)
+        array (IKFast's discretised free joint). AttributeError for any other solver."""
+        raise NotImplementedError
+
     def fk(self, q) -> np.ndarray:
         """The 4x4 tool pose in the world frame for joint values q (dof,)."""
         raise NotImplementedError
@@ -160,6 +166,10 @@ class CSolver(Solver):
         self._fk = getattr(lib, f"{name}_fk")
         self._fk.argtypes = [dptr, dptr]
         self._fk.restype = None
+        if len(self.locked) == 1:
+            self._sampled = getattr(lib, f"{name}_ik_sampled")
+            self._sampled.argtypes = [dptr, ctypes.c_int, dptr]
+            self._sampled.restype = ctypes.c_int
         self._lib = lib
 
     def _in(self, a: np.ndarray) -> np.ndarray:
@@ -229,6 +239,19 @@ class CSolver(Solver):
                          edges[:-1], edges[1:]))
         return self._real(sols), counts.astype(np.int64)
 
+    def ik_sampled(self, pose, n: int) -> np.ndarray:
+        """Every solution with the one locked joint at n values across its limits: (m, dof)."""
+        if len(self.locked) != 1:
+            raise AttributeError(f"{self.name}: ik_sampled needs a solver with one locked joint (it locks "
+                                 f"{len(self.locked) or 'no'})")
+        n = int(n)
+        if n < 0:
+            raise ValueError(f"{self.name}: n must be a count >= 0, got {n}")
+        p = self._in(as_pose(pose, self.name))
+        out = np.empty((n * self.max_solutions, self.dof), dtype=self._dtype)
+        m = self._sampled(_ptr(p), n, _ptr(out)) if n else 0
+        return self._real(out[:max(m, 0)])
+
     def fk(self, q) -> np.ndarray:
         """The 4x4 tool pose for joint values q (dof,), radians."""
         qa = self._in(as_q(q, self.dof, self.name, "q", self._turns))
@@ -255,6 +278,8 @@ class NumbaSolver(Solver):
         self.ik, self.ik_batch, self.fk = module.ik, module.ik_batch, module.fk  # type: ignore[method-assign]
         self.ik_limited, self.ik_nearest = module.ik_limited, module.ik_nearest  # type: ignore[method-assign]
         self.warmup = module.warmup  # type: ignore[method-assign]
+        if hasattr(module, "ik_sampled"):
+            self.ik_sampled = module.ik_sampled  # type: ignore[method-assign]
 
 
 @functools.cache
