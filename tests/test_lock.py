@@ -129,6 +129,10 @@ def test_a_middle_joint_is_refused_as_outside_the_method():
     with pytest.raises(MiddleJoint) as e:
         classify(ikgen.load("ur5"), lock=[4])
     assert e.value.exit_code == 3 and e.value.joints == (4,)
+    # the reason measures it: how the neighbours' axes move as joint 4 turns
+    assert "axes 3 and 5: 90° and 0.3923 m apart with joint 4 at 0" in e.value.reason
+    with pytest.raises(MiddleJoint, match=r"axes 2 and 4: 180° and 0.42 m apart with joint 3 at 0, 90° and 0.42 m"):
+        classify(ikgen.load("iiwa14"), lock=[3])
 
 
 def test_a_seven_joint_arm_gets_its_last_joint_locked_else_its_first():
@@ -147,6 +151,7 @@ def test_a_general_seven_joint_arm_is_refused_with_a_reason_for_each_joint_tried
         classify(ikgen.Robot("skew7", joints))
     assert "no joint tried as the locked one" in e.value.reason
     assert "joint 7: with joint 7 locked:" in e.value.reason and "joint 1: with joint 1 locked:" in e.value.reason
+    assert "joints 2-6: in the middle of the chain" in e.value.reason
 
 
 # -- the solvers -------------------------------------------------------------------------------

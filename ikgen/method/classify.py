@@ -243,7 +243,8 @@ def classify(robot: "Robot | str | os.PathLike[str]", tol: Tolerance | None = No
             except NoClosedForm as e:
                 reasons.append(f"joint {j}: {e.reason}")
         raise NoClosedForm(f"the robot has 7 joints, and no joint tried as the locked one leaves a chain with a "
-                           f"closed form ({'; '.join(reasons)})", 0, tuple(range(1, 8)))
+                           f"closed form ({'; '.join(reasons)}; joints 2-6: in the middle of the chain, where a "
+                           f"locked joint would change the rest of the chain's table)", 0, tuple(range(1, 8)))
     return _classify_chain(robot, tol)
 
 

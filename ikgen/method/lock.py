@@ -19,13 +19,14 @@ remaining chain's own table with its value, so it is refused, with the reason.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Iterable
 
 import numpy as np
 
 from ..errors import NoClosedForm, RobotError
-from ..robot.model import Calibration, Robot
+from ..robot.model import Calibration, Robot, joint_motion
 
 
 class MiddleJoint(NoClosedForm):
@@ -87,6 +88,39 @@ def _numbers(joints: Iterable[int], robot: Robot) -> tuple[int, ...]:
     return tuple(sorted(out))
 
 
+def _axis(robot: Robot, q: np.ndarray, j: int) -> tuple[np.ndarray, np.ndarray]:
+    """A point on joint j's axis (0-based) and its direction, in the world, at configuration q."""
+    fr = robot.frames()
+    t = robot.base @ fr[0]
+    for i in range(j):
+        t = t @ joint_motion(robot.joints[i].prismatic, q[i]) @ fr[i + 1]
+    return t[:3, 3], t[:3, 2]
+
+
+def _turns_neighbours(robot: Robot, k: int) -> str:
+    """How the angle and the distance between the axes of joints k - 1 and k + 1 (0-based) change
+    as joint k turns or slides: the reason a lock of joint k would change the rest of the chain's
+    table ("" where neither changes)."""
+    values = (0.0, math.pi / 2) if not robot.joints[k].prismatic else (0.0, 0.1 * robot.scale)
+    rel = []
+    for v in values:
+        q = np.zeros(robot.dof)
+        q[k] = v
+        (p1, z1), (p2, z2) = _axis(robot, q, k - 1), _axis(robot, q, k + 1)
+        angle = math.degrees(math.acos(max(-1.0, min(1.0, float(z1 @ z2)))))
+        nrm = np.cross(z1, z2)
+        dist = (abs(float((p2 - p1) @ nrm)) / float(np.linalg.norm(nrm)) if np.linalg.norm(nrm) > 1e-9
+                else float(np.linalg.norm(np.cross(p2 - p1, z1))))
+        rel.append((angle, dist if dist > 1e-12 * robot.scale else 0.0))
+    (a0, d0), (a1, d1) = rel
+    unit = "deg" if not robot.joints[k].prismatic else "m"
+    shown = f"{math.degrees(values[1]):g}°" if unit == "deg" else f"{values[1]:g} m"
+    if abs(a0 - a1) > 1e-6 or abs(d0 - d1) > 1e-9 * robot.scale:
+        return (f" (axes {k} and {k + 2}: {a0:.4g}° and {d0:.4g} m apart with joint {k + 1} at 0, {a1:.4g}° and "
+                f"{d1:.4g} m with it at {shown})")
+    return ""
+
+
 def lock(robot: Robot, joints: Iterable[int]) -> Locked:
     """``robot`` with ``joints`` (1-based) locked. A locked joint must be at an end of the chain,
     or next to other locked joints that reach it (NoClosedForm, with the reason, otherwise)."""
@@ -94,11 +128,12 @@ def lock(robot: Robot, joints: Iterable[int]) -> Locked:
     n = robot.dof
     head = next(h for h in range(n + 1) if h not in idx)
     tail = next(t for t in range(n + 1) if n - 1 - t not in idx)
-    middle = [k + 1 for k in idx if head <= k < n - tail]
+    middle = [k for k in idx if head <= k < n - tail]
     if middle:
         many = len(middle) > 1
-        raise MiddleJoint(f"joint{'s' * many} {', '.join(map(str, middle))} {'are' if many else 'is'} in the middle of "
-                          f"the chain: {MiddleJoint.WHY}", 0, tuple(middle))
+        raise MiddleJoint(f"joint{'s' * many} {', '.join(str(k + 1) for k in middle)} {'are' if many else 'is'} in the "
+                          f"middle of the chain: {MiddleJoint.WHY}" + "".join(_turns_neighbours(robot, k) for k in middle),
+                          0, tuple(k + 1 for k in middle))
     keep = range(head, n - tail)
     fr = robot.frames()
     base = np.eye(4) if head else robot.base
