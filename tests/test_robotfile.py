@@ -39,7 +39,7 @@ rpy = [0, 0, 0]              # roll-pitch-yaw in angle_unit
 PAPER = ["table7", "table9", "bot1", "bot1_changed", "bot2", "puma560_paper", "kingkong_table3", "kingkong",
          "pieper_pc1", "pieper_pc2"]
 OTHERS = ["ur3", "ur5", "ur10", "ur3e", "ur5e", "ur10e", "ur16e", "puma560", "scara_ls6", "stanford", "gantry3",
-          "gantry6", "panda", "iiwa7", "iiwa14"]
+          "gantry6", "panda", "fr3", "iiwa7", "iiwa14"]
 
 
 def write(tmp_path, text, name="robot.toml"):
@@ -59,8 +59,8 @@ def test_every_builtin_loads(name):
     assert isinstance(robot, Robot)
     assert robot.name == name
     assert robot.description and "\n" not in robot.description
-    assert robot.dof == {"table7": 3, "table9": 4, "scara_ls6": 4, "gantry3": 3, "panda": 7, "iiwa7": 7,
-                         "iiwa14": 7}.get(name, 6)
+    assert robot.dof == {"table7": 3, "table9": 4, "scara_ls6": 4, "gantry3": 3, "panda": 7, "fr3": 7,
+                         "iiwa7": 7, "iiwa14": 7}.get(name, 6)
     for j in robot.joints:
         # degree files give exactly the float of pi/2, so the structure is exact
         assert j.alpha in (0.0, math.pi / 2, -math.pi / 2, math.pi)

@@ -92,7 +92,7 @@ def test_random_spherical_shoulders_round_trip(k):
 
 
 @pytest.mark.compiles
-@pytest.mark.parametrize("name, joint", [("panda", 7), ("iiwa7", 7), ("iiwa14", 7)])
+@pytest.mark.parametrize("name, joint", [("panda", 7), ("fr3", 7), ("iiwa7", 7), ("iiwa14", 7)])
 def test_the_seven_joint_builtins_round_trip_with_their_joint_locked(name, joint):
     robot = ikgen.load(name)
     solver = ikgen.compile(robot, "c")

@@ -42,7 +42,7 @@ from grammar import FAMILIES, VARIANTS, family_robot, steps
 P2, PI = math.pi / 2, math.pi
 
 BUILTINS = closed_form_builtins()  # (the seven-joint ones, solved with a joint locked: tests/test_shoulder.py)
-LOCKED = ["panda", "iiwa7", "iiwa14"]
+LOCKED = ["panda", "fr3", "iiwa7", "iiwa14"]
 NO_CLOSED_FORM = [n for n in builtin_names() if n not in BUILTINS + LOCKED]
 
 
