@@ -199,9 +199,10 @@ def track(robot, path: CartesianPath, law: SCurve, q_start, dt: float = DEFAULT_
         raise MotionError(f"dt must be a finite number > 0, got {dt!r}")
     if abs(law.S - path.length) > 1e-9 * max(1.0, path.length):
         raise MotionError(f"the speed law is for a move of {law.S:.9g} m but the path is {path.length:.9g} m long")
-    count = math.ceil(law.duration / dt) + 1
-    if count > MAX_SAMPLES:
-        raise MotionError(f"dt = {dt:g} s gives {count} samples over {law.duration:.6g} s (at most {MAX_SAMPLES})")
+    steps = law.duration / dt
+    if not steps < MAX_SAMPLES:  # (an infinite duration too: limits so small the move never ends)
+        raise MotionError(f"dt = {dt:g} s gives {steps:.3g} samples over {law.duration:.6g} s (at most {MAX_SAMPLES})")
+    count = math.ceil(steps) + 1
     q0 = np.asarray(q_start, dtype=float)
     if q0.shape != (robot.dof,) or not np.all(np.isfinite(q0)):
         raise MotionError(f"{robot.name} has {robot.dof} joints: the start configuration needs {robot.dof} "
