@@ -188,6 +188,28 @@ def test_a_calibrated_arm_with_a_joint_locked_is_refined_on_its_exact_kinematics
 
 
 @pytest.mark.compiles
+def test_an_arm_with_exact_frames_keeps_them_when_locked_at_both_ends():
+    """Exact kinematics given as frames (a URDF's joint origins), each turned and moved a little off
+    the table: the locked joints' transforms are the exact ones, the rest is refined on its own."""
+    from ikgen.robot.model import transform
+
+    ur5 = ikgen.load("ur5")
+    rng = np.random.default_rng(12)
+    frames = [f @ transform(rng.uniform(-3e-4, 3e-4, 3), rng.uniform(-3e-4, 3e-4, 3)) for f in ur5.frames()]
+    r = ur5.replace(exact=frames)
+    lk = lock(r, [1, 6])
+    q = configs(r, 1, 5)[0]
+    from ikgen.robot.model import joint_motion
+
+    h = r.base @ frames[0] @ joint_motion(False, q[0]) @ frames[1]
+    t = joint_motion(False, q[5]) @ frames[6] @ r.tool
+    assert np.allclose(h @ lk.chain.fk(q[1:5]) @ t, r.fk(q), atol=1e-14)
+    solver = ikgen.compile(r, "c", lock=[1, 6])
+    assert solver.plan.refined
+    _round_trip(r, solver, [1, 6], n=300)
+
+
+@pytest.mark.compiles
 def test_locked_values_are_checked():
     solver = ikgen.compile(ikgen.load("ur5"), "c", lock=[6])
     pose = ikgen.load("ur5").fk(np.zeros(6))
