@@ -205,3 +205,8 @@ def test_track_moves_a_seven_joint_arms_free_joint_continuously(capsys, tmp_path
     q7 = d["q7"]
     assert q7[0] == pytest.approx(math.radians(45)) and q7.max() > q7[0] + 0.05
     assert np.abs(np.diff(q7)).max() < 0.05
+    # locked by hand, joint 7 stays at 45° and the end of the line is out of the rest's reach
+    rc, _, err = run(capsys, "track", "panda", "--lock", "7", "--path", path, "--law", "s7", "--vmax", "0.2", "--amax",
+                     "0.5", "--jmax", "5", "--start-q", *"0 -30 0 -120 0 90 45".split(), "--out", out)
+    d = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding=None)
+    assert rc == 4 and "unreachable" in set(d["status"].tolist()) and np.all(d["q7"] == d["q7"][0])

@@ -9,6 +9,7 @@ import time
 
 from ..errors import IkgenError
 from ..robot.robotfile import load
+from ..runtime.compile import compile as compile_solver
 from .args import command, add_runtime, joints, positive
 
 TRACK_FLAGGED = 4  # exit code: the trajectory was written, but some samples are unreachable or jump
@@ -47,6 +48,10 @@ def add_track(sub) -> None:
     p.add_argument("--out", required=True, metavar="FILE.csv", help="the CSV file to write")
     p.add_argument("--plot", metavar="FILE.png", help="also draw the path and joint curves (needs matplotlib)")
     add_runtime(p, "the solver backend")
+    p.add_argument("--lock", type=int, action="append", metavar="J",
+                   help="lock joint J (1-based; repeat for several) at its --start-q value for the whole path "
+                        "(default for a robot with seven joints: the classifier's free joint, which ik_nearest "
+                        "moves only where it must)")
     p.add_argument("--progress", action="store_true",
                    help="show a progress bar on stderr even when it is not a terminal")
 
@@ -119,7 +124,9 @@ def _cmd_track(args: argparse.Namespace) -> int:
                          f"--n {args.n:g} over {path.length:.6g} m: the numbers are too far apart ({e})") from None
     show = args.progress or sys.stderr.isatty()
     progress = _Progress(f"ikgen track {robot.name}", 0.0 if args.progress else 0.5) if show else None
-    result = track(robot, path, law, q0, dt=args.dt, backend=args.backend, max_jump=max_jump, progress=progress)
+    solver = compile_solver(robot, args.backend, lock=args.lock) if args.lock else None
+    result = track(robot, path, law, q0, dt=args.dt, solver=solver, backend=args.backend, max_jump=max_jump,
+                   progress=progress)
     # slower by the excess (speeds scale with 1/F, accelerations 1/F²): once is exact but for the
     # finite differences and the last sample's rounding, so at most three times
     for _ in range(3 if auto else 0):
@@ -128,7 +135,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
             break
         scale *= excess * (1 + 1e-6)
         law = scaled_law(law, excess * (1 + 1e-6))
-        result = track(robot, path, law, q0, dt=args.dt, backend=args.backend, max_jump=max_jump,
+        result = track(robot, path, law, q0, dt=args.dt, solver=solver, backend=args.backend, max_jump=max_jump,
                        progress=progress)
     try:
         result.write_csv(args.out)
