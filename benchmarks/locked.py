@@ -479,6 +479,60 @@ def tables(results: list[dict], args: argparse.Namespace) -> list[dict]:
     ]
 
 
+# --singular: configurations with one joint at a singular value (0, ±90°), then moved off it
+SINGULAR_VALUES = (0.0, math.pi / 2, -math.pi / 2)
+SINGULAR_OFFSETS = (0.0, 1e-9, 1e-6)
+
+
+def singular(args: argparse.Namespace) -> dict:
+    """For each robot and each of joints 1-6 at 0 or ±90° (inside its limits), ``--singular-poses``
+    random configurations with that joint there, then moved 1e-9 and 1e-6 rad: configurations
+    recovered and wrong solutions (FK error above 1e-6), ikgen against EAIK. Only the rows where a
+    solver misses a configuration or returns a wrong solution are kept."""
+    rows = []
+    skipped = set()
+    for name in args.robot or DEFAULT_ROBOTS:
+        robot = ikgen.load(name)
+        eaik_why = "--no-eaik" if args.no_eaik else check_eaik_input(robot)
+        if eaik_why:
+            skipped.add(eaik_why)
+        solver = ikgen.compile(robot, "c")
+        (lk,) = solver.locked
+        base = random_configurations(robot, args.singular_poses, 5)
+        for j in range(robot.dof):
+            if j + 1 == lk:
+                continue
+            for v in SINGULAR_VALUES:
+                lim = robot.joints[j].limits
+                if lim is not None and not lim[0] <= v <= lim[1]:
+                    continue
+                for eps in SINGULAR_OFFSETS:
+                    q = base.copy()
+                    q[:, j] = v + eps
+                    poses = robot.fk(q)
+                    ik = [solver.ik(t, x[lk - 1]) for t, x in zip(poses, q)]
+                    mine = summarise(robot, q, poses, ik)
+                    theirs = None
+                    if eaik_why is None:
+                        theirs = summarise(robot, q, poses, [eaik_exact(eaik_robot(robot, lk - 1, x[lk - 1]).IK(t),
+                                                                         robot.dof) for t, x in zip(poses, q)])
+                    n = len(q)
+                    if (mine["recovered"] < n or mine["wrong_solutions"]
+                            or (theirs and (theirs["recovered"] < n or theirs["wrong_solutions"]))):
+                        rows.append([name, f"q{j + 1} = {math.degrees(v):g}° + {eps:g}", n,
+                                     mine["recovered"], theirs["recovered"] if theirs else "",
+                                     mine["wrong_solutions"], theirs["wrong_solutions"] if theirs else "",
+                                     f"{mine['max_pos_err_m']:.1e}"])
+    return {"title": f"Near singular configurations: {args.singular_poses} random configurations per row, "
+                     "one joint at a singular value and moved off it",
+            "columns": ["robot", "configurations", "poses", "recovered ikgen", "recovered EAIK", "wrong ikgen",
+                        "wrong EAIK", "max FK err ikgen [m]"],
+            "text_columns": 2, "rows": rows,
+            "notes": [f"recovered: within {RECOVER_TOL:g} rad; wrong: FK error above 1e-6; rows where both "
+                      "recover every configuration and return nothing wrong are left out"
+                      + "".join(f"; EAIK skipped: {why}" for why in sorted(skipped))]}
+
+
 def environment() -> dict:
     return {"ikgen": ikgen.__version__, "eaik": _version("eaik"), "numba": _version("numba"),
             "numpy": _version("numpy"), "python": platform.python_version(), "cores": os.cpu_count(),
@@ -500,7 +554,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-eaik", action="store_true", help="ikgen only")
     p.add_argument("--work", metavar="DIR", help="keep the generated C and the driver in DIR")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--singular", action="store_true",
+                   help="instead: configurations near singular ones (each joint at 0 or ±90°, then moved off)")
+    p.add_argument("--singular-poses", type=int, default=300, help="configurations per --singular row (default 300)")
     args = p.parse_args(argv)
+    if args.singular:
+        t0 = time.perf_counter()
+        table = singular(args)
+        if args.json:
+            print(json.dumps({"environment": environment(), "args": vars(args), "singular": table}, indent=2,
+                             ensure_ascii=False))
+        else:
+            report.print_table(table)
+            print(f"({time.perf_counter() - t0:.0f} s)")
+        return 0
     if args.poses < 1 or args.calls < 1 or args.c_passes < 1:
         p.error("--poses, --calls and --c-passes must be positive")
 

@@ -223,3 +223,17 @@ def test_the_locked_joint_benchmark_measures_ikgen(capsys):
     assert r["locked_joint"] == 7 and r["ikgen"]["recovered"] == 200 and r["ikgen"]["wrong_solutions"] == 0
     assert r["ikgen"]["max_pos_err_m"] < 1e-12 and r["numba_vs_c"]["counts_equal"] and r["c_loop"]["counts_equal"]
     assert r["c_loop"]["median_ns"] > 0 and r["python"]["ikgen-numba"]["median_us"] > 0
+
+
+@pytest.mark.compiles
+def test_the_locked_joint_benchmark_probes_singular_configurations(capsys):
+    """benchmarks/locked.py --singular, ikgen only: the rows are the near-singular configurations
+    where a configuration is missed (at the iiwa's straight elbow, every one), none wrong."""
+    spec = importlib.util.spec_from_file_location("ikgen_bench_locked_s", ROOT / "benchmarks" / "locked.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    assert mod.main(["--singular", "--robot", "iiwa14", "--singular-poses", "12", "--no-eaik", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["singular"]["rows"]
+    by = {r[1]: r for r in rows}
+    assert by["q4 = 0° + 0"][3] == 0 and all(r[5] == 0 for r in rows)  # (none recovered there; none wrong)
