@@ -634,16 +634,15 @@ static void iiwa14_target_(const double pose[16], const double locked[IIWA14_IK_
     const double lq7 = locked[0];
     const double lc7 = IIWA14_IK_COS(lq7);
     const double ls7 = IIWA14_IK_SIN(lq7);
-    const double t7_12 = -ls7;
-    target[0] = lc7*pose[0] + t7_12*pose[1];
+    target[0] = lc7*pose[0] - ls7*pose[1];
     target[1] = lc7*pose[1] + ls7*pose[0];
     target[2] = pose[2];
     target[3] = -0.126*pose[2] + pose[3];
-    target[4] = lc7*pose[4] + t7_12*pose[5];
+    target[4] = lc7*pose[4] - ls7*pose[5];
     target[5] = lc7*pose[5] + ls7*pose[4];
     target[6] = pose[6];
     target[7] = -0.126*pose[6] + pose[7];
-    target[8] = lc7*pose[8] + t7_12*pose[9];
+    target[8] = lc7*pose[8] - ls7*pose[9];
     target[9] = lc7*pose[9] + ls7*pose[8];
     target[10] = pose[10];
     target[11] = -0.126*pose[10] + pose[11];
@@ -665,13 +664,13 @@ static int iiwa14_locked_(const double pose[16], const double locked[IIWA14_IK_L
     /* beyond the reach of the whole arm: no solution, and no arithmetic that could overflow */
     if (IIWA14_IK_FABS(pose[3]) > 2.62 || IIWA14_IK_FABS(pose[7]) > 2.62 || IIWA14_IK_FABS(pose[11]) > 2.62) return 0;
     iiwa14_target_(pose, locked, target);
-    n = iiwa14_solve_(target, hint + 0, chain);
+    n = iiwa14_solve_(target, hint, chain);
     for (i = 0; i < n; ++i) {
         for (k = 0; k < IIWA14_IK_UNKNOWNS_; ++k) {
-            sol[i][0 + k] = chain[i][k];
+            sol[i][k] = chain[i][k];
         }
         for (k = 0; k < 1; ++k) {
-            sol[i][0 + IIWA14_IK_UNKNOWNS_ + k] = locked[0 + k];
+            sol[i][IIWA14_IK_UNKNOWNS_ + k] = locked[k];
         }
     }
     return n;

@@ -650,16 +650,15 @@ static void panda_target_(const double pose[16], const double locked[PANDA_IK_LO
     const double lq7 = locked[0];
     const double lc7 = PANDA_IK_COS(lq7);
     const double ls7 = PANDA_IK_SIN(lq7);
-    const double t7_12 = -ls7;
-    target[0] = lc7*pose[0] + t7_12*pose[1];
+    target[0] = lc7*pose[0] - ls7*pose[1];
     target[1] = lc7*pose[1] + ls7*pose[0];
     target[2] = pose[2];
     target[3] = -0.107*pose[2] + pose[3];
-    target[4] = lc7*pose[4] + t7_12*pose[5];
+    target[4] = lc7*pose[4] - ls7*pose[5];
     target[5] = lc7*pose[5] + ls7*pose[4];
     target[6] = pose[6];
     target[7] = -0.107*pose[6] + pose[7];
-    target[8] = lc7*pose[8] + t7_12*pose[9];
+    target[8] = lc7*pose[8] - ls7*pose[9];
     target[9] = lc7*pose[9] + ls7*pose[8];
     target[10] = pose[10];
     target[11] = -0.107*pose[10] + pose[11];
@@ -681,13 +680,13 @@ static int panda_locked_(const double pose[16], const double locked[PANDA_IK_LOC
     /* beyond the reach of the whole arm: no solution, and no arithmetic that could overflow */
     if (PANDA_IK_FABS(pose[3]) > 2.79 || PANDA_IK_FABS(pose[7]) > 2.79 || PANDA_IK_FABS(pose[11]) > 2.79) return 0;
     panda_target_(pose, locked, target);
-    n = panda_solve_(target, hint + 0, chain);
+    n = panda_solve_(target, hint, chain);
     for (i = 0; i < n; ++i) {
         for (k = 0; k < PANDA_IK_UNKNOWNS_; ++k) {
-            sol[i][0 + k] = chain[i][k];
+            sol[i][k] = chain[i][k];
         }
         for (k = 0; k < 1; ++k) {
-            sol[i][0 + PANDA_IK_UNKNOWNS_ + k] = locked[0 + k];
+            sol[i][PANDA_IK_UNKNOWNS_ + k] = locked[k];
         }
     }
     return n;

@@ -595,19 +595,19 @@ def _solve(pose, hint, out):
 # tool included); each solution gets the locked values back in their places.
 @njit(cache=_CACHE)
 def _target(pose, locked, target):
+    """The top three rows of H^-1 pose T^-1 into target, from the locked values."""
     lq7 = locked[0]
     lc7 = math.cos(lq7)
     ls7 = math.sin(lq7)
-    t7_12 = -ls7
-    target[0, 0] = lc7*pose[0, 0] + t7_12*pose[0, 1]
+    target[0, 0] = lc7*pose[0, 0] - ls7*pose[0, 1]
     target[0, 1] = lc7*pose[0, 1] + ls7*pose[0, 0]
     target[0, 2] = pose[0, 2]
     target[0, 3] = -0.107*pose[0, 2] + pose[0, 3]
-    target[1, 0] = lc7*pose[1, 0] + t7_12*pose[1, 1]
+    target[1, 0] = lc7*pose[1, 0] - ls7*pose[1, 1]
     target[1, 1] = lc7*pose[1, 1] + ls7*pose[1, 0]
     target[1, 2] = pose[1, 2]
     target[1, 3] = -0.107*pose[1, 2] + pose[1, 3]
-    target[2, 0] = lc7*pose[2, 0] + t7_12*pose[2, 1]
+    target[2, 0] = lc7*pose[2, 0] - ls7*pose[2, 1]
     target[2, 1] = lc7*pose[2, 1] + ls7*pose[2, 0]
     target[2, 2] = pose[2, 2]
     target[2, 3] = -0.107*pose[2, 2] + pose[2, 3]
@@ -633,9 +633,9 @@ def _locked(pose, locked, hint, out):
     n = _solve(target, hint[0:12], chain)
     for i in range(n):
         for k in range(_UNKNOWNS):
-            out[i, 0 + k] = chain[i, k]
+            out[i, k] = chain[i, k]
         for k in range(1):
-            out[i, 0 + _UNKNOWNS + k] = locked[0 + k]
+            out[i, _UNKNOWNS + k] = locked[k]
     return n
 
 

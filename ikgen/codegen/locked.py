@@ -12,11 +12,25 @@ import sympy as sp
 
 from ..method.lock import Locked
 from ..robot.symbolic import dh, exact_matrix, exact_trig, num, rigid_inverse, rotz
-from .fk import _named
 from .ir import POSE, Assign, Put
 
 LOCKED = sp.IndexedBase("locked")
 TARGET = sp.IndexedBase("target", shape=(4, 4))
+
+
+def _named(m: sp.Matrix, prefix: str, body: list) -> sp.Matrix:
+    """m with its entries that are more than a number or a name, or one negated, assigned to
+    names ``prefix_ij``."""
+    out = sp.zeros(4, 4)
+    for i in range(4):
+        for j in range(4):
+            e = sp.expand(m[i, j])
+            if e.is_Number or e.is_Symbol or (-e).is_Symbol:
+                out[i, j] = e
+            else:
+                out[i, j] = sp.Symbol(f"{prefix}_{i + 1}{j + 1}")
+                body.append(Assign(out[i, j], e))
+    return out
 
 
 def _joint(lk: Locked, k: int, i: int, body: list) -> sp.Matrix:

@@ -110,7 +110,9 @@ class Solver:
         """For a solver with one locked joint: every solution with that joint at n values across
         its limits (both ends included; without limits, n values a turn apart divided), an (m, dof)
         array (IKFast's discretised free joint). AttributeError for any other solver."""
-        raise NotImplementedError
+        many = len(self.locked)
+        raise AttributeError(f"{self.name}: ik_sampled needs a solver with one locked joint; this one locks "
+                             f"{'no joint' if not many else f'{many} joints'}")
 
     def fk(self, q) -> np.ndarray:
         """The 4x4 tool pose in the world frame for joint values q (dof,)."""
@@ -242,8 +244,7 @@ class CSolver(Solver):
     def ik_sampled(self, pose, n: int) -> np.ndarray:
         """Every solution with the one locked joint at n values across its limits: (m, dof)."""
         if len(self.locked) != 1:
-            raise AttributeError(f"{self.name}: ik_sampled needs a solver with one locked joint (it locks "
-                                 f"{len(self.locked) or 'no'})")
+            return super().ik_sampled(pose, n)
         n = int(n)
         if n < 0:
             raise ValueError(f"{self.name}: n must be a count >= 0, got {n}")
