@@ -156,10 +156,16 @@ def _cmd_generate(args: argparse.Namespace) -> int:
                      lock=args.lock)
     except OSError as e:
         raise IkgenError(f"cannot write into {args.out}: {e.strerror}") from None
-    print(f"{robot.name}: {g.plan.relations}")
+    tol = tolerances(args, robot)
+    print(f"{robot.name}: {axis_relations(robot, tol) if g.plan.reversed or g.plan.locked else g.plan.relations}")
     if g.plan.locked and not args.lock:
+        import shlex
+
+        words = ["ikgen", "classify", getattr(args, "robot_arg", robot.name)]
+        for flag, value in (("--base", args.base), ("--tip", args.tip), ("--calibration", args.calibration)):
+            words += [flag, value] if value is not None else []
         print(f"  {robot.dof} joints: joint {g.plan.locked[0]} locked, the first that leaves a closed form "
-              f"(--lock J chooses another; 'ikgen classify {getattr(args, 'robot_arg', robot.name)}' lists them)")
+              f"(--lock J chooses another; '{shlex.join(words)}' lists them)")
     for line in g.plan.describe().splitlines():
         print("  " + line)
     for p in g.paths:
