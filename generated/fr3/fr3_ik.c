@@ -172,15 +172,12 @@ static int fr3_usual_(const double pose[16], const double hint[2 * FR3_IK_UNKNOW
     (void)hint;
     {
     const double P11 = pose[0];
-    const double P12 = pose[1];
     const double P13 = pose[2];
     const double P14 = pose[3];
     const double P21 = pose[4];
-    const double P22 = pose[5];
     const double P23 = pose[6];
     const double P24 = pose[7];
     const double P31 = pose[8];
-    const double P32 = pose[9];
     const double P33 = pose[10];
     const double P34 = pose[11];
     /* the target in the DH base frame: base⁻¹ · pose · tool⁻¹ */
@@ -197,7 +194,6 @@ static int fr3_usual_(const double pose[16], const double hint[2 * FR3_IK_UNKNOW
     const double C3 = sd3 - 0.2609245;
     if (FR3_IK_FABS(C3) > 0.25654597007499147) return n; /* out of reach */
     const double r21 = -P31;
-    const double r22 = -P32;
     /* a free angle where ρ = 0 */
     const double Cc3 = fr3_min_(0.25654596995519147, fr3_max_(-0.25654596995519147, C3));
     const double sq3 = FR3_IK_SQRT(fr3_max_(0.0, 0.06581583470025001 - Cc3*Cc3));
@@ -216,6 +212,7 @@ static int fr3_usual_(const double pose[16], const double hint[2 * FR3_IK_UNKNOW
         const double rho1 = FR3_IK_SQRT(rr1);
         if (FR3_IK_FABS(C1) > rho1 + 1.198e-10) continue; /* out of reach */
         const double a3 = fr3_atan2_(y3, x3);
+        if (sq3 <= 0.0002565459699551915) return -2; /* near the stretched (or folded) elbow: checked by FK */
         if (!(rho1 > 1.198e-10)) return -2; /* a free angle where ρ = 0 */
         const double Cc1 = fr3_min_(rho1, fr3_max_(C1, -rho1));
         const double sq1 = FR3_IK_SQRT(fr3_max_(0.0, -Cc1*Cc1 + rr1));
@@ -223,18 +220,20 @@ static int fr3_usual_(const double pose[16], const double hint[2 * FR3_IK_UNKNOW
         const double i1 = 1.0/rr1;
         for (int b2 = 0; b2 < 2; ++b2) { /* the roots of 1 */
             const double sg2 = (b2 != 0) ? -1.0 : 1.0;
-            const double t18 = sg2*sq1;
-            const double x1 = -B1*t18 + Cc1*wy;
-            const double y1 = B1*Cc1 + t18*wy;
+            const double t14 = sg2*sq1;
+            const double x1 = -B1*t14 + Cc1*wy;
+            const double y1 = B1*Cc1 + t14*wy;
             const double a1 = fr3_atan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;
+            if (sq1 <= 0.001*rho1) return -2; /* near a double root: checked by FK */
             /* θ2 by S.1: the wrist point's direction about axis 2 */
             const double tu2x = c1*wx + s1*wy;
             const double tu2y = -wz;
             const double tv2x = -0.0825*c3 + 0.316*s3 + 0.0825;
             const double tr2 = FR3_IK_SQRT(tv2x*tv2x);
             if (!(tr2 > 1.198e-12)) return -2;
+            if (tr2 <= 0.001198) return -2; /* the wrist point near the axis: checked by FK */
             const double t1 = tv2x/tr2;
             const double u2x = t1*tu2x;
             const double u2y = t1*tu2y;
@@ -276,63 +275,10 @@ static int fr3_usual_(const double pose[16], const double hint[2 * FR3_IK_UNKNOW
             const double u6py = c4p*r21_3 - r11_3*s4p;
             const double u6pn2 = u6px*u6px + u6py*u6py;
             if (!(u6pn2 > 1e-24)) return -2; /* singular: the angle keeps its hint value */
-            const double u6pn = FR3_IK_SQRT(u6px*u6px + u6py*u6py);
             const double a6p = fr3_atan2_(u6py, u6px);
-            const double t14 = 1.0/u6pn;
-            const double c6p = t14*u6px;
-            const double s6p = t14*u6py;
             for (int b3 = 0; b3 < 2; ++b3) { /* the two wrist solutions (sin Φ2 >= 0, and its mirror) */
                 const double sg3 = (b3 != 0) ? -1.0 : 1.0;
-                const double s5 = sg3*sq5;
-                const double c4 = c4p*sg3;
-                const double s4 = s4p*sg3;
-                const double c6 = c6p*sg3;
-                const double s6 = s6p*sg3;
                 /* check: the candidate's FK must reproduce the pose */
-                const double f1_13 = -s1;
-                const double f2_11 = c1*c2;
-                const double f2_13 = c1*s2;
-                const double f2_14 = 0.0825*c1*c2 - 0.384*f1_13;
-                const double f2_21 = c2*s1;
-                const double f2_23 = s1*s2;
-                const double f2_24 = -0.384*c1 + 0.0825*c2*s1;
-                const double f2_31 = -s2;
-                const double f2_34 = -0.0825*s2;
-                const double f3_11 = c3*f2_11 + f1_13*s3;
-                const double f3_12 = -f2_13;
-                const double f3_13 = c3*f1_13 - f2_11*s3;
-                const double t15 = c1*s3;
-                const double t16 = c3*f2_21;
-                const double t17 = c3*f2_31;
-                const double f3_14 = -0.0825*c3*f2_11 - 0.0825*f1_13*s3 + f2_14;
-                const double f3_21 = t15 + t16;
-                const double f3_22 = -f2_23;
-                const double f3_23 = c1*c3 - f2_21*s3;
-                const double f3_24 = f2_24 - 0.0825*t15 - 0.0825*t16;
-                const double f3_32 = -c2;
-                const double f3_33 = -f2_31*s3;
-                const double f3_34 = f2_34 - 0.0825*t17;
-                const double f4_11 = c4*f3_11 + f3_12*s4;
-                const double f4_12 = -f3_13;
-                const double f4_13 = c4*f3_12 - f3_11*s4;
-                const double f4_14 = -0.316*f3_13 + f3_14;
-                const double f4_21 = c4*f3_21 + f3_22*s4;
-                const double f4_22 = -f3_23;
-                const double f4_23 = c4*f3_22 - f3_21*s4;
-                const double f4_24 = -0.316*f3_23 + f3_24;
-                const double f4_31 = c4*t17 + f3_32*s4;
-                const double f4_32 = -f3_33;
-                const double f4_33 = c4*f3_32 - s4*t17;
-                const double f4_34 = -0.316*f3_33 + f3_34;
-                const double f5_11 = f4_11*r33_3 + f4_12*s5;
-                const double f5_13 = f4_11*s5 - f4_12*r33_3;
-                const double f5_21 = f4_21*r33_3 + f4_22*s5;
-                const double f5_23 = f4_21*s5 - f4_22*r33_3;
-                const double f5_31 = f4_31*r33_3 + f4_32*s5;
-                const double f5_33 = f4_31*s5 - f4_32*r33_3;
-                const double err_r = (-P13 + f5_13)*(-P13 + f5_13) + (-P23 + f5_33)*(-P23 + f5_33) + (f5_23 - r23)*(f5_23 - r23) + (-P11 + c6*f5_11 + f4_13*s6)*(-P11 + c6*f5_11 + f4_13*s6) + (-P12 + c6*f4_13 - f5_11*s6)*(-P12 + c6*f4_13 - f5_11*s6) + (-P21 + c6*f5_31 + f4_33*s6)*(-P21 + c6*f5_31 + f4_33*s6) + (-P22 + c6*f4_33 - f5_31*s6)*(-P22 + c6*f4_33 - f5_31*s6) + (c6*f4_23 - f5_21*s6 - r22)*(c6*f4_23 - f5_21*s6 - r22) + (c6*f5_21 + f4_23*s6 - r21)*(c6*f5_21 + f4_23*s6 - r21);
-                const double err_p = (-P24 + f4_34 - 0.333*f5_33)*(-P24 + f4_34 - 0.333*f5_33) + (f4_14 - 0.333*f5_13 - px)*(f4_14 - 0.333*f5_13 - px) + (f4_24 - 0.333*f5_23 - py)*(f4_24 - 0.333*f5_23 - py);
-                if (err_p > 1.4352040000000001e-16 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
                 const double a5 = a5p*sg3;
                 const double a4f = (a4p - FR3_IK_COPYSIGN(3.141592653589793, a4p));
                 const double a4 = (sg3 > 0.0) ? a4p : a4f;
@@ -425,6 +371,8 @@ static int fr3_full_(const double pose[16], const double hint[2 * FR3_IK_UNKNOWN
         const double rho1 = FR3_IK_SQRT(rr1);
         if (FR3_IK_FABS(C1) > rho1 + 1.198e-10) continue; /* out of reach */
         const double a3 = fr3_atan2_(y3, x3);
+        /* near the stretched (or folded) elbow: checked by FK */
+        const double chk3 = (sq3 <= 0.0002565459699551915) ? 1.0 : 0.0;
         /* a free angle where ρ = 0 */
         const double deg1 = (rho1 > 1.198e-10) ? 0.0 : 1.0;
         const double Cc1 = fr3_min_(rho1, fr3_max_(C1, -rho1));
@@ -451,12 +399,16 @@ static int fr3_full_(const double pose[16], const double hint[2 * FR3_IK_UNKNOWN
             const double a1 = fr3_atan2_(y1, x1);
             const double c1 = i1*x1;
             const double s1 = i1*y1;
+            /* near a double root: checked by FK */
+            const double chk1 = (sq1 <= 0.001*rho1) ? 1.0 : 0.0;
             /* θ2 by S.1: the wrist point's direction about axis 2 */
             const double tu2x = c1*wx + s1*wy;
             const double tu2y = -wz;
             const double tv2x = -0.0825*c3 + 0.316*s3 + 0.0825;
             const double tr2 = FR3_IK_SQRT(tv2x*tv2x);
             const double trs2 = (tr2 > 1.198e-12) ? tr2 : 1.0;
+            /* the wrist point near the axis: checked by FK */
+            const double chk2 = (tr2 <= 0.001198) ? 1.0 : 0.0;
             const double t1 = tv2x/trs2;
             const double u2x = t1*tu2x;
             const double u2y = t1*tu2y;
@@ -562,7 +514,7 @@ static int fr3_full_(const double pose[16], const double hint[2 * FR3_IK_UNKNOWN
                 const double f5_33 = f4_31*s5 - f4_32*r33_3;
                 const double err_r = (-P13 + f5_13)*(-P13 + f5_13) + (-P23 + f5_33)*(-P23 + f5_33) + (f5_23 - r23)*(f5_23 - r23) + (-P11 + c6*f5_11 + f4_13*s6)*(-P11 + c6*f5_11 + f4_13*s6) + (-P12 + c6*f4_13 - f5_11*s6)*(-P12 + c6*f4_13 - f5_11*s6) + (-P21 + c6*f5_31 + f4_33*s6)*(-P21 + c6*f5_31 + f4_33*s6) + (-P22 + c6*f4_33 - f5_31*s6)*(-P22 + c6*f4_33 - f5_31*s6) + (c6*f4_23 - f5_21*s6 - r22)*(c6*f4_23 - f5_21*s6 - r22) + (c6*f5_21 + f4_23*s6 - r21)*(c6*f5_21 + f4_23*s6 - r21);
                 const double err_p = (-P24 + f4_34 - 0.333*f5_33)*(-P24 + f4_34 - 0.333*f5_33) + (f4_14 - 0.333*f5_13 - px)*(f4_14 - 0.333*f5_13 - px) + (f4_24 - 0.333*f5_23 - py)*(f4_24 - 0.333*f5_23 - py);
-                if (err_p > 1.4352040000000001e-16 || err_r > 1.0000000000000001e-16) continue; /* not on the reachable set */
+                if ((err_p > 1.4352040000000001e-16 || err_r > 1.0000000000000001e-16) && (fr3_eq_(chk1, 1.0) || fr3_eq_(chk2, 1.0) || fr3_eq_(chk3, 1.0))) continue; /* not on the reachable set */
                 const double a5 = a5p*sg3;
                 const double a4f = (a4p - FR3_IK_COPYSIGN(3.141592653589793, a4p));
                 const double a4 = (sg3 > 0.0) ? a4p : a4f;

@@ -134,15 +134,12 @@ def _usual(pose, hint, out):
     the start."""
     n = 0
     P11 = pose[0, 0]
-    P12 = pose[0, 1]
     P13 = pose[0, 2]
     P14 = pose[0, 3]
     P21 = pose[1, 0]
-    P22 = pose[1, 1]
     P23 = pose[1, 2]
     P24 = pose[1, 3]
     P31 = pose[2, 0]
-    P32 = pose[2, 1]
     P33 = pose[2, 2]
     P34 = pose[2, 3]
     # the target in the DH base frame: base⁻¹ · pose · tool⁻¹
@@ -159,7 +156,6 @@ def _usual(pose, hint, out):
     if (abs(C3) > 0.336000000118):  # out of reach
         return n
     r21 = -P31
-    r22 = -P32
     # a free angle where ρ = 0
     Cc3 = min(0.336, max(-0.336, C3))
     sq3 = math.sqrt(max(0.0, 0.11289600000000001 - Cc3*Cc3))
@@ -178,6 +174,8 @@ def _usual(pose, hint, out):
         y3 = 0.336*sg1*sq3
         a3 = _atan2(y3, x3)
         s3 = 8.857709750566892*y3
+        if (sq3 <= 0.00033600000000000004):  # near the stretched (or folded) elbow: checked by FK
+            return -2
         if not (rho1 > 1.1800000000000003e-10):  # a free angle where ρ = 0
             return -2
         Cc1 = min(rho1, max(C1, -rho1))
@@ -186,17 +184,21 @@ def _usual(pose, hint, out):
             return -2
         i1 = 1.0/rr1
         for sg2 in (1.0, -1.0):  # the roots of 1
-            t15 = sg2*sq1
-            x1 = A1*Cc1 - t15*wx
-            y1 = A1*t15 + Cc1*wx
+            t14 = sg2*sq1
+            x1 = A1*Cc1 - t14*wx
+            y1 = A1*t14 + Cc1*wx
             a1 = _atan2(y1, x1)
             c1 = i1*x1
             s1 = i1*y1
+            if (sq1 <= 0.001*rho1):  # near a double root: checked by FK
+                return -2
             # θ2 by S.1: the wrist point's direction about axis 2
             tu2x = c1*wx + s1*wy
             tv2x = 0.42*s3
             tr2 = math.sqrt(tv2x*tv2x)
             if not (tr2 > 1.1800000000000002e-12):
+                return -2
+            if (tr2 <= 0.0011800000000000003):  # the wrist point near the axis: checked by FK
                 return -2
             t0 = tv2x/tr2
             u2x = t0*tu2x
@@ -243,57 +245,9 @@ def _usual(pose, hint, out):
             u6pn2 = u6px*u6px + u6py*u6py
             if not (u6pn2 > 1e-24):  # singular: the angle keeps its hint value
                 return -2
-            u6pn = math.sqrt(u6px*u6px + u6py*u6py)
             a6p = _atan2(u6py, u6px)
-            t14 = 1.0/u6pn
-            c6p = t14*u6px
-            s6p = t14*u6py
             for sg3 in (1.0, -1.0):  # the two wrist solutions (sin Φ2 >= 0, and its mirror)
-                s5 = sg3*sq5
-                c4 = c4p*sg3
-                s4 = s4p*sg3
-                c6 = c6p*sg3
-                s6 = s6p*sg3
                 # check: the candidate's FK must reproduce the pose
-                f1_23 = -c1
-                f2_11 = c1*c2
-                f2_13 = c1*s2
-                f2_14 = -0.4*s1
-                f2_21 = c2*s1
-                f2_23 = s1*s2
-                f2_24 = -0.4*f1_23
-                f2_33 = -c2
-                f3_11 = c3*f2_11 + s1*s3
-                f3_12 = -f2_13
-                f3_13 = c3*s1 - f2_11*s3
-                f3_21 = c3*f2_21 + f1_23*s3
-                f3_22 = -f2_23
-                f3_23 = c3*f1_23 - f2_21*s3
-                f3_31 = c3*s2
-                f3_32 = -f2_33
-                f3_33 = -s2*s3
-                f4_11 = c4*f3_11 + f3_12*s4
-                f4_12 = -f3_13
-                f4_13 = c4*f3_12 - f3_11*s4
-                f4_14 = f2_14 - 0.42*f3_13
-                f4_21 = c4*f3_21 + f3_22*s4
-                f4_22 = -f3_23
-                f4_23 = c4*f3_22 - f3_21*s4
-                f4_24 = f2_24 - 0.42*f3_23
-                f4_31 = c4*f3_31 + f3_32*s4
-                f4_32 = -f3_33
-                f4_33 = c4*f3_32 - f3_31*s4
-                f4_34 = -0.42*f3_33
-                f5_11 = f4_11*r33_3 + f4_12*s5
-                f5_13 = f4_11*s5 - f4_12*r33_3
-                f5_21 = f4_21*r33_3 + f4_22*s5
-                f5_23 = f4_21*s5 - f4_22*r33_3
-                f5_31 = f4_31*r33_3 + f4_32*s5
-                f5_33 = f4_31*s5 - f4_32*r33_3
-                err_r = (-P13 + f5_13)*(-P13 + f5_13) + (-P23 + f5_33)*(-P23 + f5_33) + (f5_23 - r23)*(f5_23 - r23) + (-P11 + c6*f5_11 + f4_13*s6)*(-P11 + c6*f5_11 + f4_13*s6) + (-P12 + c6*f4_13 - f5_11*s6)*(-P12 + c6*f4_13 - f5_11*s6) + (-P21 + c6*f5_31 + f4_33*s6)*(-P21 + c6*f5_31 + f4_33*s6) + (-P22 + c6*f4_33 - f5_31*s6)*(-P22 + c6*f4_33 - f5_31*s6) + (c6*f4_23 - f5_21*s6 - r22)*(c6*f4_23 - f5_21*s6 - r22) + (c6*f5_21 + f4_23*s6 - r21)*(c6*f5_21 + f4_23*s6 - r21)
-                err_p = (-P14 + f4_14 - 0.36*f5_13)*(-P14 + f4_14 - 0.36*f5_13) + (-P24 + f4_34 - 0.36*f5_33)*(-P24 + f4_34 - 0.36*f5_33) + (f4_24 - 0.36*f5_23 - py)*(f4_24 - 0.36*f5_23 - py)
-                if (err_p > 1.3924000000000004e-16) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
-                    continue
                 a5 = a5p*sg3
                 a4f = (a4p - math.copysign(math.pi, a4p))
                 a4 = a4p if (sg3 > 0.0) else a4f
@@ -379,6 +333,8 @@ def _full(pose, hint, out):
         y3 = 0.336*dw3*sg1
         a3 = _atan2(y3, x3)
         s3 = 8.857709750566892*y3
+        # near the stretched (or folded) elbow: checked by FK
+        chk3 = 1.0 if (sq3 <= 0.00033600000000000004) else 0.0
         # a free angle where ρ = 0
         deg1 = 0.0 if (rho1 > 1.1800000000000003e-10) else 1.0
         Cc1 = min(rho1, max(C1, -rho1))
@@ -405,11 +361,15 @@ def _full(pose, hint, out):
             a1 = _atan2(y1, x1)
             c1 = i1*x1
             s1 = i1*y1
+            # near a double root: checked by FK
+            chk1 = 1.0 if (sq1 <= 0.001*rho1) else 0.0
             # θ2 by S.1: the wrist point's direction about axis 2
             tu2x = c1*wx + s1*wy
             tv2x = 0.42*s3
             tr2 = math.sqrt(tv2x*tv2x)
             trs2 = tr2 if (tr2 > 1.1800000000000002e-12) else 1.0
+            # the wrist point near the axis: checked by FK
+            chk2 = 1.0 if (tr2 <= 0.0011800000000000003) else 0.0
             t0 = tv2x/trs2
             u2x = t0*tu2x
             u2y = t0*wz
@@ -510,7 +470,7 @@ def _full(pose, hint, out):
                 f5_33 = f4_31*s5 - f4_32*r33_3
                 err_r = (-P13 + f5_13)*(-P13 + f5_13) + (-P23 + f5_33)*(-P23 + f5_33) + (f5_23 - r23)*(f5_23 - r23) + (-P11 + c6*f5_11 + f4_13*s6)*(-P11 + c6*f5_11 + f4_13*s6) + (-P12 + c6*f4_13 - f5_11*s6)*(-P12 + c6*f4_13 - f5_11*s6) + (-P21 + c6*f5_31 + f4_33*s6)*(-P21 + c6*f5_31 + f4_33*s6) + (-P22 + c6*f4_33 - f5_31*s6)*(-P22 + c6*f4_33 - f5_31*s6) + (c6*f4_23 - f5_21*s6 - r22)*(c6*f4_23 - f5_21*s6 - r22) + (c6*f5_21 + f4_23*s6 - r21)*(c6*f5_21 + f4_23*s6 - r21)
                 err_p = (-P14 + f4_14 - 0.36*f5_13)*(-P14 + f4_14 - 0.36*f5_13) + (-P24 + f4_34 - 0.36*f5_33)*(-P24 + f4_34 - 0.36*f5_33) + (f4_24 - 0.36*f5_23 - py)*(f4_24 - 0.36*f5_23 - py)
-                if (err_p > 1.3924000000000004e-16) or (err_r > 1.0000000000000001e-16):  # not on the reachable set
+                if ((err_p > 1.3924000000000004e-16) or (err_r > 1.0000000000000001e-16)) and ((chk1 == 1.0) or (chk2 == 1.0) or (chk3 == 1.0)):  # not on the reachable set
                     continue
                 a5 = a5p*sg3
                 a4f = (a4p - math.copysign(math.pi, a4p))

@@ -203,6 +203,10 @@ class Lowerer:
         # earlier angles turned by a later step (``turn_earlier_into``): (moved, turn, joint ->
         # its derivative), applied to the joints solved before it at the end
         self.turns: list[tuple[sp.Symbol, sp.Symbol, dict[int, sp.Symbol]]] = []
+        # flags (1 or 0) a problem sets where its angles lose digits (``Problem.checks_where_flagged``):
+        # where every reason for the FK check is such a problem's, the check runs only where a flag is
+        # 1, and the usual pose's program, whose flags are 0, has none
+        self.check_where: list[sp.Symbol] = []
 
     def _needs_verify(self) -> bool:
         # With fewer than six joints the pose over-determines the angles: only poses on the
@@ -878,8 +882,12 @@ class Lowerer:
         dp = [sp.expand(M[i, 3]) - T[i][3] for i in range(3)]
         er = self.assign("err_r", sum(e**2 for e in dr))
         ep = self.assign("err_p", sum(e**2 for e in dp))
-        self.nodes.append(Reject(sp.Or(er > sp.Float(self.tol.verify**2), ep > sp.Float((self.tol.verify * self.scale) ** 2)),
-                                 "not on the reachable set"))
+        cond = sp.Or(er > sp.Float(self.tol.verify**2), ep > sp.Float((self.tol.verify * self.scale) ** 2))
+        reasons = [PROBLEMS.get(st.problem) for st in self.plan.steps if getattr(PROBLEMS.get(st.problem), "needs_verify", False)]
+        if (self.check_where and self.n >= 6 and self.real.name == "double"
+                and all(getattr(p, "checks_where_flagged", False) for p in reasons)):
+            cond = sp.And(sp.Or(*[sp.Eq(f, 1) for f in self.check_where]), cond)
+        self.nodes.append(Reject(cond, "not on the reachable set"))
 
 
 def lower(robot: Robot, plan: Plan, verify: bool | None = None, real: str = "double") -> Program:

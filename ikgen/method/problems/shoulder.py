@@ -54,9 +54,13 @@ class ShoulderElbow(TranslationProblem):
     id = "S.1"
     Data = S1Data
     # Near the stretched elbow with the wrist point near axis s+1 (the arm's self-motion, where
-    # the three angles are one family), a merged double root of the elbow moves the wrist point by
-    # the root's spread (4e-8 m measured on the iiwa, q4 = 1e-7): the FK check drops such a candidate
+    # the three angles are one family), the steps lose digits, and a merged double root of the
+    # elbow moves the wrist point by the roots' spread (4e-8 m measured on the iiwa, q4 = 1e-7):
+    # the FK check drops such a candidate
     needs_verify = True
+    # ... only there: each step flags where it loses digits (``Lowerer.check_where``), and the
+    # usual pose, away from those places, is solved without the check
+    checks_where_flagged = True
 
     def applies(self, cl: "Classifier", s: int) -> bool:
         """Where 3.2.1 would refuse (registered before it): z_s ⊥ z_{s+1} meeting in a point, a
@@ -103,6 +107,7 @@ class ShoulderElbow(TranslationProblem):
                            "the wrist point's squared distance to the shoulder point")
             lw.cs[s0 + 2] = lw.solve2(f"{s0 + 3}", A, B, r2 - K0,
                                       f"θ{s0 + 3} by S.1: A cos θ + B sin θ = C, the distance", lw.hint([(s0 + 2, 1)]))
+            _flag(lw, f"{s0 + 3}", "near the stretched (or folded) elbow")
             lw.theta[s0 + 2] = lw.angle[lw.cs[s0 + 2][0]]
         elif part == "axial":  # as 3.2.1: (A_s⁻¹ W)_z = K, K now known
             K, unknowns = lw.chain_point(s0 + 1, lw.n - 1)
@@ -112,6 +117,7 @@ class ShoulderElbow(TranslationProblem):
             A, B, K0 = lin_cs((dh_inv(c, s, d, a, al) * W)[2] - K[2], c, s, f"S.1 at joint {s0 + 1}")
             lw.cs[s0] = lw.solve2(f"{s0 + 1}", A, B, -K0, f"θ{s0 + 1} by S.1: A cos θ + B sin θ = C",
                                   lw.hint([(s0, 1)]))
+            _flag(lw, f"{s0 + 1}", "near a double root")
             lw.theta[s0] = lw.angle[lw.cs[s0][0]]
         else:  # the turn about axis s+1: W's x, y in frame s are Rotz(θ) v
             K, unknowns = lw.chain_point(s0 + 1, lw.n - 1)
@@ -134,9 +140,32 @@ class ShoulderElbow(TranslationProblem):
             rv = lw.assign(f"tr{n}", sp.sqrt(vx**2 + vy**2))
             rvs = sp.Symbol(f"trs{n}")
             lw.nodes.append(Select(rvs, rv > sp.Float(lw.tol.unit * lw.scale), rv, sp.Integer(1), usual=True))
+            chk = sp.Symbol(f"chk{n}")
+            lw.nodes.append(Select(chk, rv <= sp.Float(NEAR * lw.scale), sp.Integer(1), sp.Integer(0),
+                                   "the wrist point near the axis: checked by FK", usual=False))
+            lw.check_where.append(chk)
             lw.cs[s0 + 1] = lw.unit(n, (ux * vx + uy * vy) / rvs, (uy * vx - ux * vy) / rvs, lw.hint([(s0 + 1, 1)]),
                                     scale=lw.scale)
             lw.theta[s0 + 1] = lw.angle[lw.cs[s0 + 1][0]]
+
+
+# where the steps lose digits: an equation's two roots within about NEAR rad (sin β ≤ NEAR), or the
+# wrist point within NEAR of the robot's size from the shoulder's second axis (measured on the
+# iiwa: 6e-8 m off at β = 2e-7 without the check, 3e-12 m at 1e-4)
+NEAR = 1e-3
+
+
+def _flag(lw: "Lowerer", name: str, why: str) -> None:
+    """Flag solve2's equation ``name`` where its two roots are within NEAR: checked by FK there."""
+    import sympy as sp
+
+    from ...codegen.ir import Select
+
+    r = lw.roots[name]
+    chk = sp.Symbol(f"chk{name}")
+    lw.nodes.append(Select(chk, r.d <= sp.Float(NEAR) * r.rho, sp.Integer(1), sp.Integer(0),
+                           f"{why}: checked by FK", usual=False))
+    lw.check_where.append(chk)
 
 
 S1 = ShoulderElbow()
