@@ -53,14 +53,14 @@ def exact_frames(robot) -> list[np.ndarray]:
     return fr
 
 
-def _named(M: sp.Matrix, prefix: str, body: list) -> sp.Matrix:
-    """M with its non-trivial entries (not a number or a name) assigned to names ``prefix_ij``
-    (the bottom row is numbers)."""
+def _named(M: sp.Matrix, prefix: str, body: list, negated: bool = False) -> sp.Matrix:
+    """M with its non-trivial entries (not a number or a name; with ``negated``, not a negated
+    name either) assigned to names ``prefix_ij`` (the bottom row is numbers)."""
     out = sp.zeros(4, 4)
     for i in range(4):
         for jj in range(4):
             e = sp.expand(M[i, jj])
-            if e.is_Number or e.is_Symbol:
+            if e.is_Number or e.is_Symbol or (negated and (-e).is_Symbol):
                 out[i, jj] = e
             else:
                 v = sp.Symbol(f"{prefix}_{i + 1}{jj + 1}")

@@ -12,25 +12,11 @@ import sympy as sp
 
 from ..method.lock import Locked
 from ..robot.symbolic import dh, exact_matrix, exact_trig, num, rigid_inverse, rotz
+from .fk import _named
 from .ir import POSE, Assign, Put
 
 LOCKED = sp.IndexedBase("locked")
 TARGET = sp.IndexedBase("target", shape=(4, 4))
-
-
-def _named(m: sp.Matrix, prefix: str, body: list) -> sp.Matrix:
-    """m with its entries that are more than a number or a name, or one negated, assigned to
-    names ``prefix_ij``."""
-    out = sp.zeros(4, 4)
-    for i in range(4):
-        for j in range(4):
-            e = sp.expand(m[i, j])
-            if e.is_Number or e.is_Symbol or (-e).is_Symbol:
-                out[i, j] = e
-            else:
-                out[i, j] = sp.Symbol(f"{prefix}_{i + 1}{j + 1}")
-                body.append(Assign(out[i, j], e))
-    return out
 
 
 def _joint(lk: Locked, k: int, i: int, body: list) -> sp.Matrix:
@@ -65,7 +51,7 @@ def _product(lk: Locked, joints: range, first: sp.Matrix, frames: list, prefix: 
         m = m * _joint(lk, k, i, body)
         if lk.robot.has_exact:
             m = m * exact_matrix(frames[n])
-        m = _named(m, f"{prefix}{k + 1}", body)
+        m = _named(m, f"{prefix}{k + 1}", body, negated=True)
     return m
 
 
@@ -80,7 +66,7 @@ def target_nodes(lk: Locked) -> list:
         fr = lk.head_frames()  # base · F_0, F_1 ... F_h
         first = exact_matrix(fr[0]) if r.has_exact else exact_matrix(r.base)
         h = _product(lk, range(lk.head), first, fr[1:], "h", body)
-        pose = _named(rigid_inverse(h) * pose, "hp", body)
+        pose = _named(rigid_inverse(h) * pose, "hp", body, negated=True)
     if lk.tail:
         fr = lk.tail_frames()  # F_{n-t+1} ... F_n · tool
         t = _product(lk, range(n - lk.tail, n), sp.eye(4), fr, "t", body)

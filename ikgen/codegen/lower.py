@@ -213,7 +213,18 @@ class Lowerer:
         # reachable set have solutions, which the last check decides. Some problems (3.4.5,
         # 3.4.6) have a coefficient that vanishes at run time in singular poses, where the angle
         # is a guess: their ``needs_verify``.
-        return self.n < 6 or any(getattr(PROBLEMS.get(st.problem), "needs_verify", False) for st in self.plan.steps)
+        return self.n < 6 or bool(self._verifying_problems())
+
+    def _verifying_problems(self) -> list:
+        """The plan's problems that need the FK check (``Problem.needs_verify``)."""
+        return [p for p in (PROBLEMS.get(st.problem) for st in self.plan.steps) if getattr(p, "needs_verify", False)]
+
+    def _check_only_where_flagged(self) -> bool:
+        """Whether the FK check is needed only where ``check_where`` flags a place: every reason for
+        it is a problem that flags where it loses digits (not fewer than six joints, not single
+        precision, which check everywhere)."""
+        return (bool(self.check_where) and self.n >= 6 and self.real.name == "double"
+                and all(getattr(p, "checks_where_flagged", False) for p in self._verifying_problems()))
 
     # -- emission helpers --------------------------------------------------------------------
     def assign(self, name: str, expr, comment: str = "") -> sp.Symbol:
@@ -883,9 +894,7 @@ class Lowerer:
         er = self.assign("err_r", sum(e**2 for e in dr))
         ep = self.assign("err_p", sum(e**2 for e in dp))
         cond = sp.Or(er > sp.Float(self.tol.verify**2), ep > sp.Float((self.tol.verify * self.scale) ** 2))
-        reasons = [PROBLEMS.get(st.problem) for st in self.plan.steps if getattr(PROBLEMS.get(st.problem), "needs_verify", False)]
-        if (self.check_where and self.n >= 6 and self.real.name == "double"
-                and all(getattr(p, "checks_where_flagged", False) for p in reasons)):
+        if self._check_only_where_flagged():
             cond = sp.And(sp.Or(*[sp.Eq(f, 1) for f in self.check_where]), cond)
         self.nodes.append(Reject(cond, "not on the reachable set"))
 
