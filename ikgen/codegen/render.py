@@ -208,14 +208,6 @@ def render(program: Program, lang: str, regenerate: str | None = None) -> dict[s
                if program.plan.refined else []),
         reverse=_reverse(program, lit),
         lock=_lock(program, printer),
-        # the joints the closed form solves for: every joint, or all but the locked ones
-        U=(("_UNKNOWNS" if lang == "python" else f"{r.name.upper()}_IK_UNKNOWNS_") if program.lock
-           else ("DOF" if lang == "python" else f"{r.name.upper()}_IK_DOF")),
-        solve=(f"{r.name}_locked_" if program.lock else f"{r.name}_solve_") if lang != "python"
-        else ("_locked" if program.lock else "_solve"),
-        lock_param=f" const {real.name} locked[{r.name.upper()}_IK_STATIC {r.name.upper()}_IK_LOCKED]," if program.lock else "",
-        lock_arg=", locked" if program.lock else "",
-        S="_CHAIN_SLIDING" if program.lock else "SLIDING",  # (the Python refinement's sliding joints)
         # (the lanes are for double precision's 64-bit words; a single-precision batch runs _ik)
         lanes=_lanes(program, spec.printer_class()(f"{r.name}_"), printer.ints) if real.name == "double" else None,
     )
