@@ -151,12 +151,11 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             require_real(args.lang, args.real)
         except ValueError as e:
             raise IkgenError(f"--real {args.real}: {e}") from None
+    tol = tolerances(args, robot)
     try:
-        g = generate(robot, args.lang, args.out, tolerances(args, robot), regenerate=_regenerate(args), real=args.real,
-                     lock=args.lock)
+        g = generate(robot, args.lang, args.out, tol, regenerate=_regenerate(args), real=args.real, lock=args.lock)
     except OSError as e:
         raise IkgenError(f"cannot write into {args.out}: {e.strerror}") from None
-    tol = tolerances(args, robot)
     print(f"{robot.name}: {axis_relations(robot, tol) if g.plan.reversed or g.plan.locked else g.plan.relations}")
     if g.plan.locked and not args.lock:
         import shlex

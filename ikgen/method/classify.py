@@ -234,17 +234,19 @@ def classify(robot: "Robot | str | os.PathLike[str]", tol: Tolerance | None = No
     if lock is not None:
         return _classify_locked(robot, tol, lock)
     if robot.dof == 7:
-        from .lock import lock_order
+        from .lock import MiddleJoint, lock_order
 
+        order = lock_order(robot)
         reasons = []
-        for j in lock_order(robot):
+        for j in order:
             try:
                 return replace(_classify_locked(robot, tol, [j]), free=True)
             except NoClosedForm as e:
                 reasons.append(f"joint {j}: {e.reason}")
+        middle = [j for j in range(1, 8) if j not in order]
         raise NoClosedForm(f"the robot has 7 joints, and no joint tried as the locked one leaves a chain with a "
-                           f"closed form ({'; '.join(reasons)}; joints 2-6: in the middle of the chain, where a "
-                           f"locked joint would change the rest of the chain's table)", 0, tuple(range(1, 8)))
+                           f"closed form ({'; '.join(reasons)}; joints {middle[0]}-{middle[-1]}: in the middle of "
+                           f"the chain: {MiddleJoint.WHY})", 0, tuple(range(1, 8)))
     return _classify_chain(robot, tol)
 
 

@@ -201,13 +201,12 @@ def as_locked(locked, joints: tuple[int, ...], name: str, turns: tuple = (), pos
         v = np.asarray(locked, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"{name}: locked must be numbers (the values of {which}), got {locked!r}") from None
+    if v.ndim == 0 and n == 1:
+        v = v.reshape(1)
     if poses is None:
-        v = v.reshape(1) if v.ndim == 0 and n == 1 else v
         ok = v.shape == (n,)
         want = f"({n},)"
     else:
-        if v.ndim == 0 and n == 1:
-            v = v.reshape(1)
         if v.ndim == 1 and n == 1 and v.shape[0] == poses:
             v = v.reshape(poses, 1)
         if v.shape == (n,):
