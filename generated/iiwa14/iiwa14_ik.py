@@ -974,10 +974,10 @@ def _as_q(q, what, angles=False):
     return np.ascontiguousarray(qa)
 
 
-# each locked joint's lowest and highest value: a turn outside its limits, a length's own limits
-# (or none); as Python floats, for _as_locked's quick path
+# each locked joint's lowest and highest value: a turn outside its limits (none for a slide or a
+# joint without limits); as Python floats, read at every call
 _LOCKED_BOUNDS = [next(((lo, hi) for k, lo, hi in _TURN_BOUNDS if k == j - 1), (-math.inf, math.inf))
-                  if not SLIDING[j - 1] else (-math.inf, math.inf) for j in LOCKED]
+                  for j in LOCKED]
 
 
 def _as_locked(locked, poses=None):
@@ -1018,12 +1018,10 @@ def _as_locked(locked, poses=None):
         raise ValueError(f"{NAME}: locked must have shape {want} (the values of {which}), got {np.shape(locked)}")
     if not np.all(np.isfinite(v)):
         raise ValueError(f"{NAME}: locked holds NaN or infinite values")
-    for k, lo, hi in _TURN_BOUNDS:
-        if k + 1 in LOCKED:
-            col = v[..., LOCKED.index(k + 1)]
-            if not (np.all(col >= lo) and np.all(col <= hi)):
-                raise ValueError(f"{NAME}: the value of locked joint {k + 1} is more than a turn outside its limits "
-                                 f"[{LOWER[k]:.4g}, {UPPER[k]:.4g}] rad: joint values are in radians (degrees given?)")
+    for i, (j, (lo, hi)) in enumerate(zip(LOCKED, _LOCKED_BOUNDS)):
+        if not (np.all(v[..., i] >= lo) and np.all(v[..., i] <= hi)):
+            raise ValueError(f"{NAME}: the value of locked joint {j} is more than a turn outside its limits "
+                             f"[{LOWER[j - 1]:.4g}, {UPPER[j - 1]:.4g}] rad: joint values are in radians (degrees given?)")
     return np.ascontiguousarray(v)
 
 
